@@ -7,8 +7,11 @@ Each campaign uses a fresh store (nothing reused). Campaign wall time includes s
 solver hosts, not starting the LocalCluster, which is reported on its own. The machine's load
 average is printed because the cores may be shared.
 
-Knobs (environment): ``RSM_BENCH_RUN_FIDELITIES`` (comma list, default all),
-``RSM_BENCH_RUN_REPEATS`` (default 3 for coarse, 1 otherwise), ``RSM_BENCH_RUN_BUDGET_S``
+Also measured: the CPU the dispatching itself uses (a solver double that only sleeps), which a
+hypervisor taking CPU from this virtual machine does not blur.
+
+Knobs (environment): ``RSM_BENCH_RUN_OVERHEAD`` (0 to skip that), ``RSM_BENCH_RUN_FIDELITIES`` (comma list, default all),
+``RSM_BENCH_RUN_REPEATS`` (rounds; default 5 coarse, 3 default, 2 fine), ``RSM_BENCH_RUN_BUDGET_S``
 (default 3600: a fidelity whose projected cost would exceed what is left is measured with one
 repeat, or not at all, and the table says so).
 """
@@ -16,12 +19,30 @@ from __future__ import annotations
 
 import os
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-EXECUTORS = (("1 worker", {"workers": 1}), ("2 workers", {"workers": 2}), ("Dask LocalCluster, 2 workers", {"dask_local": 2}))
+IDLE_STEAL = 0.03  # a round is 'idle' when no campaign in it lost this share of CPU to other VMs
+DEFAULT_ROUNDS = {"coarse": 5, "default": 3, "fine": 2}
+EXECUTORS = (("1 worker", {"workers": 1}), ("2 workers", {"workers": 2}),
+             ("Dask LocalCluster, 2 thread workers", {"dask_local": 2}))
+
+
+def _cpu_ticks() -> tuple[int, int]:
+    """(steal, total) jiffies of all CPUs from /proc/stat: time the hypervisor gave to others."""
+    try:
+        fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:]]
+    except (OSError, ValueError):
+        return 0, 0
+    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
+
+
+def _steal_share(before: tuple[int, int], after: tuple[int, int]) -> float:
+    steal, total = (a - b for a, b in zip(after, before))
+    return steal / total if total > 0 else 0.0
 
 
 def _design(tmp: Path):
@@ -38,6 +59,7 @@ def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
     from rsm.runs.executors import make_executor
 
     store = RunStore(tmp / f"{tag}-{time.monotonic_ns()}.sqlite")
+    ticks0 = _cpu_ticks()
     try:
         t0 = time.perf_counter()
         executor = make_executor(**executor_options)
@@ -46,10 +68,11 @@ def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
         t2 = time.perf_counter()
     finally:
         store.close()
+    steal = _steal_share(ticks0, _cpu_ticks())
     bad = [r for r in summary.rows if r["status"] in ("failed", "timeout")]
     reason = bad[0]["reason"] if bad else ""
     solve_s = sum(r["wall_s"] or 0.0 for r in summary.rows)
-    return t2 - t1, t1 - t0, results_csv(design, list(summary.rows)), (summary.failed, reason, solve_s)
+    return t2 - t1, t1 - t0, results_csv(design, list(summary.rows)), (summary.failed, reason, solve_s, steal)
 
 
 def _pilot(design, config, tmp: Path) -> float:
@@ -57,10 +80,46 @@ def _pilot(design, config, tmp: Path) -> float:
     from rsm.runs.design import Design
 
     one = Design(design.path, design.columns, design.cells[:1], design.inputs[:1])
-    wall, _, _, (failed, reason, _) = _campaign(one, config, {"workers": 1}, tmp, "pilot")
+    wall, _, _, (failed, reason, _, _) = _campaign(one, config, {"workers": 1}, tmp, "pilot")
     if failed:
         raise RuntimeError(f"the pilot run failed: {reason}")
     return wall
+
+
+def _cpu_s() -> float:
+    """CPU seconds used so far by this process and its reaped children (solver hosts, workers)."""
+    import resource
+
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def dispatch_overhead(design, tmp: Path, sleep_s: float = 1.0, repeats: int = 3) -> list[str]:
+    """What the dispatching itself costs: the 36 runs solved by a test double that only sleeps,
+    so every CPU second measured (minus the two hosts' start-up, the same for both) is the
+    executor's. Robust to a shared machine: it counts CPU used, not wall time. Median of repeats."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from rsm.runs import CampaignConfig
+    from rsm.runs.solvers import build_params, resolve_solver
+
+    ref = resolve_solver("doubles.fake_solver:simulate")
+    overrides, params = build_params(ref, [f"sleep_s={sleep_s}"])
+    config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity="coarse")
+    out = ["", f"Dispatch overhead: the same 36 runs on a solver double that sleeps {sleep_s:g} s per run and "
+               "computes almost nothing, so the CPU used is the executor's own (plus two solver-host start-ups). "
+               f"Median of {repeats}; CPU share = CPU s / campaign wall s, in cores.", "",
+           "| executor | campaign wall s | CPU s | CPU share |", "|---|---|---|---|"]
+    for name, options in EXECUTORS[1:]:
+        walls, cpus = [], []
+        for r in range(repeats):
+            c0 = _cpu_s()
+            wall, start, _, _ = _campaign(design, config, options, tmp, f"overhead-{r}")
+            cpus.append(_cpu_s() - c0)
+            walls.append(wall)
+        w, c = statistics.median(walls), statistics.median(cpus)
+        out.append(f"| {name} | {w:.2f} | {c:.2f} | {100 * c / w:.1f}% |")
+        print(out[-1], flush=True)
+    return out
 
 
 def main() -> int:
@@ -69,73 +128,105 @@ def main() -> int:
     from rsm.runs import CampaignConfig
     from rsm.runs.solvers import build_params, resolve_solver
 
-    fidelities = [f for f in os.environ.get("RSM_BENCH_RUN_FIDELITIES", ",".join(FIDELITIES)).split(",") if f]
+    fidelities = [f for f in os.environ.get("RSM_BENCH_RUN_FIDELITIES", ",".join(FIDELITIES)).split(",")
+                  if f and f != "none"]  # "none": only the dispatch overhead
     budget_s = float(os.environ.get("RSM_BENCH_RUN_BUDGET_S", "3600"))
     repeats_env = os.environ.get("RSM_BENCH_RUN_REPEATS")
     ref = resolve_solver("solver:simulate")
     overrides, params = build_params(ref, [])
     started = time.perf_counter()
     load_before = os.getloadavg()
+    steal_before = _cpu_ticks()
     lines = [
         "# rsm run: the 36-run bao2024 campaign",
         "",
         f"Solver {ref.spec} version {ref.version}; {os.cpu_count()} cores; load average before "
-        f"{load_before[0]:.2f}. Wall times in seconds, median (min-max) over the repeats; speed-up = "
-        "serial median / this median; workers busy = sum of the runs' solve times / (workers x campaign "
+        f"{load_before[0]:.2f}. The executors run in interleaved rounds (serial, pool, Dask, serial, ...). "
+        "Wall times in seconds, median (min-max) over the rounds; speed-up = median over rounds of serial "
+        "wall / this wall in the same round (min-max in brackets), also over the idle rounds only (the "
+        "issue's target is for idle cores; this virtual machine's hypervisor takes CPU at times); workers busy = sum of the runs' solve times / (workers x campaign "
         "wall), how well the dispatcher keeps the workers fed (robust to a shared machine's load, unlike "
         "the speed-up); 'same' = results CSV identical, bit for bit, to the serial one.",
         "",
-        "| fidelity | executor | repeats | campaign wall s | start-up s | speed-up | workers busy | same as serial | failed runs |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| fidelity | executor | rounds | campaign wall s | start-up s | speed-up | speed-up, idle rounds (n) | workers busy | same as serial | failed runs |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     notes = []
+    rounds = ["| fidelity | round | CPU stolen (worst campaign) | " + " | ".join(f"{n} s" for n, _ in EXECUTORS) + " |",
+              "|---|---|---|" + "---|" * len(EXECUTORS)]
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         design = _design(tmp)
         for fidelity in fidelities:
             config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity=fidelity)
-            repeats = int(repeats_env) if repeats_env else (3 if fidelity == "coarse" else 1)
+            wanted = int(repeats_env) if repeats_env else DEFAULT_ROUNDS.get(fidelity, 1)
             pilot = _pilot(design, config, tmp)
-            # serial + two 2-worker campaigns, ~36 pilot runs serially, ~half that on two workers
-            projected = pilot * len(design.inputs) * 2.0 * repeats
+            # a round: serial + two 2-worker campaigns, ~36 pilot runs serially, ~half that on two workers
+            per_round = pilot * len(design.inputs) * 2.0
             left = budget_s - (time.perf_counter() - started)
-            if projected > left and repeats > 1:
-                repeats = 1
-                projected = pilot * len(design.inputs) * 2.0
-                notes.append(f"{fidelity}: one repeat only (projected {projected:.0f} s for one, budget left {left:.0f} s)")
+            repeats = max(1, min(wanted, int(left // per_round)))
+            projected = per_round * repeats
+            if repeats < wanted:
+                notes.append(f"{fidelity}: {repeats} round(s) instead of {wanted} (a round is projected at "
+                             f"{per_round:.0f} s, budget left {left:.0f} s)")
             if projected > left:
                 notes.append(f"{fidelity}: not measured: one run takes {pilot:.1f} s, the three campaigns "
                              f"about {projected:.0f} s, more than the {left:.0f} s left of RSM_BENCH_RUN_BUDGET_S")
-                lines.append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | |")
+                lines.append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | | |")
                 print(notes[-1], flush=True)
                 continue
-            serial_text, serial_median = None, None
-            for name, options in EXECUTORS:
-                walls, starts, busy, same, failed, reason = [], [], [], True, 0, ""
-                for r in range(repeats):
-                    wall, start, text, (n_bad, why, solve_s) = _campaign(design, config, options, tmp,
-                                                                         f"{fidelity}-{r}")
-                    failed, reason = max(failed, n_bad), reason or why
-                    busy.append(solve_s / (wall * (1 if options.get("workers") == 1 else 2)))
-                    walls.append(wall)
-                    starts.append(start)
-                    if serial_text is None:
-                        serial_text = text
-                    same = same and text == serial_text
-                    print(f"{fidelity:8s} {name:30s} repeat {r + 1}/{repeats}: {wall:8.2f} s", flush=True)
-                median = statistics.median(walls)
-                if serial_median is None:
-                    serial_median = median
-                if failed:  # a campaign with failed runs measures nothing worth a ratio
-                    notes.append(f"{fidelity}, {name}: {failed} runs failed ({reason}); no speed-up reported")
-                    lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | {failed} |")
+            # Interleaved rounds (serial, pool, Dask, serial, ...): a slow spell of a shared machine
+            # then hits every executor of a round alike; the speed-up is the median over rounds of
+            # serial wall / this wall, measured back to back.
+            walls = {name: [] for name, _ in EXECUTORS}
+            starts = {name: [] for name, _ in EXECUTORS}
+            busy = {name: [] for name, _ in EXECUTORS}
+            same = {name: True for name, _ in EXECUTORS}
+            failed = {name: (0, "") for name, _ in EXECUTORS}
+            serial_text = None
+            round_steal: dict[int, float] = {}
+            for r in range(repeats):
+                for name, options in EXECUTORS:
+                    wall, start, text, (n_bad, why, solve_s, steal) = _campaign(design, config, options, tmp,
+                                                                                f"{fidelity}-{r}")
+                    round_steal[r] = max(round_steal.get(r, 0.0), steal)
+                    if n_bad:
+                        failed[name] = (failed[name][0] + n_bad, failed[name][1] or why)
+                    busy[name].append(solve_s / (wall * (1 if options.get("workers") == 1 else 2)))
+                    walls[name].append(wall)
+                    starts[name].append(start)
+                    serial_text = text if serial_text is None else serial_text
+                    same[name] = same[name] and text == serial_text
+                    print(f"{fidelity:8s} round {r + 1}/{repeats} {name:36s}: {wall:8.2f} s "
+                          f"(stolen {100 * steal:.0f}%)", flush=True)
+                rounds.append(f"| {fidelity} | {r + 1} | {100 * round_steal[r]:.1f}% | "
+                              + " | ".join(f"{walls[name][-1]:.2f}" for name, _ in EXECUTORS) + " |")
+            serial_walls = walls[EXECUTORS[0][0]]
+            for name, _ in EXECUTORS:
+                median = statistics.median(walls[name])
+                n_bad, why = failed[name]
+                if n_bad:  # a campaign with failed runs measures nothing worth a ratio
+                    notes.append(f"{fidelity}, {name}: {n_bad} runs failed ({why}); no speed-up reported")
+                    lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | | {n_bad} |")
                     continue
-                lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} ({min(walls):.2f}-{max(walls):.2f}) | "
-                             f"{statistics.median(starts):.2f} | {serial_median / median:.2f}x | "
-                             f"{100 * statistics.median(busy):.0f}% | {'yes' if same else 'NO'} | {failed} |")
+                ratios = [s_ / w for s_, w in zip(serial_walls, walls[name])]
+                spread = f" ({min(ratios):.2f}-{max(ratios):.2f})" if repeats > 1 else ""
+                idle = [q for r, q in enumerate(ratios) if round_steal[r] < IDLE_STEAL]
+                idle_text = f"{statistics.median(idle):.2f}x ({len(idle)})" if idle else "none idle"
+                lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} ({min(walls[name]):.2f}-"
+                             f"{max(walls[name]):.2f}) | {statistics.median(starts[name]):.2f} | "
+                             f"{statistics.median(ratios):.2f}x{spread} | {idle_text} | "
+                             f"{100 * statistics.median(busy[name]):.0f}% | "
+                             f"{'yes' if same[name] else 'NO'} | 0 |")
+        overhead = dispatch_overhead(design, tmp) if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1" else []
     load_after = os.getloadavg()
+    steal, total = (a - b for a, b in zip(_cpu_ticks(), steal_before))
     lines += ["", f"Load average after: {load_after[0]:.2f}. Total benchmark time "
-                  f"{time.perf_counter() - started:.0f} s. Target: speed-up >= 1.8x with 2 workers on 2 idle cores."]
+                  f"{time.perf_counter() - started:.0f} s. CPU time stolen by the hypervisor during the benchmark: "
+                  f"{100 * steal / max(total, 1):.1f}%. Target: speed-up >= 1.8x with 2 workers on 2 idle cores."]
+    lines += ["", f"Each round, back to back (a round counts as idle when no campaign in it lost {100 * IDLE_STEAL:.0f}% "
+                  "or more of the CPU to the hypervisor, read from /proc/stat's steal time):", ""] + rounds
+    lines += overhead
     if notes:
         lines += [""] + [f"- {n}" for n in notes]
     table = "\n".join(lines) + "\n"

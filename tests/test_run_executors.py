@@ -77,3 +77,16 @@ def test_a_scheduler_address_runs_the_campaign_on_that_cluster_with_timeouts(tmp
     assert summary["executor"] == {"kind": "dask", "workers": 1, "threads": 2, "scheduler": cluster.scheduler_address}
     assert remote == serial
     assert remote.count(",timeout,") == 1 and remote.count(",ok,") == 5
+
+
+def test_a_local_cluster_records_a_timeout_and_leaves_no_solver_process_behind(tmp_path):
+    import psutil
+
+    design = write_design(tmp_path / "d.csv", grid_rows(4))
+    hang = ["--param", f"hang_at_angle_deg={grid_rows(4)[1][1]}", "--timeout-s", "2", "--allow-failures"]
+    text, _, summary = _solve(tmp_path, "local", design, "--dask-local", "2", *hang)
+    assert summary["executor"]["kind"] == "dask-local"
+    assert text.count(",timeout,") == 1 and text.count(",ok,") == 3
+    # --dask-local's workers are threads of this process, so their solver hosts are its children
+    hosts = [p for p in psutil.Process().children(recursive=True) if "rsm.runs.host_main" in " ".join(p.cmdline())]
+    assert hosts == []

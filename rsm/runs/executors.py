@@ -12,6 +12,13 @@ for all three; only where ``rsm.runs.task.execute`` runs differs.
   and replace the one process whose run exceeded ``--timeout-s``.
 - ``DaskExecutor`` (``--scheduler ADDRESS`` / ``--dask-local N``): Dask distributed's
   ``Client.get_executor``; each Dask worker thread drives its own solver host.
+
+``--dask-local N`` starts a LocalCluster of N one-thread workers that run as threads of this
+process (``processes=False``) and talk to their scheduler over TCP on 127.0.0.1. Worker processes
+would add nothing here: every run is already solved in its own solver-host process. Measured with
+a solver double that only sleeps (36 runs, 2 workers), the dispatch machinery used 38% of a core
+with worker processes and Dask's default monitors, 7% with thread workers and ``LOCAL_CLUSTER_CONFIG``,
+and the local pool 2%; on a 2-core machine that CPU comes straight out of the solves.
 """
 from __future__ import annotations
 
@@ -23,6 +30,20 @@ from ..errors import RsmInputError
 from . import host
 
 CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long to wait for the scheduler to answer
+
+# Dask's monitors, tuned for a LocalCluster whose tasks wait minutes on a solver process: the
+# statistical profiler samples every worker thread 100 times a second and the event-loop, memory
+# and system monitors tick every 20-500 ms; none of it is needed to dispatch solver runs.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.admin.system-monitor.disk": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.active-memory-manager.start": False,
+    "distributed.client.scheduler-info-interval": "10s",
+}
 
 
 def default_workers() -> int:
@@ -83,11 +104,14 @@ class DaskExecutor:
         if local_workers is not None:
             if local_workers < 1:
                 raise RsmInputError(f"--dask-local must be at least 1, got {local_workers}")
-            # One thread per worker process: each thread drives one solver host.
-            self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1, processes=True,
-                                         host="127.0.0.1", dashboard_address=None,
-                                         silence_logs=logging.ERROR)
-            self._client = Client(self._cluster)
+            import dask
+
+            # One thread per worker, each driving one solver host; see the module docstring.
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                self._cluster = LocalCluster(n_workers=local_workers, threads_per_worker=1, processes=False,
+                                             protocol="tcp", host="127.0.0.1", dashboard_address=None,
+                                             silence_logs=logging.ERROR)
+                self._client = Client(self._cluster)
             self.address = self._cluster.scheduler_address
         else:
             try:
@@ -107,11 +131,14 @@ class DaskExecutor:
 
     def shutdown(self, cancel: bool = False) -> None:
         try:
+            if cancel and self._cluster is not None:  # this process's hosts: stop running runs now
+                host.close_all(kill=True)
             self._executor.shutdown(wait=not cancel)
         finally:
             self._client.close()
             if self._cluster is not None:
                 self._cluster.close()
+                host.close_all(kill=cancel)  # the local workers' solver hosts live in this process
 
     def describe(self) -> dict:
         kind = "dask-local" if self._cluster is not None else "dask"
