@@ -4,7 +4,10 @@ SNR 2, the null control, held-out error, and aliased effects reported as ambiguo
 Designs: the 36-run bao2024 design (Table 6 factor settings, coded over 0-90, 0-10, 0-3.14) and
 pydoe's default 3-factor central composite design (22 runs, orthogonal alpha 1.826). Rates at
 SNR 1, 2 and 3 with Clopper-Pearson intervals are in reports/diagnose_rates.md (make bench).
-Known shortfalls are strict xfails carrying the measured numbers, so they fail loudly if fixed.
+SNR is on the generator's default "lacking" basis: the RMS over the runs of the part of the planted
+effect that the quadratic base cannot represent, over the noise sd (rsm/diagnose/simulate.py); the
+bench also reports the raw-column reading at SNR 2. Known shortfalls would be strict xfails
+carrying the measured numbers, so they fail loudly once fixed.
 """
 from functools import lru_cache
 
@@ -50,10 +53,7 @@ def rate(flags):
     return k / n, clopper_pearson(k, n)
 
 
-KNOWN_SHORT = {
-    ("bao2024", "log"): "measured 0.795 (95% CI 0.732-0.849) over these 200 seeds: 12.5% pick a neighbouring lambda (mostly -0.5) first",
-    ("ccd", "log"): "22-run CCD (12 residual df): log first in 0.470 (95% CI 0.399-0.542), a neighbouring lambda 0.24, none 0.29",
-}
+KNOWN_SHORT: dict = {}  # (design, kind) -> measured shortfall, as a strict xfail
 NOT_IDENTIFIABLE = {("ccd", "a2b"), ("ccd", "cube")}  # aliased with other cubic terms in any CCD
 
 
@@ -94,11 +94,7 @@ def test_held_out_error_unchanged_under_the_null(design):
     assert np.median([o.heldout_ratio for o in outs]) >= 0.98
 
 
-HELDOUT_SHORT = {
-    ("bao2024", "cube"): "median ratio 0.841; the true model's own is 0.731 (84% of the cube's variance is absorbed by the quadratic)",
-    ("bao2024", "log"): "median ratio 0.973; the true model's own is 0.863 on noisy fresh runs, so below 0.8 is unattainable here",
-    ("ccd", "log"): "log found first in 47% only: median ratio 1.000 (the true model's own is 0.777)",
-}
+HELDOUT_SHORT: dict = {}  # (design, kind) -> measured shortfall, as a strict xfail
 
 
 @pytest.mark.parametrize("design,kind", [(d, k) for d in DESIGNS for k in PLANTED

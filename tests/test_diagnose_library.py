@@ -119,3 +119,32 @@ def test_same_seed_gives_the_same_diagnosis():
     a = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
     b = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
     assert a == b
+
+
+@pytest.mark.parametrize("kind", ["cube", "a2b", "covariate", "block"])
+def test_the_generator_plants_the_lacking_part_of_an_effect_at_the_asked_snr(kind):
+    # SNR ("lacking" basis) = RMS over the runs of what the quadratic cannot represent of the
+    # noise-free response / noise sd; the quadratic truth itself lies wholly in the base model.
+    from rsm.diagnose.simulate import SIGMA, lacking_part
+
+    sc = Scenario(ccdesign(3), CODED, kind, 2.5)
+    rng = np.random.default_rng(3)
+    _, mean = make_dataset(sc, draw_truth(sc, rng), rng, with_mean=True)
+    lacking = lacking_part(sc.x_coded, mean)
+    assert np.sqrt(np.mean(lacking**2)) / SIGMA == pytest.approx(2.5, rel=1e-9)
+
+
+def test_the_log_generator_sets_the_noise_so_the_lacking_part_of_e_y_has_the_asked_snr():
+    from rsm.diagnose.simulate import lacking_part, log_noise_sd
+
+    sc = Scenario(ccdesign(3), CODED, "log", 2.0)
+    rng = np.random.default_rng(4)
+    _, median = make_dataset(sc, draw_truth(sc, rng), rng, with_mean=True)
+    s = log_noise_sd(sc, np.log(median))
+    mean_y = median * np.exp(s**2 / 2)                       # lognormal mean
+    sd_y = mean_y * np.sqrt(np.expm1(s**2))                  # lognormal sd, run by run
+    snr = np.sqrt(np.mean(lacking_part(sc.x_coded, mean_y) ** 2)) / np.sqrt(np.mean(sd_y**2))
+    assert snr == pytest.approx(2.0, rel=1e-9)
+    # and on the raw basis the log-scale noise is the fixed LOG_SIGMA
+    from rsm.diagnose.simulate import LOG_SIGMA
+    assert log_noise_sd(Scenario(ccdesign(3), CODED, "log", 2.0, snr_basis="raw"), np.log(median)) == LOG_SIGMA

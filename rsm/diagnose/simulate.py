@@ -6,13 +6,28 @@ draws), a text column ``batch`` (two balanced levels in random order), a run-ord
 in the extra columns unless the kind says so, so the library always holds the same candidates.
 
 Truth: a full quadratic in the coded factors (intercept ``QUAD_INTERCEPT``, other coefficients
-standard normal per data set) plus noise of standard deviation ``SIGMA`` and the planted effect,
-scaled so that the RMS of the (centred) planted effect over the runs is ``snr * SIGMA`` — the
-raw effect, part of which the quadratic base absorbs; nothing is orthogonalised for it.
+standard normal per data set) plus noise of standard deviation ``SIGMA`` and the planted effect.
 
-``log``: the quadratic is the mean of log(y), the noise is multiplicative,
-log(y) = mu(x) + N(0, LOG_SIGMA^2), and the RMS of the centred mu over the runs is
-``snr * LOG_SIGMA`` (so ``snr`` measures how far the response's range reaches beyond its noise).
+SNR is the RMS over the design's runs of the planted effect divided by the noise sd. What counts
+as "the planted effect" is ``Scenario.snr_basis``:
+
+- ``"lacking"`` (default): the part of the effect's mean response that the quadratic base model
+  cannot represent on this design (its residual after least-squares projection onto the base
+  model's columns over the runs). A component inside the base model's span is not missing: the
+  base fits it with other coefficients, no method can or should find it, and how large that
+  component is depends on the design (84% of a cube's variance on the bao2024 runs, 76% on a
+  CCD). On this basis SNR fixes the non-centrality of the lack of fit (n * SNR^2), so "SNR 2"
+  means equally detectable on every design and for every kind. The raw column is planted (the
+  truth holds the whole cube), scaled so that its lacking part has the target RMS.
+- ``"raw"``: the centred planted column itself, part of which the quadratic base absorbs.
+
+``log``: the quadratic is the mean of log(y) and the noise is multiplicative,
+log(y) = mu(x) + N(0, s^2). On the ``lacking`` basis the centred mu has RMS ``LOG_AMPLITUDE``
+over the runs and s is set so that the part of E[y] (on y's own scale) that a quadratic in y
+cannot represent has ``snr`` times the RMS noise sd of y: with R = RMS(lacking part of exp(mu)) /
+RMS(exp(mu)), SNR = R / sqrt(exp(s^2) - 1), so s = sqrt(log(1 + (R / snr)^2)). On the ``raw``
+basis s = ``LOG_SIGMA`` and the RMS of the centred mu is ``snr * LOG_SIGMA`` (log-scale range over
+log-scale noise).
 """
 from __future__ import annotations
 
@@ -26,7 +41,9 @@ from ..terms import model_matrix, model_terms
 
 SIGMA = 1.0
 QUAD_INTERCEPT = 30.0
-LOG_SIGMA = 0.3
+LOG_SIGMA = 0.3       # log-scale noise sd on the "raw" basis
+LOG_AMPLITUDE = 1.0   # RMS over the runs of the centred log-mean on the "lacking" basis
+SNR_BASES = ("lacking", "raw")
 PLANTED_KINDS = ("none", "a2b", "cube", "covariate", "drift", "block", "log")
 
 
@@ -40,6 +57,11 @@ class Scenario:
     snr: float
     a2b_term: tuple[int, ...] = (2, 1, 0)
     cube_term: tuple[int, ...] = (3, 0, 0)
+    snr_basis: str = "lacking"
+
+    def __post_init__(self):
+        if self.snr_basis not in SNR_BASES:
+            raise ValueError(f"snr_basis must be one of {', '.join(SNR_BASES)}, got {self.snr_basis!r}")
 
 
 @dataclass(frozen=True)
@@ -74,6 +96,27 @@ def planted_column(sc: Scenario, extras: dict) -> np.ndarray:
     return np.zeros(len(x))
 
 
+def lacking_part(x_coded: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``v`` minus its least-squares projection onto the quadratic base model's columns over the
+    runs: what the base model cannot represent of ``v`` on this design."""
+    X0 = model_matrix(x_coded, model_terms(x_coded.shape[1], "quadratic"))
+    coef, *_ = np.linalg.lstsq(X0, v, rcond=None)
+    return v - X0 @ coef
+
+
+def _rms(v: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(v**2)))
+
+
+def log_noise_sd(sc: Scenario, mu: np.ndarray) -> float:
+    """The log-scale noise sd s that gives ``sc.snr`` for log-mean ``mu`` (see the module docstring)."""
+    if sc.snr_basis == "raw":
+        return LOG_SIGMA
+    median = np.exp(mu)
+    ratio = _rms(lacking_part(sc.x_coded, median)) / _rms(median)
+    return float(np.sqrt(np.log1p((ratio / sc.snr) ** 2)))
+
+
 def make_dataset(sc: Scenario, truth: Truth, rng: np.random.Generator, with_mean: bool = False):
     """One data set from the generator (fresh extras and noise; the truth is held fixed). With
     ``with_mean`` also the noise-free response (the median for ``log``) of each run."""
@@ -85,13 +128,16 @@ def make_dataset(sc: Scenario, truth: Truth, rng: np.random.Generator, with_mean
     mu = X0 @ truth.beta
     if sc.kind == "log":
         mu_c = mu - mu.mean()
-        mu = mu.mean() + mu_c * (sc.snr * LOG_SIGMA / np.sqrt(np.mean(mu_c**2)))
-        y = np.exp(mu + LOG_SIGMA * rng.standard_normal(n))
+        amplitude = LOG_AMPLITUDE if sc.snr_basis == "lacking" else sc.snr * LOG_SIGMA
+        mu = mu.mean() + mu_c * (amplitude / _rms(mu_c))
+        y = np.exp(mu + log_noise_sd(sc, mu) * rng.standard_normal(n))
         mean = np.exp(mu)
     else:
         e = planted_column(sc, extras)
         e = e - e.mean()
-        rms = np.sqrt(np.mean(e**2))
+        rms = _rms(lacking_part(sc.x_coded, e) if sc.snr_basis == "lacking" else e)
+        if sc.kind != "none" and rms < 1e-9 * max(_rms(e), 1e-300):
+            raise ValueError(f"the planted {sc.kind} effect lies inside the base model's span on this design")
         if sc.kind != "none" and rms > 0:
             mu = mu + e * (sc.snr * SIGMA / rms)
         y = mu + SIGMA * rng.standard_normal(n)
