@@ -61,7 +61,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="local solver processes (default: one per core); 1 = serial, one run at a time")
     where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler to use, e.g. tcp://HOST:8786")
     where.add_argument("--dask-local", type=_count(1), metavar="N",
-                       help="start a Dask LocalCluster of N single-threaded workers on 127.0.0.1")
+                       help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
