@@ -106,7 +106,8 @@ def dispatch_overhead(design, tmp: Path, sleep_s: float = 1.0, repeats: int = 3)
     overrides, params = build_params(ref, [f"sleep_s={sleep_s}"])
     config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity="coarse")
     out = ["", f"Dispatch overhead: the same 36 runs on a solver double that sleeps {sleep_s:g} s per run and "
-               "computes almost nothing, so the CPU used is the executor's own (plus two solver-host start-ups). "
+               "computes almost nothing, so the CPU used is the executor's own, including its start-up and "
+               "shut-down (for Dask, the LocalCluster's) and two solver-host start-ups. "
                f"Median of {repeats}; CPU share = CPU s / campaign wall s, in cores.", "",
            "| executor | campaign wall s | CPU s | CPU share |", "|---|---|---|---|"]
     for name, options in EXECUTORS[1:]:
