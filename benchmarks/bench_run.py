@@ -12,8 +12,8 @@ hypervisor taking CPU from this virtual machine does not blur.
 
 Knobs (environment): ``RSM_BENCH_RUN_OVERHEAD`` (0 to skip that), ``RSM_BENCH_RUN_FIDELITIES`` (comma list, default all),
 ``RSM_BENCH_RUN_REPEATS`` (rounds; default 5 coarse, 3 default, 2 fine), ``RSM_BENCH_RUN_BUDGET_S``
-(default 3600: a fidelity whose projected cost would exceed what is left is measured with one
-repeat, or not at all, and the table says so).
+(default 3600: a fidelity gets only as many rounds as the time left allows, or none, and the
+table says so).
 """
 from __future__ import annotations
 
@@ -221,10 +221,10 @@ def main() -> int:
                              f"{'yes' if same[name] else 'NO'} | 0 |")
         overhead = dispatch_overhead(design, tmp) if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1" else []
     load_after = os.getloadavg()
-    steal, total = (a - b for a, b in zip(_cpu_ticks(), steal_before))
+    stolen = _steal_share(steal_before, _cpu_ticks())
     lines += ["", f"Load average after: {load_after[0]:.2f}. Total benchmark time "
                   f"{time.perf_counter() - started:.0f} s. CPU time stolen by the hypervisor during the benchmark: "
-                  f"{100 * steal / max(total, 1):.1f}%. Target: speed-up >= 1.8x with 2 workers on 2 idle cores."]
+                  f"{100 * stolen:.1f}%. Target: speed-up >= 1.8x with 2 workers on 2 idle cores."]
     lines += ["", f"Each round, back to back (a round counts as idle when no campaign in it lost {100 * IDLE_STEAL:.0f}% "
                   "or more of the CPU to the hypervisor, read from /proc/stat's steal time):", ""] + rounds
     lines += overhead
