@@ -17,6 +17,7 @@ table says so).
 """
 from __future__ import annotations
 
+import heapq
 import os
 import statistics
 import sys
@@ -45,6 +46,16 @@ def _steal_share(before: tuple[int, int], after: tuple[int, int]) -> float:
     return steal / total if total > 0 else 0.0
 
 
+def list_schedule_speedup(run_walls_s, workers: int) -> float:
+    """Speed-up two (or ``workers``) workers can reach at best on runs of these wall times handed out
+    in this order, each to the first free worker: sum / makespan. Below ``workers`` only because
+    runs are indivisible: a long run near the end leaves the other workers idle."""
+    free_at = [0.0] * workers
+    for wall in run_walls_s:
+        heapq.heapreplace(free_at, free_at[0] + wall)
+    return sum(run_walls_s) / max(free_at) if run_walls_s else float(workers)
+
+
 def _design(tmp: Path):
     from rsm.designs import preset_design
     from rsm.runs.design import read_design
@@ -53,7 +64,8 @@ def _design(tmp: Path):
 
 
 def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
-    """One fresh campaign: (campaign wall s, executor start-up s, results CSV text, failed count)."""
+    """One fresh campaign: (campaign wall s, executor start-up s, results CSV text,
+    (failed count, first failure's reason, the runs' solve times in design order, CPU share stolen))."""
     from rsm.runs import RunStore, run_campaign
     from rsm.runs.design import results_csv
     from rsm.runs.executors import make_executor
@@ -71,7 +83,7 @@ def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
     steal = _steal_share(ticks0, _cpu_ticks())
     bad = [r for r in summary.rows if r["status"] in ("failed", "timeout")]
     reason = bad[0]["reason"] if bad else ""
-    solve_s = sum(r["wall_s"] or 0.0 for r in summary.rows)
+    solve_s = [r["wall_s"] or 0.0 for r in summary.rows]
     return t2 - t1, t1 - t0, results_csv(design, list(summary.rows)), (summary.failed, reason, solve_s, steal)
 
 
@@ -147,10 +159,14 @@ def main() -> int:
         "wall / this wall in the same round (min-max in brackets), also over the idle rounds only (the "
         "issue's target is for idle cores; this virtual machine's hypervisor takes CPU at times); workers busy = sum of the runs' solve times / (workers x campaign "
         "wall), how well the dispatcher keeps the workers fed (robust to a shared machine's load, unlike "
-        "the speed-up); 'same' = results CSV identical, bit for bit, to the serial one.",
+        "the speed-up); bound in design order = the best speed-up two workers can reach on the serial "
+        "campaign's own run times handed out in design order (sum / makespan of list scheduling, median over "
+        "rounds): runs are indivisible, so a long run late in the design leaves the other worker idle; "
+        "'same' = results CSV identical, bit for bit, to the serial one.",
         "",
-        "| fidelity | executor | rounds | campaign wall s | start-up s | speed-up | speed-up, idle rounds (n) | workers busy | same as serial | failed runs |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| fidelity | executor | rounds | campaign wall s | start-up s | speed-up | speed-up, idle rounds (n) | "
+        "bound in design order | workers busy | same as serial | failed runs |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     notes = []
     rounds = ["| fidelity | round | CPU stolen (worst campaign) | " + " | ".join(f"{n} s" for n, _ in EXECUTORS) + " |",
@@ -173,7 +189,7 @@ def main() -> int:
             if projected > left:
                 notes.append(f"{fidelity}: not measured: one run takes {pilot:.1f} s, the three campaigns "
                              f"about {projected:.0f} s, more than the {left:.0f} s left of RSM_BENCH_RUN_BUDGET_S")
-                lines.append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | | |")
+                lines.append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | | | |")
                 print(notes[-1], flush=True)
                 continue
             # Interleaved rounds (serial, pool, Dask, serial, ...): a slow spell of a shared machine
@@ -186,6 +202,7 @@ def main() -> int:
             failed = {name: (0, "") for name, _ in EXECUTORS}
             serial_text = None
             round_steal: dict[int, float] = {}
+            bound: dict[int, float] = {}  # round -> list-scheduling bound of its serial run times
             for r in range(repeats):
                 for name, options in EXECUTORS:
                     wall, start, text, (n_bad, why, solve_s, steal) = _campaign(design, config, options, tmp,
@@ -193,7 +210,9 @@ def main() -> int:
                     round_steal[r] = max(round_steal.get(r, 0.0), steal)
                     if n_bad:
                         failed[name] = (failed[name][0] + n_bad, failed[name][1] or why)
-                    busy[name].append(solve_s / (wall * (1 if options.get("workers") == 1 else 2)))
+                    busy[name].append(sum(solve_s) / (wall * (1 if options.get("workers") == 1 else 2)))
+                    if options.get("workers") == 1:
+                        bound[r] = list_schedule_speedup(solve_s, 2)
                     walls[name].append(wall)
                     starts[name].append(start)
                     serial_text = text if serial_text is None else serial_text
@@ -208,15 +227,16 @@ def main() -> int:
                 n_bad, why = failed[name]
                 if n_bad:  # a campaign with failed runs measures nothing worth a ratio
                     notes.append(f"{fidelity}, {name}: {n_bad} runs failed ({why}); no speed-up reported")
-                    lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | | {n_bad} |")
+                    lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | | | {n_bad} |")
                     continue
                 ratios = [s_ / w for s_, w in zip(serial_walls, walls[name])]
                 spread = f" ({min(ratios):.2f}-{max(ratios):.2f})" if repeats > 1 else ""
                 idle = [q for r, q in enumerate(ratios) if round_steal[r] < IDLE_STEAL]
                 idle_text = f"{statistics.median(idle):.2f}x ({len(idle)})" if idle else "none idle"
+                bound_text = "" if name == EXECUTORS[0][0] else f"{statistics.median(bound.values()):.2f}x"
                 lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} ({min(walls[name]):.2f}-"
                              f"{max(walls[name]):.2f}) | {statistics.median(starts[name]):.2f} | "
-                             f"{statistics.median(ratios):.2f}x{spread} | {idle_text} | "
+                             f"{statistics.median(ratios):.2f}x{spread} | {idle_text} | {bound_text} | "
                              f"{100 * statistics.median(busy[name]):.0f}% | "
                              f"{'yes' if same[name] else 'NO'} | 0 |")
         overhead = dispatch_overhead(design, tmp) if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1" else []
