@@ -90,3 +90,42 @@ def test_a_local_cluster_records_a_timeout_and_leaves_no_solver_process_behind(t
     # --dask-local's workers are threads of this process, so their solver hosts are its children
     hosts = [p for p in psutil.Process().children(recursive=True) if "rsm.runs.host_main" in " ".join(p.cmdline())]
     assert hosts == []
+
+
+
+# Run in a fresh interpreter: there, as under `rsm run`, Dask's logging writes to stderr itself
+# (under pytest the root logger has pytest's handler and Dask's configuration stands aside).
+_LATE_LOG_SCRIPT = """
+import logging
+from rsm.runs.executors import DaskExecutor
+
+late = logging.getLogger("distributed.batched")
+executor = DaskExecutor(local_workers=1)
+late.info("while running")
+cluster_close = executor._cluster.close
+
+def close_and_log(*args, **kwargs):  # what Dask does at times: a comm closing during shut-down
+    cluster_close(*args, **kwargs)
+    try:
+        raise ConnectionError("comm closed")
+    except ConnectionError:
+        late.info("Batched Comm Closed", exc_info=True)
+
+executor._cluster.close = close_and_log
+executor.shutdown()
+late.info("after shutdown")
+"""
+
+
+def test_dask_info_logs_and_their_tracebacks_stay_off_the_terminal_until_the_local_cluster_has_stopped():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "-c", _LATE_LOG_SCRIPT], cwd=root, capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert "while running" not in done.stderr
+    assert "Batched Comm Closed" not in done.stderr and "Traceback" not in done.stderr
+    assert "after shutdown" in done.stderr  # Dask's logging is put back as it was

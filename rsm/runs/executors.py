@@ -22,6 +22,7 @@ and the local pool 2%; on a 2-core machine that CPU comes straight out of the so
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -96,14 +97,29 @@ class LocalPoolExecutor:
 class DaskExecutor:
     def __init__(self, scheduler: str | None = None, local_workers: int | None = None):
         try:
-            from distributed import Client, LocalCluster
+            from distributed.utils import silence_logging_cmgr
         except ImportError:  # pragma: no cover - dask[distributed] is a dependency
             raise RsmInputError("Dask distributed is not installed (pip install 'dask[distributed]')") from None
+
+        if local_workers is not None and local_workers < 1:
+            raise RsmInputError(f"--dask-local must be at least 1, got {local_workers}")
         self._cluster = None
         self.address = scheduler
+        # Dask logs routine events at INFO, some with a traceback (a comm closing while the
+        # cluster shuts down, 1 campaign in 15 here); quiet from start-up until the last of its
+        # threads has stopped, so a user sees only our summary and real warnings or errors.
+        self._quiet = contextlib.ExitStack()
+        self._quiet.enter_context(silence_logging_cmgr(logging.ERROR if local_workers else logging.WARNING))
+        try:
+            self._connect(scheduler, local_workers)
+        except BaseException:
+            self._quiet.close()
+            raise
+
+    def _connect(self, scheduler: str | None, local_workers: int | None) -> None:
+        from distributed import Client, LocalCluster
+
         if local_workers is not None:
-            if local_workers < 1:
-                raise RsmInputError(f"--dask-local must be at least 1, got {local_workers}")
             import dask
 
             # One thread per worker, each driving one solver host; see the module docstring.
@@ -135,10 +151,13 @@ class DaskExecutor:
                 host.close_all(kill=True)
             self._executor.shutdown(wait=not cancel)
         finally:
-            self._client.close()
-            if self._cluster is not None:
-                self._cluster.close()
-                host.close_all(kill=cancel)  # the local workers' solver hosts live in this process
+            try:
+                self._client.close()
+                if self._cluster is not None:
+                    self._cluster.close()  # returns once its event-loop thread has stopped
+                    host.close_all(kill=cancel)  # the local workers' solver hosts live in this process
+            finally:
+                self._quiet.close()
 
     def describe(self) -> dict:
         kind = "dask-local" if self._cluster is not None else "dask"
