@@ -14,10 +14,16 @@ Knobs (environment): ``RSM_BENCH_RUN_OVERHEAD`` (0 to skip that), ``RSM_BENCH_RU
 ``RSM_BENCH_RUN_REPEATS`` (rounds; default 5 coarse, 3 default, 2 fine), ``RSM_BENCH_RUN_BUDGET_S``
 (default 3600: a fidelity gets only as many rounds as the time left allows, or none, and the
 table says so).
+
+The latest measurement of each fidelity is kept in ``reports/bench_run.json``, so on a machine
+whose idle spells are shorter than the whole benchmark one fidelity can be measured at a time
+(``RSM_BENCH_RUN_FIDELITIES=fine``); the report then shows every fidelity's latest rows with the
+time each was measured. Rows measured with another solver version are dropped.
 """
 from __future__ import annotations
 
 import heapq
+import json
 import os
 import statistics
 import sys
@@ -135,6 +141,119 @@ def dispatch_overhead(design, tmp: Path, sleep_s: float = 1.0, repeats: int = 3)
     return out
 
 
+def measure_fidelity(design, config, fidelity: str, wanted: int, left_s: float, tmp: Path) -> dict:
+    """Interleaved rounds of the three campaigns at one fidelity: the summary rows, the per-round
+    rows and the notes as Markdown, with when it was measured and how much CPU the hypervisor took."""
+    measured_at = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+    ticks0, load = _cpu_ticks(), os.getloadavg()[0]
+    entry = {"measured_at": measured_at, "load_before": load, "rows": [], "rounds": [], "notes": []}
+    pilot = _pilot(design, config, tmp)
+    # a round: serial + two 2-worker campaigns, ~36 pilot runs serially, ~half that on two workers
+    per_round = pilot * len(design.inputs) * 2.0
+    repeats = max(1, min(wanted, int(left_s // per_round)))
+    projected = per_round * repeats
+    if repeats < wanted:
+        entry["notes"].append(f"{fidelity}: {repeats} round(s) instead of {wanted} (a round is projected at "
+                              f"{per_round:.0f} s, budget left {left_s:.0f} s)")
+    if projected > left_s:
+        entry["notes"].append(f"{fidelity}: not measured: one run takes {pilot:.1f} s, the three campaigns "
+                              f"about {projected:.0f} s, more than the {left_s:.0f} s left of RSM_BENCH_RUN_BUDGET_S")
+        entry["rows"].append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | | | |")
+        print(entry["notes"][-1], flush=True)
+        entry["steal"] = _steal_share(ticks0, _cpu_ticks())
+        return entry
+    # Interleaved rounds (serial, pool, Dask, serial, ...): a slow spell of a shared machine
+    # then hits every executor of a round alike; the speed-up is the median over rounds of
+    # serial wall / this wall, measured back to back.
+    walls = {name: [] for name, _ in EXECUTORS}
+    starts = {name: [] for name, _ in EXECUTORS}
+    busy = {name: [] for name, _ in EXECUTORS}
+    same = {name: True for name, _ in EXECUTORS}
+    failed = {name: (0, "") for name, _ in EXECUTORS}
+    serial_text = None
+    round_steal: dict[int, float] = {}
+    bound: dict[int, float] = {}  # round -> list-scheduling bound of its serial run times
+    for r in range(repeats):
+        for name, options in EXECUTORS:
+            wall, start, text, (n_bad, why, solve_s, steal) = _campaign(design, config, options, tmp,
+                                                                        f"{fidelity}-{r}")
+            round_steal[r] = max(round_steal.get(r, 0.0), steal)
+            if n_bad:
+                failed[name] = (failed[name][0] + n_bad, failed[name][1] or why)
+            busy[name].append(sum(solve_s) / (wall * (1 if options.get("workers") == 1 else 2)))
+            if options.get("workers") == 1:
+                bound[r] = list_schedule_speedup(solve_s, 2)
+            walls[name].append(wall)
+            starts[name].append(start)
+            serial_text = text if serial_text is None else serial_text
+            same[name] = same[name] and text == serial_text
+            print(f"{fidelity:8s} round {r + 1}/{repeats} {name:36s}: {wall:8.2f} s "
+                  f"(stolen {100 * steal:.0f}%)", flush=True)
+        entry["rounds"].append(f"| {fidelity} | {r + 1} | {100 * round_steal[r]:.1f}% | "
+                               + " | ".join(f"{walls[name][-1]:.2f}" for name, _ in EXECUTORS) + " |")
+    serial_walls = walls[EXECUTORS[0][0]]
+    for name, _ in EXECUTORS:
+        median = statistics.median(walls[name])
+        n_bad, why = failed[name]
+        if n_bad:  # a campaign with failed runs measures nothing worth a ratio
+            entry["notes"].append(f"{fidelity}, {name}: {n_bad} runs failed ({why}); no speed-up reported")
+            entry["rows"].append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | | | {n_bad} |")
+            continue
+        ratios = [s_ / w for s_, w in zip(serial_walls, walls[name])]
+        spread = f" ({min(ratios):.2f}-{max(ratios):.2f})" if repeats > 1 else ""
+        idle = [q for r, q in enumerate(ratios) if round_steal[r] < IDLE_STEAL]
+        idle_text = f"{statistics.median(idle):.2f}x ({len(idle)})" if idle else "none idle"
+        bound_text = "" if name == EXECUTORS[0][0] else f"{statistics.median(bound.values()):.2f}x"
+        entry["rows"].append(f"| {fidelity} | {name} | {repeats} | {median:.2f} ({min(walls[name]):.2f}-"
+                             f"{max(walls[name]):.2f}) | {statistics.median(starts[name]):.2f} | "
+                             f"{statistics.median(ratios):.2f}x{spread} | {idle_text} | {bound_text} | "
+                             f"{100 * statistics.median(busy[name]):.0f}% | "
+                             f"{'yes' if same[name] else 'NO'} | 0 |")
+    entry["steal"] = _steal_share(ticks0, _cpu_ticks())
+    return entry
+
+
+def render(version: str, fidelities: list[str], entries: dict, overhead: list[str]) -> str:
+    """The Markdown report from the measured fidelities (in ``fidelities`` order)."""
+    lines = [
+        "# rsm run: the 36-run bao2024 campaign",
+        "",
+        f"Solver solver:simulate version {version}; {os.cpu_count()} cores. The executors run in interleaved "
+        "rounds (serial, pool, Dask, serial, ...). "
+        "Wall times in seconds, median (min-max) over the rounds; speed-up = median over rounds of serial "
+        "wall / this wall in the same round (min-max in brackets), also over the idle rounds only (the "
+        "issue's target is for idle cores; this virtual machine's hypervisor takes CPU at times); bound in "
+        "design order = the best speed-up two workers can reach on the serial "
+        "campaign's own run times handed out in design order (sum / makespan of list scheduling, median over "
+        "rounds): runs are indivisible, so a long run late in the design leaves the other worker idle; "
+        "workers busy = sum of the runs' solve times / (workers x campaign wall), how well the dispatcher "
+        "keeps the workers fed; 'same' = results CSV identical, bit for bit, to the serial one.",
+        "",
+        "| fidelity | executor | rounds | campaign wall s | start-up s | speed-up | speed-up, idle rounds (n) | "
+        "bound in design order | workers busy | same as serial | failed runs |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    order = [f for f in fidelities if f in entries]
+    for f in order:
+        lines += entries[f]["rows"]
+    lines += ["", "Target: speed-up >= 1.8x with 2 workers on 2 idle cores. Measured (each fidelity can be "
+                  "measured on its own, `RSM_BENCH_RUN_FIDELITIES=fine`; the report keeps the other fidelities' "
+                  "latest rows for the same solver version):", ""]
+    lines += [f"- {f}: {entries[f]['measured_at']}, load average before {entries[f]['load_before']:.2f}, "
+              f"CPU stolen by the hypervisor meanwhile {100 * entries[f]['steal']:.1f}%" for f in order]
+    lines += ["", f"Each round, back to back (a round counts as idle when no campaign in it lost {100 * IDLE_STEAL:.0f}% "
+                  "or more of the CPU to the hypervisor, read from /proc/stat's steal time):", "",
+              "| fidelity | round | CPU stolen (worst campaign) | " + " | ".join(f"{n} s" for n, _ in EXECUTORS) + " |",
+              "|---|---|---|" + "---|" * len(EXECUTORS)]
+    for f in order:
+        lines += entries[f]["rounds"]
+    lines += overhead
+    notes = [n for f in order for n in entries[f]["notes"]]
+    if notes:
+        lines += [""] + [f"- {n}" for n in notes]
+    return "\n".join(lines) + "\n"
+
+
 def main() -> int:
     from solver.interface import FIDELITIES
 
@@ -148,114 +267,35 @@ def main() -> int:
     ref = resolve_solver("solver:simulate")
     overrides, params = build_params(ref, [])
     started = time.perf_counter()
-    load_before = os.getloadavg()
-    steal_before = _cpu_ticks()
-    lines = [
-        "# rsm run: the 36-run bao2024 campaign",
-        "",
-        f"Solver {ref.spec} version {ref.version}; {os.cpu_count()} cores; load average before "
-        f"{load_before[0]:.2f}. The executors run in interleaved rounds (serial, pool, Dask, serial, ...). "
-        "Wall times in seconds, median (min-max) over the rounds; speed-up = median over rounds of serial "
-        "wall / this wall in the same round (min-max in brackets), also over the idle rounds only (the "
-        "issue's target is for idle cores; this virtual machine's hypervisor takes CPU at times); workers busy = sum of the runs' solve times / (workers x campaign "
-        "wall), how well the dispatcher keeps the workers fed (robust to a shared machine's load, unlike "
-        "the speed-up); bound in design order = the best speed-up two workers can reach on the serial "
-        "campaign's own run times handed out in design order (sum / makespan of list scheduling, median over "
-        "rounds): runs are indivisible, so a long run late in the design leaves the other worker idle; "
-        "'same' = results CSV identical, bit for bit, to the serial one.",
-        "",
-        "| fidelity | executor | rounds | campaign wall s | start-up s | speed-up | speed-up, idle rounds (n) | "
-        "bound in design order | workers busy | same as serial | failed runs |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    notes = []
-    rounds = ["| fidelity | round | CPU stolen (worst campaign) | " + " | ".join(f"{n} s" for n, _ in EXECUTORS) + " |",
-              "|---|---|---|" + "---|" * len(EXECUTORS)]
+    # The latest measurement of every fidelity, kept beside the report: a fidelity measured on its
+    # own replaces only its rows; rows of another solver version are dropped, not mixed in.
+    kept_path = ROOT / "reports" / "bench_run.json"
+    try:
+        kept = json.loads(kept_path.read_text())
+    except (OSError, ValueError):
+        kept = {}
+    if kept.get("solver_version") != ref.version:
+        kept = {"solver_version": ref.version, "fidelities": {}, "overhead": []}
+    entries = dict(kept["fidelities"])
+    overhead = kept.get("overhead", [])
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         design = _design(tmp)
         for fidelity in fidelities:
             config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity=fidelity)
             wanted = int(repeats_env) if repeats_env else DEFAULT_ROUNDS.get(fidelity, 1)
-            pilot = _pilot(design, config, tmp)
-            # a round: serial + two 2-worker campaigns, ~36 pilot runs serially, ~half that on two workers
-            per_round = pilot * len(design.inputs) * 2.0
             left = budget_s - (time.perf_counter() - started)
-            repeats = max(1, min(wanted, int(left // per_round)))
-            projected = per_round * repeats
-            if repeats < wanted:
-                notes.append(f"{fidelity}: {repeats} round(s) instead of {wanted} (a round is projected at "
-                             f"{per_round:.0f} s, budget left {left:.0f} s)")
-            if projected > left:
-                notes.append(f"{fidelity}: not measured: one run takes {pilot:.1f} s, the three campaigns "
-                             f"about {projected:.0f} s, more than the {left:.0f} s left of RSM_BENCH_RUN_BUDGET_S")
-                lines.append(f"| {fidelity} | (not measured: projected {projected:.0f} s) | | | | | | | | | |")
-                print(notes[-1], flush=True)
-                continue
-            # Interleaved rounds (serial, pool, Dask, serial, ...): a slow spell of a shared machine
-            # then hits every executor of a round alike; the speed-up is the median over rounds of
-            # serial wall / this wall, measured back to back.
-            walls = {name: [] for name, _ in EXECUTORS}
-            starts = {name: [] for name, _ in EXECUTORS}
-            busy = {name: [] for name, _ in EXECUTORS}
-            same = {name: True for name, _ in EXECUTORS}
-            failed = {name: (0, "") for name, _ in EXECUTORS}
-            serial_text = None
-            round_steal: dict[int, float] = {}
-            bound: dict[int, float] = {}  # round -> list-scheduling bound of its serial run times
-            for r in range(repeats):
-                for name, options in EXECUTORS:
-                    wall, start, text, (n_bad, why, solve_s, steal) = _campaign(design, config, options, tmp,
-                                                                                f"{fidelity}-{r}")
-                    round_steal[r] = max(round_steal.get(r, 0.0), steal)
-                    if n_bad:
-                        failed[name] = (failed[name][0] + n_bad, failed[name][1] or why)
-                    busy[name].append(sum(solve_s) / (wall * (1 if options.get("workers") == 1 else 2)))
-                    if options.get("workers") == 1:
-                        bound[r] = list_schedule_speedup(solve_s, 2)
-                    walls[name].append(wall)
-                    starts[name].append(start)
-                    serial_text = text if serial_text is None else serial_text
-                    same[name] = same[name] and text == serial_text
-                    print(f"{fidelity:8s} round {r + 1}/{repeats} {name:36s}: {wall:8.2f} s "
-                          f"(stolen {100 * steal:.0f}%)", flush=True)
-                rounds.append(f"| {fidelity} | {r + 1} | {100 * round_steal[r]:.1f}% | "
-                              + " | ".join(f"{walls[name][-1]:.2f}" for name, _ in EXECUTORS) + " |")
-            serial_walls = walls[EXECUTORS[0][0]]
-            for name, _ in EXECUTORS:
-                median = statistics.median(walls[name])
-                n_bad, why = failed[name]
-                if n_bad:  # a campaign with failed runs measures nothing worth a ratio
-                    notes.append(f"{fidelity}, {name}: {n_bad} runs failed ({why}); no speed-up reported")
-                    lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} | | INVALID | | | | | {n_bad} |")
-                    continue
-                ratios = [s_ / w for s_, w in zip(serial_walls, walls[name])]
-                spread = f" ({min(ratios):.2f}-{max(ratios):.2f})" if repeats > 1 else ""
-                idle = [q for r, q in enumerate(ratios) if round_steal[r] < IDLE_STEAL]
-                idle_text = f"{statistics.median(idle):.2f}x ({len(idle)})" if idle else "none idle"
-                bound_text = "" if name == EXECUTORS[0][0] else f"{statistics.median(bound.values()):.2f}x"
-                lines.append(f"| {fidelity} | {name} | {repeats} | {median:.2f} ({min(walls[name]):.2f}-"
-                             f"{max(walls[name]):.2f}) | {statistics.median(starts[name]):.2f} | "
-                             f"{statistics.median(ratios):.2f}x{spread} | {idle_text} | {bound_text} | "
-                             f"{100 * statistics.median(busy[name]):.0f}% | "
-                             f"{'yes' if same[name] else 'NO'} | 0 |")
-        overhead = dispatch_overhead(design, tmp) if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1" else []
-    load_after = os.getloadavg()
-    stolen = _steal_share(steal_before, _cpu_ticks())
-    lines += ["", f"Load average after: {load_after[0]:.2f}. Total benchmark time "
-                  f"{time.perf_counter() - started:.0f} s. CPU time stolen by the hypervisor during the benchmark: "
-                  f"{100 * stolen:.1f}%. Target: speed-up >= 1.8x with 2 workers on 2 idle cores."]
-    lines += ["", f"Each round, back to back (a round counts as idle when no campaign in it lost {100 * IDLE_STEAL:.0f}% "
-                  "or more of the CPU to the hypervisor, read from /proc/stat's steal time):", ""] + rounds
-    lines += overhead
-    if notes:
-        lines += [""] + [f"- {n}" for n in notes]
-    table = "\n".join(lines) + "\n"
+            entries[fidelity] = measure_fidelity(design, config, fidelity, wanted, left, tmp)
+        if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1":
+            overhead = dispatch_overhead(design, tmp)
+    kept.update(fidelities=entries, overhead=overhead)
+    table = render(ref.version, list(FIDELITIES), entries, overhead)
     print(table)
     out = ROOT / "reports" / "bench_run.md"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(table)
-    print(f"wrote {out}")
+    kept_path.write_text(json.dumps(kept, indent=1) + "\n")
+    print(f"wrote {out} and {kept_path.name} ({time.perf_counter() - started:.0f} s)")
     return 0
 
 
