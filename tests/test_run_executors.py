@@ -92,7 +92,6 @@ def test_a_local_cluster_records_a_timeout_and_leaves_no_solver_process_behind(t
     assert hosts == []
 
 
-
 # Run in a fresh interpreter: there, as under `rsm run`, Dask's logging writes to stderr itself
 # (under pytest the root logger has pytest's handler and Dask's configuration stands aside).
 _LATE_LOG_SCRIPT = """
