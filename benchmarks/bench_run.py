@@ -213,12 +213,12 @@ def measure_fidelity(design, config, fidelity: str, wanted: int, left_s: float, 
     return entry
 
 
-def render(version: str, fidelities: list[str], entries: dict, overhead: list[str]) -> str:
+def render(solver: str, fidelities: list[str], entries: dict, overhead: list[str]) -> str:
     """The Markdown report from the measured fidelities (in ``fidelities`` order)."""
     lines = [
         "# rsm run: the 36-run bao2024 campaign",
         "",
-        f"Solver solver:simulate version {version}; {os.cpu_count()} cores. The executors run in interleaved "
+        f"Solver {solver}; {os.cpu_count()} cores. The executors run in interleaved "
         "rounds (serial, pool, Dask, serial, ...). "
         "Wall times in seconds, median (min-max) over the rounds; speed-up = median over rounds of serial "
         "wall / this wall in the same round (min-max in brackets), also over the idle rounds only (the "
@@ -289,7 +289,7 @@ def main() -> int:
         if os.environ.get("RSM_BENCH_RUN_OVERHEAD", "1") == "1":
             overhead = dispatch_overhead(design, tmp)
     kept.update(fidelities=entries, overhead=overhead)
-    table = render(ref.version, list(FIDELITIES), entries, overhead)
+    table = render(f"{ref.spec} version {ref.version}", list(FIDELITIES), entries, overhead)
     print(table)
     out = ROOT / "reports" / "bench_run.md"
     out.parent.mkdir(parents=True, exist_ok=True)

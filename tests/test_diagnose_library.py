@@ -135,7 +135,7 @@ def test_the_generator_plants_the_lacking_part_of_an_effect_at_the_asked_snr(kin
 
 
 def test_the_log_generator_sets_the_noise_so_the_lacking_part_of_e_y_has_the_asked_snr():
-    from rsm.diagnose.simulate import lacking_part, log_noise_sd
+    from rsm.diagnose.simulate import LOG_SIGMA, lacking_part, log_noise_sd
 
     sc = Scenario(ccdesign(3), CODED, "log", 2.0)
     rng = np.random.default_rng(4)
@@ -146,5 +146,4 @@ def test_the_log_generator_sets_the_noise_so_the_lacking_part_of_e_y_has_the_ask
     snr = np.sqrt(np.mean(lacking_part(sc.x_coded, mean_y) ** 2)) / np.sqrt(np.mean(sd_y**2))
     assert snr == pytest.approx(2.0, rel=1e-9)
     # and on the raw basis the log-scale noise is the fixed LOG_SIGMA
-    from rsm.diagnose.simulate import LOG_SIGMA
     assert log_noise_sd(Scenario(ccdesign(3), CODED, "log", 2.0, snr_basis="raw"), np.log(median)) == LOG_SIGMA
