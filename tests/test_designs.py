@@ -119,3 +119,100 @@ def test_factors_come_from_toml(rsm_cli, tmp_path):
 def test_a_bad_factor_range_is_refused():
     with pytest.raises(RsmInputError, match="below high"):
         Factor("x", 2, 1)
+
+
+# --- blocked CCDs, definitive screening, optimal designs and augmentation (issue 18) ---
+
+from rsm.designs.optimal import candidate_grid, d_efficiency_percent, optimal_design  # noqa: E402
+from rsm.terms import model_matrix, model_terms  # noqa: E402
+
+F4 = F + [Factor("d_mm", 1, 2)]
+
+
+@pytest.mark.parametrize("factors,blocks,center", [(F[:2], 2, 3), (F, 2, 2), (F, 3, 2), (F4, 2, 4), (F4, 3, 1)])
+def test_blocked_ccd_blocks_are_orthogonal_to_every_quadratic_model_column(factors, blocks, center):
+    d = make_design("ccd", factors, blocks=blocks, center=center, seed=3)
+    X = model_matrix(d.coded, model_terms(len(factors), "quadratic"), with_intercept=False)
+    b = d.table["block"].to_numpy()
+    assert sorted(set(b)) == list(range(1, blocks + 1))
+    for level in range(1, blocks + 1):
+        z = (b == level) - np.mean(b == level)       # block indicator, centred
+        assert np.max(np.abs(z @ X)) < 1e-12
+    assert list(d.table["block"]) == sorted(d.table["block"])  # randomised within blocks, blocks in order
+
+
+def test_blocked_ccd_rejects_a_face_centred_request_and_three_blocks_in_two_factors():
+    with pytest.raises(RsmInputError, match="circumscribed"):
+        make_design("ccd", F, blocks=2, face="faced")
+    with pytest.raises(RsmInputError, match="at least 3 factors"):
+        make_design("ccd", F[:2], blocks=3)
+
+
+def test_definitive_screening_main_effects_are_orthogonal_to_squares_and_interactions():
+    c = _coded("dsd", F4)
+    assert c.shape[0] == 9 and set(np.unique(c)) == {-1.0, 0.0, 1.0}
+    main = c
+    second = model_matrix(c, model_terms(4, "quadratic")[4:], with_intercept=False)
+    np.testing.assert_allclose(main.T @ second, 0.0, atol=1e-12)
+    np.testing.assert_allclose(main.T @ main, np.diag(np.diag(main.T @ main)), atol=1e-12)
+
+
+def _logdet(coded, terms):
+    return np.linalg.slogdet(model_matrix(coded, terms).T @ model_matrix(coded, terms))[1]
+
+
+@pytest.mark.parametrize("k,n_runs,order", [(2, 8, "quadratic"), (3, 12, "quadratic"), (3, 24, "cubic")])
+def test_d_optimal_is_within_one_percent_of_the_best_of_20_random_restarts(k, n_runs, order):
+    terms = model_terms(k, order)
+    p = len(terms) + 1
+    d = make_design("optimal", (F4)[:k], runs=n_runs, model=order, criterion="D")
+    ours = _logdet(d.coded, terms)
+    cands = candidate_grid(k, 5)
+    best = max(optimal_design(cands, terms, n_runs, "D", starts=1, seed=1000 + s).log_det for s in range(20))
+    assert np.exp((ours - best) / p) >= 0.99  # det^(1/p): the scale D-efficiency is on
+    assert d.info["d_efficiency_percent"] == pytest.approx(d_efficiency_percent(model_matrix(d.coded, terms)))
+    assert 0 < d.info["d_efficiency_percent"] <= 100
+
+
+def test_two_level_main_effects_d_optimal_is_the_orthogonal_factorial():
+    d = make_design("optimal", F, runs=8, model="linear", candidate_levels=3)
+    assert d.info["d_efficiency_percent"] == pytest.approx(100.0)
+
+
+def test_i_optimal_has_lower_average_variance_than_the_d_optimal_and_respects_the_constraint():
+    kw = dict(runs=12, model="quadratic", constraint=["a_deg + 9*b_mm_s <= 120"])
+    dd = make_design("optimal", F, criterion="D", **kw)
+    di = make_design("optimal", F, criterion="I", **kw)
+    assert di.info["average_prediction_variance"] < dd.info["average_prediction_variance"]
+    for d in (dd, di):
+        assert np.all(d.table["a_deg"] + 9 * d.table["b_mm_s"] <= 120 + 1e-9)
+
+
+def test_an_infeasible_candidate_region_is_refused_in_one_line(rsm_cli, tmp_path):
+    res = rsm_cli("design", "--type", "optimal", "--runs", "10", "--factor", "a:0:1", "--factor", "b:0:1",
+                  "--constraint", "a + b >= 3", "-o", tmp_path / "d.csv")
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "candidate region is empty" in res.stderr
+    assert not (tmp_path / "d.csv").exists()
+
+
+def test_augmentation_keeps_every_existing_run_and_adds_d_optimal_runs_for_the_bigger_model(rsm_cli, tmp_path):
+    base = tmp_path / "ccd.csv"
+    assert rsm_cli("design", "--type", "ccd", "--factor", "a:0:10", "--factor", "b:1:2", "--factor", "c:5:6",
+                   "--center", "3", "--seed", "2", "-o", base).returncode == 0
+    out = tmp_path / "aug.csv"
+    res = rsm_cli("design", "--type", "optimal", "--augment", base, "--runs", "6", "--model", "cubic", "-o", out,
+                  "--json")
+    assert res.returncode == 0, res.stderr
+    old, new = pd.read_csv(base), pd.read_csv(out)
+    assert len(new) == len(old) + 6
+    pd.testing.assert_frame_equal(new.iloc[: len(old)][list(old.columns)].reset_index(drop=True), old,
+                                  check_dtype=False, rtol=0, atol=0)
+    info = json.loads(res.stdout)
+    assert info["existing_runs"] == len(old) and info["new_runs"] == 6
+    # the CCD alone cannot estimate the full cubic; with the added runs it can
+    fs = read_sidecar(out)
+    coded = np.column_stack([f.code(new[f.name]) for f in fs])
+    terms = model_terms(3, "cubic")
+    assert np.linalg.matrix_rank(model_matrix(coded[: len(old)], terms)) < len(terms) + 1
+    assert np.linalg.matrix_rank(model_matrix(coded, terms)) == len(terms) + 1
+    assert np.all(np.abs(coded[len(old):]) <= 1 + 1e-12)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 import pkgutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -17,6 +17,7 @@ import numpy as np
 from ..errors import RsmInputError
 from ..factors import Factor, write_sidecar
 from . import presets, types
+from .generated import Generated
 
 
 def _modules(package) -> dict:
@@ -36,12 +37,17 @@ class Design:
     """Runs in actual units (one row per run, in run order) and the factors' ranges."""
 
     factors: tuple[Factor, ...]
-    table: "pd.DataFrame"  # columns: run, then one per factor
+    table: "pd.DataFrame"  # columns: run, then one per factor, then ``block`` for a blocked design
     kind: str
+    info: dict = field(default_factory=dict)  # what the type reports (D-efficiency, alpha, ...)
 
     @property
     def coded(self) -> np.ndarray:
         return np.column_stack([f.code(self.table[f.name].to_numpy()) for f in self.factors])
+
+    @property
+    def blocks(self) -> np.ndarray | None:
+        return self.table["block"].to_numpy() if "block" in self.table.columns else None
 
     def write(self, path: str | Path) -> Path:
         """Write the CSV and its factor sidecar (``NAME.factors.json``)."""
@@ -54,7 +60,9 @@ class Design:
 
 def _options(args=None, **kw):
     base = {"levels": 2, "generator": None, "resolution": None, "face": "circumscribed", "alpha": "rotatable",
-            "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1}
+            "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1, "blocks": None,
+            "runs": None, "model": "quadratic", "constraint": [], "candidate_levels": None, "augment": None,
+            "starts": 10}
     if args is not None:
         base.update({k: v for k, v in vars(args).items() if k in base and v is not None})
     base.update(kw)
@@ -64,27 +72,42 @@ def _options(args=None, **kw):
 def make_design(kind: str, factors: list[Factor], args=None, **options) -> Design:
     """A design of type ``kind`` (see DESIGN_TYPES) over ``factors``.
 
-    Options (from ``args`` or keywords): ``center`` centre points added once, ``replicates``
-    copies of the whole design, ``seed`` to randomise the run order (and seed LHS), plus the
-    type's own options (``levels``, ``generator``, ``resolution``, ``face``, ``alpha``,
-    ``samples``, ``criterion``)."""
+    Options (from ``args`` or keywords): ``center`` centre points added once (per block for a
+    blocked design), ``replicates`` copies of the whole design, ``seed`` to randomise the run
+    order (within blocks; it also seeds LHS and the optimal-design starts), plus the type's own
+    options (``levels``, ``generator``, ``resolution``, ``face``, ``alpha``, ``samples``,
+    ``criterion``, ``blocks``, ``runs``, ``model``, ``constraint``, ``augment``)."""
     if kind not in DESIGN_TYPES:
         raise RsmInputError(f"unknown design type {kind!r}; choose from {', '.join(DESIGN_TYPES)}")
+    opts = _options(args, **options)
+    module = DESIGN_TYPES[kind]
+    if not factors and hasattr(module, "default_factors"):
+        factors = module.default_factors(opts)
     if not factors:
         raise RsmInputError("a design needs at least one --factor NAME:LOW:HIGH or --factors-file")
     names = [f.name for f in factors]
     if len(set(names)) != len(names):
         raise RsmInputError(f"factor names repeat: {', '.join(names)}")
-    opts = _options(args, **options)
     if opts.center < 0 or opts.replicates < 1:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
-    coded = DESIGN_TYPES[kind].coded(len(factors), opts)
-    if opts.center:
+    out = module.generate(list(factors), opts) if hasattr(module, "generate") else module.coded(len(factors), opts)
+    gen = out if isinstance(out, Generated) else Generated(np.asarray(out, dtype=float))
+    coded, blocks = gen.coded, gen.blocks
+    n_fixed = 0 if gen.fixed_actual is None else len(gen.fixed_actual)
+    if n_fixed and (opts.center or opts.replicates > 1):
+        raise RsmInputError("--center and --replicates do not apply to --augment (add the runs you need with --runs)")
+    if opts.center and not gen.centres_included:
         coded = np.vstack([coded, np.zeros((opts.center, len(factors)))])
+    if blocks is not None and opts.replicates > 1:
+        raise RsmInputError("--replicates does not apply to a blocked design; replicate by running more blocks")
     coded = np.vstack([coded] * opts.replicates)
     order = np.arange(len(coded))
-    if opts.seed is not None:
-        order = np.random.default_rng(opts.seed).permutation(len(coded))
+    if opts.seed is not None and not n_fixed:
+        rng = np.random.default_rng(opts.seed)
+        if blocks is None:
+            order = rng.permutation(len(coded))
+        else:  # randomised within each block; the blocks are run one after the other
+            order = np.concatenate([rng.permutation(np.flatnonzero(blocks == b)) for b in np.unique(blocks)])
     coded = coded[order]
     import pandas as pd  # imported here so that `rsm --help` stays fast
 
@@ -92,7 +115,16 @@ def make_design(kind: str, factors: list[Factor], args=None, **options) -> Desig
     table = pd.DataFrame({"run": np.arange(1, len(coded) + 1)})
     for j, f in enumerate(factors):
         table[f.name] = f.decode(coded[:, j])
-    return Design(tuple(factors), table, kind)
+    if n_fixed:
+        labels = list(gen.fixed_labels) if gen.fixed_labels else list(range(1, n_fixed + 1))
+        numeric = [v for v in labels if isinstance(v, (int, np.integer))]
+        first_new = (max(numeric) if numeric else n_fixed) + 1
+        table["run"] = labels + list(range(first_new, first_new + len(coded) - n_fixed))
+        for j, f in enumerate(factors):  # the existing runs verbatim: never moved, not even by round-off
+            table.loc[: n_fixed - 1, f.name] = gen.fixed_actual[:, j]
+    if blocks is not None:
+        table["block"] = np.asarray(blocks)[order] + 1
+    return Design(tuple(factors), table, kind, dict(gen.info))
 
 
 def preset_design(name: str) -> Design:

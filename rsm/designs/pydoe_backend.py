@@ -39,3 +39,34 @@ def latin_hypercube(n_factors: int, samples: int, criterion: str | None, seed: i
     """Coded LHS: pydoe samples on [0, 1], mapped to [-1, +1]."""
     unit = _pydoe().lhs(n_factors, samples=samples, criterion=criterion, seed=np.random.default_rng(seed))
     return 2.0 * np.asarray(unit, dtype=float) - 1.0
+
+
+def blocked_central_composite(n_factors: int, centre_factorial: int, centre_axial: int):
+    """Orthogonally blocked circumscribed CCD: (coded runs, block index 0 factorial / 1 axial).
+    pydoe puts the axial points at the alpha that makes the block orthogonal to the quadratic."""
+    design, blocks = _pydoe().block_ccdesign(n_factors, center=(centre_factorial, centre_axial))
+    return np.asarray(design, dtype=float), np.asarray(blocks, dtype=int)
+
+
+def definitive_screening(n_factors: int) -> np.ndarray:
+    """Definitive screening design (Jones & Nachtsheim 2011): three levels, 2k+1 runs or so."""
+    return np.asarray(_pydoe().definitive_screening_design(n_factors), dtype=float)
+
+
+def grid_candidates(n_factors: int, levels: int) -> np.ndarray:
+    """Full-factorial grid of ``levels`` evenly spaced levels per factor over the coded box [-1, 1]."""
+    return np.asarray(_pydoe().generate_candidate_set(n_factors, bounds=(-1.0, 1.0), n_levels=levels,
+                                                      grid_type="full_factorial"), dtype=float)
+
+
+def optimal_from_candidates(candidates: np.ndarray, n_points: int, degree: int, criterion: str) -> np.ndarray:
+    """pydoe's modified Fedorov exchange (from its sequential start) for a full polynomial of ``degree``;
+    runs may repeat a candidate, as exact optimal designs often need."""
+    design, _ = _pydoe().optimal_design(candidates, n_points, degree, criterion=criterion, method="modified_fedorov",
+                                        replicates=True)
+    return np.asarray(design, dtype=float)
+
+
+def d_efficiency(model_matrix: np.ndarray) -> float:
+    """pydoe's D-efficiency in percent: 100 det(X'X / n)^(1/p)."""
+    return float(_pydoe().d_efficiency(model_matrix))

@@ -1,7 +1,8 @@
 """Reading and checking a design CSV before any run starts; writing the results CSV.
 
 A design has one column per solver input (``angle_deg``, ``pull_mm_s``, ``twist_rad_s``) and
-optionally a ``run`` label column; any other column is an error, as is an empty design or an
+optionally a ``run`` label column and a ``block`` column (``rsm design --blocks``), both carried
+to the results as written; any other column is an error, as is an empty design or an
 impossible value (checked with the solver's own ``LoadCase`` validation). Cell text is kept as
 written so the results CSV repeats the design exactly.
 """
@@ -18,6 +19,7 @@ from ..errors import RsmInputError
 from ..factors import parse_number
 
 LABEL_COLUMN = "run"
+BLOCK_COLUMN = "block"  # a blocked design's block label: not a solver input, carried to the results
 RESULT_COLUMNS = ("force_N", "time_s", "status", "reason", "run_key")
 
 
@@ -48,7 +50,7 @@ def read_design(path: str | Path) -> Design:
     header = tuple(c.strip() for c in rows[0])
     if len(set(header)) != len(header):
         raise RsmInputError(f"design {path} has a repeated column name")
-    unknown = [c for c in header if c not in INPUT_NAMES and c != LABEL_COLUMN]
+    unknown = [c for c in header if c not in INPUT_NAMES and c not in (LABEL_COLUMN, BLOCK_COLUMN)]
     if unknown:
         raise RsmInputError(f"design {path}: column {unknown[0]!r} is not a solver input "
                             f"(expected {', '.join(INPUT_NAMES)} and optionally {LABEL_COLUMN})")

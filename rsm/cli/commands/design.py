@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from ... import __version__
 from ...designs import DESIGN_TYPES, PRESETS, make_design, preset_design
@@ -25,6 +26,8 @@ def add_arguments(p):
     p.add_argument("--center", type=int, default=0, help="centre points to add (default 0)")
     p.add_argument("--replicates", type=int, default=1, help="copies of the whole design (default 1)")
     p.add_argument("--seed", type=int, help="randomise the run order with this seed (and seed LHS)")
+    p.add_argument("--criterion", choices=["D", "I", "center", "maximin", "centermaximin", "correlation"],
+                   help="optimal: D or I (default D); lhs: center|maximin|centermaximin|correlation (default none)")
     for module in DESIGN_TYPES.values():
         module.add_arguments(p.add_argument_group(module.NAME))
     p.add_argument("-o", "--output", required=True, help="design CSV to write")
@@ -44,15 +47,21 @@ def run(args) -> int:
         factors = [parse_factor(s) for s in args.factor]
         if args.factors_file:
             factors += load_factors_toml(args.factors_file)
+        if args.augment and args.type != "optimal":
+            raise RsmInputError("--augment works with --type optimal (D-optimal runs added to the existing design)")
+        if args.augment and Path(args.augment).resolve() == out.resolve():
+            raise RsmInputError("-o must differ from --augment: the existing design is never overwritten")
         design = make_design(args.type, factors, args)
     design.write(out)
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),
-               "factors": [f.to_dict() for f in design.factors], "command": command_line(args),
+               "factors": [f.to_dict() for f in design.factors], **design.info, "command": command_line(args),
                "rsm_version": __version__}
     if args.json == "-":
         print(json.dumps(summary, indent=2))
     elif args.json:
         write_json_atomic(args.json, summary)
     else:
-        print(f"wrote {out} ({len(design.table)} runs, {design.kind})")
+        facts = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in design.info.items()
+                          if k in ("blocks", "alpha", "d_efficiency_percent", "existing_runs", "candidates"))
+        print(f"wrote {out} ({len(design.table)} runs, {design.kind}{'; ' + facts if facts else ''})")
     return 0

@@ -3,16 +3,18 @@ from ...errors import RsmInputError
 from .. import pydoe_backend
 
 NAME = "lhs"
+CRITERIA = ("center", "maximin", "centermaximin", "correlation")
 HELP = "Latin hypercube of --samples runs (seeded by --seed)"
 
 
 def add_arguments(group):
     group.add_argument("--samples", type=int, help="number of LHS runs (default 10 per factor)")
-    group.add_argument("--criterion", choices=["center", "maximin", "centermaximin", "correlation"],
-                       help="LHS optimisation criterion (default none)")
+    # --criterion is shared with --type optimal (D|I), so rsm design declares it once
 
 
 def coded(n_factors, args):
+    if args.criterion is not None and args.criterion not in CRITERIA:
+        raise RsmInputError(f"--criterion {args.criterion} is for --type optimal; LHS takes {', '.join(CRITERIA)}")
     samples = args.samples if args.samples is not None else 10 * n_factors
     if samples < 2:
         raise RsmInputError("--samples must be at least 2")

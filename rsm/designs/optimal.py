@@ -1,0 +1,167 @@
+"""Exact D- and I-optimal designs over a finite candidate set, optionally given runs that are
+fixed (augmentation: the existing runs are kept, never moved).
+
+Everything is in coded units (factors on [-1, +1]) on the model matrix F of the model's terms
+(intercept included):
+
+- D: maximise log det(F'F) (D-efficiency 100 det(F'F / n)^(1/p) is reported),
+- I: minimise the average prediction variance over the region, trace(W (F'F)^-1) with W the mean of
+  f(x) f(x)' over the candidate grid (a uniform measure on the region, constraints included).
+
+The search is Fedorov's exchange: from a start design, swap the design run and the candidate whose
+exchange improves the criterion most (rank-one updates of (F'F)^-1), until no swap improves it by
+more than a relative 1e-10. Runs may repeat a candidate. Several random starts (seeded) are tried,
+plus pydoe's modified-Fedorov design when the model is a full polynomial and nothing is fixed;
+the best is kept.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import RsmInputError
+from ..terms import Term, model_matrix
+
+CRITERIA = ("D", "I")
+RIDGE = 1e-8  # regularises a singular start design; the final criterion is computed without it
+
+
+@dataclass(frozen=True, eq=False)
+class OptimalDesign:
+    """Chosen runs (coded) and how good they are."""
+
+    coded: np.ndarray           # (n_fixed + n_new, k): fixed runs first, unchanged, then the new ones
+    n_fixed: int
+    criterion: str
+    log_det: float              # log det(F'F) of the whole design
+    d_efficiency_percent: float
+    average_variance: float     # trace(W (F'F)^-1): average prediction variance / sigma^2 over the region
+    starts: int
+
+
+def candidate_grid(n_factors: int, levels: int, constraints=(), factors=None) -> np.ndarray:
+    """The coded factor box as a grid of ``levels`` per factor, minus the points that break a
+    linear constraint (``LinearConstraint`` in actual units, so ``factors`` are needed with them)."""
+    from . import pydoe_backend
+
+    if levels < 2:
+        raise RsmInputError("--candidate-levels must be at least 2")
+    grid = pydoe_backend.grid_candidates(n_factors, levels)
+    if constraints:
+        actual = np.column_stack([f.decode(grid[:, j]) for j, f in enumerate(factors)])
+        keep = np.ones(len(grid), dtype=bool)
+        for c in constraints:
+            scale = max(1.0, abs(c.rhs), float(np.max(np.abs(actual @ np.asarray(c.coefs)))))
+            keep &= c.slack(actual) >= -1e-9 * scale
+        grid = grid[keep]
+    if len(grid) == 0:
+        raise RsmInputError("no candidate point satisfies the constraints: the candidate region is empty")
+    return grid
+
+
+def moment_matrix(F_candidates: np.ndarray) -> np.ndarray:
+    return F_candidates.T @ F_candidates / len(F_candidates)
+
+
+def _logdet(M: np.ndarray) -> float:
+    sign, value = np.linalg.slogdet(M)
+    return float(value) if sign > 0 else -np.inf
+
+
+def _avg_var(M: np.ndarray, W: np.ndarray) -> float:
+    try:
+        return float(np.trace(W @ np.linalg.inv(M))) if _logdet(M) > -np.inf else np.inf
+    except np.linalg.LinAlgError:
+        return np.inf
+
+
+def _score(M: np.ndarray, criterion: str, W: np.ndarray) -> float:
+    """Larger is better for both criteria."""
+    return _logdet(M) if criterion == "D" else -_avg_var(M, W)
+
+
+def exchange(F_cand: np.ndarray, start: np.ndarray, criterion: str, W: np.ndarray, F_fixed: np.ndarray | None = None,
+             max_passes: int = 500) -> np.ndarray:
+    """Fedorov exchange from ``start`` (candidate indices of the free runs); returns the final indices."""
+    idx = np.array(start, dtype=int)
+    p = F_cand.shape[1]
+    fixed = np.zeros((p, p)) if F_fixed is None or len(F_fixed) == 0 else F_fixed.T @ F_fixed
+    ridge = RIDGE * np.eye(p)
+    for _ in range(max_passes):
+        M = fixed + F_cand[idx].T @ F_cand[idx]
+        Minv = np.linalg.inv(M + ridge)
+        current = _score(M + ridge, criterion, W)
+        best_gain, best = 0.0, None
+        for i in range(len(idx)):
+            f = F_cand[idx[i]]
+            d_i = f @ Minv @ f
+            if d_i >= 1.0 - 1e-12:  # removing this run makes M singular: never an improvement
+                continue
+            u = Minv @ f
+            A = Minv + np.outer(u, u) / (1.0 - d_i)           # (M - f f')^-1
+            AF = F_cand @ A                                    # rows f_j' A
+            g = np.einsum("ij,ij->i", AF, F_cand)              # f_j' A f_j
+            if criterion == "D":
+                # log det(M - f f' + f_j f_j') - log det M = log((1 - d_i)(1 + g_j))
+                gain = np.log1p(-d_i) + np.log1p(g)
+            else:
+                trace_A = np.trace(W @ A)
+                h = np.einsum("ij,jk,ik->i", AF, W, AF)        # f_j' A W A f_j
+                gain = (h / (1.0 + g) - trace_A) - current       # -(new trace) - (-old trace)
+            j = int(np.argmax(gain))
+            if gain[j] > best_gain:
+                best_gain, best = float(gain[j]), (i, j)
+        if best is None or best_gain <= 1e-10 * max(1.0, abs(current)):
+            break
+        idx[best[0]] = best[1]
+    return idx
+
+
+def optimal_design(candidates: np.ndarray, terms: list[Term], n_runs: int, criterion: str = "D",
+                   fixed: np.ndarray | None = None, starts: int = 10, seed: int = 0,
+                   extra_starts=()) -> OptimalDesign:
+    """``n_runs`` new runs from ``candidates`` (coded) that optimise ``criterion`` for the model
+    ``terms`` given the ``fixed`` runs (coded, kept first and unchanged). ``extra_starts`` are
+    further start designs (coded arrays of n_runs points, snapped to their nearest candidates)."""
+    if criterion not in CRITERIA:
+        raise RsmInputError(f"--criterion must be one of {', '.join(CRITERIA)}")
+    if n_runs < 1:
+        raise RsmInputError("--runs must be at least 1")
+    fixed = np.empty((0, candidates.shape[1])) if fixed is None else np.atleast_2d(np.asarray(fixed, dtype=float))
+    F_cand = model_matrix(candidates, terms)
+    F_fixed = model_matrix(fixed, terms) if len(fixed) else np.empty((0, F_cand.shape[1]))
+    p = F_cand.shape[1]
+    if len(fixed) + n_runs < p:
+        raise RsmInputError(f"{len(fixed) + n_runs} runs cannot estimate a model with {p} coefficients; "
+                            f"ask for at least {p - len(fixed)} runs")
+    if np.linalg.matrix_rank(np.vstack([F_fixed, F_cand])) < p:
+        raise RsmInputError("the candidate region cannot support the model (its points do not estimate every term); "
+                            "use more --candidate-levels, a smaller --model or looser constraints")
+    W = moment_matrix(F_cand)
+    rng = np.random.default_rng(seed)
+    start_sets = [rng.integers(0, len(candidates), n_runs) for _ in range(starts)]
+    for pts in extra_starts:
+        pts = np.atleast_2d(pts)
+        start_sets.append(np.argmin(((pts[:, None, :] - candidates[None, :, :]) ** 2).sum(axis=2), axis=1))
+    best, best_score = None, -np.inf
+    for start in start_sets:
+        idx = exchange(F_cand, start, criterion, W, F_fixed)
+        M = F_fixed.T @ F_fixed + F_cand[idx].T @ F_cand[idx]
+        s = _score(M, criterion, W)
+        if s > best_score + 1e-12 * max(1.0, abs(best_score)) or best is None:
+            best, best_score = idx, s
+    coded = np.vstack([fixed, candidates[best]])
+    F = model_matrix(coded, terms)
+    M = F.T @ F
+    if _logdet(M) == -np.inf:
+        raise RsmInputError("no design found that estimates every term of the model in this candidate region")
+    return OptimalDesign(coded, len(fixed), criterion, _logdet(M), d_efficiency_percent(F), _avg_var(M, W),
+                         len(start_sets))
+
+
+def d_efficiency_percent(F: np.ndarray) -> float:
+    """100 det(F'F / n)^(1/p): 100 for an orthogonal design with columns of mean square 1."""
+    n, p = F.shape
+    ld = _logdet(F.T @ F / n)
+    return float(100.0 * np.exp(ld / p)) if ld > -np.inf else 0.0

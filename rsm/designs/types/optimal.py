@@ -1,0 +1,108 @@
+"""D- and I-optimal designs (rsm.designs.optimal: Fedorov exchange from seeded random starts and
+from pydoe's modified-Fedorov design) over a candidate grid of the factor box, optionally cut by
+linear ``--constraint``s in actual units (the parser of ``rsm optimise``).
+
+``--augment DATA.csv`` keeps the runs of an existing design (its factor columns, verbatim and in
+their order) and adds ``--runs`` new ones chosen for ``--model`` given them (D-optimal
+augmentation: the existing runs are fixed rows of the information matrix).
+"""
+import numpy as np
+
+from ...errors import RsmInputError
+from ...terms import MODEL_ORDERS, model_terms
+from .. import pydoe_backend
+from ..generated import Generated
+from ..optimal import candidate_grid, optimal_design
+
+NAME = "optimal"
+HELP = ("D- or I-optimal: --criterion D|I --runs N --model MODEL over the factor box (--constraint, "
+        "--candidate-levels); --augment DATA.csv adds --runs to an existing design, never moving it")
+DEGREE = {"linear": 1, "quadratic": 2, "cubic": 3}  # models pydoe's optimal_design can build itself
+
+
+def add_arguments(group):
+    group.add_argument("--runs", type=int, help="optimal: number of (new) runs")
+    group.add_argument("--model", choices=MODEL_ORDERS, help="optimal: the model the design is for (quadratic)")
+    group.add_argument("--constraint", action="append", default=[], metavar="EXPR",
+                       help="optimal: linear constraint on the factors in actual units, e.g. 'a + 2*b <= 10' "
+                            "(repeatable; the syntax of rsm optimise --constraint)")
+    group.add_argument("--candidate-levels", type=int, metavar="L",
+                       help="optimal: grid levels per factor of the candidate set (5 up to 4 factors, else 3)")
+    group.add_argument("--augment", metavar="DATA_CSV",
+                       help="optimal: keep the runs of this design (its factor columns) and add --runs to them")
+    group.add_argument("--starts", type=int, default=10, help="optimal: seeded random starts of the exchange (10)")
+
+
+def default_factors(args):
+    """With --augment and no --factor, the factors (and ranges) of the existing design's sidecar."""
+    if not args.augment:
+        return []
+    from ...factors import read_sidecar
+    found = read_sidecar(args.augment)
+    if found is None:
+        raise RsmInputError(f"{args.augment} has no factor sidecar; give its factors with --factor NAME:LOW:HIGH")
+    return found
+
+
+def _existing_runs(path, factors):
+    import pandas as pd
+    try:
+        df = pd.read_csv(path)
+    except FileNotFoundError:
+        raise RsmInputError(f"--augment {path} does not exist") from None
+    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
+        raise RsmInputError(f"--augment {path} is not a readable CSV: {str(exc).splitlines()[0]}") from None
+    missing = [f.name for f in factors if f.name not in df.columns]
+    if missing:
+        raise RsmInputError(f"--augment {path} has no column {missing[0]!r}")
+    if df.empty:
+        raise RsmInputError(f"--augment {path} has no runs")
+    actual = df[[f.name for f in factors]].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
+    if not np.all(np.isfinite(actual)):
+        raise RsmInputError(f"--augment {path}: a factor cell is empty or not a number")
+    labels = tuple(int(v) if float(v).is_integer() else v for v in df["run"]) if "run" in df.columns else ()
+    return actual, labels
+
+
+def generate(factors, args):
+    k = len(factors)
+    criterion = args.criterion or "D"
+    if criterion not in ("D", "I"):
+        raise RsmInputError(f"--criterion {criterion} is for --type lhs; an optimal design takes D or I")
+    if args.runs is None:
+        raise RsmInputError("--type optimal needs --runs N")
+    if args.runs < 1:
+        raise RsmInputError("--runs must be at least 1")
+    if args.starts < 1:
+        raise RsmInputError("--starts must be at least 1")
+    order = args.model or "quadratic"
+    terms = model_terms(k, order)
+    constraints = []
+    if args.constraint:
+        # the same parser as rsm optimise, so a region is written the same way everywhere
+        from ...optimise.constraints import parse_constraint
+        for text in args.constraint:
+            constraints += parse_constraint(text, [f.name for f in factors])
+    levels = args.candidate_levels or (5 if k <= 4 else 3)
+    cands = candidate_grid(k, levels, constraints, factors)
+    fixed_actual, labels, fixed = None, (), None
+    if args.augment:
+        fixed_actual, labels = _existing_runs(args.augment, factors)
+        fixed = np.column_stack([f.code(fixed_actual[:, j]) for j, f in enumerate(factors)])
+    extra = []
+    if fixed is None and order in DEGREE and len(cands) <= 2000:
+        try:
+            extra.append(pydoe_backend.optimal_from_candidates(cands, args.runs, DEGREE[order], criterion))
+        except (ValueError, np.linalg.LinAlgError):
+            pass  # pydoe's start is one start among several; the seeded ones remain
+    result = optimal_design(cands, terms, args.runs, criterion, fixed, starts=args.starts,
+                            seed=args.seed or 0, extra_starts=extra)
+    info = {"criterion": criterion, "model": order, "candidates": int(len(cands)), "candidate_levels": levels,
+            "d_efficiency_percent": result.d_efficiency_percent, "log_det_information": result.log_det,
+            "average_prediction_variance": result.average_variance, "starts": result.starts,
+            "existing_runs": int(result.n_fixed), "new_runs": int(args.runs),
+            "constraints": [c.text for c in constraints]}
+    new = result.coded[result.n_fixed:]
+    if fixed is None:
+        return Generated(new, info=info)
+    return Generated(np.vstack([fixed, new]), fixed_actual=fixed_actual, fixed_labels=labels, info=info)
