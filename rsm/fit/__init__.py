@@ -27,11 +27,30 @@ class FitResult:
     reduced: bool
     responses: dict[str, ResponseFit]
     data_path: str | None = None
+    block_column: str | None = None
     extra: dict = field(default_factory=dict)  # provenance the CLI adds (command, version)
+    paths: dict = field(default_factory=dict)  # response -> (direction, [PathPoint]) from add_path
 
     @property
     def models(self) -> dict[str, FittedModel]:
         return {name: r.model for name, r in self.responses.items()}
+
+    def add_path(self, direction: str = "ascent", steps: int = 10, step_coded: float = 0.5) -> None:
+        """Compute the path of steepest ``direction`` (ascent or descent) of every response's model."""
+        from .canonical import steepest_path
+
+        if direction not in ("ascent", "descent"):
+            raise RsmInputError("--path must be steepest, ascent or descent")
+        if steps < 1:
+            raise RsmInputError("--steps must be at least 1")
+        if not step_coded > 0:
+            raise RsmInputError("--step-size must be above 0")
+        for name, r in self.responses.items():
+            try:
+                points = steepest_path(list(r.terms), r.model.coef_coded, r.factors, direction, steps, step_coded)
+            except ValueError as exc:
+                raise RsmInputError(f"{name}: {exc}") from None
+            self.paths[name] = (direction, points)
 
     def to_json_dict(self) -> dict:
         from .serialise import fit_result_to_dict
@@ -40,8 +59,10 @@ class FitResult:
 
 
 def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], order: str = "quadratic",
-               reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None) -> FitResult:
-    """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``."""
+               reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None,
+               block_column: str | None = None) -> FitResult:
+    """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``; with
+    ``block_column``, plus fixed block effects (sum-to-zero, results at the average block)."""
     if order not in MODEL_ORDERS:
         raise RsmInputError(f"--model must be one of {', '.join(MODEL_ORDERS)}")
     if not responses:
@@ -51,6 +72,16 @@ def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], or
     clash = set(responses) & {f.name for f in factors}
     if clash:
         raise RsmInputError(f"{', '.join(sorted(clash))} is both a factor and a response")
+    blocks = None
+    if block_column is not None:
+        from .data import require_columns
+        if block_column in {f.name for f in factors} | set(responses):
+            raise RsmInputError(f"--block {block_column!r} is also a factor or a response")
+        require_columns(df, [block_column], "block column")
+        if df[block_column].isna().any():
+            raise RsmInputError(f"block column {block_column!r} has an empty cell in row "
+                                f"{int(df[block_column].isna().to_numpy().argmax()) + 1}")
+        blocks = df[block_column].to_numpy()
     from .data import design_arrays
     from .ols import backward_eliminate, fit_response
 
@@ -58,6 +89,6 @@ def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], or
     fits = {}
     for name in responses:
         x, y = design_arrays(df, factors, name)
-        fits[name] = (backward_eliminate(x, y, factors, terms, name, alpha_out) if reduce
-                      else fit_response(x, y, factors, terms, name))
-    return FitResult(tuple(factors), order, reduce, fits, data_path)
+        fits[name] = (backward_eliminate(x, y, factors, terms, name, alpha_out, blocks, block_column) if reduce
+                      else fit_response(x, y, factors, terms, name, blocks, block_column or "block"))
+    return FitResult(tuple(factors), order, reduce, fits, data_path, block_column)

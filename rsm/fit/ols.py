@@ -88,6 +88,39 @@ class BoxCox:
 
 
 @dataclass(frozen=True, eq=False)
+class BlockEffects:
+    """Fixed block effects in sum-to-zero coding: each level's shift from the average block
+    (they sum to zero), with standard errors; the model's intercept is the average block's."""
+
+    column: str
+    levels: tuple[str, ...]
+    effects: np.ndarray
+    se: np.ndarray
+    sum_sq: float        # sequential SS of the blocks, entered first (adjusted for the mean only)
+    df: int
+
+
+def block_levels(labels) -> tuple[str, ...]:
+    """Block labels in a stable order: numerically when every label is a number, else as text."""
+    text = [str(v) for v in labels]
+    unique = sorted(set(text))
+    try:
+        return tuple(sorted(unique, key=float))
+    except ValueError:
+        return tuple(unique)
+
+
+def block_columns(labels, levels: tuple[str, ...]) -> np.ndarray:
+    """Sum-to-zero dummies (n, b - 1): level j < b-1 is e_j, the last level is -1 in every column."""
+    text = np.array([str(v) for v in labels])
+    Z = np.zeros((len(text), len(levels) - 1))
+    for j, lev in enumerate(levels[:-1]):
+        Z[text == lev, j] = 1.0
+    Z[text == levels[-1], :] = -1.0
+    return Z
+
+
+@dataclass(frozen=True, eq=False)
 class ResponseFit:
     """Everything ``rsm fit`` reports for one response, statsmodels' results included."""
 
@@ -102,6 +135,8 @@ class ResponseFit:
     diagnostics: RunDiagnostics
     box_cox: BoxCox
     results: object = field(repr=False)  # statsmodels RegressionResults on the coded model matrix
+    blocks: "BlockEffects | None" = None
+    canonical: object = None             # rsm.fit.canonical.Canonical for a second-order model, else None
 
     @property
     def names(self) -> list[str]:
@@ -138,24 +173,41 @@ def _lack_of_fit(x: np.ndarray, residual: np.ndarray, y: np.ndarray, n_params: i
     return ss_pe, len(y) - n_distinct, n_distinct
 
 
-def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names: list[str]) -> list[AnovaRow]:
-    n, p = len(y), len(results.params)
+def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names: list[str],
+                block_codes: np.ndarray | None = None) -> list[AnovaRow]:
+    """Design-Expert's rows. With blocks (their dummies the last columns of the regression), a Block
+    row carries the blocks' sequential SS (entered first, adjusted for the mean only) and, as in
+    Design-Expert, no F test: blocks restrict the randomisation, so their F ratio tests nothing the
+    experiment randomised. The Model row is then the terms' SS after the blocks, and pure error is
+    the spread of replicates within a block."""
+    n, p_all = len(y), len(results.params)
+    p = len(terms) + 1
     mse = float(results.mse_resid)
-    df_res = n - p
+    df_res = int(round(results.df_resid))
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     ss_res = float(results.ssr)
-    ss_model = ss_tot - ss_res
+    ss_block, df_block = 0.0, 0
+    if block_codes is not None:
+        codes = np.unique(block_codes, return_inverse=True)[1].ravel()
+        means = np.bincount(codes, weights=y) / np.bincount(codes)
+        ss_block = float(np.sum(np.bincount(codes) * (means - y.mean()) ** 2))
+        df_block = p_all - p
+    ss_model = ss_tot - ss_block - ss_res
 
     def f_row(source, term, ss, df):
         F = (ss / df) / mse if mse > 0 else np.inf
         return AnovaRow(source, term, ss, df, ss / df, F, float(stats.f.sf(F, df, df_res)))
 
-    rows = [f_row("Model", None, ss_model, p - 1)]
+    rows = []
+    if block_codes is not None:
+        rows.append(AnovaRow("Block", None, ss_block, df_block, ss_block / df_block))
+    rows.append(f_row("Model", None, ss_model, p - 1))
     for j, term in enumerate(terms, start=1):
         rows.append(f_row(term_label(term, names), term, _type3_sum_sq(results, j), 1))
     rows.append(AnovaRow("Residual", None, ss_res, df_res, mse))
-    ss_pe, df_pe, n_distinct = _lack_of_fit(x, results.resid, y, p)
-    df_lof = n_distinct - p
+    points = x if block_codes is None else np.column_stack([x, block_codes])
+    ss_pe, df_pe, n_distinct = _lack_of_fit(points, results.resid, y, p_all)
+    df_lof = n_distinct - p_all
     if df_pe > 0 and df_lof > 0:
         ss_lof = ss_res - ss_pe
         F = (ss_lof / df_lof) / (ss_pe / df_pe) if ss_pe > 0 else np.inf
@@ -166,17 +218,23 @@ def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names:
     return rows
 
 
-def fit_statistics(results, X: np.ndarray, y: np.ndarray) -> FitStatistics:
+def fit_statistics(results, X: np.ndarray, y: np.ndarray, ss_block: float = 0.0, df_block: int = 0) -> FitStatistics:
+    """Design-Expert's statistics; with blocks, R-squared and its adjusted and predicted forms are
+    taken over the total after the blocks (Cor Total minus the Block SS), as Design-Expert does."""
     n, p = X.shape
     h = OLSInfluence(results).hat_matrix_diag
     press = float(np.sum((results.resid / (1.0 - h)) ** 2))
-    ss_tot = float(np.sum((y - y.mean()) ** 2))
+    ss_tot = float(np.sum((y - y.mean()) ** 2)) - ss_block
+    ss_res = float(results.ssr)
+    df_res = n - p
     sd = float(np.sqrt(results.mse_resid))
     fitted = results.fittedvalues
+    r2 = 1.0 - ss_res / ss_tot
+    adj = 1.0 - (ss_res / df_res) / (ss_tot / (n - 1 - df_block))
     # Design-Expert: signal range over the average prediction variance, V(yhat) averaged = p * sigma^2 / n
     adeq = float((fitted.max() - fitted.min()) / np.sqrt(p * results.mse_resid / n))
-    return FitStatistics(sd, float(y.mean()), 100.0 * sd / float(y.mean()), float(results.rsquared),
-                         float(results.rsquared_adj), 1.0 - press / ss_tot, press, adeq)
+    return FitStatistics(sd, float(y.mean()), 100.0 * sd / float(y.mean()), float(r2), float(adj),
+                         1.0 - press / ss_tot, press, adeq)
 
 
 def _vifs(X: np.ndarray) -> list[float | None]:
@@ -251,52 +309,86 @@ def box_cox(X: np.ndarray, y: np.ndarray, lambda_current: float = 1.0) -> BoxCox
 
 
 def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], terms: list[Term],
-                 response: str = "y") -> ResponseFit:
-    """Fit ``y`` on the polynomial ``terms`` of the coded factors and compute every report."""
+                 response: str = "y", blocks=None, block_column: str = "block") -> ResponseFit:
+    """Fit ``y`` on the polynomial ``terms`` of the coded factors and compute every report.
+
+    ``blocks`` (one label per run) adds fixed block effects in sum-to-zero coding: coefficients,
+    equations and the stored model are then those of the average block."""
+    from .canonical import canonical_analysis
+
     names = [f.name for f in factors]
     coded = np.column_stack([f.code(x_actual[:, j]) for j, f in enumerate(factors)])
     X = model_matrix(coded, terms)
     n, p = X.shape
-    if n <= p:
-        raise RsmInputError(f"{response}: {n} runs cannot fit a model with {p} coefficients "
-                            f"(need at least {p + 1}); choose a smaller --model")
-    if np.linalg.matrix_rank(X) < p:
-        raise RsmInputError(f"{response}: the design cannot estimate every term of the model (aliased terms); "
+    block_fit = None
+    if blocks is not None:
+        levels = block_levels(blocks)
+        text = np.array([str(v) for v in blocks])
+        counts = {lev: int(np.sum(text == lev)) for lev in levels}
+        if len(levels) < 2:
+            raise RsmInputError(f"block column {block_column!r} has a single level ({levels[0]}); drop --block")
+        lonely = [lev for lev, c in counts.items() if c < 2]
+        if lonely:
+            raise RsmInputError(f"block {lonely[0]!r} of {block_column!r} has one run: its effect would fit that run "
+                                "exactly; merge it with another block")
+        Xb = np.hstack([X, block_columns(blocks, levels)])
+    else:
+        Xb = X
+    n_all = Xb.shape[1]
+    if n <= n_all:
+        raise RsmInputError(f"{response}: {n} runs cannot fit a model with {n_all} coefficients "
+                            f"(need at least {n_all + 1}); choose a smaller --model")
+    if np.linalg.matrix_rank(Xb) < n_all:
+        what = "the terms and blocks" if blocks is not None else "every term of the model"
+        raise RsmInputError(f"{response}: the design cannot estimate {what} (aliased terms); "
                             "choose a smaller --model")
-    results = sm.OLS(y, X).fit()
+    results = sm.OLS(y, Xb).fit()
     terms_all = [intercept(len(factors))] + list(terms)
-    df_res = n - p
-    cov = np.asarray(results.cov_params())
-    coded_coefs = _coefficients(terms_all, results.params, cov, _vifs(X), df_res)
+    df_res = n - n_all
+    cov_all = np.asarray(results.cov_params())
+    params = np.asarray(results.params)[:p]
+    cov = cov_all[:p, :p]
+    vifs = _vifs(Xb)[:p]
+    coded_coefs = _coefficients(terms_all, params, cov, vifs, df_res)
     T = coded_to_actual_matrix(terms_all, factors)
-    beta_actual = T @ results.params
-    actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T,
-                                 _vifs(model_matrix(x_actual, terms)), df_res)
+    beta_actual = T @ params
+    actual_vifs = _vifs(np.hstack([model_matrix(x_actual, terms), Xb[:, p:]]))[:p]
+    actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T, actual_vifs, df_res)
     infl = OLSInfluence(results)
     with np.errstate(divide="ignore", invalid="ignore"):
         diag = RunDiagnostics(y, results.fittedvalues, results.resid, infl.hat_matrix_diag,
                               infl.resid_studentized_internal, infl.resid_studentized_external,
                               infl.cooks_distance[0], infl.dffits[0])
-    model = FittedModel(response, tuple(factors), tuple(terms), np.asarray(results.params), cov,
-                        float(np.sqrt(results.mse_resid)), df_res)
-    return ResponseFit(response, tuple(factors), tuple(terms), model,
-                       tuple(anova_table(results, x_actual, y, list(terms), names)),
-                       fit_statistics(results, X, y), coded_coefs, actual_coefs, diag,
-                       box_cox(X, y), results)
+    model = FittedModel(response, tuple(factors), tuple(terms), params, cov, float(np.sqrt(results.mse_resid)), df_res)
+    anova = tuple(anova_table(results, x_actual, y, list(terms), names,
+                              None if blocks is None else np.array([levels.index(str(v)) for v in blocks])))
+    ss_block, df_block = 0.0, 0
+    if blocks is not None:
+        gamma = np.asarray(results.params)[p:]
+        C = np.vstack([np.eye(len(levels) - 1), -np.ones((1, len(levels) - 1))])  # level effects = C @ gamma
+        Vg = cov_all[p:, p:]
+        block_row = anova[0]
+        ss_block, df_block = block_row.sum_sq, block_row.df
+        block_fit = BlockEffects(block_column, levels, C @ gamma, np.sqrt(np.einsum("ij,jk,ik->i", C, Vg, C)),
+                                 ss_block, df_block)
+    return ResponseFit(response, tuple(factors), tuple(terms), model, anova,
+                       fit_statistics(results, Xb, y, ss_block, df_block), coded_coefs, actual_coefs, diag,
+                       box_cox(Xb, y), results, block_fit, canonical_analysis(list(terms), params, factors))
 
 
-def backward_eliminate(x_actual, y, factors, terms, response="y", alpha_out: float = 0.1) -> ResponseFit:
+def backward_eliminate(x_actual, y, factors, terms, response="y", alpha_out: float = 0.1, blocks=None,
+                       block_column: str = "block") -> ResponseFit:
     """Drop, one at a time, the term with the largest p-value above ``alpha_out`` among those no
     other term contains (so the model stays hierarchical), refitting after each drop."""
     terms = list(terms)
-    fit = fit_response(x_actual, y, factors, terms, response)
+    fit = fit_response(x_actual, y, factors, terms, response, blocks, block_column)
     while terms:
         removable = [row for row in fit.anova if row.term is not None and not required_by(row.term, terms)]
         worst = max(removable, key=lambda r: r.p, default=None)
         if worst is None or worst.p <= alpha_out:
             break
         terms.remove(worst.term)
-        fit = fit_response(x_actual, y, factors, terms, response)
+        fit = fit_response(x_actual, y, factors, terms, response, blocks, block_column)
     return fit
 
 

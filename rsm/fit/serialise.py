@@ -43,7 +43,33 @@ def response_to_dict(r) -> dict:
                     "profile": {"lambda": [float(v) for v in bc.lambdas[::10]],
                                 "ln_residual_ss": [_num(v) for v in bc.ln_rss[::10]]}},
         "model": r.model.to_dict(),
+        **({"blocks": blocks_to_dict(r.blocks)} if r.blocks is not None else {}),
+        **({"canonical": canonical_to_dict(r.canonical, names)} if r.canonical is not None else {}),
     }
+
+
+def blocks_to_dict(b) -> dict:
+    return {"column": b.column, "coding": "sum-to-zero (coefficients and the stored model are the average block's)",
+            "sum_sq": _num(b.sum_sq), "df": int(b.df),
+            "effects": [{"level": lev, "effect": _num(e), "se": _num(s)}
+                        for lev, e, s in zip(b.levels, b.effects, b.se)]}
+
+
+def canonical_to_dict(c, names) -> dict:
+    return {"stationary_point": {"coded": dict(zip(names, map(_num, c.stationary_coded))),
+                                 "actual": dict(zip(names, map(_num, c.stationary_actual)))},
+            "predicted": _num(c.predicted),
+            "eigenvalues": [_num(v) for v in c.eigenvalues],
+            "eigenvectors": [dict(zip(names, map(_num, c.eigenvectors[:, j]))) for j in range(c.eigenvectors.shape[1])],
+            "nature": c.nature, "ridge_tol": c.ridge_tol,
+            "inside_design_region": c.inside_region, "distance_coded": _num(c.distance_coded),
+            "units": "coded factors (-1 to +1 over each factor's range) unless 'actual'; eigenvalues per coded unit^2"}
+
+
+def path_to_dict(points, names, direction) -> dict:
+    return {"direction": direction, "points": [
+        {"distance_coded": _num(p.distance_coded), "coded": dict(zip(names, map(_num, p.coded))),
+         "actual": dict(zip(names, map(_num, p.actual))), "predicted": _num(p.predicted)} for p in points]}
 
 
 def fit_result_to_dict(result) -> dict:
@@ -54,8 +80,12 @@ def fit_result_to_dict(result) -> dict:
         "model_order": result.model_order,
         "reduced": result.reduced,
         "factors": [f.to_dict() for f in result.factors],
-        "responses": {name: response_to_dict(r) for name, r in result.responses.items()},
+        **({"block_column": result.block_column} if result.block_column else {}),
+        "responses": {name: {**response_to_dict(r),
+                             **({"path": path_to_dict(result.paths[name][1], r.names, result.paths[name][0])}
+                                if name in result.paths else {})}
+                      for name, r in result.responses.items()},
     }
 
 
-__all__ = ["fit_result_to_dict", "response_to_dict"]
+__all__ = ["fit_result_to_dict", "response_to_dict", "canonical_to_dict", "path_to_dict"]

@@ -47,6 +47,49 @@ def diagnostics_frame(r) -> pd.DataFrame:
                          "dffits": d.dffits})
 
 
+def blocks_frame(r) -> pd.DataFrame:
+    b = r.blocks
+    return pd.DataFrame({"block": list(b.levels), "effect": b.effects, "se": b.se})
+
+
+def canonical_frame(r) -> pd.DataFrame:
+    c = r.canonical
+    rows = [{"quantity": "stationary point (coded)", **dict(zip(r.names, c.stationary_coded))},
+            {"quantity": "stationary point (actual)", **dict(zip(r.names, c.stationary_actual))}]
+    for j, lam in enumerate(c.eigenvalues):
+        rows.append({"quantity": f"eigenvector {j + 1} (eigenvalue {lam:.6g})", **dict(zip(r.names, c.eigenvectors[:, j]))})
+    return pd.DataFrame(rows)
+
+
+def canonical_lines(r) -> list[str]:
+    c = r.canonical
+    if c is None:
+        return []
+    where = "inside" if c.inside_region else "outside"
+    return ["### Canonical analysis (coded factors)", "", _md(canonical_frame(r)), "",
+            f"Predicted at the stationary point: {c.predicted:.6g}. Nature: **{c.nature}** (eigenvalues "
+            + ", ".join(f"{v:.6g}" for v in c.eigenvalues)
+            + f"; an eigenvalue within {c.ridge_tol:g} of the largest in size counts as zero, a ridge). "
+            f"The point lies {where} the factor ranges (coded distance {c.distance_coded:.4g} from the centre).", ""]
+
+
+def block_lines(r) -> list[str]:
+    if r.blocks is None:
+        return []
+    return [f"### Block effects ({r.blocks.column}, sum-to-zero: shifts from the average block)", "",
+            _md(blocks_frame(r)), "",
+            "The Block row of the ANOVA is the blocks' SS entered first; as in Design-Expert it has no F test "
+            "(blocks restrict randomisation). Coefficients, equations and predictions are the average block's; "
+            "R² and its adjusted and predicted forms are over the total after blocks.", ""]
+
+
+def path_lines(points, names, direction) -> list[str]:
+    frame = pd.DataFrame([{"distance (coded)": p.distance_coded,
+                           **{f"{n} (coded)": v for n, v in zip(names, p.coded)},
+                           **dict(zip(names, p.actual)), "predicted": p.predicted} for p in points])
+    return [f"### Path of steepest {direction}", "", _md(frame), ""]
+
+
 def _md(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
     df = df.astype(object).where(pd.notna(df), None)  # blank cells, not "nan"
     return df.to_markdown(index=False, floatfmt=floatfmt, missingval="")
@@ -66,6 +109,10 @@ def markdown_report(result, title: str) -> str:
                   "### Coefficients (actual factors)", "", _md(coefficients_frame(r, "actual")), "",
                   "### Equations", "", f"    {r.equation('coded')}", "", f"    {r.equation('actual')}", "",
                   "### Box-Cox", "", r.box_cox.recommendation, ""]
+        lines += block_lines(r) + canonical_lines(r)
+        if name in getattr(result, "paths", {}):
+            direction, points = result.paths[name]
+            lines += path_lines(points, r.names, direction)
     return "\n".join(lines)
 
 
@@ -74,10 +121,12 @@ def write_reports(result, report_dir: str | Path, name: str = "fit", title: str 
     report_dir = Path(report_dir)
     written = [write_text_atomic(report_dir / f"{name}.md", markdown_report(result, title or f"Fit: {name}"))]
     for resp, r in result.responses.items():
-        for kind, frame in (("anova", anova_frame(r)), ("fit", fit_stats_frame(r)),
+        for kind, frame in ((("anova", anova_frame(r)), ("fit", fit_stats_frame(r)),
                             ("coefficients_coded", coefficients_frame(r, "coded")),
                             ("coefficients_actual", coefficients_frame(r, "actual")),
-                            ("diagnostics", diagnostics_frame(r))):
+                            ("diagnostics", diagnostics_frame(r)))
+                           + ((("blocks", blocks_frame(r)),) if r.blocks is not None else ())
+                           + ((("canonical", canonical_frame(r)),) if r.canonical is not None else ())):
             written.append(write_text_atomic(report_dir / f"{name}_{resp}_{kind}.csv",
                                              frame.to_csv(index=False, float_format="%.10g")))
     return written

@@ -26,6 +26,13 @@ def add_arguments(p):
                    help="coding range of a factor (repeatable)")
     p.add_argument("--reduce", action="store_true", help="backward elimination by p-value, keeping hierarchy")
     p.add_argument("--alpha-out", type=float, default=0.1, help="p-value above which --reduce drops a term (0.1)")
+    p.add_argument("--block", metavar="COLUMN",
+                   help="fixed block effects from this column (sum-to-zero; results at the average block)")
+    p.add_argument("--path", choices=["steepest", "ascent", "descent"],
+                   help="also report the path of steepest ascent (steepest = ascent) or descent: a line for a "
+                        "first-order model, the ridge-analysis path with second-order terms")
+    p.add_argument("--steps", type=int, default=10, help="points along --path after the centre (10)")
+    p.add_argument("--step-size", type=float, default=0.5, help="coded distance between --path points (0.5)")
     p.add_argument("--compare", choices=["bao2024"], help="also write a comparison with a paper's printed tables")
     p.add_argument("--json", metavar="PATH", help="write the machine-readable fit (read by rsm optimise)")
     p.add_argument("--report-dir", metavar="DIR", help="write Markdown and CSV tables here")
@@ -61,7 +68,14 @@ def run(args) -> int:
     require_columns(df, args.response, "response")
     ranges = {r.name: r for r in map(parse_range, args.range)}
     factors = resolve_factors(df, names, ranges, args.data)
-    result = fit_models(df, factors, args.response, args.model, args.reduce, args.alpha_out, str(args.data))
+    if args.block is not None:
+        require_columns(df, [args.block], "block column")
+    if args.path is not None and args.steps < 1:
+        raise RsmInputError("--steps must be at least 1")
+    result = fit_models(df, factors, args.response, args.model, args.reduce, args.alpha_out, str(args.data),
+                        block_column=args.block)
+    if args.path is not None:
+        result.add_path("descent" if args.path == "descent" else "ascent", args.steps, args.step_size)
     result.extra.update({"command": command_line(args), "rsm_version": __version__,
                          "left_out_runs": [{"run": int(r.get("run", i + 1)), "status": str(r.get("status")),
                                             "reason": str(r.get("reason", "") if pd.notna(r.get("reason", "")) else "")}
