@@ -16,10 +16,12 @@ def _f(x, nd=4) -> str:
     return f"{x:.{nd}g}"
 
 
-def json_document(diags: list[Diagnosis], command: list[str], version: str, optimum=None, plots=None) -> dict:
+def json_document(diags: list[Diagnosis], command: list[str], version: str, optimum=None, plots=None,
+                  inputs: dict | None = None) -> dict:
     """The ``--json`` document: for one response its fields at the top level (tests, effects,
     ambiguous, error_before, error_after, ...); for several, one such object per response under
-    ``responses``."""
+    ``responses``. ``inputs`` (data path, factors with their coding ranges, base model order, order
+    column, excluded columns) lets a later command such as ``rsm augment`` rebuild the problem."""
     per = {}
     for d in diags:
         body = d.to_dict()
@@ -32,6 +34,8 @@ def json_document(diags: list[Diagnosis], command: list[str], version: str, opti
         doc = {"responses": per}
     doc["command"] = list(command)
     doc["rsm_version"] = version
+    if inputs is not None:
+        doc["inputs"] = dict(inputs)
     if optimum is not None:
         doc["optimum"] = optimum.to_dict()
     return doc

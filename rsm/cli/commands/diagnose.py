@@ -121,7 +121,10 @@ def run(args) -> int:
                                        report_dir / f"{args.name}_{d.response}_residuals.png", None)
         _write(write_text_atomic, report_dir / f"{args.name}.md",
                markdown(diags, str(args.data), command, plots, optimum))
-    doc = json_document(diags, command, __version__, optimum, plots)
+    inputs = {"data_path": str(args.data), "data_path_absolute": str(Path(args.data).resolve()),
+              "factors": [f.to_dict() for f in factors], "base": None if models else args.base,
+              "model": args.model, "order_column": args.order_column, "exclude": exclude, "responses": responses}
+    doc = json_document(diags, command, __version__, optimum, plots, inputs)
     if json_path is not None:
         _write(write_json_atomic, json_path, doc)
     _print(diags, optimum)

@@ -1,0 +1,111 @@
+"""rsm augment: the next runs that tell apart the candidates of an ambiguous diagnosis."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ... import __version__
+from ...errors import RsmInputError
+from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+
+NAME = "augment"
+HELP = "choose the next runs that tell apart the candidates of an ambiguous rsm diagnose result"
+DESCRIPTION = (
+    "Read a diagnosis (rsm diagnose --json) that stopped on an ambiguous group of candidate terms, refit the base "
+    "model with each candidate on the diagnosis's data to estimate its size and the noise, and choose --runs new "
+    "runs inside the factor ranges (and any --constraint) that maximise the smallest non-centrality of the F test "
+    "between two candidates (T-optimality on what of one candidate the base model plus the other cannot fit, "
+    "maximin over ordered pairs). Writes the new runs, in actual units, as a design CSV with its factor sidecar, "
+    "and reports the expected separation (non-centrality and power) before and after.")
+
+
+def add_arguments(p):
+    p.add_argument("diagnosis", help="diagnosis JSON written by rsm diagnose --json")
+    p.add_argument("--runs", type=int, required=True, help="number of new runs (K >= 1)")
+    p.add_argument("-o", "--output", required=True, help="CSV of the new runs to write")
+    p.add_argument("--data", help="data the diagnosis was made on (default: the path it records)")
+    p.add_argument("--response", help="response to augment for (needed when the diagnosis has several)")
+    p.add_argument("--group", type=int, default=1, help="which ambiguous group (1-based, default 1)")
+    p.add_argument("--constraint", action="append", default=[], metavar="EXPR",
+                   help="linear constraint on the factors in actual units (as in rsm optimise; repeatable)")
+    p.add_argument("--candidate-levels", type=int, metavar="L",
+                   help="grid levels per factor of the candidate runs (5 up to 4 factors, else 3)")
+    p.add_argument("--starts", type=int, default=5, help="seeded random starts of the exchange (5)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts (0)")
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.add_argument("--json", nargs="?", const="-", metavar="PATH", help="write the summary as JSON (stdout without PATH)")
+
+
+def run(args) -> int:
+    from ...diagnose.next_runs import ambiguity_problem, choose_runs, locate_data
+    from ...factors import write_sidecar
+    from ...fit.data import read_csv
+
+    if args.runs < 1:
+        raise RsmInputError("--runs must be at least 1")
+    out = ensure_writable(args.output)
+    if out.exists() and not args.force:
+        raise RsmInputError(f"{out} exists; pass --force to overwrite it")
+    if args.json and args.json != "-":
+        ensure_writable(args.json)
+    path = Path(args.diagnosis)
+    try:
+        doc = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise RsmInputError(f"diagnosis {path} does not exist") from None
+    except ValueError as exc:
+        raise RsmInputError(f"diagnosis {path} is not JSON: {exc}") from None
+    if not isinstance(doc, dict):
+        raise RsmInputError(f"{path} is not a diagnosis written by rsm diagnose --json")
+    data_path = Path(args.data) if args.data else locate_data(doc, path)
+    if data_path.resolve() == out.resolve():
+        raise RsmInputError("-o must differ from the data file: existing runs are never overwritten")
+    problem = ambiguity_problem(doc, read_csv(data_path), str(data_path), args.response, args.group)
+    constraints = []
+    if args.constraint:
+        from ...optimise.constraints import parse_constraint
+        for text in args.constraint:
+            constraints += parse_constraint(text, [f.name for f in problem.factors])
+    result = choose_runs(problem, args.runs, constraints, args.candidate_levels, args.starts, args.seed)
+    import pandas as pd
+
+    table = pd.DataFrame({"run": range(problem.next_run_label, problem.next_run_label + args.runs)})
+    for j, f in enumerate(problem.factors):
+        table[f.name] = f.decode(result.new_coded[:, j])
+    write_text_atomic(out, table.to_csv(index=False, float_format="%.10g"))
+    write_sidecar(out, list(problem.factors))
+    labels = problem.candidate_labels
+    summary = {
+        "path": str(out), "response": problem.response, "data_path": problem.data_path,
+        "existing_runs": int(len(problem.y)), "new_runs": int(args.runs), "base": problem.base_order,
+        "candidates": [{"label": lab, "size_coded": float(s), "sigma": float(sd)}
+                       for lab, s, sd in zip(labels, result.sizes, result.sigma)],
+        "criterion": "T (maximin over ordered pairs of the non-centrality of the 1-df F test of the true candidate "
+                     "against the base model plus the rival, at the sizes estimated on the existing runs)",
+        "min_noncentrality_before": result.criterion_before, "min_noncentrality_after": result.criterion_after,
+        "pairs": [{"true": labels[p.true_index], "rival": labels[p.rival_index], "noncentrality_before": p.lambda_before,
+                   "noncentrality_after": p.lambda_after, "power_after": p.power_after, "df_resid": p.df_resid_after}
+                  for p in result.pairs],
+        "max_correlation_before": _max_off(result.correlation_before),
+        "max_correlation_after": _max_off(result.correlation_after),
+        "runs": table.to_dict(orient="records"), "command": command_line(args), "rsm_version": __version__}
+    if args.json == "-":
+        print(json.dumps(summary, indent=2))
+        return 0
+    if args.json:
+        write_json_atomic(args.json, summary)
+    print(f"wrote {out}: {args.runs} new run(s) for {problem.response} to tell apart {' / '.join(labels)}")
+    for p in summary["pairs"]:
+        print(f"  if {p['true']} is true, against {p['rival']}: non-centrality {p['noncentrality_before']:.3g} -> "
+              f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at 0.05)", file=sys.stdout)
+    print(f"  largest correlation between candidates after the base model: "
+          f"{summary['max_correlation_before']:.3f} -> {summary['max_correlation_after']:.3f}")
+    return 0
+
+
+def _max_off(c):
+    import numpy as np
+    m = c.copy()
+    np.fill_diagonal(m, np.nan)
+    return float(np.nanmax(m)) if np.isfinite(m).any() else float("nan")

@@ -1,0 +1,143 @@
+"""rsm augment (issue 18): the next runs that tell apart the candidates of an ambiguous diagnosis.
+
+On pydoe's 3-factor CCD, x1^2 x2, x2 x3^2 and x2^3 coincide after the quadratic base, so rsm diagnose
+reports them as one ambiguous group; four T-optimal runs separate them. The full count (200 data sets,
+against random four-run augmentation) is benchmarks/bench_augment.py."""
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from pydoe import ccdesign
+
+from rsm.designs.discriminate import discriminating_runs, non_centralities
+from rsm.designs.optimal import candidate_grid
+from rsm.diagnose.simulate import Scenario, draw_truth, make_dataset
+from rsm.diagnose.simulate_augment import augment_trial
+from rsm.factors import Factor, read_sidecar, write_sidecar
+from rsm.terms import model_matrix, model_terms
+
+FACTORS = (Factor("x1", -1, 1), Factor("x2", -1, 1), Factor("x3", -1, 1))
+A2B, BC2, B3 = (2, 1, 0), (0, 1, 2), (0, 3, 0)
+SC = Scenario(ccdesign(3), FACTORS, "a2b", 2.0)
+
+
+@pytest.fixture(scope="module")
+def diagnosed(tmp_path_factory):
+    from conftest import run_cli
+    d = tmp_path_factory.mktemp("aug")
+    rng = np.random.default_rng(5)
+    df = make_dataset(SC, draw_truth(SC, rng), rng)
+    df.to_csv(d / "data.csv", index=False)
+    write_sidecar(d / "data.csv", list(FACTORS))
+    res = run_cli("diagnose", d / "data.csv", "--factors", "x1,x2,x3", "--response", "y", "--order-column", "run",
+                  "--json", d / "diag.json", cwd=d)
+    assert res.returncode == 0, res.stderr
+    return d
+
+
+def test_the_diagnosis_records_what_augment_needs_and_keeps_its_fields(diagnosed):
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    assert {"response", "ambiguous", "effects", "candidates", "error_before"} <= set(doc)
+    assert doc["inputs"]["data_path"] == str(diagnosed / "data.csv")
+    assert doc["inputs"]["base"] == "quadratic" and [f["name"] for f in doc["inputs"]["factors"]] == ["x1", "x2", "x3"]
+    assert {e["label"] for e in doc["ambiguous"][0]} == {"x1^2:x2", "x2:x3^2", "x2^3"}
+
+
+def test_augment_writes_k_runs_inside_the_box_that_break_the_alias(diagnosed, rsm_cli):
+    out = diagnosed / "next.csv"
+    res = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", out, "--json", "--force")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    new = pd.read_csv(out)
+    assert len(new) == 4 and list(new.columns) == ["run", "x1", "x2", "x3"]
+    assert np.all(np.abs(new[["x1", "x2", "x3"]].to_numpy()) <= 1 + 1e-12)
+    assert list(new["run"]) == [23, 24, 25, 26] and read_sidecar(out) == list(FACTORS)
+    assert summary["min_noncentrality_before"] < 1e-8 < 10 < summary["min_noncentrality_after"]
+    assert summary["max_correlation_before"] > 0.999 and summary["max_correlation_after"] < 0.95
+    assert len(summary["pairs"]) == 6 and all(p["power_after"] > 0.5 for p in summary["pairs"])
+
+
+def test_the_criterion_is_the_non_centrality_of_the_f_test_between_two_candidates():
+    """lambda_ij = (extra SS of z_i over (X0, z_j) on noise-free data from candidate i) / sigma^2."""
+    rng = np.random.default_rng(0)
+    x = np.vstack([ccdesign(3), rng.uniform(-1, 1, (4, 3))])
+    X0 = model_matrix(x, model_terms(3, "quadratic"))
+    Z = model_matrix(x, [A2B, BC2, B3], with_intercept=False)
+    sizes, sigma = np.array([1.5, -2.0, 0.7]), np.array([0.8, 1.1, 0.9])
+    lam = non_centralities(X0, Z, sizes, sigma)
+    beta0 = rng.standard_normal(X0.shape[1])
+    for i in range(3):
+        mean = X0 @ beta0 + sizes[i] * Z[:, i]
+        for j in range(3):
+            if i == j:
+                continue
+            rss = lambda X: float(np.sum((mean - X @ np.linalg.lstsq(X, mean, rcond=None)[0]) ** 2))  # noqa: E731
+            extra = rss(np.column_stack([X0, Z[:, j]])) - rss(np.column_stack([X0, Z[:, j], Z[:, i]]))
+            assert lam[i, j] == pytest.approx(extra / sigma[i] ** 2, rel=1e-9)
+
+
+def test_t_optimal_runs_beat_every_one_of_200_random_grid_choices():
+    rng = np.random.default_rng(1)
+    df = make_dataset(SC, draw_truth(SC, rng), rng)
+    x = df[["x1", "x2", "x3"]].to_numpy()
+    grid = candidate_grid(3, 5)
+    base = model_terms(3, "quadratic")
+    res = discriminating_runs(x, df["y"].to_numpy(), base, [A2B, BC2, B3], 4, grid, starts=3, seed=0)
+    X0o, Zo = model_matrix(x, base), model_matrix(x, [A2B, BC2, B3], with_intercept=False)
+    for _ in range(200):
+        pick = grid[rng.integers(0, len(grid), 4)]
+        lam = non_centralities(np.vstack([X0o, model_matrix(pick, base)]),
+                               np.vstack([Zo, model_matrix(pick, [A2B, BC2, B3], with_intercept=False)]),
+                               res.sizes, res.sigma)
+        assert np.nanmin(lam) <= res.criterion_after
+
+
+@pytest.mark.slow
+def test_after_augment_diagnose_names_the_planted_a2b_first_in_90_percent_and_beats_random_runs():
+    n = 40  # the full count (200) is in benchmarks/bench_augment.py
+    t = [augment_trial(SC, s, "t_optimal") for s in range(n)]
+    r = [augment_trial(SC, s, "random") for s in range(n)]
+    t_rate, r_rate = np.mean([o.hit for o in t]), np.mean([o.hit for o in r])
+    assert t_rate >= 0.90, f"T-optimal augmentation: {t_rate:.3f}"
+    assert t_rate > r_rate + 0.3, f"T-optimal {t_rate:.3f} against random {r_rate:.3f}"
+
+
+# --- bad input ----------------------------------------------------------------------------------------
+
+def _one_line_exit_2(res, text):
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and text in res.stderr, res.stderr
+
+
+def test_fewer_than_one_run_is_refused(diagnosed, rsm_cli):
+    _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "0", "-o", diagnosed / "x.csv"),
+                     "--runs must be at least 1")
+
+
+def test_a_diagnosis_without_an_ambiguous_group_is_refused(diagnosed, rsm_cli, tmp_path):
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    doc["ambiguous"] = []
+    (tmp_path / "d.json").write_text(json.dumps(doc))
+    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
+                     "no ambiguous group")
+    assert not (tmp_path / "x.csv").exists()
+
+
+def test_a_diagnosis_from_before_inputs_were_recorded_is_refused(diagnosed, rsm_cli, tmp_path):
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    del doc["inputs"]
+    (tmp_path / "d.json").write_text(json.dumps(doc))
+    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
+                     "does not record its data")
+
+
+def test_an_infeasible_region_is_refused(diagnosed, rsm_cli, tmp_path):
+    _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", tmp_path / "x.csv",
+                             "--constraint", "x1 + x2 >= 5"), "candidate region is empty")
+
+
+def test_an_existing_output_is_not_overwritten(diagnosed, rsm_cli):
+    out = diagnosed / "keep.csv"
+    out.write_text("precious\n")
+    _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "2", "-o", out), "--force")
+    assert out.read_text() == "precious\n"
