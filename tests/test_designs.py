@@ -216,3 +216,13 @@ def test_augmentation_keeps_every_existing_run_and_adds_d_optimal_runs_for_the_b
     assert np.linalg.matrix_rank(model_matrix(coded[: len(old)], terms)) < len(terms) + 1
     assert np.linalg.matrix_rank(model_matrix(coded, terms)) == len(terms) + 1
     assert np.all(np.abs(coded[len(old):]) <= 1 + 1e-12)
+
+
+def test_rsm_run_reads_a_blocked_design_and_carries_its_block_column(tmp_path):
+    from rsm.runs.design import read_design
+    factors = [Factor("angle_deg", 30, 60), Factor("pull_mm_s", 3, 7), Factor("twist_rad_s", 1, 2)]
+    path = make_design("ccd", factors, blocks=2, center=2).write(
+        tmp_path / "blocked.csv")
+    design = read_design(path)
+    assert design.columns == ("run", "angle_deg", "pull_mm_s", "twist_rad_s", "block")
+    assert {c[-1] for c in design.cells} == {"1", "2"}
