@@ -226,3 +226,27 @@ def test_rsm_run_reads_a_blocked_design_and_carries_its_block_column(tmp_path):
     design = read_design(path)
     assert design.columns == ("run", "angle_deg", "pull_mm_s", "twist_rad_s", "block")
     assert {c[-1] for c in design.cells} == {"1", "2"}
+
+
+@pytest.mark.parametrize("criterion", ["D", "I"])
+def test_no_single_exchange_improves_the_optimal_design(criterion):
+    """The exchange's rank-one updates are checked against brute force: swapping any run for any
+    candidate, with the criterion recomputed from scratch, does not improve the design found."""
+    from rsm.designs.optimal import moment_matrix
+    terms = model_terms(2, "quadratic")
+    cands = candidate_grid(2, 5)
+    res = optimal_design(cands, terms, 8, criterion, starts=3, seed=7)
+    F_c = model_matrix(cands, terms)
+    W = moment_matrix(F_c)
+
+    def value(coded):
+        M = model_matrix(coded, terms).T @ model_matrix(coded, terms)
+        return np.linalg.slogdet(M)[1] if criterion == "D" else -np.trace(W @ np.linalg.inv(M))
+
+    best = value(res.coded)
+    for i in range(len(res.coded)):
+        for c in cands:
+            trial = res.coded.copy()
+            trial[i] = c
+            if np.linalg.matrix_rank(model_matrix(trial, terms)) == len(terms) + 1:
+                assert value(trial) <= best + 1e-9 * max(1.0, abs(best))
