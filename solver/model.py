@@ -13,6 +13,10 @@ regularisation of damage (Eq. 10, eta = ``viscosity_s``) makes each increment we
 adaptive steps (cut on Newton failure or a large damage increment, grown after easy steps)
 carry the solution through the snap-back. Each step is solved by Newton's method with the
 consistent tangent (complex-step derivative of the element forces).
+
+The time loop (``_run``) delegates by job: ``_StepControl`` chooses and checks the step size,
+``_newton`` solves one step, ``_Bookkeeping`` keeps the energy ledger, the histories and the
+peak, and builds the RunResult.
 """
 from __future__ import annotations
 
@@ -22,10 +26,11 @@ import warnings
 
 import numpy as np
 import scipy.sparse
-import scipy.sparse.linalg
+from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from . import beam, cohesive
+from . import kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
+from .layer import resultant
 from .params import SolverParams, load_params
 from .rotations import expm
 from .structure import assemble, build, initial_state
@@ -128,12 +133,57 @@ def _apply(st, du, nodes_free_dof, drive=None):
     inc[nodes_free_dof] = du
     if drive is not None:
         inc = drive.to_global(inc)
-    inc = inc.reshape(-1, 6)
-    st.x += inc[:, :3]
-    st.r[:] = expm(inc[:, 3:]) @ st.r
+    kernels.apply_increment(st.x, st.r, inc.reshape(-1, 6))
 
 
-def _newton(drive, trial, com, dt, free, scale, tol, reuse_below):
+class _LinearSolver:
+    """LU of the free-free tangent as a band matrix (kernels.band_lu), in a reverse
+    Cuthill-McKee order of the free DOFs computed once from the element groups' connectivity.
+
+    The system is a tree of short beams (bandwidth ~ two nodes in that order), so a band LU is
+    O(n b^2) with no interpreter or sparse-format overhead; pivoting is partial within the band,
+    as LAPACK's gbtrf. It starts no BLAS threads, which thrash when campaign workers share cores.
+    """
+
+    def __init__(self, sysm, free):
+        n_nodes = sysm.n_nodes
+        rows, cols = [], []
+        for grp in sysm.elements:
+            for el in np.asarray(grp.dofs).reshape(len(grp.dofs), -1) // 6:
+                el = np.unique(el)
+                rows.extend(np.repeat(el, el.size))
+                cols.extend(np.tile(el, el.size))
+        conn = scipy.sparse.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_nodes, n_nodes)).tocsr()
+        conn = conn + scipy.sparse.identity(n_nodes, format="csr")
+        node_order = reverse_cuthill_mckee(conn.tocsr(), symmetric_mode=True)
+        rank = np.empty(n_nodes, int)
+        rank[node_order] = np.arange(n_nodes)
+        key = rank[free // 6] * 6 + free % 6
+        self.perm = np.argsort(key, kind="stable")          # position in the band order -> index in free
+        self.index = free[self.perm]
+        pattern = np.asarray(conn.todense()) > 0
+        node_of = self.index // 6
+        nz = pattern[np.ix_(node_of, node_of)]
+        i, j = np.nonzero(nz)
+        self.kl = int(max(0, (i - j).max()))
+        self.ku = int(max(0, (j - i).max()))
+        self.piv = np.zeros(len(free), np.int64)
+        self.lu = None
+
+    def factor(self, k):
+        a = np.ascontiguousarray(k[np.ix_(self.index, self.index)])
+        self.lu = a if kernels.band_lu(a, self.kl, self.ku, self.piv) else None
+        return self.lu is not None
+
+    def solve(self, rhs):
+        b = np.ascontiguousarray(rhs[self.perm])
+        kernels.band_solve(self.lu, self.kl, self.ku, self.piv, b)
+        out = np.empty_like(b)
+        out[self.perm] = b
+        return out
+
+
+def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     """Solve one step in place; returns (converged, iterations, f, out).
 
     Newton with the consistent tangent. Once the residual is below ``reuse_below`` the last
@@ -145,18 +195,17 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below):
     f, k, out = drive.assemble(trial, com, dt)
     norm = _norm(f[free], scale)
     history = [norm]
-    lu = None
     for it in range(1, MAX_NEWTON + 1):
         if norm <= tol:
             return True, it - 1, f, out
         if not math.isfinite(norm) or norm > 1e9:
             return False, it, None, None
-        if k is not None:
-            lu = _factor(k[np.ix_(free, free)])
-        du = lu.solve(-f[free])
+        if k is not None and not lin.factor(k):
+            return False, it, None, None
+        du = lin.solve(-f[free])
         if not np.all(np.isfinite(du)):
             return False, it, None, None
-        base = trial.copy()
+        base_x, base_r = trial.x.copy(), trial.r.copy()
         step = 1.0
         cheap = norm < reuse_below
         for _ in range(4):
@@ -165,7 +214,7 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below):
             norm_new = _norm(f_new[free], scale)
             if norm_new < norm or it == 1 or step < 0.2:
                 break
-            trial.x[:], trial.r[:] = base.x, base.r
+            trial.x[:], trial.r[:] = base_x, base_r
             step *= 0.5
         if cheap and norm_new > 0.1 * norm and norm_new > tol:
             f_new, k_new, out_new = drive.assemble(trial, com, dt, tangent=True)
@@ -174,12 +223,6 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below):
         if it >= 4 and norm > 0.5 * history[-3]:
             return False, it, None, None
     return (norm <= tol), MAX_NEWTON, f, out
-
-
-def _factor(a):
-    """Sparse LU (SuperLU): the system is banded and small, and unlike a dense LAPACK solve
-    this does not start BLAS threads, which thrash when campaign workers share the cores."""
-    return scipy.sparse.linalg.splu(scipy.sparse.csc_matrix(a))
 
 
 def _norm(r, scale):
@@ -212,139 +255,183 @@ def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str
     return result
 
 
-def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
-    sysm = build(p, fidelity)
-    fid = sysm.fid
-    law = sysm.layer.law
-    v, w = float(inputs.pull_mm_s), float(inputs.twist_rad_s)
-    d = pull_direction(inputs.angle_deg, p.azimuth_deg)
+class _StepControl:
+    """Step sizes: the fidelity's limits (scaled by ``step_scale``), the checks an accepted
+    Newton solution must still pass (damage increment, spring-back travel), and the next step."""
 
-    drive = _Drive(sysm, d, v, w)
-    free, sdofs = drive.free, drive.dofs
-    r_s = 0.5 * p.stalk_diameter_mm
-    scale = np.where(free % 6 < 3, 1.0, 1.0 / r_s)
-    f_ref = p.layer_normal_strength_MPa * sysm.section_area_mm2
-    tol = p.newton_tol * f_ref
+    def __init__(self, p, fid, v, w):
+        self.v, self.w = v, w
+        self.dt_max = p.step_scale * min(fid["du_mm"] / v if v > 0 else math.inf,
+                                         fid["dphi_rad"] / w if w > 0 else math.inf)
+        self.dt_min = 1e-9 * self.dt_max
+        self.dd_max = fid["dd"] * min(1.0, p.step_scale)
+        self.travel_max = fid["travel_mm"] * p.step_scale
+        self.turn_max = fid["turn_rad"] * p.step_scale
+        self.r_fruit = 0.5 * p.fruit_axial_diameter_mm
+        self.dt = self.dt_max
 
-    dt_max = p.step_scale * min(fid["du_mm"] / v if v > 0 else math.inf,
-                                fid["dphi_rad"] / w if w > 0 else math.inf)
-    dt_min = 1e-9 * dt_max
-    dd_max = fid["dd"] * min(1.0, p.step_scale)
-    travel_max = fid["travel_mm"] * p.step_scale
-    turn_max = fid["turn_rad"] * p.step_scale
-    r_fruit = 0.5 * p.fruit_axial_diameter_mm
+    def after_failed_newton(self, h, t):
+        self.dt = h * 0.25
+        if self.dt < self.dt_min:
+            raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s)")
 
-    com = initial_state(sysm)
-    f_com, _, out_com = drive.assemble(com, com, dt_max, tangent=False)
-    t = 0.0
-    dt = dt_max
-    energy = dict(external=0.0, plastic=0.0, layer_total=0.0, fracture=0.0)
-    hist_t, hist_f, hist_m = [0.0], [0.0], [0.0]
-    steps = rejected = newton_total = 0
-    t_peak, f_peak, spec_peak = 0.0, 0.0, 0.0
-    prev_inc = None
+    def damage_increment(self, com, out_layer):
+        return float(np.max(out_layer.dv - com.history["layer"]["dv"]))
 
-    while t < p.t_max_s * (1 - 1e-12):
-        if steps >= MAX_STEPS:
-            raise _Fail(f"step limit {MAX_STEPS} reached at t = {t:.4g} s")
-        h = min(dt, p.t_max_s - t)
-        trial = com.copy()
-        du_s = drive.prescribe(trial, com, t + h, h)
-        if prev_inc is not None:  # predictor: continue the last increment's velocity
-            _apply(trial, prev_inc * (h / prev_inc_dt), free, drive)
-        ok, its, f, out = _newton(drive, trial, com, h, free, scale, tol, 1e-4 * f_ref)
-        newton_total += its
-        if not ok and prev_inc is not None:   # retry without the predictor
-            trial = com.copy()
-            drive.prescribe(trial, com, t + h, h)
-            ok, its2, f, out = _newton(drive, trial, com, h, free, scale, tol, 1e-4 * f_ref)
-            newton_total += its2
-            its = its2
-        if not ok:
-            rejected += 1
-            dt = h * 0.25
-            prev_inc = None
-            if dt < dt_min:
-                raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s)")
-            continue
-        g, tr, dmg, dv, extra = out["layer"]
-        ddv = float(np.max(dv - com.dv))
-        if ddv > dd_max and h > 1e-6 * dt_max:
-            rejected += 1
-            dt = h * max(0.1, 0.8 * dd_max / ddv)
-            continue
+    def too_far(self, h, ddv, com, trial):
+        """A smaller step (dt set) if the step changed the damage or moved a node too much, else False."""
+        if ddv > self.dd_max and h > 1e-6 * self.dt_max:
+            self.dt = h * max(0.1, 0.8 * self.dd_max / ddv)
+            return True
         # the stalk springs back (and untwists) after separation: limit how far any node moves
         # beyond what the fruit's own rigid motion carries it
-        rigid = (v + w * r_fruit) * h
-        travel = float(np.max(np.abs(trial.x - com.x))) / (travel_max + 1.5 * rigid)
-        turn = float(np.max(np.abs(_increment(com, trial).reshape(-1, 6)[:, 3:]))) / (turn_max + 1.5 * w * h)
-        if max(travel, turn) > 1 and h > 1e-6 * dt_max:
-            rejected += 1
-            dt = h * max(0.1, 0.8 / max(travel, turn))
-            continue
+        v, w = self.v, self.w
+        rigid = (v + w * self.r_fruit) * h
+        inc = _increment(com, trial).reshape(-1, 6)
+        travel = float(np.max(np.abs(trial.x - com.x))) / (self.travel_max + 1.5 * rigid)
+        turn = float(np.max(np.abs(inc[:, 3:]))) / (self.turn_max + 1.5 * w * h)
+        if max(travel, turn) > 1 and h > 1e-6 * self.dt_max:
+            self.dt = h * max(0.1, 0.8 / max(travel, turn))
+            return True
+        return False
 
-        # energy bookkeeping (trapezoid in time)
-        energy["external"] += 0.5 * float((f_com[sdofs] + f[sdofs]) @ du_s)
-        sig_new, ep_new = out["stalk"][1][0], out["stalk"][1][1]
-        energy["plastic"] += float(np.sum(sysm.stalk.length_mm[:, None] * sysm.stalk.fibre_w_mm2
-                                          * 0.5 * (com.sigma + sig_new) * (ep_new - com.ep)))
-        # layer: the work of its tractions minus the change of its stored energy is what it dissipated
-        g_old, tr_old = out_com["layer"][0], out_com["layer"][1]
-        _, d0, df = extra
-        wts = sysm.layer.w_mm2
-        work = np.sum(0.5 * (tr_old + tr) * (g - g_old), axis=1)
-        dpsi_layer = cohesive.free_energy(law, g, dv) - cohesive.free_energy(law, g_old, com.dv)
-        energy["layer_total"] += float(wts @ (work - dpsi_layer))
-        energy["fracture"] += float(wts @ (cohesive.fracture_potential(law, dv, d0, df)
-                                           - cohesive.fracture_potential(law, com.dv, d0, df)))
-
-        # accept
-        trial.sigma = sig_new
-        trial.ep, trial.alpha = ep_new, out["stalk"][1][2]
-        trial.d, trial.dv = dmg, dv
-        prev_inc = drive.from_global(_increment(com, trial))[free]  # (before com moves on)
-        prev_inc_dt = h
-        com, f_com, out_com = trial, f, out
-        t += h
-        steps += 1
-        force, moment = _resultant(sysm, tr)
-        fmag, mmag = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
-        hist_t.append(t)
-        hist_f.append(fmag)
-        hist_m.append(mmag)
-        if fmag > f_peak:
-            f_peak, t_peak = fmag, t
-            spec_peak = _specimen_displacement(sysm, com)
-        if _separated(p, sysm, g, dv):
-            return _result("ok", p, sysm, v, w, t, f_peak, (t_peak, spec_peak), hist_t, hist_f, hist_m, energy, com, out,
-                           steps, rejected, newton_total, fidelity)
+    def after_accepted(self, h, its, ddv):
+        dt, dt_max = self.dt, self.dt_max
         if its <= 3:
             dt = min(h * 1.5, dt_max)
         elif its >= 8:
             dt = h * 0.5
         else:
             dt = min(max(dt, h), dt_max)
-        if ddv > 0.25 * dd_max:  # damage is evolving: aim the next step at ~0.8 dd_max
-            dt = min(dt, h * 0.8 * dd_max / ddv)
-    res = _result("no_separation", p, sysm, v, w, t, f_peak, (t_peak, spec_peak), hist_t, hist_f, hist_m, energy, com,
-                  out_com, steps, rejected, newton_total, fidelity)
-    return res
+        if ddv > 0.25 * self.dd_max:  # damage is evolving: aim the next step at ~0.8 dd_max
+            dt = min(dt, h * 0.8 * self.dd_max / ddv)
+        self.dt = dt
+
+
+class _Bookkeeping:
+    """The energy ledger, the force/torque histories, the peak, the counters, and the result."""
+
+    def __init__(self, sysm, drive, p, fidelity, v, w):
+        self.sysm, self.drive, self.p, self.fidelity, self.v, self.w = sysm, drive, p, fidelity, v, w
+        self.ledger = {"external": 0.0, "plastic": 0.0, "dissipated": 0.0, "viscous": 0.0}
+        self.hist_t, self.hist_f, self.hist_m = [0.0], [0.0], [0.0]
+        self.steps = self.rejected = self.newton = 0
+        self.t_peak = self.f_peak = self.spec_peak = 0.0
+
+    def accept(self, com, f_com, out_com, trial, f, out, du_s, t):
+        """Book an accepted step from (com, f_com, out_com) to (trial, f, out) ending at time t."""
+        sysm = self.sysm
+        sdofs = self.drive.dofs
+        self.ledger["external"] += 0.5 * float((f_com[sdofs] + f[sdofs]) @ du_s)   # trapezoid in time
+        for grp in sysm.elements:
+            for name, value in grp.dissipation(out_com[grp.name], out[grp.name], com.history[grp.name]).items():
+                self.ledger[name] = self.ledger.get(name, 0.0) + value
+        self.steps += 1
+        force, moment = resultant(sysm.layer, out["layer"].traction)
+        fmag, mmag = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
+        self.hist_t.append(t)
+        self.hist_f.append(fmag)
+        self.hist_m.append(mmag)
+        if fmag > self.f_peak:
+            self.f_peak, self.t_peak = fmag, t
+            self.spec_peak = _specimen_displacement(sysm, trial)
+
+    def result(self, status, t, com, out):
+        sysm, p, v, w = self.sysm, self.p, self.v, self.w
+        elastic = float(sum(grp.stored_energy(out[grp.name]) for grp in sysm.elements))
+        dissipation = {k: val for k, val in self.ledger.items() if k != "external"}
+        energies = {"external": self.ledger["external"], "elastic": elastic, **dissipation}
+        balance = energies["external"] - (elastic + sum(dissipation.values()))
+        ht, hf, hm = self.hist_t, self.hist_f, self.hist_m
+        idx = list(range(len(ht)))
+        if len(idx) > MAX_HISTORY:
+            ipk = int(np.argmax(hf))
+            sel = set(np.linspace(0, len(ht) - 1, MAX_HISTORY - 1).round().astype(int).tolist()) | {ipk}
+            idx = sorted(sel)
+        dv = com.history["layer"]["dv"]
+        ep = com.history["stalk"]["ep"]
+        info = {
+            "fidelity": self.fidelity, "steps": self.steps, "rejected_steps": self.rejected,
+            "newton_iterations": self.newton,
+            "t_peak_s": self.t_peak, "displacement_at_peak_mm": v * self.t_peak, "displacement_at_end_mm": v * t,
+            "specimen_displacement_at_peak_mm": self.spec_peak,
+            "rotation_at_end_rad": w * t, "peak_torque_Nmm": float(max(hm)),
+            "energy_balance_error_Nmm": balance,
+            "max_damage": float(dv.max()), "min_damage": float(dv.min()),
+            "max_plastic_strain": float(np.abs(ep).max()),
+            "n_section_points": int(sysm.layer.w_mm2.size), "n_dofs": sysm.ndof,
+        }
+        common = dict(t_s=tuple(float(ht[i]) for i in idx), force_history_N=tuple(float(hf[i]) for i in idx),
+                      torque_history_Nmm=tuple(float(hm[i]) for i in idx), energies_Nmm=energies, info=info)
+        if status == "ok":
+            return RunResult("ok", force_N=float(self.f_peak), time_s=float(t), **common)
+        return RunResult(status, reason=f"the layer has not separated within t_max_s = {p.t_max_s:g} s "
+                                        f"(largest damage {dv.max():.3f})", **common)
+
+
+def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
+    sysm = build(p, fidelity)
+    v, w = float(inputs.pull_mm_s), float(inputs.twist_rad_s)
+    d = pull_direction(inputs.angle_deg, p.azimuth_deg)
+    drive = _Drive(sysm, d, v, w)
+    free = drive.free
+    lin = _LinearSolver(sysm, free)
+    r_s = 0.5 * p.stalk_diameter_mm
+    scale = np.where(free % 6 < 3, 1.0, 1.0 / r_s)
+    f_ref = p.layer_normal_strength_MPa * sysm.section_area_mm2
+    tol = p.newton_tol * f_ref
+    control = _StepControl(p, sysm.fid, v, w)
+    book = _Bookkeeping(sysm, drive, p, fidelity, v, w)
+
+    com = initial_state(sysm)
+    f_com, _, out_com = drive.assemble(com, com, control.dt_max, tangent=False)
+    t = 0.0
+    prev_inc = None
+    while t < p.t_max_s * (1 - 1e-12):
+        if book.steps >= MAX_STEPS:
+            raise _Fail(f"step limit {MAX_STEPS} reached at t = {t:.4g} s")
+        h = min(control.dt, p.t_max_s - t)
+        trial = com.copy()
+        du_s = drive.prescribe(trial, com, t + h, h)
+        if prev_inc is not None:  # predictor: continue the last increment's velocity
+            _apply(trial, prev_inc * (h / prev_inc_dt), free, drive)
+        ok, its, f, out = _newton(drive, trial, com, h, free, scale, tol, 1e-4 * f_ref, lin)
+        book.newton += its
+        if not ok and prev_inc is not None:   # retry without the predictor
+            trial = com.copy()
+            drive.prescribe(trial, com, t + h, h)
+            ok, its, f, out = _newton(drive, trial, com, h, free, scale, tol, 1e-4 * f_ref, lin)
+            book.newton += its
+        if not ok:
+            book.rejected += 1
+            prev_inc = None
+            control.after_failed_newton(h, t)
+            continue
+        ddv = control.damage_increment(com, out["layer"])
+        if control.too_far(h, ddv, com, trial):
+            book.rejected += 1
+            continue
+        t += h
+        book.accept(com, f_com, out_com, trial, f, out, du_s, t)
+        trial.history = {grp.name: grp.accepted(out[grp.name]) for grp in sysm.elements}
+        prev_inc = drive.from_global(_increment(com, trial))[free]  # (before com moves on)
+        prev_inc_dt = h
+        com, f_com, out_com = trial, f, out
+        if _separated(p, sysm, out["layer"]):
+            return book.result("ok", t, com, out)
+        control.after_accepted(h, its, ddv)
+    return book.result("no_separation", t, com, out_com)
 
 
 def _increment(a, b):
     """Generalised increment from state a to state b: translations and spatial rotation vectors."""
-    from .rotations import logm
-    du = b.x - a.x
-    dw = logm(b.r @ np.swapaxes(a.r, -1, -2))
-    return np.concatenate([du, dw], 1).reshape(-1)
+    out = np.empty((a.x.shape[0], 6))
+    kernels.increment(a.x, a.r, b.x, b.r, out)
+    return out.reshape(-1)
 
 
-def _resultant(sysm, tr):
-    from .layer import resultant
-    return resultant(sysm.layer, tr)
-
-
-def _separated(p, sysm, g, dv):
+def _separated(p, sysm, out_layer):
+    g, dv = out_layer.g, out_layer.dv
     if np.all(dv >= p.separation_damage):
         return True
     if dv.max() < p.separation_damage:
@@ -352,17 +439,6 @@ def _separated(p, sysm, g, dv):
     g2 = np.sum(g * g, axis=1) * sysm.layer.w_mm2
     total = g2.sum()
     return bool(total > 0 and (g2 @ (1 - dv)) / total <= p.separation_stiffness_fraction)
-
-
-def _elastic_energy(sysm, com, out):
-    e = 0.0
-    named = [("branch", sysm.branch), ("stalk", sysm.stalk)] + ([("link", sysm.link)] if sysm.link is not None else [])
-    for name, grp in named:
-        (gamma, kappa), fib = out[name]
-        e += float(beam.strain_energy(grp, gamma, kappa, fib).sum())
-    g = out["layer"][0]
-    e += float(sysm.layer.w_mm2 @ cohesive.free_energy(sysm.layer.law, g, com.dv))
-    return e
 
 
 def _specimen_displacement(sysm, st):
@@ -376,33 +452,3 @@ def _specimen_displacement(sysm, st):
     face = st.x[j] + st.r[j] @ lay.offset_mm
     face0 = sysm.x0[j] + lay.offset_mm
     return float(np.linalg.norm((st.x[s] - face) - (sysm.x0[s] - face0)))
-
-
-def _result(status, p, sysm, v, w, t, f_peak, peak, ht, hf, hm, energy, com, out, steps, rejected,
-            newton_total, fidelity):
-    elastic = _elastic_energy(sysm, com, out)
-    viscous = energy["layer_total"] - energy["fracture"]
-    energies = {"external": energy["external"], "elastic": elastic, "plastic": energy["plastic"],
-                "dissipated": energy["fracture"], "viscous": viscous}
-    balance = energies["external"] - (elastic + energy["plastic"] + energy["layer_total"])
-    idx = list(range(len(ht)))
-    if len(idx) > MAX_HISTORY:
-        ipk = int(np.argmax(hf))
-        sel = set(np.linspace(0, len(ht) - 1, MAX_HISTORY - 1).round().astype(int).tolist()) | {ipk}
-        idx = sorted(sel)
-    info = {
-        "fidelity": fidelity, "steps": steps, "rejected_steps": rejected, "newton_iterations": newton_total,
-        "t_peak_s": peak[0], "displacement_at_peak_mm": v * peak[0], "displacement_at_end_mm": v * t,
-        "specimen_displacement_at_peak_mm": peak[1],
-        "rotation_at_end_rad": w * t, "peak_torque_Nmm": float(max(hm)),
-        "energy_balance_error_Nmm": balance,
-        "max_damage": float(com.dv.max()), "min_damage": float(com.dv.min()),
-        "max_plastic_strain": float(np.abs(com.ep).max()),
-        "n_section_points": int(sysm.layer.w_mm2.size), "n_dofs": sysm.ndof,
-    }
-    common = dict(t_s=tuple(float(ht[i]) for i in idx), force_history_N=tuple(float(hf[i]) for i in idx),
-                  torque_history_Nmm=tuple(float(hm[i]) for i in idx), energies_Nmm=energies, info=info)
-    if status == "ok":
-        return RunResult("ok", force_N=float(f_peak), time_s=float(t), **common)
-    return RunResult(status, reason=f"the layer has not separated within t_max_s = {p.t_max_s:g} s "
-                                    f"(largest damage {com.dv.max():.3f})", **common)

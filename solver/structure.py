@@ -1,20 +1,24 @@
-"""The branch-stalk-fruit system: nodes, elements, the layer, and assembly.
+"""The branch-stalk-fruit system: nodes, element groups, and assembly.
 
 Layout (mm): the branch runs along x through the origin, clamped at x = +-L_b. The layer
 sits one offset below the branch axis at its middle node J; the stalk hangs from the layer
 (node T) down the -z axis to its lower end S, which is fixed in the rigid fruit; the fruit's
 centre C is half the fruit's axial diameter below S.
 
-Assembly returns the internal-force vector and, when asked, the tangent by complex-step
-differentiation of the element forces (one batched evaluation per element group).
+The system is a list of element groups (solver.elements: beams, the cohesive layer, and any
+a physics effect adds, solver.effects); ``assemble`` loops over them and each adds its
+internal forces and, when asked, its tangent (complex-step derivative, exact to round-off)
+into the global arrays. ``_element_inputs`` and ``_full_tangent`` are the numpy reference
+forms of the complex-step perturbation, kept for the verification tests.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import beam, cohesive, layer as layer_mod
+from . import beam, cohesive, elements, layer as layer_mod
 from .rotations import skew
 from .section import disk_quadrature
 
@@ -60,6 +64,12 @@ _PERT = _perturbations()
 
 @dataclass
 class System:
+    """The discretised system: reference positions, the element groups and the supports.
+
+    ``elements`` is what ``assemble`` loops over (one name each); ``branch``, ``stalk``,
+    ``link`` and ``layer`` are the model's own groups' data, named for the bookkeeping.
+    """
+
     x0: np.ndarray                 # (n_nodes, 3) reference positions
     branch: beam.BeamGroup
     stalk: beam.BeamGroup
@@ -72,19 +82,12 @@ class System:
     fid: dict = field(default_factory=dict)
     link: beam.BeamGroup | None = None   # rigid fruit between S and its centre node (tilt-free mode)
     node_c: int | None = None
+    elements: tuple = ()                 # element groups (solver.elements.ElementGroup), assembled in order
 
     @property
     def groups(self):
+        """The beam groups' data (branch, stalk and, tilt-free, the fruit link)."""
         return (self.branch, self.stalk) + ((self.link,) if self.link is not None else ())
-
-    def __post_init__(self):
-        groups = self.groups
-        self.beam_nodes = np.concatenate([g.nodes for g in groups])
-        self.beam_frame = np.concatenate([g.frame for g in groups])
-        self.beam_length = np.concatenate([g.length_mm for g in groups])
-        self.beam_dofs = _edofs(self.beam_nodes)
-        self.layer_dofs = np.concatenate([6 * self.layer.node_branch + np.arange(6),
-                                          6 * self.layer.node_stalk + np.arange(6)])
 
     @property
     def n_nodes(self):
@@ -94,8 +97,23 @@ class System:
     def ndof(self):
         return 6 * self.n_nodes
 
+    def element(self, name: str):
+        """The element group called ``name``."""
+        for grp in self.elements:
+            if grp.name == name:
+                return grp
+        raise KeyError(name)
 
-def build(p, fidelity: str) -> System:
+    def with_elements(self, *groups, x0=None) -> "System":
+        """A copy with more element groups (and, optionally, more nodes): what an effect returns."""
+        return dataclasses.replace(self, elements=self.elements + tuple(groups),
+                                   x0=self.x0 if x0 is None else x0)
+
+
+def build(p, fidelity: str, effects=None) -> System:
+    """The system for parameters ``p`` at ``fidelity``, with the physics effects applied
+    (``effects``: callables ``(System, params) -> System``; None means every registered one,
+    solver.effects)."""
     fid = FIDELITY[fidelity]
     nb, ns = fid["n_branch"], fid["n_stalk"]
     lb, ls = p.branch_half_length_mm, p.stalk_length_mm
@@ -144,34 +162,39 @@ def build(p, fidelity: str) -> System:
         link = beam.BeamGroup(nodes=np.array([[s, node_c]]), frame=FRAME_STALK[None].copy(),
                               length_mm=np.array([0.5 * p.fruit_axial_diameter_mm]),
                               c_gamma=np.full(3, 1e4 * es * a_s), c_kappa=np.full(3, 1e4 * es * j_s))
-    return System(x0=x0, branch=branch, stalk=stalk, layer=lay, fixed_nodes=(0, 2 * nb), node_s=s,
+    groups = [elements.BeamElements("branch", branch), elements.BeamElements("stalk", stalk)]
+    if link is not None:
+        groups.append(elements.BeamElements("link", link))
+    groups.append(elements.LayerElement("layer", lay))
+    sysm = System(x0=x0, branch=branch, stalk=stalk, layer=lay, fixed_nodes=(0, 2 * nb), node_s=s,
                   fruit_centre_mm=centre, section_area_mm2=a_s, section_polar_mm4=j_s, fid=fid,
-                  link=link, node_c=node_c)
+                  link=link, node_c=node_c, elements=tuple(groups))
+    if effects is None:
+        from .effects import registered
+        effects = registered()
+    for effect in effects:
+        sysm = effect(sysm, p)
+    return sysm
 
 
 @dataclass
 class State:
-    """Configuration and history variables."""
+    """Configuration (node positions and rotations) and each element group's committed history
+    variables (``history[group name]``: name -> array)."""
 
-    x: np.ndarray            # (n_nodes, 3)
+    x: np.ndarray            # (n_nodes, 3) mm
     r: np.ndarray            # (n_nodes, 3, 3)
-    ep: np.ndarray           # stalk fibre plastic strain (n_el, nf)
-    alpha: np.ndarray        # stalk fibre hardening variable (n_el, nf)
-    sigma: np.ndarray        # stalk fibre stress (n_el, nf)
-    d: np.ndarray            # layer rate-independent damage (np,)
-    dv: np.ndarray           # layer viscous damage (np,)
+    history: dict = field(default_factory=dict)
 
     def copy(self):
-        return State(*(a.copy() for a in (self.x, self.r, self.ep, self.alpha, self.sigma, self.d, self.dv)))
+        return State(self.x.copy(), self.r.copy(),
+                     {g: {k: a.copy() for k, a in h.items()} for g, h in self.history.items()})
 
 
 def initial_state(sysm: System) -> State:
     n = sysm.n_nodes
-    nf = sysm.stalk.fibre_w_mm2.size
-    z = np.zeros((sysm.stalk.n, nf))
-    npnt = sysm.layer.w_mm2.size
-    return State(sysm.x0.copy(), np.broadcast_to(np.eye(3), (n, 3, 3)).copy(), z.copy(), z.copy(), z.copy(),
-                 np.zeros(npnt), np.zeros(npnt))
+    return State(sysm.x0.copy(), np.broadcast_to(np.eye(3), (n, 3, 3)).copy(),
+                 {grp.name: grp.initial_history() for grp in sysm.elements})
 
 
 def _edofs(pairs):
@@ -191,49 +214,17 @@ def _element_inputs(xa, ra, xb, rb, tangent):
     return x1, x2, r1, r2
 
 
+_NO_TANGENT = np.zeros((0, 0))
+
+
 def assemble(sysm: System, st: State, com: State, dt_s: float, tangent: bool = True):
-    """Internal forces (ndof,), tangent (ndof, ndof) or None, and the trial history variables."""
-    ndof = sysm.ndof
-    f = np.zeros(ndof)
-    k = np.zeros((ndof, ndof)) if tangent else None
+    """Internal forces (ndof,), tangent (ndof, ndof) or None, and each group's trial output
+    (``out[group name]``, a named tuple) at configuration ``st`` from the history of ``com``."""
+    f = np.zeros(sysm.ndof)
+    k = np.zeros((sysm.ndof, sysm.ndof)) if tangent else _NO_TANGENT
+    x = np.ascontiguousarray(st.x, dtype=float)
+    r = np.ascontiguousarray(st.r, dtype=float)
     out = {}
-    with np.errstate(all="ignore"):
-        n1, n2 = sysm.beam_nodes[:, 0], sysm.beam_nodes[:, 1]
-        x1, x2, r1, r2 = _element_inputs(st.x[n1], st.r[n1], st.x[n2], st.r[n2], tangent)
-        states = (None, (com.ep, com.alpha)) + ((None,) if sysm.link is not None else ())
-        fe, outs = beam.internal_forces(sysm.groups, sysm.beam_frame, sysm.beam_length,
-                                        x1, x2, r1, r2, states)
-        dofs = sysm.beam_dofs
-        if tangent:
-            f0 = np.real(fe[:, 0])
-            k2 = np.swapaxes(np.imag(fe[:, 1:]) / H_CS, 1, 2)   # (n_el, 12 force, 6 perturbed dof)
-            ke = _full_tangent(k2, f0, st.x[n1], st.x[n2])
-            np.add.at(k, (dofs[:, :, None], dofs[:, None, :]), ke)
-            outs = [(tuple(np.real(a[:, 0]) for a in strain), None if fib is None else tuple(np.real(a[:, 0]) for a in fib))
-                    for strain, fib in outs]
-        else:
-            f0 = fe
-        np.add.at(f, dofs, f0)
-        out["branch"], out["stalk"] = outs[:2]
-        if sysm.link is not None:
-            out["link"] = outs[2]
-        lay = sysm.layer
-        j, t = lay.node_branch, lay.node_stalk
-        xj, xt, rj, rt = _element_inputs(st.x[[j]], st.r[[j]], st.x[[t]], st.r[[t]], tangent)
-        if tangent:
-            xj, xt, rj, rt = xj[0], xt[0], rj[0], rt[0]
-            d_old, dv_old = com.d[None], com.dv[None]
-        else:
-            xj, xt, rj, rt = xj[0], xt[0], rj[0], rt[0]
-            d_old, dv_old = com.d, com.dv
-        fl, g, tr, d, dv, extra = layer_mod.internal_force(lay, xj, rj, xt, rt, d_old, dv_old, dt_s)
-        dofs = sysm.layer_dofs
-        if tangent:
-            k2 = (np.imag(fl[1:]) / H_CS).T[None]
-            kl = _full_tangent(k2, np.real(fl[0])[None], st.x[[j]], st.x[[t]])[0]
-            k[np.ix_(dofs, dofs)] += kl
-            fl, g, tr, d, dv = (np.real(a[0]) for a in (fl, g, tr, d, dv))
-            extra = tuple(np.real(a[0]) for a in extra)
-        f[dofs] += fl
-        out["layer"] = (g, tr, d, dv, extra)
-    return f, k, out
+    for grp in sysm.elements:
+        out[grp.name] = grp.evaluate(x, r, com.history[grp.name], dt_s, tangent, f, k)
+    return f, (k if tangent else None), out

@@ -2,10 +2,24 @@
 
 tests/data/solver_reference.json holds the outputs of the previous (pure numpy) solver, written
 once by scripts/make_solver_reference.py at commit d34ceb3: the 36 Table 6 runs at coarse and
-default fidelity and three of them at fine. Where a run takes the same steps and Newton
-iterations, every response agrees to 1e-9 relative; where a round-off difference flips an
-adaptive step decision (different step or iteration counts), force_N and time_s still agree to
-0.5%, well inside the step-halving sensitivity of 3% (test_solver_physics).
+default fidelity and three of them at fine.
+
+The compiled kernels equal the numpy forms to ~1e-15 (test_solver_kernels), but not bit for bit,
+and the residual's round-off at convergence is ~10% of the Newton tolerance (newton_tol = 1e-8 of
+the layer's strength force), so a round-off difference can flip a decision inside Newton
+(tangent reuse, line search) or of the step control. Hence:
+
+- same step sequence (equal step, rejected-step and Newton-iteration counts): force_N and time_s
+  agree to SAME_PATH_RTOL = newton_tol = 1e-8 relative (measured: <= 1.5e-10 at default, <= 2.0e-9
+  at coarse), energies and the other info values to 1e-7 of their scale (measured <= 5.3e-8 of the
+  external work, coarse);
+- a flipped step sequence: force_N and time_s agree to 0.5% (measured <= 0.06%), well inside the
+  step-halving sensitivity of 3% (test_solver_physics); energies are not compared (the energy
+  left after the snap-back depends on where the steps fall).
+
+In pure torsion the resultant force is round-off (~1e-12 N): forces are compared to 1e-8 of the
+layer's strength force, and the time and travel at that "peak" are not compared; likewise the
+torque of a pure pull is compared to 1e-7 of that force times 1 mm.
 """
 import json
 import math
@@ -18,8 +32,12 @@ from solver import LoadCase, load_params, simulate
 REFERENCE = json.loads((Path(__file__).parent / "data" / "solver_reference.json").read_text())
 RUNS = REFERENCE["runs"]
 COUNTS = ("steps", "rejected_steps", "newton_iterations")
-SAME_PATH_RTOL = 1e-9
+SAME_PATH_RTOL = 1e-8      # the Newton tolerance (solver/params.toml newton_tol)
+SAME_PATH_OTHER = 1e-7     # energies (of the external work) and the other info values
 FLIPPED_RTOL = 5e-3
+_P = load_params()
+FORCE_SCALE_N = _P.layer_normal_strength_MPa * math.pi * (0.5 * _P.stalk_diameter_mm) ** 2   # Newton's force unit
+AT_PEAK = ("t_peak_s", "displacement_at_peak_mm", "specimen_displacement_at_peak_mm")
 # a fast subset, run on every `make test-fast`: axial pull, torsion, oblique pull and twist
 FAST = {(1, "coarse"), (2, "coarse"), (21, "coarse"), (33, "coarse"), (21, "default")}
 
@@ -30,6 +48,14 @@ def _close(a, b, rtol, scale=0.0):
     return abs(a - b) <= rtol * max(abs(b), scale, 1e-300)
 
 
+def _info_scale(key, external):
+    if key == "energy_balance_error_Nmm":
+        return external
+    if key == "peak_torque_Nmm":     # round-off (~1e-11 N mm) in a pure pull
+        return FORCE_SCALE_N * 1.0
+    return 1e-6
+
+
 def compare(ref: dict) -> tuple[bool, list[str]]:
     """(same step sequence?, list of disagreements beyond the tolerance that applies)."""
     res = simulate(LoadCase(**ref["inputs"]), load_params(), ref["fidelity"])
@@ -37,27 +63,27 @@ def compare(ref: dict) -> tuple[bool, list[str]]:
     if res.status != ref["status"]:
         return False, [f"status {res.status} != {ref['status']} ({res.reason})"]
     same = all(res.info.get(k) == ref["info"].get(k) for k in COUNTS)
-    if not same:
-        for key in ("force_N", "time_s"):
-            if not _close(getattr(res, key), ref[key], FLIPPED_RTOL):
-                bad.append(f"{key} {getattr(res, key)!r} vs {ref[key]!r} (steps flipped, > 0.5%)")
-        return False, bad
+    scales = {"force_N": FORCE_SCALE_N, "time_s": 0.0}
+    rtol = SAME_PATH_RTOL if same else FLIPPED_RTOL
     for key in ("force_N", "time_s"):
-        if not _close(getattr(res, key), ref[key], SAME_PATH_RTOL):
-            bad.append(f"{key} {getattr(res, key)!r} vs {ref[key]!r}")
+        if not _close(getattr(res, key), ref[key], rtol, scales[key] if same else 0.0):
+            bad.append(f"{key} {getattr(res, key)!r} vs {ref[key]!r}" + ("" if same else " (steps flipped, > 0.5%)"))
+    if not same:
+        return False, bad
     scale = abs(ref["energies_Nmm"]["external"])
     for key, value in ref["energies_Nmm"].items():
-        if not _close(res.energies_Nmm[key], value, SAME_PATH_RTOL, scale):
+        if not _close(res.energies_Nmm[key], value, SAME_PATH_OTHER, scale):
             bad.append(f"energy {key} {res.energies_Nmm[key]!r} vs {value!r}")
+    no_peak = ref["force_N"] is not None and ref["force_N"] < SAME_PATH_RTOL * FORCE_SCALE_N
     for key, value in ref["info"].items():
         got = res.info.get(key)
-        if isinstance(value, str) or key in COUNTS:
+        if isinstance(value, str) or key in COUNTS or isinstance(value, int):
             if got != value:
                 bad.append(f"info {key} {got!r} vs {value!r}")
-        elif key == "energy_balance_error_Nmm":
-            if not _close(got, value, SAME_PATH_RTOL, scale):
-                bad.append(f"info {key} {got!r} vs {value!r}")
-        elif not (isinstance(got, (int, float)) and math.isfinite(got) and _close(got, value, SAME_PATH_RTOL, 1e-12)):
+        elif no_peak and key in AT_PEAK:
+            continue
+        elif not (isinstance(got, (int, float)) and math.isfinite(got)
+                  and _close(got, value, SAME_PATH_OTHER, _info_scale(key, scale))):
             bad.append(f"info {key} {got!r} vs {value!r}")
     return True, bad
 

@@ -1,0 +1,181 @@
+"""Element groups: the one interface ``structure.assemble`` loops over.
+
+An element group owns a set of elements of one kind and knows
+
+- ``name``: its key in ``State.history``, in the assembly's output and in the energy ledger;
+- ``dofs``: (n_el, m) global DOFs of its elements (the linear solver's sparsity pattern);
+- ``initial_history()``: its history variables at t = 0 (name -> array; may be empty);
+- ``evaluate(x, r, history, dt_s, tangent, f, k)``: adds its internal forces into ``f`` (ndof,)
+  and, when ``tangent``, their derivative into ``k`` (ndof, ndof), from node positions ``x``
+  (n, 3) mm and rotations ``r`` (n, 3, 3), and its committed ``history``; returns its trial
+  output, a named tuple;
+- ``accepted(out)``: the history to commit from an accepted trial output;
+- ``stored_energy(out)``: elastic energy held at that output (N mm), the ledger's "elastic";
+- ``dissipation(out_old, out_new, history_old)``: what it dissipated over an accepted step,
+  as ledger entries (name -> N mm, e.g. "plastic", "dissipated", "viscous"; a new effect may use
+  a new name, which then appears in ``RunResult.energies_Nmm`` and in the balance).
+
+Beams and the cohesive layer run compiled kernels (solver.kernels); a group written in plain
+numpy (as the test's example spring) works just as well.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from . import beam, cohesive, kernels
+from .layer import Layer
+
+
+class ElementGroup:
+    """Base class of element groups (see the module docstring for the contract)."""
+
+    name: str = ""
+    dofs: np.ndarray
+
+    def initial_history(self) -> dict:
+        return {}
+
+    def evaluate(self, x, r, history, dt_s, tangent, f, k):  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def accepted(self, out) -> dict:
+        return {}
+
+    def stored_energy(self, out) -> float:
+        return 0.0
+
+    def dissipation(self, out_old, out_new, history_old) -> dict:
+        return {}
+
+
+def _edofs(pairs):
+    base = 6 * np.asarray(pairs)
+    return np.concatenate([base[:, :1] + np.arange(6), base[:, 1:] + np.arange(6)], 1)
+
+
+class BeamOutput(NamedTuple):
+    """Trial output of a beam group: strains (n_el, 3) and, for fibre sections, fibre stress
+    (MPa), plastic strain and hardening variable (n_el, nf); None for elastic sections."""
+
+    gamma: np.ndarray
+    kappa: np.ndarray
+    sigma: np.ndarray | None
+    ep: np.ndarray | None
+    alpha: np.ndarray | None
+
+
+class BeamElements(ElementGroup):
+    """Co-rotational beams (solver.beam) of one section; fibre sections carry plasticity."""
+
+    def __init__(self, name: str, group: beam.BeamGroup):
+        self.name, self.group = name, group
+        g = group
+        self.dofs = _edofs(g.nodes).astype(np.int64)
+        self._nodes = np.ascontiguousarray(g.nodes, dtype=np.int64)
+        self._frame = np.ascontiguousarray(g.frame, dtype=float)
+        self._length = np.ascontiguousarray(g.length_mm, dtype=float)
+        self._cg = np.ascontiguousarray(np.broadcast_to(g.c_gamma, (g.n, 3)), dtype=float)
+        self._ck = np.ascontiguousarray(np.broadcast_to(g.c_kappa, (g.n, 3)), dtype=float)
+        if g.plastic:
+            self._fy = np.ascontiguousarray(g.fibre_y_mm, dtype=float)
+            self._fw = np.ascontiguousarray(g.fibre_w_mm2, dtype=float)
+        else:
+            self._fy, self._fw = np.zeros((0, 2)), np.zeros(0)
+        self._mat = np.array([g.modulus_MPa, g.hardening_MPa, g.yield_MPa, g.failure_MPa], float)
+
+    def initial_history(self):
+        if not self.group.plastic:
+            return {}
+        z = np.zeros((self.group.n, self._fw.size))
+        return {"ep": z.copy(), "alpha": z.copy(), "sigma": z.copy()}
+
+    def evaluate(self, x, r, history, dt_s, tangent, f, k):
+        n, nf = self.group.n, self._fw.size
+        plastic = self.group.plastic
+        strain = np.empty((n, 6))
+        sig, ep, alpha = np.empty((n, nf)), np.empty((n, nf)), np.empty((n, nf))
+        ep_old = history["ep"] if plastic else sig
+        alpha_old = history["alpha"] if plastic else sig
+        kernels.beam_group(x, r, self._nodes, self.dofs, self._frame, self._length, self._cg, self._ck, plastic,
+                           self._fy, self._fw, self._mat, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
+        if plastic:
+            return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
+        return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
+
+    def accepted(self, out):
+        if not self.group.plastic:
+            return {}
+        return {"ep": out.ep, "alpha": out.alpha, "sigma": out.sigma}
+
+    def stored_energy(self, out):
+        fib = None if out.sigma is None else (out.sigma, out.ep, out.alpha)
+        return float(beam.strain_energy(self.group, out.gamma, out.kappa, fib).sum())
+
+    def dissipation(self, out_old, out_new, history_old):
+        if not self.group.plastic:
+            return {}
+        g = self.group
+        work = g.length_mm[:, None] * g.fibre_w_mm2 * 0.5 * (history_old["sigma"] + out_new.sigma) \
+            * (out_new.ep - history_old["ep"])
+        return {"plastic": float(np.sum(work))}
+
+
+class LayerOutput(NamedTuple):
+    """Trial output of the cohesive layer, per section point: openings g (np, 3) mm, tractions
+    (np, 3) MPa, rate-independent and viscous damage (np,), and the equivalent, onset and
+    failure openings delta, d0, df (np,) mm."""
+
+    g: np.ndarray
+    traction: np.ndarray
+    d: np.ndarray
+    dv: np.ndarray
+    delta: np.ndarray
+    d0: np.ndarray
+    df: np.ndarray
+
+
+class LayerElement(ElementGroup):
+    """The cohesive disk between the branch and the stalk (solver.layer, solver.cohesive)."""
+
+    def __init__(self, name: str, lay: Layer):
+        self.name, self.layer = name, lay
+        j, t = lay.node_branch, lay.node_stalk
+        self.dofs = _edofs([[j, t]]).astype(np.int64)
+        law = lay.law
+        self._law = np.array([law.penalty_N_mm3, law.delta0_normal_mm, law.delta0_shear_mm, law.mode1_energy_N_mm,
+                              law.mode2_energy_N_mm, 0.0 if law.mixed_mode_law == "power" else 1.0, law.exponent,
+                              law.viscosity_s], float)
+        self._frame = np.ascontiguousarray(lay.frame, dtype=float)
+        self._offset = np.ascontiguousarray(lay.offset_mm, dtype=float)
+        self._y = np.ascontiguousarray(lay.y_mm, dtype=float)
+        self._w = np.ascontiguousarray(lay.w_mm2, dtype=float)
+
+    def initial_history(self):
+        return {"d": np.zeros(self._w.size), "dv": np.zeros(self._w.size)}
+
+    def evaluate(self, x, r, history, dt_s, tangent, f, k):
+        lay = self.layer
+        pts = np.empty((self._w.size, 11))
+        kernels.layer(x, r, lay.node_branch, lay.node_stalk, self.dofs[0], self._frame, self._offset, self._y,
+                      self._w, self._law, history["d"], history["dv"], float(dt_s), tangent, f, k, pts)
+        return LayerOutput(pts[:, 0:3], pts[:, 3:6], pts[:, 6], pts[:, 7], pts[:, 8], pts[:, 9], pts[:, 10])
+
+    def accepted(self, out):
+        return {"d": out.d, "dv": out.dv}
+
+    def stored_energy(self, out):
+        return float(self.layer.w_mm2 @ cohesive.free_energy(self.layer.law, out.g, out.dv))
+
+    def dissipation(self, out_old, out_new, history_old):
+        # the work of the tractions minus the change of the stored energy is what the layer
+        # dissipated; the fracture part is the increment of F(d) (cohesive.fracture_potential),
+        # the rest is viscous
+        law, w = self.layer.law, self.layer.w_mm2
+        work = np.sum(0.5 * (out_old.traction + out_new.traction) * (out_new.g - out_old.g), axis=1)
+        dpsi = cohesive.free_energy(law, out_new.g, out_new.dv) - cohesive.free_energy(law, out_old.g, history_old["dv"])
+        total = float(w @ (work - dpsi))
+        fracture = float(w @ (cohesive.fracture_potential(law, out_new.dv, out_new.d0, out_new.df)
+                              - cohesive.fracture_potential(law, history_old["dv"], out_new.d0, out_new.df)))
+        return {"dissipated": fracture, "viscous": total - fracture}

@@ -1,0 +1,686 @@
+"""Compiled (numba) element kernels: the same mathematics as beam.py, cohesive.py, layer.py and
+rotations.py, written per element and per section point instead of vectorised over stacked
+small arrays, so that a run costs microseconds per element instead of the interpreter's
+overhead on tiny arrays (issue 12: ~1.9 ms per assembly before, tens of microseconds now).
+
+The numpy modules stay the readable reference; tests/test_solver_kernels.py checks these
+kernels against them (forces, strains, tractions, tangents) to round-off.
+
+Tangents are still complex-step derivatives (perturbation i*H_CS of the second node's six
+DOFs; the first node's columns from translation and rotation invariance, as
+structure._full_tangent), so they are exact to round-off including plasticity and damage:
+every function below takes complex128 input and branches on real parts only.
+
+Compile cache: ``cache=True`` writes to NUMBA_CACHE_DIR, which this module points at the
+user's cache directory ($XDG_CACHE_HOME or ~/.cache, then rsm-apple/numba) unless the user has
+set it, so that nothing is written into the source tree. Only the solver's physics imports this
+module; ``rsm --help`` and ``rsm fit`` never do.
+"""
+from __future__ import annotations
+
+import os
+
+
+def _cache_dir() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "rsm-apple", "numba")
+
+
+os.environ.setdefault("NUMBA_CACHE_DIR", _cache_dir())
+
+import math  # noqa: E402
+
+import numpy as np  # noqa: E402
+from numba import njit  # noqa: E402
+
+H_CS = 1e-30      # complex-step size (as structure.H_CS)
+_SMALL = 1e-4     # |angle|^2 below which the series forms are used (as rotations._SMALL)
+_TINY = 1e-30     # as cohesive._TINY
+
+jit = njit(cache=True, nogil=True)
+
+
+# --------------------------------------------------------------------------- complex-step arithmetic
+# The imaginary parts carry derivatives times H_CS = 1e-30, so every second-order term is ~1e-60
+# relative, far below double precision: an analytic function is its first-order expansion,
+# f(a + ib) = f(a) + i b f'(a), exactly as the complex step itself. These forms give the same
+# numbers as the complex library functions to round-off, without their costly general branches.
+
+@jit
+def _div(x, y):
+    """x / y"""
+    yr = y.real
+    return complex(x.real / yr, (x.imag * yr - x.real * y.imag) / (yr * yr))
+
+
+@jit
+def _divr(x, e):
+    """x / e for a real e (componentwise: the real part is the real division)"""
+    return complex(x.real / e, x.imag / e)
+
+
+@jit
+def _sqrt(z):
+    s = math.sqrt(z.real)
+    return complex(s, z.imag / (2.0 * s))
+
+
+@jit
+def _atan(z):
+    a = z.real
+    return complex(math.atan(a), z.imag / (1.0 + a * a))
+
+
+@jit
+def _cos(z):
+    return complex(math.cos(z.real), -z.imag * math.sin(z.real))
+
+
+@jit
+def _sin(z):
+    return complex(math.sin(z.real), z.imag * math.cos(z.real))
+
+
+@jit
+def _pow(z, p):
+    """z ** p for z with a positive real part"""
+    a = z.real
+    v = a ** p
+    return complex(v, z.imag * p * v / a)
+
+
+# --------------------------------------------------------------------------- small 3x3 algebra
+
+@jit
+def _skew(v, out):
+    out[0, 0] = 0.0
+    out[0, 1] = -v[2]
+    out[0, 2] = v[1]
+    out[1, 0] = v[2]
+    out[1, 1] = 0.0
+    out[1, 2] = -v[0]
+    out[2, 0] = -v[1]
+    out[2, 1] = v[0]
+    out[2, 2] = 0.0
+
+
+@jit
+def _mm(a, b, out):
+    for i in range(3):
+        for j in range(3):
+            s = a[i, 0] * b[0, j]
+            s += a[i, 1] * b[1, j]
+            s += a[i, 2] * b[2, j]
+            out[i, j] = s
+
+
+@jit
+def _mtm(a, b, out):
+    """a^T b"""
+    for i in range(3):
+        for j in range(3):
+            s = a[0, i] * b[0, j]
+            s += a[1, i] * b[1, j]
+            s += a[2, i] * b[2, j]
+            out[i, j] = s
+
+
+@jit
+def _dot3(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@jit
+def _quat(q, v):
+    """Unit quaternion (w, v) of a rotation matrix (angle below ~170 deg); v written in place."""
+    tr = q[0, 0] + q[1, 1] + q[2, 2]
+    w = 0.5 * _sqrt(1.0 + tr)
+    w2 = 2.0 * w
+    v[0] = _div(0.5 * (q[2, 1] - q[1, 2]), w2)
+    v[1] = _div(0.5 * (q[0, 2] - q[2, 0]), w2)
+    v[2] = _div(0.5 * (q[1, 0] - q[0, 1]), w2)
+    return w
+
+
+@jit
+def _logm(q, phi, v):
+    w = _quat(q, v)
+    s2 = _dot3(v, v)
+    if s2.real < _SMALL:
+        r2 = _div(s2, w * w)
+        g = _div(2.0 + 0.0j, w) * (1 - _divr(r2, 3.0) + _divr(r2 * r2, 5.0) - _divr(r2 * r2 * r2, 7.0))
+    else:
+        s = _sqrt(s2)
+        g = _div(2.0 * _atan(_div(s, w)), s)
+    for i in range(3):
+        phi[i] = v[i] * g
+
+
+@jit
+def _half_rotation(q, out, v, k, kk):
+    w = _quat(q, v)
+    wp = 1.0 + w
+    n = _sqrt(wp * wp + _dot3(v, v))
+    wn = _div(wp, n)
+    for i in range(3):
+        v[i] = _div(v[i], n)
+    _skew(v, k)
+    _mm(k, k, kk)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 2.0 * wn * k[i, j] + 2.0 * kk[i, j]
+        out[i, i] += 1.0
+
+
+@jit
+def _jr(phi, out, k, kk):
+    t2 = _dot3(phi, phi)
+    if t2.real < _SMALL:
+        a = 0.5 - _divr(t2, 24.0) + _divr(t2 * t2, 720.0) - _divr(t2 * t2 * t2, 40320.0)
+        b = 1 / 6 - _divr(t2, 120.0) + _divr(t2 * t2, 5040.0) - _divr(t2 * t2 * t2, 362880.0)
+    else:
+        t = _sqrt(t2)
+        a = _div(1 - _cos(t), t2)
+        b = _div(t - _sin(t), t2 * t)
+    _skew(phi, k)
+    _mm(k, k, kk)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = -a * k[i, j] + b * kk[i, j]
+        out[i, i] += 1.0
+
+
+@jit
+def _jr_inv(phi, out, k, kk):
+    t2 = _dot3(phi, phi)
+    if t2.real < _SMALL:
+        c = 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
+    else:
+        t = _sqrt(t2)
+        c = _div(1.0 + 0.0j, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+    _skew(phi, k)
+    _mm(k, k, kk)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = 0.5 * k[i, j] + c * kk[i, j]
+        out[i, i] += 1.0
+
+
+# --------------------------------------------------------------------------- real rotations (state updates)
+
+@jit
+def expm_real(v, out):
+    """exp([v]x) of one rotation vector (Rodrigues), as rotations.expm."""
+    t2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2]
+    if t2 < _SMALL:
+        a = 1 - t2 / 6 + t2 * t2 / 120 - t2 * t2 * t2 / 5040
+        b = 0.5 - t2 / 24 + t2 * t2 / 720 - t2 * t2 * t2 / 40320
+    else:
+        t = math.sqrt(t2)
+        a = math.sin(t) / t
+        b = (1 - math.cos(t)) / t2
+    k = np.empty((3, 3))
+    _skew(v, k)
+    kk = np.empty((3, 3))
+    _mm(k, k, kk)
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a * k[i, j] + b * kk[i, j]
+        out[i, i] += 1.0
+
+
+@jit
+def apply_increment(x, r, inc):
+    """x += inc[:, :3] and R <- exp([inc[:, 3:]]x) R for every node (in place)."""
+    e = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    for n in range(x.shape[0]):
+        for i in range(3):
+            x[n, i] += inc[n, i]
+        expm_real(inc[n, 3:], e)
+        _mm(e, r[n], tmp)
+        r[n, :, :] = tmp
+
+
+@jit
+def increment(xa, ra, xb, rb, out):
+    """Generalised increment (n, 6) from state a to b: translations and spatial rotation vectors
+    log(R_b R_a^T), as model._increment."""
+    q = np.empty((3, 3), np.complex128)
+    phi = np.empty(3, np.complex128)
+    v = np.empty(3, np.complex128)
+    for n in range(xa.shape[0]):
+        for i in range(3):
+            out[n, i] = xb[n, i] - xa[n, i]
+            for j in range(3):
+                q[i, j] = rb[n, i, 0] * ra[n, j, 0] + rb[n, i, 1] * ra[n, j, 1] + rb[n, i, 2] * ra[n, j, 2]
+        _logm(q, phi, v)
+        for i in range(3):
+            out[n, 3 + i] = phi[i].real
+
+
+# --------------------------------------------------------------------------- beams
+
+@jit
+def _fibre(e, h, sy, su, eps, ep_old, alpha_old):
+    """1D return mapping (beam.fibre_stress) of one fibre: (sigma, ep, alpha)."""
+    s_tr = e * (eps - ep_old)
+    sgn = 1.0 if s_tr.real >= 0 else -1.0
+    a_tr = s_tr * sgn
+    sy_old = min(sy + h * alpha_old, su)
+    f_tr = a_tr - sy_old
+    dg = 0.0 + 0.0j
+    if f_tr.real > 0:
+        dg_h = _divr(f_tr, e + h)
+        if (sy + h * (alpha_old + dg_h)).real > su:
+            dg = _divr(a_tr - su, e)
+        else:
+            dg = dg_h
+    return s_tr - e * dg * sgn, ep_old + dg * sgn, alpha_old + dg
+
+
+@jit
+def _beam_eval(x1, x2, r1, r2, frame, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
+               f, strain, sig, ep, alpha, wm, wv):
+    """One evaluation of one beam element (beam.internal_force): forces f (12,), strains
+    (gamma, kappa) -> strain (6,), fibre stress/plastic strain/hardening (nf,) when plastic.
+    wm (14, 3, 3) and wv (6, 3) are complex work space (no allocation in the inner loop)."""
+    l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
+    vh, jinv, jh, t1, t2, ki, a = wm[7], wm[8], wm[9], wm[10], wm[11], wm[12], wm[13]
+    phi, v, tmp, half, s0, s1 = wv[0], wv[1], wv[2], wv[3], wv[4], wv[5]
+    _mm(r1, frame, l1)
+    _mm(r2, frame, l2)
+    _mtm(l1, l2, q)
+    _logm(q, phi, tmp)
+    _half_rotation(q, hq, tmp, k, kk)
+    _mm(l1, hq, lm)
+    for i in range(3):
+        v[i] = lm[0, i] * (x2[0] - x1[0]) + lm[1, i] * (x2[1] - x1[1]) + lm[2, i] * (x2[2] - x1[2])
+    for i in range(3):
+        strain[i] = _divr(v[i], length)
+        strain[3 + i] = _divr(phi[i], length)
+    strain[2] -= 1.0
+    if plastic:
+        e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
+        n = 0.0 + 0.0j
+        m1 = 0.0 + 0.0j
+        m2 = 0.0 + 0.0j
+        for p in range(fw.shape[0]):
+            eps = strain[2] + strain[3] * fy[p, 1] - strain[4] * fy[p, 0]
+            sg, e_p, a_p = _fibre(e, hh, sy, su, eps, ep_old[p], alpha_old[p])
+            sig[p] = sg
+            ep[p] = e_p
+            alpha[p] = a_p
+            n += sg * fw[p]
+            m1 += (sg * fy[p, 1]) * fw[p]
+            m2 += -(sg * fy[p, 0]) * fw[p]
+        s0[0] = cg[0] * strain[0]
+        s0[1] = cg[1] * strain[1]
+        s0[2] = n
+        s1[0] = m1
+        s1[1] = m2
+        s1[2] = ck[2] * strain[5]
+    else:
+        for i in range(3):
+            s0[i] = strain[i] * cg[i]
+            s1[i] = strain[3 + i] * ck[i]
+    # B^T s with B = [[-Lm^T, [v]x Lm^T - A, Lm^T, A], [0, -Ki, 0, Ki]] / L0 (beam.bmatrix); f = L0 B^T s
+    _skew(v, vh)
+    _jr_inv(phi, jinv, k, kk)
+    for i in range(3):
+        half[i] = 0.5 * phi[i]
+    _jr(half, jh, k, kk)
+    _mm(vh, jh, t1)
+    _mm(t1, jinv, t2)
+    # l2t = l2^T: (t2 @ l2^T)[i, j] = sum_k t2[i, k] l2[j, k]
+    for i in range(3):
+        for j in range(3):
+            a[i, j] = 0.5 * (t2[i, 0] * l2[j, 0] + t2[i, 1] * l2[j, 1] + t2[i, 2] * l2[j, 2])
+            ki[i, j] = jinv[i, 0] * l2[j, 0] + jinv[i, 1] * l2[j, 1] + jinv[i, 2] * l2[j, 2]
+    vl = t1   # [v]x Lm^T (t1 is free again)
+    for i in range(3):
+        for j in range(3):
+            vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
+    for j in range(3):
+        fu = 0.0 + 0.0j    # sum_i Lm^T[i, j] s_i = (Lm s)_j
+        fa = 0.0 + 0.0j
+        fk = 0.0 + 0.0j
+        fv = 0.0 + 0.0j
+        for i in range(3):
+            fu += lm[j, i] * s0[i]
+            fa += a[i, j] * s0[i]
+            fk += ki[i, j] * s1[i]
+            fv += vl[i, j] * s0[i]
+        f[j] = -fu
+        f[3 + j] = fv - fa - fk
+        f[6 + j] = fu
+        f[9 + j] = fa + fk
+
+
+@jit
+def _perturb(x, r, c, xp, rp, sk):
+    """Complex-step perturbation c of a node: translation c (0-2) or spin c - 3 (3-5) by i*H_CS,
+    R <- (I + [i h e]x) R as structure._element_inputs."""
+    for i in range(3):
+        xp[i] = x[i]
+    if c < 3:
+        xp[c] += 1j * H_CS
+        for i in range(3):
+            for j in range(3):
+                rp[i, j] = r[i, j]
+    else:
+        for i in range(3):
+            for j in range(3):
+                sk[i, j] = 0.0
+        h = 1j * H_CS
+        if c == 3:
+            sk[1, 2] = -h
+            sk[2, 1] = h
+        elif c == 4:
+            sk[0, 2] = h
+            sk[2, 0] = -h
+        else:
+            sk[0, 1] = -h
+            sk[1, 0] = h
+        for i in range(3):
+            sk[i, i] += 1.0
+        _mm(sk, r, rp)
+
+
+@jit
+def _full_tangent(k2, f, x1, x2, ke):
+    """Element tangent (12, 12) from its second-node columns k2 (12, 6), as structure._full_tangent."""
+    d = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            d[i, j] = 0.0
+    sx = np.empty((3, 3))
+    _skew(x1 - x2, sx)
+    for row in range(12):
+        b = 3 * (row // 3)
+        fb0, fb1, fb2 = f[b], f[b + 1], f[b + 2]
+        c = row - b
+        # skew of the row's force block, row c
+        if c == 0:
+            fh0, fh1, fh2 = 0.0, -fb2, fb1
+        elif c == 1:
+            fh0, fh1, fh2 = fb2, 0.0, -fb0
+        else:
+            fh0, fh1, fh2 = -fb1, fb0, 0.0
+        for j in range(3):
+            ku = k2[row, j]
+            kw = k2[row, 3 + j]
+            kusx = k2[row, 0] * sx[0, j] + k2[row, 1] * sx[1, j] + k2[row, 2] * sx[2, j]
+            fh = fh0 if j == 0 else (fh1 if j == 1 else fh2)
+            ke[row, j] = -ku
+            ke[row, 3 + j] = -fh - kw - kusx
+            ke[row, 6 + j] = ku
+            ke[row, 9 + j] = kw
+
+
+@jit
+def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
+               tangent, f_glob, k_glob, strain_out, sig_out, ep_out, alpha_out):
+    """All elements of one beam group: adds their forces into f_glob (ndof,) and, when
+    ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for a
+    fibre section, the trial fibre stress, plastic strain and hardening (n, nf)."""
+    nf = fw.shape[0]
+    x1 = np.empty(3, np.complex128)
+    x2 = np.empty(3, np.complex128)
+    r1 = np.empty((3, 3), np.complex128)
+    r2 = np.empty((3, 3), np.complex128)
+    r2p = np.empty((3, 3), np.complex128)
+    f = np.empty(12, np.complex128)
+    fp = np.empty(12, np.complex128)
+    strain = np.empty(6, np.complex128)
+    junk = np.empty(6, np.complex128)
+    sig = np.empty(nf, np.complex128)
+    ep = np.empty(nf, np.complex128)
+    alpha = np.empty(nf, np.complex128)
+    sig2 = np.empty(nf, np.complex128)
+    ep2 = np.empty(nf, np.complex128)
+    alpha2 = np.empty(nf, np.complex128)
+    k2 = np.empty((12, 6))
+    f0 = np.empty(12)
+    ea = np.zeros(nf)
+    aa = np.zeros(nf)
+    ke = np.empty((12, 12))
+    wm = np.empty((14, 3, 3), np.complex128)
+    wv = np.empty((6, 3), np.complex128)
+    x2p = np.empty(3, np.complex128)
+    sk = np.empty((3, 3), np.complex128)
+    for el in range(nodes.shape[0]):
+        a, b = nodes[el, 0], nodes[el, 1]
+        for i in range(3):
+            x1[i] = x[a, i]
+            x2[i] = x[b, i]
+            for j in range(3):
+                r1[i, j] = r[a, i, j]
+                r2[i, j] = r[b, i, j]
+        if plastic:
+            ea = ep_old[el]
+            aa = alpha_old[el]
+        _beam_eval(x1, x2, r1, r2, frame[el], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                   f, strain, sig, ep, alpha, wm, wv)
+        for i in range(12):
+            f0[i] = f[i].real
+            f_glob[dofs[el, i]] += f0[i]
+        for i in range(6):
+            strain_out[el, i] = strain[i].real
+        if plastic:
+            for p in range(nf):
+                sig_out[el, p] = sig[p].real
+                ep_out[el, p] = ep[p].real
+                alpha_out[el, p] = alpha[p].real
+        if not tangent:
+            continue
+        for c in range(6):
+            _perturb(x2, r2, c, x2p, r2p, sk)
+            _beam_eval(x1, x2p, r1, r2p, frame[el], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                       fp, junk, sig2, ep2, alpha2, wm, wv)
+            for i in range(12):
+                k2[i, c] = fp[i].imag / H_CS
+        _full_tangent(k2, f0, x[a], x[b], ke)
+        for i in range(12):
+            for j in range(12):
+                k_glob[dofs[el, i], dofs[el, j]] += ke[i, j]
+
+
+# --------------------------------------------------------------------------- cohesive layer
+
+@jit
+def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
+    """cohesive.update at one point; law = (K, dn, ds, G1, G2, bk?, exponent, viscosity).
+    Writes res = (t0, t1, t2, d, dv, delta, d0, df)."""
+    k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
+    gn = g2 if g2.real > 0 else 0.0 + 0.0j
+    gs2 = g0 * g0 + g1 * g1
+    d2 = gn * gn + gs2
+    if d2.real > _TINY:
+        delta = _sqrt(d2)
+        m_n = _div(gn * gn, d2)
+        m_s = _div(gs2, d2)
+    else:
+        delta = 0.0 + 0.0j
+        m_n = 1.0 + 0.0j
+        m_s = 0.0 + 0.0j
+    d0 = _div(dn * ds + 0.0j, _sqrt(ds * ds * m_n + dn * dn * m_s))
+    if bk == 0.0:
+        pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else 0.0 + 0.0j
+        ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else 0.0 + 0.0j
+        gc = _pow(pn + ps, -1.0 / ex)
+    else:
+        b = _pow(m_s, ex) if m_s.real > 0 else 0.0 + 0.0j
+        gc = gi + (gii - gi) * b
+    df = _div(2.0 * gc, k * d0)
+    if delta.real > d0.real:
+        d_trial = _div(df * (delta - d0), delta * (df - d0))
+    else:
+        d_trial = 0.0 + 0.0j
+    if d_trial.real > 1.0:
+        d_trial = 1.0 + 0.0j
+    d = d_trial if d_trial.real > d_old.real else d_old + 0.0j
+    if eta > 0:
+        rr = dt_s / eta
+        dv = _divr(dv_old + rr * d, 1.0 + rr)
+    else:
+        dv = d
+    s = 1.0 - dv
+    res[0] = s * k * g0
+    res[1] = s * k * g1
+    res[2] = s * k * g2 if g2.real > 0 else k * g2
+    res[3] = d
+    res[4] = dv
+    res[5] = delta
+    res[6] = d0
+    res[7] = df
+
+
+@jit
+def _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts):
+    """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point."""
+    lam = np.empty((3, 3), np.complex128)
+    rte = np.empty((3, 3), np.complex128)
+    _mm(rj, frame, lam)
+    _mm(rt, frame, rte)
+    res = np.empty(8, np.complex128)
+    for i in range(12):
+        f[i] = 0.0
+    bb = np.empty(3, np.complex128)
+    cc = np.empty(3, np.complex128)
+    aa = np.empty(3, np.complex128)
+    oy = np.empty(3)
+    tau = np.empty(3, np.complex128)
+    for p in range(w.shape[0]):
+        for i in range(3):
+            oy[i] = offset[i] + (y[p, 0] * frame[i, 0] + y[p, 1] * frame[i, 1] + y[p, 2] * frame[i, 2])
+        for i in range(3):
+            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
+            cc[i] = rj[i, 0] * oy[0] + rj[i, 1] * oy[1] + rj[i, 2] * oy[2]
+        for i in range(3):
+            aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
+        g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
+        g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
+        g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
+        _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
+        for i in range(3):
+            tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
+        ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
+        f[6] += tau[0]
+        f[7] += tau[1]
+        f[8] += tau[2]
+        f[9] += bb[1] * tau[2] - bb[2] * tau[1]
+        f[10] += bb[2] * tau[0] - bb[0] * tau[2]
+        f[11] += bb[0] * tau[1] - bb[1] * tau[0]
+        f[3] -= ac1 * tau[2] - ac2 * tau[1]
+        f[4] -= ac2 * tau[0] - ac0 * tau[2]
+        f[5] -= ac0 * tau[1] - ac1 * tau[0]
+        pts[p, 0] = g0
+        pts[p, 1] = g1
+        pts[p, 2] = g2
+        for i in range(8):
+            pts[p, 3 + i] = res[i]
+    for i in range(3):
+        f[i] = -f[6 + i]
+
+
+@jit
+def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tangent, f_glob, k_glob, pts_out):
+    """The cohesive layer between nodes nj and nt (element DOFs ``dofs`` (12,)): adds its
+    forces into f_glob and, when ``tangent``, its tangent into k_glob; writes the per-point
+    real outputs (np, 11) (see _layer_eval)."""
+    npnt = w.shape[0]
+    xj = np.empty(3, np.complex128)
+    xt = np.empty(3, np.complex128)
+    rj = np.empty((3, 3), np.complex128)
+    rt = np.empty((3, 3), np.complex128)
+    rtp = np.empty((3, 3), np.complex128)
+    for i in range(3):
+        xj[i] = x[nj, i]
+        xt[i] = x[nt, i]
+        for j in range(3):
+            rj[i, j] = r[nj, i, j]
+            rt[i, j] = r[nt, i, j]
+    f = np.empty(12, np.complex128)
+    pts = np.empty((npnt, 11), np.complex128)
+    _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts)
+    f0 = np.empty(12)
+    for i in range(12):
+        f0[i] = f[i].real
+        f_glob[dofs[i]] += f0[i]
+    for p in range(npnt):
+        for i in range(11):
+            pts_out[p, i] = pts[p, i].real
+    if not tangent:
+        return
+    k2 = np.empty((12, 6))
+    fp = np.empty(12, np.complex128)
+    xtp = np.empty(3, np.complex128)
+    sk = np.empty((3, 3), np.complex128)
+    for c in range(6):
+        _perturb(xt, rt, c, xtp, rtp, sk)
+        _layer_eval(xj, rj, xtp, rtp, frame, offset, y, w, law, d_old, dv_old, dt_s, fp, pts)
+        for i in range(12):
+            k2[i, c] = fp[i].imag / H_CS
+    ke = np.empty((12, 12))
+    _full_tangent(k2, f0, x[nj], x[nt], ke)
+    for i in range(12):
+        for j in range(12):
+            k_glob[dofs[i], dofs[j]] += ke[i, j]
+
+
+# --------------------------------------------------------------------------- the linear solve
+
+@jit
+def band_lu(a, kl, ku, piv):
+    """In-place LU with partial pivoting of a dense-stored band matrix (lower bandwidth kl, upper
+    ku; LAPACK's gbtrf in dense storage): fill stays within kl + ku above the diagonal. Returns
+    False for a zero pivot."""
+    n = a.shape[0]
+    for k in range(n):
+        last = min(n - 1, k + kl)
+        p = k
+        best = abs(a[k, k])
+        for i in range(k + 1, last + 1):
+            if abs(a[i, k]) > best:
+                best = abs(a[i, k])
+                p = i
+        piv[k] = p
+        if best == 0.0 or not math.isfinite(best):
+            return False
+        jmax = min(n - 1, k + kl + ku)
+        if p != k:   # swap the U part only (gbtrf): L's columns stay, so the solve interleaves the swaps
+            for j in range(k, jmax + 1):
+                tmp = a[k, j]
+                a[k, j] = a[p, j]
+                a[p, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, last + 1):
+            lik = a[i, k] * inv
+            a[i, k] = lik
+            if lik != 0.0:
+                for j in range(k + 1, jmax + 1):
+                    a[i, j] -= lik * a[k, j]
+    return True
+
+
+@jit
+def band_solve(lu, kl, ku, piv, b):
+    """Solve with the factors of band_lu; b is overwritten with the solution."""
+    n = lu.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = b[k]
+            b[k] = b[p]
+            b[p] = tmp
+        last = min(n - 1, k + kl)
+        for i in range(k + 1, last + 1):
+            b[i] -= lu[i, k] * b[k]
+    for k in range(n - 1, -1, -1):
+        jmax = min(n - 1, k + kl + ku)
+        s = b[k]
+        for j in range(k + 1, jmax + 1):
+            s -= lu[k, j] * b[j]
+        b[k] = s / lu[k, k]
