@@ -280,20 +280,44 @@ def _fibre(e, h, sy, su, eps, ep_old, alpha_old):
 
 
 @jit
-def _beam_eval(x1, x2, r1, r2, frame, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-               f, strain, sig, ep, alpha, wm, wv):
-    """One evaluation of one beam element (beam.internal_force): forces f (12,), strains
-    (gamma, kappa) -> strain (6,), fibre stress/plastic strain/hardening (nf,) when plastic.
-    wm (14, 3, 3) and wv (6, 3) are complex work space (no allocation in the inner loop)."""
+def _beam_rotations(r1, r2, frame, wm, wv):
+    """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
+    relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
+    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3)."""
     l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
-    vh, jinv, jh, t1, t2, ki, a = wm[7], wm[8], wm[9], wm[10], wm[11], wm[12], wm[13]
-    phi, v, tmp, half, s0, s1 = wv[0], wv[1], wv[2], wv[3], wv[4], wv[5]
+    jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
+    phi, tmp, half = wv[0], wv[2], wv[3]
     _mm(r1, frame, l1)
     _mm(r2, frame, l2)
     _mtm(l1, l2, q)
     _logm(q, phi, tmp)
     _half_rotation(q, hq, tmp, k, kk)
     _mm(l1, hq, lm)
+    _jr_inv(phi, jinv, k, kk)
+    for i in range(3):
+        half[i] = 0.5 * phi[i]
+    _jr(half, jh, k, kk)
+    _mm(jh, jinv, t1)
+    # (. @ l2^T)[i, j] = sum_k .[i, k] l2[j, k]
+    for i in range(3):
+        for j in range(3):
+            pm[i, j] = t1[i, 0] * l2[j, 0] + t1[i, 1] * l2[j, 1] + t1[i, 2] * l2[j, 2]
+            ki[i, j] = jinv[i, 0] * l2[j, 0] + jinv[i, 1] * l2[j, 1] + jinv[i, 2] * l2[j, 2]
+
+
+@jit
+def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
+                 f, strain, sig, ep, alpha, wm, wv, base, dsec, sbase):
+    """The rest of one beam evaluation (after _beam_rotations): strains, resultants and the
+    forces f = L0 B^T s (12,).
+
+    ``base``: the unperturbed evaluation; a fibre section then runs its fibres (return mapping)
+    and stores the resultants sbase (6,) and their consistent tangent dsec (3, 3) with respect
+    to (extension, curvature 1, curvature 2). A perturbed evaluation takes the fibre resultants
+    as sbase + dsec (strain - strain_base): the same first-order expansion the complex step
+    makes, without re-running the fibres."""
+    lm, vh, a, vl, ki, pm = wm[4], wm[7], wm[11], wm[10], wm[12], wm[13]
+    phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
     for i in range(3):
         v[i] = lm[0, i] * (x2[0] - x1[0]) + lm[1, i] * (x2[1] - x1[1]) + lm[2, i] * (x2[2] - x1[2])
     for i in range(3):
@@ -301,19 +325,58 @@ def _beam_eval(x1, x2, r1, r2, frame, length, cg, ck, plastic, fy, fw, mat, ep_o
         strain[3 + i] = _divr(phi[i], length)
     strain[2] -= 1.0
     if plastic:
-        e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
-        n = 0.0 + 0.0j
-        m1 = 0.0 + 0.0j
-        m2 = 0.0 + 0.0j
-        for p in range(fw.shape[0]):
-            eps = strain[2] + strain[3] * fy[p, 1] - strain[4] * fy[p, 0]
-            sg, e_p, a_p = _fibre(e, hh, sy, su, eps, ep_old[p], alpha_old[p])
-            sig[p] = sg
-            ep[p] = e_p
-            alpha[p] = a_p
-            n += sg * fw[p]
-            m1 += (sg * fy[p, 1]) * fw[p]
-            m2 += -(sg * fy[p, 0]) * fw[p]
+        if base:
+            e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
+            n = 0.0 + 0.0j
+            m1 = 0.0 + 0.0j
+            m2 = 0.0 + 0.0j
+            for r in range(3):
+                for c in range(3):
+                    dsec[r, c] = 0.0
+            e_t_hard = e - e * e / (e + hh)
+            for p in range(fw.shape[0]):
+                eps = strain[2] + strain[3] * fy[p, 1] - strain[4] * fy[p, 0]
+                sg, e_p, a_p = _fibre(e, hh, sy, su, eps, ep_old[p], alpha_old[p])
+                sig[p] = sg
+                ep[p] = e_p
+                alpha[p] = a_p
+                n += sg * fw[p]
+                m1 += (sg * fy[p, 1]) * fw[p]
+                m2 += -(sg * fy[p, 0]) * fw[p]
+                # the fibre's tangent modulus, as the complex step of _fibre gives it
+                s_tr = e * (eps.real - ep_old[p])
+                a_tr = abs(s_tr)
+                sy_old = min(sy + hh * alpha_old[p], su)
+                if a_tr - sy_old <= 0:
+                    et = e
+                elif (sy + hh * (alpha_old[p] + (a_tr - sy_old) / (e + hh))) > su:
+                    et = 0.0
+                else:
+                    et = e_t_hard
+                yv0, yv1, yv2 = 1.0, fy[p, 1], -fy[p, 0]
+                wt = et * fw[p]
+                dsec[0, 0] += wt * yv0 * yv0
+                dsec[0, 1] += wt * yv0 * yv1
+                dsec[0, 2] += wt * yv0 * yv2
+                dsec[1, 1] += wt * yv1 * yv1
+                dsec[1, 2] += wt * yv1 * yv2
+                dsec[2, 2] += wt * yv2 * yv2
+            dsec[1, 0] = dsec[0, 1]
+            dsec[2, 0] = dsec[0, 2]
+            dsec[2, 1] = dsec[1, 2]
+            sbase[0] = n.real
+            sbase[1] = m1.real
+            sbase[2] = m2.real
+            sbase[3] = strain[2].real
+            sbase[4] = strain[3].real
+            sbase[5] = strain[4].real
+        else:
+            d0 = strain[2].imag
+            d1 = strain[3].imag
+            d2 = strain[4].imag
+            n = complex(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2)
+            m1 = complex(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2)
+            m2 = complex(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2)
         s0[0] = cg[0] * strain[0]
         s0[1] = cg[1] * strain[1]
         s0[2] = n
@@ -324,22 +387,12 @@ def _beam_eval(x1, x2, r1, r2, frame, length, cg, ck, plastic, fy, fw, mat, ep_o
         for i in range(3):
             s0[i] = strain[i] * cg[i]
             s1[i] = strain[3 + i] * ck[i]
-    # B^T s with B = [[-Lm^T, [v]x Lm^T - A, Lm^T, A], [0, -Ki, 0, Ki]] / L0 (beam.bmatrix); f = L0 B^T s
+    # B^T s with B = [[-Lm^T, [v]x Lm^T - A, Lm^T, A], [0, -Ki, 0, Ki]] / L0 (beam.bmatrix),
+    # A = [v]x J_r(phi/2) J_r^-1(phi) L2^T / 2; f = L0 B^T s
     _skew(v, vh)
-    _jr_inv(phi, jinv, k, kk)
-    for i in range(3):
-        half[i] = 0.5 * phi[i]
-    _jr(half, jh, k, kk)
-    _mm(vh, jh, t1)
-    _mm(t1, jinv, t2)
-    # l2t = l2^T: (t2 @ l2^T)[i, j] = sum_k t2[i, k] l2[j, k]
     for i in range(3):
         for j in range(3):
-            a[i, j] = 0.5 * (t2[i, 0] * l2[j, 0] + t2[i, 1] * l2[j, 1] + t2[i, 2] * l2[j, 2])
-            ki[i, j] = jinv[i, 0] * l2[j, 0] + jinv[i, 1] * l2[j, 1] + jinv[i, 2] * l2[j, 2]
-    vl = t1   # [v]x Lm^T (t1 is free again)
-    for i in range(3):
-        for j in range(3):
+            a[i, j] = 0.5 * (vh[i, 0] * pm[0, j] + vh[i, 1] * pm[1, j] + vh[i, 2] * pm[2, j])
             vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
     for j in range(3):
         fu = 0.0 + 0.0j    # sum_i Lm^T[i, j] s_i = (Lm s)_j
@@ -449,6 +502,8 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     wv = np.empty((6, 3), np.complex128)
     x2p = np.empty(3, np.complex128)
     sk = np.empty((3, 3), np.complex128)
+    dsec = np.zeros((3, 3))
+    sbase = np.zeros(6)
     for el in range(nodes.shape[0]):
         a, b = nodes[el, 0], nodes[el, 1]
         for i in range(3):
@@ -460,8 +515,9 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
         if plastic:
             ea = ep_old[el]
             aa = alpha_old[el]
-        _beam_eval(x1, x2, r1, r2, frame[el], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                   f, strain, sig, ep, alpha, wm, wv)
+        _beam_rotations(r1, r2, frame[el], wm, wv)
+        _beam_forces(x1, x2, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                     f, strain, sig, ep, alpha, wm, wv, True, dsec, sbase)
         for i in range(12):
             f0[i] = f[i].real
             f_glob[dofs[el, i]] += f0[i]
@@ -474,10 +530,13 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
                 alpha_out[el, p] = alpha[p].real
         if not tangent:
             continue
+        # translations first: they leave the rotation quantities of the base evaluation valid
         for c in range(6):
             _perturb(x2, r2, c, x2p, r2p, sk)
-            _beam_eval(x1, x2p, r1, r2p, frame[el], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                       fp, junk, sig2, ep2, alpha2, wm, wv)
+            if c >= 3:
+                _beam_rotations(r1, r2p, frame[el], wm, wv)
+            _beam_forces(x1, x2p, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                         fp, junk, sig2, ep2, alpha2, wm, wv, False, dsec, sbase)
             for i in range(12):
                 k2[i, c] = fp[i].imag / H_CS
         _full_tangent(k2, f0, x[a], x[b], ke)
@@ -684,3 +743,37 @@ def band_solve(lu, kl, ku, piv, b):
         for j in range(k + 1, jmax + 1):
             s -= lu[k, j] * b[j]
         b[k] = s / lu[k, k]
+
+
+@jit
+def band_factor(k, index, a, kl, ku, piv):
+    """a <- k[index][:, index], then band_lu(a): the free-free tangent in the band order."""
+    n = index.shape[0]
+    for i in range(n):
+        for j in range(n):
+            a[i, j] = k[index[i], index[j]]
+    return band_lu(a, kl, ku, piv)
+
+
+@jit
+def change_basis(f, k, row0, basis, tangent):
+    """Express the three rows (and columns) row0..row0+2 of f and k in ``basis`` (columns):
+    f_r <- B^T f_r, K_r. <- B^T K_r., K_.r <- K_.r B (in place)."""
+    t = np.empty(3)
+    for i in range(3):
+        t[i] = basis[0, i] * f[row0] + basis[1, i] * f[row0 + 1] + basis[2, i] * f[row0 + 2]
+    for i in range(3):
+        f[row0 + i] = t[i]
+    if not tangent:
+        return
+    n = k.shape[0]
+    for c in range(n):
+        for i in range(3):
+            t[i] = basis[0, i] * k[row0, c] + basis[1, i] * k[row0 + 1, c] + basis[2, i] * k[row0 + 2, c]
+        for i in range(3):
+            k[row0 + i, c] = t[i]
+    for rr in range(n):
+        for i in range(3):
+            t[i] = k[rr, row0] * basis[0, i] + k[rr, row0 + 1] * basis[1, i] + k[rr, row0 + 2] * basis[2, i]
+        for i in range(3):
+            k[rr, row0 + i] = t[i]

@@ -48,6 +48,9 @@ def pull_direction(angle_deg: float, azimuth_deg: float) -> np.ndarray:
     return np.array([math.sin(th) * math.cos(ph), math.sin(th) * math.sin(ph), -math.cos(th)])
 
 
+_NO_K = np.zeros((0, 0))
+
+
 class _Fail(Exception):
     pass
 
@@ -75,7 +78,7 @@ class _Drive:
             basis = np.linalg.qr(np.column_stack([d, np.eye(3)]))[0][:, :3]
             basis[:, 0] = d                         # (d, p, q), right-handed
             basis[:, 2] = np.cross(basis[:, 0], basis[:, 1])
-            self.basis = basis
+            self.basis = np.ascontiguousarray(basis)
             self.tg = True
             self.rows = np.arange(6 * n + 3, 6 * n + 6)
         else:
@@ -103,13 +106,8 @@ class _Drive:
 
     def assemble(self, trial, com, dt, tangent=True):
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent)
-        if self.tg is not None:   # only node C's rotation block changes basis (no BLAS: tiny sizes)
-            r, b = self.rows, self.basis
-            f = f.copy()
-            f[r] = np.einsum("ji,j->i", b, f[r])
-            if k is not None:
-                k[r, :] = np.einsum("ji,jk->ik", b, k[r, :])
-                k[:, r] = np.einsum("kj,ji->ki", k[:, r], b)
+        if self.tg is not None:   # only node C's rotation block changes basis
+            kernels.change_basis(f, k if k is not None else _NO_K, int(self.rows[0]), self.basis, k is not None)
         return f, k, out
 
     def to_global(self, inc):
@@ -160,7 +158,7 @@ class _LinearSolver:
         rank[node_order] = np.arange(n_nodes)
         key = rank[free // 6] * 6 + free % 6
         self.perm = np.argsort(key, kind="stable")          # position in the band order -> index in free
-        self.index = free[self.perm]
+        self.index = np.ascontiguousarray(free[self.perm], dtype=np.int64)
         pattern = np.asarray(conn.todense()) > 0
         node_of = self.index // 6
         nz = pattern[np.ix_(node_of, node_of)]
@@ -171,8 +169,8 @@ class _LinearSolver:
         self.lu = None
 
     def factor(self, k):
-        a = np.ascontiguousarray(k[np.ix_(self.index, self.index)])
-        self.lu = a if kernels.band_lu(a, self.kl, self.ku, self.piv) else None
+        a = np.empty((self.index.size, self.index.size))
+        self.lu = a if kernels.band_factor(k, self.index, a, self.kl, self.ku, self.piv) else None
         return self.lu is not None
 
     def solve(self, rhs):
