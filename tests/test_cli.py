@@ -23,7 +23,7 @@ def test_every_command_has_help(command, capsys):
 
 def test_help_does_not_import_the_heavy_libraries():
     code = ("import sys, rsm.cli; rsm.cli.build_parser(); "
-            "print(sorted(m for m in ('statsmodels', 'dask', 'distributed', 'matplotlib', 'pydoe', 'skfem') "
+            "print(sorted(m for m in ('statsmodels', 'dask', 'distributed', 'matplotlib', 'pydoe', 'skfem', 'numba') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]", out

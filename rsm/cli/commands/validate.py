@@ -94,7 +94,7 @@ def _read_runs(path):
 def run(args) -> int:
     import json
 
-    from solver.validation import count_runs, markdown, plot_curves, run_validation, table_csv
+    from ...validation.solver import count_runs, markdown, plot_curves, run_validation, table_csv
 
     out = Path(args.output)
     if out.suffix.lower() != ".json":

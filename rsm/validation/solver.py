@@ -14,10 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import SOLVER_VERSION
-from .interface import LoadCase
-from .model import simulate
-from .params import load_params
+from solver import SOLVER_VERSION, LoadCase, load_params, simulate
 
 PULL_MM_S = 5.0          # the paper's pull speed for Sections 2.5 and 2.7.2
 TWIST_ONLY_RAD_S = 1.57  # our twist-only curve: the centre level of the paper's design (Table 6)
@@ -29,7 +26,7 @@ TILTS = (0.0, 1.0)                # fruit tilt prescribed / free (the other one 
 
 
 def _reference():
-    from rsm.reference import read_table
+    from ..reference import read_table
     meas = read_table("measurements.csv")
     sim = read_table("simulation_points.csv")
     t6 = read_table("table6_runs.csv")
