@@ -9,6 +9,8 @@ $(BIN)/rsm: pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e '.[test]'
+	@echo "compiling the solver's kernels (numba, once: cached in ~/.cache/rsm-apple/numba)"
+	$(BIN)/python -c 'import solver.kernels; solver.kernels.warm_up()'
 	touch $(BIN)/rsm
 
 setup: $(BIN)/rsm

@@ -777,3 +777,13 @@ def change_basis(f, k, row0, basis, tangent):
             t[i] = k[rr, row0] * basis[0, i] + k[rr, row0 + 1] * basis[1, i] + k[rr, row0 + 2] * basis[2, i]
         for i in range(3):
             k[rr, row0 + i] = t[i]
+
+
+def warm_up() -> None:
+    """Compile every kernel (or load it from the cache): one coarse run. ``make setup`` calls
+    this so that a fresh clone's first ``rsm solve`` only loads
+    the cache."""
+    from .interface import LoadCase
+    from .model import simulate
+
+    simulate(LoadCase(45.0, 5.0, 1.57), fidelity="coarse")

@@ -86,6 +86,7 @@ class _Drive:
             self.dofs = np.arange(6 * n, 6 * n + 6)
             self.tg = None
         self.free = np.flatnonzero(~fixed)
+        self._k = np.zeros((sysm.ndof, sysm.ndof))   # the tangent's buffer: each assembly overwrites it
 
     def prescribe(self, trial, com, t_new, h):
         """Move the driven node to time t_new; returns the increment of its driven DOFs."""
@@ -105,7 +106,7 @@ class _Drive:
         return inc
 
     def assemble(self, trial, com, dt, tangent=True):
-        f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent)
+        f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
         if self.tg is not None:   # only node C's rotation block changes basis
             kernels.change_basis(f, k if k is not None else _NO_K, int(self.rows[0]), self.basis, k is not None)
         return f, k, out
@@ -224,8 +225,8 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
 
 
 def _norm(r, scale):
-    with np.errstate(all="ignore"):
-        return float(np.max(np.abs(r) * scale))
+    # (simulate ignores floating-point warnings: an overflow shows up as a non-finite norm)
+    return float(np.max(np.abs(r) * scale))
 
 
 def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str = "default") -> RunResult:

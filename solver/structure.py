@@ -217,11 +217,18 @@ def _element_inputs(xa, ra, xb, rb, tangent):
 _NO_TANGENT = np.zeros((0, 0))
 
 
-def assemble(sysm: System, st: State, com: State, dt_s: float, tangent: bool = True):
+def assemble(sysm: System, st: State, com: State, dt_s: float, tangent: bool = True, k_out=None):
     """Internal forces (ndof,), tangent (ndof, ndof) or None, and each group's trial output
-    (``out[group name]``, a named tuple) at configuration ``st`` from the history of ``com``."""
+    (``out[group name]``, a named tuple) at configuration ``st`` from the history of ``com``.
+    ``k_out``: an (ndof, ndof) array to hold the tangent (overwritten), instead of a new one."""
     f = np.zeros(sysm.ndof)
-    k = np.zeros((sysm.ndof, sysm.ndof)) if tangent else _NO_TANGENT
+    if not tangent:
+        k = _NO_TANGENT
+    elif k_out is None:
+        k = np.zeros((sysm.ndof, sysm.ndof))
+    else:
+        k = k_out
+        k.fill(0.0)
     x = np.ascontiguousarray(st.x, dtype=float)
     r = np.ascontiguousarray(st.r, dtype=float)
     out = {}
