@@ -4,9 +4,9 @@ Quasi-static, displacement-controlled time integration of the branch-stalk-fruit
 (solver.structure) under the gripped fruit's prescribed rigid motion: from t = 0 the fruit
 translates along the end-effector axis d (through its centre, at ``angle_deg`` to the fruit
 axis and ``azimuth_deg`` about it from the branch axis) at ``pull_mm_s`` and rotates about
-d at ``twist_rad_s``. All six degrees of freedom of the fruit are prescribed: the claw holds
-the fruit and the arm is far stiffer than the stalk, so the fruit cannot tilt on its own;
-the stalk's lower end is embedded in the fruit and moves with it.
+d at ``twist_rad_s``. With ``fruit_tilt_free`` (default) the fruit's tilt is free (``_Drive``:
+a gripper pulled through a wire rope transmits no moment); otherwise all six degrees of freedom
+of the stalk's lower end follow the rigid fruit.
 
 Failure after the peak is unstable under displacement control; the paper's viscous
 regularisation of damage (Eq. 10, eta = ``viscosity_s``) makes each increment well posed, and

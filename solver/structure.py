@@ -197,11 +197,6 @@ def initial_state(sysm: System) -> State:
                  {grp.name: grp.initial_history() for grp in sysm.elements})
 
 
-def _edofs(pairs):
-    base = 6 * pairs
-    return np.concatenate([base[:, :1] + np.arange(6), base[:, 1:] + np.arange(6)], 1)
-
-
 def _element_inputs(xa, ra, xb, rb, tangent):
     if not tangent:
         return xa, xb, ra, rb
