@@ -22,11 +22,22 @@ import os
 
 
 def _cache_dir() -> str:
+    """The user's cache directory for the compiled kernels; a temporary one when it cannot be
+    created (a read-only home), so that a run never fails for want of a cache."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "rsm-apple", "numba")
+    path = os.path.join(base, "rsm-apple", "numba")
+    try:
+        os.makedirs(path, exist_ok=True)
+        if os.access(path, os.W_OK):
+            return path
+    except OSError:
+        pass
+    import tempfile
+    return os.path.join(tempfile.gettempdir(), f"rsm-apple-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}")
 
 
-os.environ.setdefault("NUMBA_CACHE_DIR", _cache_dir())
+if "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = _cache_dir()
 
 import math  # noqa: E402
 
