@@ -3,7 +3,7 @@
 Public API: ``simulate(inputs, params=None, fidelity="default") -> RunResult``,
 ``load_params(overrides=None) -> SolverParams``, ``SOLVER_VERSION``.
 """
-from .interface import FIDELITIES, INPUT_NAMES, STATUSES, LoadCase, RunResult, SolverInputError
+from .interface import FIDELITIES, INPUT_NAMES, OUTCOMES, STATUSES, LoadCase, RunResult, SolverInputError
 
 SOLVER_VERSION = "0.1.0"
 
@@ -19,5 +19,5 @@ def __getattr__(name):
         return getattr(model, name)
     raise AttributeError(f"module 'solver' has no attribute {name!r}")
 
-__all__ = ["FIDELITIES", "INPUT_NAMES", "STATUSES", "LoadCase", "RunResult", "SolverInputError",
+__all__ = ["FIDELITIES", "INPUT_NAMES", "OUTCOMES", "STATUSES", "LoadCase", "RunResult", "SolverInputError",
            "SOLVER_VERSION", "SolverParams", "load_params", "simulate"]

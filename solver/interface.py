@@ -12,6 +12,10 @@ from dataclasses import dataclass, field
 INPUT_NAMES = ("angle_deg", "pull_mm_s", "twist_rad_s")
 FIDELITIES = ("coarse", "default", "fine")
 STATUSES = ("ok", "no_separation", "no_load", "failed")
+# What became of the pick (solver/README.md, "Outcome of a pick"): the layer separated with the
+# stalk intact, the stalk broke first, or nothing separated within t_max_s. "" when there was no
+# pick to judge (status no_load or failed).
+OUTCOMES = ("detached", "stalk_broken", "no_separation")
 
 
 class SolverInputError(ValueError):
@@ -42,14 +46,19 @@ class LoadCase:
 
 @dataclass(frozen=True)
 class RunResult:
-    """What one solver run returns. Responses are None unless status is ``ok``."""
+    """What one solver run returns. Responses are None unless status is ``ok``.
+
+    Status ``ok`` means the pick ended (``outcome`` detached or stalk_broken): the responses are
+    then the largest force through the layer and the time until the layer separated or the stalk
+    broke, whichever ended the pick."""
 
     status: str                                   # one of STATUSES
-    force_N: float | None = None                  # max resultant force through the layer before separation
-    time_s: float | None = None                   # first load to full separation
+    force_N: float | None = None                  # max resultant force through the layer before the pick ended
+    time_s: float | None = None                   # first load to full separation (or to the stalk's break)
     reason: str = ""                              # why, when status is not ok
     t_s: tuple[float, ...] = ()                   # history time stamps
     force_history_N: tuple[float, ...] = ()       # |resultant force| through the layer
     torque_history_Nmm: tuple[float, ...] = ()    # |resultant moment| through the layer
     energies_Nmm: dict = field(default_factory=dict)  # external, elastic, plastic, dissipated, viscous
     info: dict = field(default_factory=dict)      # steps, Newton iterations, wall time, ...
+    outcome: str = ""                             # one of OUTCOMES, "" for no_load and failed

@@ -31,6 +31,7 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 from . import kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
 from .layer import resultant
+from .outcome import stalk_section_failed
 from .params import SolverParams, load_params
 from .rotations import expm
 from .structure import assemble, build, initial_state
@@ -316,6 +317,7 @@ class _Bookkeeping:
         self.hist_t, self.hist_f, self.hist_m = [0.0], [0.0], [0.0]
         self.steps = self.rejected = self.newton = 0
         self.t_peak = self.f_peak = self.spec_peak = 0.0
+        self.stalk_broken = False   # set by accept (solver.outcome's criterion)
 
     def accept(self, com, f_com, out_com, trial, f, out, du_s, t):
         """Book an accepted step from (com, f_com, out_com) to (trial, f, out) ending at time t."""
@@ -334,6 +336,9 @@ class _Bookkeeping:
         if fmag > self.f_peak:
             self.f_peak, self.t_peak = fmag, t
             self.spec_peak = _specimen_displacement(sysm, trial)
+        stalk = out.get("stalk") if isinstance(out, dict) else None
+        if stalk is not None and stalk_section_failed(stalk.sigma, self.p.stalk_failure_stress_MPa):
+            self.stalk_broken = True
 
     def result(self, status, t, com, out):
         sysm, p, v, w = self.sysm, self.p, self.v, self.w
@@ -363,8 +368,10 @@ class _Bookkeeping:
         common = dict(t_s=tuple(float(ht[i]) for i in idx), force_history_N=tuple(float(hf[i]) for i in idx),
                       torque_history_Nmm=tuple(float(hm[i]) for i in idx), energies_Nmm=energies, info=info)
         if status == "ok":
-            return RunResult("ok", force_N=float(self.f_peak), time_s=float(t), **common)
-        return RunResult(status, reason=f"the layer has not separated within t_max_s = {p.t_max_s:g} s "
+            outcome = "stalk_broken" if self.stalk_broken else "detached"
+            info["stalk_broken"] = self.stalk_broken
+            return RunResult("ok", force_N=float(self.f_peak), time_s=float(t), outcome=outcome, **common)
+        return RunResult(status, outcome="no_separation", reason=f"the layer has not separated within t_max_s = {p.t_max_s:g} s "
                                         f"(largest damage {dv.max():.3f})", **common)
 
 
@@ -416,7 +423,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
         prev_inc = drive.from_global(_increment(com, trial))[free]  # (before com moves on)
         prev_inc_dt = h
         com, f_com, out_com = trial, f, out
-        if _separated(p, sysm, out["layer"]):
+        if book.stalk_broken or _separated(p, sysm, out["layer"]):   # the pick ends either way
             return book.result("ok", t, com, out)
         control.after_accepted(h, its, ddv)
     return book.result("no_separation", t, com, out_com)

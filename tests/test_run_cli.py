@@ -29,16 +29,16 @@ def solver_calls(log_dir):
     return sum(len(p.read_text().splitlines()) for p in log_dir.glob("solve-*.log"))
 
 
-def test_output_has_design_columns_then_responses_status_reason_and_key_in_design_order(design, tmp_path):
+def test_output_has_design_columns_then_responses_status_reason_key_and_outcome_in_design_order(design, tmp_path):
     out = tmp_path / "results" / "r.csv"
     assert rsm_run(design, out) == 0
     lines = out.read_text().splitlines()
-    assert lines[0] == "run,angle_deg,pull_mm_s,twist_rad_s,force_N,time_s,status,reason,run_key"
+    assert lines[0] == "run,angle_deg,pull_mm_s,twist_rad_s,force_N,time_s,status,reason,run_key,outcome"
     assert [line.split(",")[:4] for line in lines[1:]] == [[str(v) for v in r] for r in ROWS]
     keys = {r["run_key"]: r for r in store_rows(tmp_path / "results" / "runs.sqlite")}
     for line in lines[1:]:
         cells = line.split(",")
-        assert cells[6] == "ok" and float(cells[4]) == keys[cells[8]]["force_N"]
+        assert cells[6] == "ok" and cells[9] == "detached" and float(cells[4]) == keys[cells[8]]["force_N"]
         assert float(cells[5]) == keys[cells[8]]["time_s"]
 
 
@@ -103,6 +103,7 @@ def test_no_separation_and_no_load_have_empty_responses_and_exit_zero(tmp_path):
     assert [r[6] for r in rows] == ["ok", "no_separation", "no_load"]
     assert rows[1][4:6] == ["", ""] and rows[2][4:6] == ["", ""]
     assert "did not separate" in rows[1][7]
+    assert [r[9] for r in rows] == ["detached", "no_separation", ""]
 
 
 def test_a_history_is_kept_for_each_solved_run(design, tmp_path):

@@ -113,3 +113,22 @@ def test_an_expired_claim_is_free(tmp_path):
     a.claim("k1", lease_s=-1.0)
     a._db.execute("UPDATE claims SET host = 'elsewhere'")  # liveness by pid only on the same host
     assert b.claim("k1") == "claimed"
+
+
+def test_a_version_1_store_without_outcomes_is_upgraded_and_its_runs_stay_readable(tmp_path):
+    path = tmp_path / "old.sqlite"
+    store = RunStore(path)
+    store.record(_meta("k1"), _ok())
+    store.close()
+    db = sqlite3.connect(path)   # make it what a version-1 rsm wrote: no outcome column
+    db.execute("ALTER TABLE runs DROP COLUMN outcome")
+    db.execute("PRAGMA user_version = 1")
+    db.commit()
+    db.close()
+    store = RunStore(path)
+    row = store.get("k1")
+    assert (row["status"], row["force_N"], row["outcome"]) == ("ok", 12.5, "")
+    store.record(_meta("k2"), {**_ok(), "outcome": "stalk_broken"})
+    assert store.get("k2")["outcome"] == "stalk_broken"
+    store.close()
+    assert sqlite3.connect(path).execute("PRAGMA user_version").fetchone()[0] == SCHEMA_VERSION

@@ -20,7 +20,8 @@ from ..factors import parse_number
 
 LABEL_COLUMN = "run"
 BLOCK_COLUMN = "block"  # a blocked design's block label: not a solver input, carried to the results
-RESULT_COLUMNS = ("force_N", "time_s", "status", "reason", "run_key")
+# outcome is last so that readers of the columns before it by position are unaffected
+RESULT_COLUMNS = ("force_N", "time_s", "status", "reason", "run_key", "outcome")
 
 
 @dataclass(frozen=True)
@@ -81,9 +82,12 @@ def _number(value) -> str:
 
 
 def results_csv(design: Design, rows: list[dict]) -> str:
-    """The results table: design columns as written, then the responses, status, reason and key.
+    """The results table: design columns as written, then the responses, status, reason, key and
+    outcome.
 
     ``rows[i]`` is the store row of design row ``i``; responses are empty unless its status is ok.
+    ``outcome`` is detached, stalk_broken or no_separation ('' for no_load, failed, timeout and
+    rows of a store written before outcomes existed).
     """
     out = io.StringIO()
     writer = csv.writer(out, lineterminator="\n")
@@ -91,5 +95,5 @@ def results_csv(design: Design, rows: list[dict]) -> str:
     for cells, row in zip(design.cells, rows):
         ok = row["status"] == "ok"
         writer.writerow(cells + (_number(row["force_N"]) if ok else "", _number(row["time_s"]) if ok else "",
-                                 row["status"], row["reason"] or "", row["run_key"]))
+                                 row["status"], row["reason"] or "", row["run_key"], row.get("outcome") or ""))
     return out.getvalue()

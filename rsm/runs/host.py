@@ -101,7 +101,7 @@ def host_env() -> dict:
 
 
 def failure(status: str, reason: str, wall_s: float | None = None) -> dict:
-    return {"status": status, "reason": reason, "force_N": None, "time_s": None, "wall_s": wall_s,
+    return {"status": status, "reason": reason, "outcome": "", "force_N": None, "time_s": None, "wall_s": wall_s,
             "t_s": [], "force_history_N": [], "torque_history_Nmm": [], "energies_Nmm": {}, "info": {},
             "worker": f"{socket.gethostname()}:{os.getpid()}"}
 
@@ -252,6 +252,7 @@ def _run_task(task: dict, simulate, loader, version: str, load_case, param_cache
     out = {
         "status": str(result.status),
         "reason": str(result.reason or ""),
+        "outcome": str(getattr(result, "outcome", "") or ""),   # a solver without outcomes reports ""
         "force_N": None if result.force_N is None else float(result.force_N),
         "time_s": None if result.time_s is None else float(result.time_s),
         "wall_s": wall_s,

@@ -10,7 +10,9 @@
 - ``claims``: which process is solving which run right now, so two processes on one store do
   not solve the same run twice. A claim is stale when its lease has expired or, on the same
   host, when its process is gone (after a crash a rerun does not have to wait for the lease).
-- ``PRAGMA user_version`` holds the schema version.
+- ``PRAGMA user_version`` holds the schema version. Version 2 added ``runs.outcome`` (what became
+  of the pick: detached, stalk_broken, no_separation, or '' when unknown); a version-1 store is
+  upgraded in place on opening (the column is added, its old rows read outcome '').
 """
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ from pathlib import Path
 
 from ..errors import RsmInputError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 REUSABLE = ("ok", "no_separation", "no_load")  # deterministic outcomes: never solved again
 RETRYABLE = ("failed", "timeout")               # attempted again by --retries and by a rerun
 LEASE_S = 60.0
@@ -42,6 +44,7 @@ CREATE TABLE IF NOT EXISTS runs (
     solver_version TEXT NOT NULL,
     status         TEXT NOT NULL,
     reason         TEXT NOT NULL DEFAULT '',
+    outcome        TEXT NOT NULL DEFAULT '',
     force_N        REAL,
     time_s         REAL,
     wall_s         REAL,
@@ -75,7 +78,7 @@ CREATE TABLE IF NOT EXISTS claims (
 """
 
 _COLUMNS = ("run_key", "inputs_json", "params_json", "fidelity", "solver", "solver_version", "status",
-            "reason", "force_N", "time_s", "wall_s", "attempts", "solves", "worker", "created_at", "updated_at")
+            "reason", "outcome", "force_N", "time_s", "wall_s", "attempts", "solves", "worker", "created_at", "updated_at")
 
 
 @dataclass(frozen=True)
@@ -134,6 +137,9 @@ class RunStore:
                 for statement in _SCHEMA.split(";"):
                     if statement.strip():
                         self._db.execute(statement)
+                columns = {r["name"] for r in self._db.execute("PRAGMA table_info(runs)")}
+                if "outcome" not in columns:   # a version-1 store: same rows, outcome unknown
+                    self._db.execute("ALTER TABLE runs ADD COLUMN outcome TEXT NOT NULL DEFAULT ''")
                 if version < SCHEMA_VERSION:
                     self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except sqlite3.DatabaseError as exc:
@@ -247,16 +253,18 @@ class RunStore:
                                  (int(reusable), meta.run_key))
             else:
                 values = (meta.run_key, meta.inputs_json, meta.params_json, meta.fidelity, meta.solver,
-                          meta.solver_version, status, result.get("reason", ""), result.get("force_N"),
+                          meta.solver_version, status, result.get("reason", ""), result.get("outcome") or "",
+                          result.get("force_N"),
                           result.get("time_s"), result.get("wall_s"), int(reusable), encode_history(result),
                           json.dumps(result.get("energies_Nmm") or {}), json.dumps(result.get("info") or {}),
                           result.get("worker"), now, now)
                 self._db.execute(
                     "INSERT INTO runs (run_key, inputs_json, params_json, fidelity, solver, solver_version, "
-                    "status, reason, force_N, time_s, wall_s, attempts, solves, history, energies_json, "
+                    "status, reason, outcome, force_N, time_s, wall_s, attempts, solves, history, energies_json, "
                     "info_json, worker, created_at, updated_at) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 1, ?, ?, ?, ?, ?, ?, ?) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 1, ?, ?, ?, ?, ?, ?, ?) "
                     "ON CONFLICT(run_key) DO UPDATE SET status = excluded.status, reason = excluded.reason, "
+                    "outcome = excluded.outcome, "
                     "force_N = excluded.force_N, time_s = excluded.time_s, wall_s = excluded.wall_s, "
                     "attempts = runs.attempts + 1, solves = runs.solves + excluded.solves, "
                     "history = excluded.history, energies_json = excluded.energies_json, "

@@ -28,6 +28,7 @@ class FakeParams:
     stiffness_N_mm: float = 15.5
     strength_N: float = 24.5
     viscosity_s: float = 1e-3
+    stalk_strength_N: float = 1e9          # a peak force above it is reported as outcome stalk_broken
     sleep_s: float = 0.0
     raise_at_angle_deg: float = -1.0
     hang_at_angle_deg: float = -1.0
@@ -72,7 +73,8 @@ def simulate(inputs: LoadCase, params: FakeParams | None = None, fidelity: str =
     if inputs.pull_mm_s == 0 and inputs.twist_rad_s == 0:
         return RunResult("no_load", reason="neither pulled nor twisted")
     if angle == params.no_sep_at_angle_deg:
-        return RunResult("no_separation", reason="the layer did not separate within the simulated time")
+        return RunResult("no_separation", reason="the layer did not separate within the simulated time",
+                         outcome="no_separation")
 
     # A damped spring pulled at a speed that depends on the load case, with a small dense
     # solve every step: enough floating-point work that round-off depends on operation order.
@@ -100,7 +102,8 @@ def simulate(inputs: LoadCase, params: FakeParams | None = None, fidelity: str =
         if damage >= 1.0:
             break
     peak = max(fs)
-    return RunResult("ok", force_N=peak, time_s=t, t_s=tuple(ts), force_history_N=tuple(fs),
+    outcome = "stalk_broken" if peak > params.stalk_strength_N else "detached"
+    return RunResult("ok", outcome=outcome, force_N=peak, time_s=t, t_s=tuple(ts), force_history_N=tuple(fs),
                      torque_history_Nmm=tuple(qs), energies_Nmm={"external": float(np.trapezoid(fs, ts) * v)},
                      info={"steps": len(ts), "omp_threads": os.environ.get("OMP_NUM_THREADS"),
                            "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS")})

@@ -14,7 +14,7 @@ NAME = "solve"
 HELP = "solve one picking motion with the FE surrogate solver"
 DESCRIPTION = """\
 Solve one picking motion: the end effector's axis at --angle-deg to the fruit axis, pulled
-at --pull-mm-s and twisted at --twist-rad-s. Prints the status, the abscission force force_N
+at --pull-mm-s and twisted at --twist-rad-s. Prints the status, the outcome (detached, stalk_broken or no_separation), the abscission force force_N
 (largest resultant through the layer before separation) and the fracture time time_s.
 --param KEY=VALUE overrides a parameter of solver/params.toml (repeatable).
 Exit status: 0 when the run ends ok, no_load or no_separation, 1 when it failed, 2 for bad input."""
@@ -75,7 +75,7 @@ def plot_history(result, path, title: str) -> None:
 
 def result_dict(result, inputs, params, fidelity) -> dict:
     return {"inputs": dataclasses.asdict(inputs), "fidelity": fidelity, "status": result.status,
-            "force_N": result.force_N, "time_s": result.time_s, "reason": result.reason,
+            "outcome": result.outcome, "force_N": result.force_N, "time_s": result.time_s, "reason": result.reason,
             "energies_Nmm": result.energies_Nmm, "info": result.info,
             "t_s": list(result.t_s), "force_history_N": list(result.force_history_N),
             "torque_history_Nmm": list(result.torque_history_Nmm), "params": dataclasses.asdict(params)}
@@ -103,7 +103,7 @@ def run(args) -> int:
         if args.json:
             write_json_atomic(args.json, data)
         if result.status == "ok":
-            print(f"status ok: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
+            print(f"status ok, outcome {result.outcome}: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
                   f"(peak at {result.info['t_peak_s']:.4g} s, {result.info['steps']} steps, "
                   f"{result.info['wall_s']:.2f} s wall)")
         else:
