@@ -97,25 +97,36 @@ class _Heartbeat(threading.Thread):
 
 
 def run_campaign(design: Design, config: CampaignConfig, store: RunStore, executor,
-                 progress=None) -> CampaignSummary:
+                 progress=None, row_params=None) -> CampaignSummary:
+    """Solve every row of ``design``. ``row_params`` (optional, one per design row): that row's
+    ``(overrides, params)``, e.g. a sampled apple's, used instead of the config's (its key, the
+    parameters sent to the worker and the ones the worker checks against)."""
     started = time.perf_counter()
     progress = progress or NullProgress()
-    params_json = canonical_json(config.params)
-    params_sha = sha256_text(params_json)
     ref = config.solver
+    if row_params is not None and len(row_params) != len(design.inputs):
+        raise ValueError("row_params needs one (overrides, params) per design row")
+    shared_json = canonical_json(config.params)
 
-    keys, metas, inputs_of = [], {}, {}
-    for values in design.inputs:
+    keys, metas, inputs_of, params_of = [], {}, {}, {}
+    for i, values in enumerate(design.inputs):
         inputs = canonical_inputs(values)
-        key = run_key(inputs, config.params, config.fidelity, ref.spec, ref.version)
+        if row_params is None:
+            overrides, params, params_json = config.overrides, config.params, shared_json
+        else:
+            overrides, params = row_params[i]
+            params_json = canonical_json(params)
+        key = run_key(inputs, params, config.fidelity, ref.spec, ref.version)
         keys.append(key)
         if key not in metas:
             metas[key] = RunMeta(key, canonical_json(inputs), params_json, config.fidelity, ref.spec, ref.version)
             inputs_of[key] = inputs
+            params_of[key] = (overrides, sha256_text(params_json))
     distinct = list(metas)
 
     def task_for(key):
-        return make_task(key, inputs_of[key], config.overrides, params_sha, config.fidelity, ref.spec,
+        overrides, params_sha = params_of[key]
+        return make_task(key, inputs_of[key], overrides, params_sha, config.fidelity, ref.spec,
                          ref.loader_spec, ref.version, config.timeout_s)
 
     final: dict[str, dict] = {}

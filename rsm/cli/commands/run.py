@@ -21,6 +21,14 @@ solver version. Rerunning the same command reuses every run already solved (ok, 
 no_load) and attempts again the runs that failed or timed out; after a crash, rerun the same
 command to finish the campaign. A failed run has empty responses. An existing output that is
 an earlier rsm run result is replaced; any other existing file needs --force.
+
+Populations: with --population FILE.toml, every design row is solved for --samples apples whose
+solver parameters are drawn from the distributions the file declares (e.g. the shipped
+rsm/data/bao2024/population_red_fuji.toml), seeded by --seed per (design row, sample index,
+parameter): the same apples whatever the worker count, and a larger --samples keeps the first
+apples. -o then gets one row per design row: retention_rate (detached among picked apples) with
+its 95% Wilson interval, the share of each outcome and the mean and 5/50/95% quantiles of force_N
+and time_s; every apple's run goes to OUTPUT.apples.csv beside it.
 Exit status: 0 when every run has a result, 1 when some failed or timed out (unless
 --allow-failures), 2 for bad input (reported before any run starts)."""
 
@@ -75,6 +83,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true",
                         help="allow -o to replace an existing file that is not an rsm run result")
     parser.add_argument("--json", metavar="PATH", help="write a JSON summary to PATH ('-' for stdout)")
+    parser.add_argument("--population", metavar="FILE.toml",
+                        help="draw --samples apples per design row from this population file and report retention")
+    parser.add_argument("--samples", type=int, metavar="N", help="apples per design row with --population (default 200)")
+    parser.add_argument("--seed", type=int, metavar="S", help="seed of the population's draws (default 0)")
     parser.add_argument("--solver", default=DEFAULT_SOLVER, metavar="MODULE:FUNCTION",
                         help=f"solver function (default: {DEFAULT_SOLVER}); its parameters come from "
                              "MODULE:load_params and its version from SOLVER_VERSION")
@@ -119,7 +131,7 @@ def _is_run_result(path: Path) -> bool:
             header = fh.readline().strip().split(",")
     except (OSError, UnicodeDecodeError):
         return False
-    return "run_key" in header and "status" in header
+    return ("run_key" in header and "status" in header) or "retention_rate" in header
 
 
 def _check_output(output: Path, design_path: Path, force: bool) -> Path:
@@ -132,6 +144,29 @@ def _check_output(output: Path, design_path: Path, force: bool) -> Path:
     return output
 
 
+def _json_number(value):
+    return None if isinstance(value, float) and value != value else value   # NaN (no picked apple) -> null
+
+
+def apples_path(output: Path) -> Path:
+    return output.with_name(output.stem + ".apples.csv")
+
+
+def _population_args(args):
+    """(population file, samples, seed), checked; None without --population."""
+    if args.population is None:
+        if args.samples is not None or args.seed is not None:
+            raise RsmInputError("--samples and --seed need --population FILE.toml")
+        return None
+    samples = 200 if args.samples is None else args.samples
+    if samples < 1:
+        raise RsmInputError(f"--samples must be at least 1, got {samples}")
+    seed = 0 if args.seed is None else args.seed
+    if seed < 0:
+        raise RsmInputError(f"--seed must not be negative, got {seed}")
+    return args.population, samples, seed
+
+
 def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
@@ -139,10 +174,21 @@ def run(args) -> int:
     from ...runs.solvers import build_params, resolve_solver
 
     # Everything that can be wrong with the input is checked before any run starts.
+    pop_args = _population_args(args)
     ref = resolve_solver(args.solver)
     overrides, params = build_params(ref, args.param)
     design = read_design(args.design)
     output = _check_output(Path(args.output), design.path, args.force)
+    population = None
+    if pop_args is not None:
+        from ...population import read_population
+        from ...population.study import apple_params
+        from ...runs.solvers import load_callable
+
+        loader = load_callable(ref.loader_spec)
+        population = read_population(pop_args[0], params)
+        apple_params(population, design, pop_args[1], pop_args[2], overrides, loader)   # checks every apple
+        _check_output(apples_path(output), design.path, args.force)
     factors = read_sidecar(design.path)
     if factors is not None:
         ensure_writable(sidecar_path(output))
@@ -160,11 +206,22 @@ def run(args) -> int:
         described = executor.describe()
         quiet = args.json is not None or not sys.stderr.isatty()
         progress = _Progress(enabled=not quiet)
-        summary = run_campaign(design, config, store, executor, progress)
+        if population is None:
+            summary = run_campaign(design, config, store, executor, progress)
+        else:
+            from ...population.study import run_population
+            pop_runs = run_population(design, population, pop_args[1], pop_args[2], config, store, executor,
+                                      loader, progress)
+            summary = pop_runs.campaign
     finally:
         store.close()
 
-    written = [str(write_text_atomic(output, results_csv(design, list(summary.rows))))]
+    if population is None:
+        written = [str(write_text_atomic(output, results_csv(design, list(summary.rows))))]
+    else:
+        from ...population.study import apples_csv, summary_csv
+        written = [str(write_text_atomic(output, summary_csv(pop_runs))),
+                   str(write_text_atomic(apples_path(output), apples_csv(pop_runs, population.names)))]
     if factors is not None:
         written.append(str(write_sidecar(output, factors)))
     written.append(str(store_path))
@@ -192,6 +249,13 @@ def run(args) -> int:
         "wall_s": summary.wall_s,
         "paths_written": written,
     }
+    if population is not None:
+        report["population"] = {
+            "file": population.path, "name": population.name, "samples": pop_args[1], "seed": pop_args[2],
+            "params": {n: {"dist": d.kind, **dict(d.args)} for n, d in population.params},
+            "points": [{**dict(zip(design.columns, cells)), **{k: _json_number(v) for k, v in s.items()}}
+                       for cells, s in zip(design.cells, pop_runs.summaries)],
+        }
     if json_path is not None:
         report["paths_written"].append(str(json_path))
         write_json_atomic(json_path, report)

@@ -1,0 +1,75 @@
+"""Distributions a population file may declare: a small registry, one module per kind.
+
+Each module defines ``NAME`` (the ``dist = "..."`` of the TOML), ``FIELDS`` (its required keys)
+and ``make(spec, where) -> Distribution``, checking its numbers (one-line ``RsmInputError``
+naming ``where``). A ``Distribution`` turns uniforms ``u`` in (0, 1) into draws by its inverse
+CDF, ``ppf(u, drawn)``, so a stream of draws is stable under a longer sample (the first N
+apples of N + k are the same) and every kind is sampled the same way. ``drawn`` holds the
+parameters drawn before it (only ``scaled`` uses it; ``needs`` names what it reads).
+"""
+from __future__ import annotations
+
+import importlib
+import math
+import pkgutil
+from dataclasses import dataclass
+from typing import Callable
+
+from ...errors import RsmInputError
+
+# keys any parameter table may carry for people reading the file
+COMMENT_KEYS = ("source", "note")
+
+
+@dataclass(frozen=True)
+class Distribution:
+    kind: str
+    args: tuple                                   # (name, value) pairs, as declared
+    ppf: Callable                                 # (u: ndarray, drawn: dict) -> ndarray
+    mean: float | None = None                     # of the draws, when known in closed form
+    sd: float | None = None
+    needs: tuple = ()                             # names of parameters it reads from drawn
+
+
+def _modules() -> dict:
+    found = {}
+    for info in pkgutil.iter_modules(__path__):
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(module, "NAME") and hasattr(module, "make"):
+            found[module.NAME] = module
+    return found
+
+
+def number(spec: dict, key: str, where: str) -> float:
+    value = spec.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise RsmInputError(f"{where}: {key} = {value!r} is not a finite number")
+    return float(value)
+
+
+def positive(spec: dict, key: str, where: str) -> float:
+    value = number(spec, key, where)
+    if not value > 0:
+        raise RsmInputError(f"{where}: {key} = {value:g} must be positive")
+    return value
+
+
+def make(spec: dict, where: str) -> Distribution:
+    """The distribution a parameter table declares (``dist`` plus that kind's fields)."""
+    if not isinstance(spec, dict):
+        raise RsmInputError(f"{where} must be a table with dist = one of {', '.join(sorted(KINDS))}")
+    kind = spec.get("dist")
+    if kind not in KINDS:
+        raise RsmInputError(f"{where}: unknown distribution {kind!r} (known: {', '.join(sorted(KINDS))})")
+    module = KINDS[kind]
+    allowed = set(module.FIELDS) | set(getattr(module, "OPTIONAL", ())) | {"dist", *COMMENT_KEYS}
+    extra = sorted(set(spec) - allowed)
+    if extra:
+        raise RsmInputError(f"{where}: {kind} takes {', '.join(module.FIELDS)}, not {extra[0]!r}")
+    missing = [k for k in module.FIELDS if k not in spec]
+    if missing:
+        raise RsmInputError(f"{where}: {kind} needs {missing[0]}")
+    return module.make(spec, where)
+
+
+KINDS = _modules()   # last: the kind modules import the helpers above

@@ -1,0 +1,19 @@
+"""``lognormal``: a positive variable with mean ``mean`` and standard deviation ``sd`` of the
+variable itself (not of its log): log X ~ N(m, s) with s² = ln(1 + (sd/mean)²), m = ln(mean) - s²/2.
+For a positive quantity reported as mean ± sd whose normal would reach zero."""
+import math
+
+from scipy import stats
+
+from . import Distribution, positive
+
+NAME = "lognormal"
+FIELDS = ("mean", "sd")
+
+
+def make(spec, where):
+    mean, sd = positive(spec, "mean", where), positive(spec, "sd", where)
+    s = math.sqrt(math.log1p((sd / mean) ** 2))
+    m = math.log(mean) - 0.5 * s * s
+    return Distribution(NAME, (("mean", mean), ("sd", sd)),
+                        lambda u, drawn: stats.lognorm.ppf(u, s, scale=math.exp(m)), mean, sd)

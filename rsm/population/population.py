@@ -1,0 +1,113 @@
+"""A population file and the apples drawn from it.
+
+A population TOML has an optional ``[population]`` table (``name``, ``source``) and one table
+``[params.NAME]`` per solver parameter it varies, with ``dist = KIND`` and that kind's fields
+(``rsm.population.distributions``); ``source`` and ``note`` are free text. Parameters it does not
+name keep their value (the solver's default or ``--param``).
+
+Seeds: apple ``j`` at design row ``i`` takes parameter ``NAME`` from the inverse CDF of the
+``j``-th uniform of the stream ``SeedSequence(seed, spawn_key=(i, crc32(NAME)))``. So the apples
+depend only on (seed, row, sample index) -- not on the worker count, the order the runs finish, or
+the other parameters declared -- and the first N apples of a larger sample are the same N, so a
+larger ``--samples`` reuses the runs already in the store. Rows are independent samples (each
+design point its own apples), which keeps the per-point binomial counts independent for a fit.
+"""
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+from ..errors import RsmInputError
+from . import distributions
+
+
+@dataclass(frozen=True)
+class Population:
+    name: str
+    path: str
+    params: tuple          # ((parameter name, Distribution), ...) in drawing order
+
+    @property
+    def names(self) -> tuple:
+        return tuple(n for n, _ in self.params)
+
+
+def _order(dists: dict, where: str) -> tuple:
+    """Parameters in file order, each after the ones it reads (``scaled``)."""
+    done, out = set(), []
+
+    def visit(name, stack):
+        if name in done:
+            return
+        if name in stack:
+            raise RsmInputError(f"{where}: params.{name} depends on itself")
+        for need in dists[name].needs:
+            if need not in dists:
+                raise RsmInputError(f"{where}: params.{name} reads {need!r}, which the population does not draw")
+            visit(need, stack | {name})
+        done.add(name)
+        out.append((name, dists[name]))
+
+    for name in dists:
+        visit(name, frozenset())
+    return tuple(out)
+
+
+def read_population(path, known_params) -> Population:
+    """Read and check a population file; every problem is a one-line RsmInputError."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise RsmInputError(f"population {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RsmInputError(f"cannot read population {path}: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise RsmInputError(f"population {path} is not valid TOML: {str(exc).splitlines()[0]}") from None
+    unknown = sorted(set(data) - {"population", "params"})
+    if unknown:
+        raise RsmInputError(f"population {path}: unknown table {unknown[0]!r} (expected population, params)")
+    params = data.get("params")
+    if not isinstance(params, dict) or not params:
+        raise RsmInputError(f"population {path} declares no [params.NAME] table")
+    known = set(known_params)
+    dists = {}
+    for name, spec in params.items():
+        where = f"population {path} params.{name}"
+        if name not in known:
+            raise RsmInputError(f"{where}: the solver has no parameter {name!r}")
+        dists[name] = distributions.make(spec, where)
+    head = data.get("population", {})
+    name = head.get("name", path.stem) if isinstance(head, dict) else path.stem
+    return Population(str(name), str(path), _order(dists, f"population {path}"))
+
+
+def uniforms(seed: int, row: int, name: str, n: int) -> np.ndarray:
+    """The first ``n`` uniforms in (0, 1) of parameter ``name``'s stream at design row ``row``."""
+    ss = np.random.SeedSequence(int(seed), spawn_key=(int(row), zlib.crc32(name.encode("utf-8"))))
+    u = np.random.default_rng(ss).random(n)
+    return np.clip(u, 1e-12, 1 - 1e-12)   # random() may return exactly 0; a ppf there is -inf
+
+
+def draw(population: Population, seed: int, row: int, n: int) -> dict:
+    """{parameter: array of n draws} for design row ``row``."""
+    drawn: dict = {}
+    for name, dist in population.params:
+        drawn[name] = np.asarray(dist.ppf(uniforms(seed, row, name, n), drawn), float)
+    return drawn
+
+
+def sample_apples(population: Population, seed: int, row: int, n: int) -> list[dict]:
+    """The ``n`` apples of design row ``row``: one {parameter: float} per apple, in sample order."""
+    if n < 1:
+        raise RsmInputError(f"--samples must be at least 1, got {n}")
+    drawn = draw(population, seed, row, n)
+    return [{name: float(drawn[name][j]) for name in population.names} for j in range(n)]

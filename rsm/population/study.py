@@ -1,0 +1,102 @@
+"""A population campaign: every design row's apples solved through the store and executors,
+then summarised per design row (``rsm run DESIGN.csv --population FILE.toml``)."""
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass
+
+from ..errors import RsmInputError
+from ..runs.campaign import CampaignSummary, run_campaign
+from ..runs.design import Design
+from ..runs.solvers import params_to_dict
+from .population import Population, sample_apples
+from .summary import SUMMARY_COLUMNS, summarise_point
+
+SAMPLE_COLUMN = "sample"
+
+
+@dataclass(frozen=True)
+class PopulationRuns:
+    design: Design                 # the user's design
+    apples: tuple                  # per design row: tuple of {parameter: value}, in sample order
+    campaign: CampaignSummary      # over the expanded design (row-major: design row, then sample)
+    summaries: tuple               # per design row: summarise_point(...)
+
+
+def apple_params(population: Population, design: Design, samples: int, seed: int, overrides: dict, loader):
+    """Per design row, its apples; and per apple (row-major) the campaign's (overrides, params).
+
+    Every apple's parameters go through the solver's own loader here, so an impossible draw
+    (e.g. a non-positive diameter) is a one-line error before any run starts."""
+    clash = sorted(set(overrides) & set(population.names))
+    if clash:
+        raise RsmInputError(f"--param {clash[0]} is also drawn by the population {population.path}")
+    apples, row_params = [], []
+    for i in range(len(design.inputs)):
+        drawn = sample_apples(population, seed, i, samples)
+        apples.append(tuple(drawn))
+        for j, apple in enumerate(drawn):
+            mine = {**overrides, **apple}
+            try:
+                params = params_to_dict(loader(mine))
+            except (ValueError, TypeError) as exc:
+                raise RsmInputError(f"population {population.path}: apple {j + 1} of {design.label(i)}: "
+                                    f"{str(exc).splitlines()[0]}") from None
+            row_params.append((mine, params))
+    return tuple(apples), row_params
+
+
+def expanded_design(design: Design, samples: int) -> Design:
+    """One row per apple: each design row repeated ``samples`` times, in row-major order."""
+    cells, inputs = [], []
+    for c, x in zip(design.cells, design.inputs):
+        for j in range(samples):
+            cells.append(c + (str(j + 1),))
+            inputs.append(x)
+    return Design(design.path, design.columns + (SAMPLE_COLUMN,), tuple(cells), tuple(inputs))
+
+
+def run_population(design: Design, population: Population, samples: int, seed: int, config, store, executor,
+                   loader, progress=None) -> PopulationRuns:
+    apples, row_params = apple_params(population, design, samples, seed, config.overrides, loader)
+    summary = run_campaign(expanded_design(design, samples), config, store, executor, progress, row_params=row_params)
+    rows = list(summary.rows)
+    per_point = tuple(summarise_point(rows[i * samples:(i + 1) * samples]) for i in range(len(design.inputs)))
+    return PopulationRuns(design, apples, summary, per_point)
+
+
+def _cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+def summary_csv(runs: PopulationRuns) -> str:
+    """Per design row: its columns as written, then SUMMARY_COLUMNS."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(runs.design.columns + SUMMARY_COLUMNS)
+    for cells, s in zip(runs.design.cells, runs.summaries):
+        w.writerow(cells + tuple(_cell(s[c]) for c in SUMMARY_COLUMNS))
+    return out.getvalue()
+
+
+def apples_csv(runs: PopulationRuns, names) -> str:
+    """Per apple: the design row's columns, the sample index, its drawn parameters and its run."""
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    w.writerow(runs.design.columns + (SAMPLE_COLUMN, *names, "force_N", "time_s", "status", "reason", "run_key",
+                                      "outcome"))
+    rows = iter(runs.campaign.rows)
+    for cells, apples in zip(runs.design.cells, runs.apples):
+        for j, apple in enumerate(apples):
+            row = next(rows)
+            ok = row["status"] == "ok"
+            w.writerow(cells + (str(j + 1), *(repr(apple[n]) for n in names),
+                                _cell(row["force_N"]) if ok else "", _cell(row["time_s"]) if ok else "",
+                                row["status"], row["reason"] or "", row["run_key"], row.get("outcome") or ""))
+    return out.getvalue()
