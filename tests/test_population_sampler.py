@@ -1,0 +1,168 @@
+"""The population sampler: declared distributions are what is drawn, seeds make the apples
+reproducible, and Table 1's Red Fuji stalks are what the shipped population draws."""
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from rsm.errors import RsmInputError
+from rsm.population import read_population, sample_apples, summarise_point
+from rsm.population.population import draw
+from rsm.population.summary import wilson_interval
+
+N = 10_000
+RED_FUJI = Path(__file__).resolve().parents[1] / "rsm" / "data" / "bao2024" / "population_red_fuji.toml"
+NAMES = ("a", "b", "c", "d", "e", "f", "g")
+
+DECLARED = """
+[params.a]
+dist = "normal"
+mean = 5.0
+sd = 2.0
+[params.b]
+dist = "truncnormal"
+mean = 2.7
+sd = 0.3
+low = 2.4
+high = 3.6
+[params.c]
+dist = "uniform"
+low = -1.0
+high = 3.0
+[params.d]
+dist = "lognormal"
+mean = 6.2
+sd = 2.3
+[params.e]
+dist = "histogram"
+edges = [10.0, 15.0, 25.0, 30.0]
+weights = [0.3, 0.5, 0.2]
+[params.f]
+dist = "fixed"
+value = 1.25
+[params.g]
+dist = "scaled"
+of = "d"
+factor = 0.5
+"""
+
+FROZEN = {
+    "a": stats.norm(5.0, 2.0),
+    "b": stats.truncnorm((2.4 - 2.7) / 0.3, (3.6 - 2.7) / 0.3, loc=2.7, scale=0.3),
+    "c": stats.uniform(-1.0, 4.0),
+    "d": stats.lognorm(math.sqrt(math.log1p((2.3 / 6.2) ** 2)),
+                       scale=math.exp(math.log(6.2) - 0.5 * math.log1p((2.3 / 6.2) ** 2))),
+}
+
+
+def _population(tmp_path, text=DECLARED, known=NAMES):
+    path = tmp_path / "pop.toml"
+    path.write_text(text)
+    return read_population(path, known)
+
+
+@pytest.mark.parametrize("name", ["a", "b", "c", "d"])
+def test_declared_distribution_is_reproduced_within_sampling_error_over_10000_draws(tmp_path, name):
+    x = draw(_population(tmp_path), seed=7, row=0, n=N)[name]
+    ref = FROZEN[name]
+    se = ref.std() / math.sqrt(N)
+    assert abs(x.mean() - ref.mean()) < 4 * se
+    assert abs(x.std() / ref.std() - 1) < 4 * math.sqrt(max(ref.stats(moments="k") + 2, 0.5) / (4 * N))
+    assert stats.kstest(x, ref.cdf).pvalue > 1e-3
+
+
+def test_a_histogram_draws_its_class_shares_uniformly_within_each_class(tmp_path):
+    x = draw(_population(tmp_path), seed=7, row=0, n=N)["e"]
+    counts = np.histogram(x, [10, 15, 25, 30])[0]
+    for share, count in zip([0.3, 0.5, 0.2], counts):
+        assert abs(count / N - share) < 4 * math.sqrt(share * (1 - share) / N)
+    inner = x[(x >= 15) & (x < 25)]
+    assert stats.kstest(inner, stats.uniform(15, 10).cdf).pvalue > 1e-3
+
+
+def test_fixed_is_constant_and_scaled_follows_its_parameter(tmp_path):
+    d = draw(_population(tmp_path), seed=7, row=0, n=100)
+    assert np.all(d["f"] == 1.25)
+    assert np.array_equal(d["g"], 0.5 * d["d"])
+
+
+def test_same_seed_same_apples_other_seed_or_row_other_apples(tmp_path):
+    pop = _population(tmp_path)
+    assert sample_apples(pop, 3, 2, 50) == sample_apples(pop, 3, 2, 50)
+    assert sample_apples(pop, 4, 2, 50) != sample_apples(pop, 3, 2, 50)
+    assert sample_apples(pop, 3, 1, 50) != sample_apples(pop, 3, 2, 50)
+
+
+def test_a_larger_sample_keeps_the_first_apples(tmp_path):
+    pop = _population(tmp_path)
+    assert sample_apples(pop, 3, 0, 200)[:50] == sample_apples(pop, 3, 0, 50)
+
+
+def test_a_parameter_draws_the_same_whatever_else_is_declared(tmp_path):
+    only_a = _population(tmp_path, "[params.a]\ndist = 'normal'\nmean = 5.0\nsd = 2.0\n")
+    assert np.array_equal(draw(only_a, 3, 0, 20)["a"], draw(_population(tmp_path), 3, 0, 20)["a"])
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[params.a]\ndist = 'weibull'\nmean = 1\n", "unknown distribution 'weibull'"),
+    ("[params.a]\ndist = 'normal'\nmean = 1\nsd = -0.5\n", "sd = -0.5 must be positive"),
+    ("[params.a]\ndist = 'lognormal'\nmean = 1\nsd = -1\n", "sd = -1 must be positive"),
+    ("[params.zz]\ndist = 'normal'\nmean = 1\nsd = 1\n", "no parameter 'zz'"),
+    ("[params.a]\ndist = 'uniform'\nlow = 2\nhigh = 1\n", "must be below"),
+    ("[params.a]\ndist = 'normal'\nmean = 1\n", "needs sd"),
+    ("[params.a]\ndist = 'normal'\nmean = 1\nsd = 1\nsigma = 2\n", "not 'sigma'"),
+    ("[params.a]\ndist = 'scaled'\nof = 'b'\nfactor = 2\n", "does not draw"),
+    ("[params.a]\ndist = 'histogram'\nedges = [1, 2]\nweights = [0.5, 0.5]\n", "need 1 weights"),
+    ("[popluation]\nname = 'x'\n", "unknown table"),
+])
+def test_bad_population_is_a_one_line_error(tmp_path, text, message):
+    with pytest.raises(RsmInputError, match=message) as err:
+        _population(tmp_path, text)
+    assert "\n" not in str(err.value)
+
+
+def test_the_red_fuji_population_draws_table_1_stalks():
+    from solver import load_params
+
+    pop = read_population(RED_FUJI, dataclasses.asdict(load_params()))
+    d = draw(pop, seed=0, row=0, n=N)
+    length = d["stalk_length_mm"]
+    assert (length.min(), length.max()) >= (10.1, 0) and length.max() <= 30.4
+    for share, observed in ((0.29, (length < 15).mean()), (0.20, (length > 25).mean())):
+        assert abs(observed - share) < 4 * math.sqrt(share * (1 - share) / N)   # Figure 3's shares
+    # Table 1's mean is 19.3; the three-class histogram's own mean is 19.38 (a stated difference)
+    assert abs(length.mean() - 19.38) < 4 * length.std() / math.sqrt(N)
+    assert abs(d["stalk_diameter_mm"].mean() - 2.7) < 0.01 and abs(d["stalk_diameter_mm"].std() - 0.3) < 0.015
+    assert abs(d["branch_diameter_mm"].mean() - 6.2) < 4 * 2.3 / math.sqrt(N)
+    assert np.array_equal(d["joint_offset_mm"], 0.5 * d["branch_diameter_mm"])
+    axial = d["fruit_axial_diameter_mm"]
+    assert 59.6 <= axial.min() and axial.max() <= 92.8 and abs(axial.mean() - 72.3) < 4 * 6.64 / math.sqrt(N)
+
+
+def _wilson(k, n, z=1.959963984540054):
+    # the formula itself (Wilson 1927), independent of statsmodels
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z / (1 + z * z / n) * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return centre - half, centre + half
+
+
+@pytest.mark.parametrize("k, n", [(18, 20), (20, 20), (0, 5), (94, 100)])
+def test_the_retention_interval_is_wilsons(k, n):
+    assert wilson_interval(k, n) == pytest.approx(_wilson(k, n), abs=1e-12)
+
+
+def test_retention_is_the_share_of_picked_apples_whose_stalk_stayed():
+    rows = ([{"status": "ok", "outcome": "detached", "force_N": 10.0, "time_s": 1.0}] * 6
+            + [{"status": "ok", "outcome": "stalk_broken", "force_N": 20.0, "time_s": 0.5}] * 2
+            + [{"status": "no_separation", "outcome": "no_separation", "force_N": None, "time_s": None}]
+            + [{"status": "failed", "outcome": "", "force_N": None, "time_s": None}])
+    s = summarise_point(rows)
+    assert (s["n_apples"], s["n_picked"], s["retention_rate"]) == (10, 8, 0.75)
+    assert (s["retention_low95"], s["retention_high95"]) == pytest.approx(_wilson(6, 8))
+    assert (s["share_detached"], s["share_stalk_broken"], s["share_no_separation"], s["share_failed"]) == \
+        (0.6, 0.2, 0.1, 0.1)
+    assert s["force_N_mean"] == pytest.approx(12.5) and s["time_s_q50"] == pytest.approx(1.0)
