@@ -6,6 +6,7 @@ own numerical and uncertain parameters).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -75,12 +76,18 @@ _POSITIVE = {
 _NON_NEGATIVE = {"joint_offset_mm", "stalk_hardening_modulus_MPa", "viscosity_s"}
 
 
-def _toml_defaults() -> dict:
+@functools.lru_cache(maxsize=1)
+def _parsed_defaults() -> tuple:
+    # parsed once per process: a population campaign loads parameters for thousands of apples
     text = (resources.files("solver") / "params.toml").read_text()
     flat = {}
     for value in tomllib.loads(text).values():
         flat.update(value)
-    return flat
+    return tuple(flat.items())
+
+
+def _toml_defaults() -> dict:
+    return dict(_parsed_defaults())
 
 
 def _check(values: dict) -> None:

@@ -59,8 +59,9 @@ def expanded_design(design: Design, samples: int) -> Design:
 
 
 def run_population(design: Design, population: Population, samples: int, seed: int, config, store, executor,
-                   loader, progress=None) -> PopulationRuns:
-    apples, row_params = apple_params(population, design, samples, seed, config.overrides, loader)
+                   loader, progress=None, drawn=None) -> PopulationRuns:
+    """Solve and summarise; ``drawn`` is apple_params' answer when the caller has it already."""
+    apples, row_params = drawn or apple_params(population, design, samples, seed, config.overrides, loader)
     summary = run_campaign(expanded_design(design, samples), config, store, executor, progress, row_params=row_params)
     rows = list(summary.rows)
     per_point = tuple(summarise_point(rows[i * samples:(i + 1) * samples]) for i in range(len(design.inputs)))

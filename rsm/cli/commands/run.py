@@ -187,7 +187,7 @@ def run(args) -> int:
 
         loader = load_callable(ref.loader_spec)
         population = read_population(pop_args[0], params)
-        apple_params(population, design, pop_args[1], pop_args[2], overrides, loader)   # checks every apple
+        drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader)   # checks every apple
         _check_output(apples_path(output), design.path, args.force)
     factors = read_sidecar(design.path)
     if factors is not None:
@@ -211,7 +211,7 @@ def run(args) -> int:
         else:
             from ...population.study import run_population
             pop_runs = run_population(design, population, pop_args[1], pop_args[2], config, store, executor,
-                                      loader, progress)
+                                      loader, progress, drawn=drawn)
             summary = pop_runs.campaign
     finally:
         store.close()
