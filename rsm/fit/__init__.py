@@ -6,8 +6,11 @@ whose ``models[name]`` are :class:`~rsm.fit.model.FittedModel` predictors.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
+
+import numpy as np
 
 from ..errors import RsmInputError
 from ..factors import Factor
@@ -60,9 +63,11 @@ class FitResult:
 
 def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], order: str = "quadratic",
                reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None,
-               block_column: str | None = None) -> FitResult:
+               block_column: str | None = None, logit_trials: dict | None = None) -> FitResult:
     """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``; with
-    ``block_column``, plus fixed block effects (sum-to-zero, results at the average block)."""
+    ``block_column``, plus fixed block effects (sum-to-zero, results at the average block).
+    ``logit_trials`` (response -> trials column): fit that share's empirical logit instead and
+    predict the share (rsm.fit.logit)."""
     if order not in MODEL_ORDERS:
         raise RsmInputError(f"--model must be one of {', '.join(MODEL_ORDERS)}")
     if not responses:
@@ -87,8 +92,19 @@ def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], or
 
     terms = model_terms(len(factors), order)
     fits = {}
+    logit_trials = logit_trials or {}
     for name in responses:
         x, y = design_arrays(df, factors, name)
-        fits[name] = (backward_eliminate(x, y, factors, terms, name, alpha_out, blocks, block_column) if reduce
-                      else fit_response(x, y, factors, terms, name, blocks, block_column or "block"))
+        if name in logit_trials:
+            from .data import numeric_column
+            from .logit import empirical_logit
+            n = numeric_column(df, logit_trials[name])
+            if np.any(n < 1) or np.any((y < 0) | (y > 1)):
+                raise RsmInputError(f"{name}: a share needs 0 <= {name} <= 1 and {logit_trials[name]} >= 1 in every row")
+            y = empirical_logit(y, n)
+        fit = (backward_eliminate(x, y, factors, terms, name, alpha_out, blocks, block_column) if reduce
+               else fit_response(x, y, factors, terms, name, blocks, block_column or "block"))
+        if name in logit_trials:
+            fit = dataclasses.replace(fit, model=dataclasses.replace(fit.model, scale="logit"))
+        fits[name] = fit
     return FitResult(tuple(factors), order, reduce, fits, data_path, block_column)

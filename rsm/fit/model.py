@@ -37,6 +37,7 @@ class FittedModel:
     cov_coded: np.ndarray            # covariance of coef_coded
     sigma: float                     # residual standard deviation
     df_resid: int
+    scale: str = "identity"          # "logit": fitted on the logit scale, predicts the rate (rsm.fit.logit)
 
     @property
     def factor_names(self) -> list[str]:
@@ -51,9 +52,15 @@ class FittedModel:
     def design_matrix(self, x_actual) -> np.ndarray:
         return model_matrix(self.code(x_actual), list(self.terms))
 
+    def _out(self, z):
+        if self.scale == "logit":
+            from .logit import inverse_logit
+            return inverse_logit(z)
+        return z
+
     def predict(self, x_actual) -> np.ndarray:
         """Predicted response at points given in actual units, shape (n_points,)."""
-        return self.design_matrix(x_actual) @ self.coef_coded
+        return self._out(self.design_matrix(x_actual) @ self.coef_coded)
 
     def predict_intervals(self, x_actual, alpha: float = 0.05) -> Prediction:
         X = self.design_matrix(x_actual)
@@ -64,6 +71,10 @@ class FittedModel:
         from scipy import stats  # imported here: scipy.stats takes ~1 s to import
 
         t = stats.t.ppf(1 - alpha / 2, self.df_resid) if self.df_resid > 0 else np.nan
+        if self.scale != "identity":   # intervals on the fitted scale, mapped back (monotone); se by the delta method
+            p = self._out(mean)
+            return Prediction(p, se_mean * p * (1 - p), self._out(mean - t * se_mean), self._out(mean + t * se_mean),
+                              self._out(mean - t * se_pred), self._out(mean + t * se_pred))
         return Prediction(mean, se_mean, mean - t * se_mean, mean + t * se_mean,
                           mean - t * se_pred, mean + t * se_pred)
 
@@ -75,6 +86,7 @@ class FittedModel:
             "cov_coded": [[float(v) for v in row] for row in self.cov_coded],
             "sigma": float(self.sigma),
             "df_resid": int(self.df_resid),
+            "scale": self.scale,
         }
 
     @classmethod
@@ -85,7 +97,10 @@ class FittedModel:
         cov = np.asarray(d["cov_coded"], dtype=float)
         if coef.shape != (len(terms) + 1,) or cov.shape != (len(terms) + 1,) * 2:
             raise ValueError("coefficient and covariance sizes do not match the terms")
-        return cls(response, tuple(factors), terms, coef, cov, float(d["sigma"]), int(d["df_resid"]))
+        scale = d.get("scale", "identity")   # fits written before scales existed are identity
+        if scale not in ("identity", "logit"):
+            raise ValueError(f"unknown model scale {scale!r}")
+        return cls(response, tuple(factors), terms, coef, cov, float(d["sigma"]), int(d["df_resid"]), scale)
 
 
 def load_models(path: str | Path) -> dict[str, FittedModel]:

@@ -43,6 +43,7 @@ def response_to_dict(r) -> dict:
                     "profile": {"lambda": [float(v) for v in bc.lambdas[::10]],
                                 "ln_residual_ss": [_num(v) for v in bc.ln_rss[::10]]}},
         "model": r.model.to_dict(),
+        "scale": r.model.scale,   # "logit": anova, coefficients and diagnostics are on the logit scale
         **({"blocks": blocks_to_dict(r.blocks)} if r.blocks is not None else {}),
         **({"canonical": canonical_to_dict(r.canonical, names)} if r.canonical is not None else {}),
     }

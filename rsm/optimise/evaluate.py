@@ -35,6 +35,8 @@ class Evaluator:
             for t, c in zip(m.terms, m.coef_coded[1:]):
                 coef[1 + terms.index(t), j] += c
         self.coef = coef
+        # models fitted on the logit scale (rsm.fit.logit): their linear predictor is mapped to the share
+        self.logit = np.array([getattr(m, "scale", "identity") == "logit" for m in problem.models], dtype=bool)
         self.powers = np.array([(0,) * k] + terms, dtype=float)          # (T, k) incl. intercept
         self.centre = np.array([f.centre for f in problem.factors])
         self.half = np.array([f.half_range for f in problem.factors])
@@ -88,11 +90,17 @@ class Evaluator:
     # ---- values ---------------------------------------------------------------------------
     def responses(self, z) -> np.ndarray:
         """Predicted means (n_points, n_responses) at coded points z (n_points, n_factors)."""
+        y = self._linear(z)
+        if self.logit.any():
+            y[:, self.logit] = 0.5 * (1.0 + np.tanh(0.5 * y[:, self.logit]))
+        return y
+
+    def _linear(self, z) -> np.ndarray:
         z = np.atleast_2d(np.asarray(z, dtype=float))
         if len(z) <= 8:  # few points: one broadcast power is cheaper than a loop over terms
             return np.prod(z[:, None, :] ** self.powers[None, :, :], axis=2) @ self.coef
         if len(z) > CHUNK:
-            return np.vstack([self.responses(z[i:i + CHUNK]) for i in range(0, len(z), CHUNK)])
+            return np.vstack([self._linear(z[i:i + CHUNK]) for i in range(0, len(z), CHUNK)])
         return self._monomials(z) @ self.coef
 
     def _monomials(self, z) -> np.ndarray:
@@ -185,6 +193,11 @@ class Evaluator:
         dmono = np.prod(G3, axis=2).T                        # (T, k)
         y = mono @ self.coef
         dy = self.coef.T @ dmono                             # (R, k)
+        if self.logit.any():                                 # chain rule: dp/deta = p (1 - p)
+            p = 0.5 * (1.0 + np.tanh(0.5 * y[self.logit]))
+            dy[self.logit] *= (p * (1 - p))[:, None]
+            y = y.copy()
+            y[self.logit] = p
         x = self.centre + self.half * z1
         vals = np.concatenate([y, x])[self.goal_cols]
         jac = np.vstack([dy, self._half_diag])[self.goal_cols]

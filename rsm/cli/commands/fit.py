@@ -72,8 +72,13 @@ def run(args) -> int:
         require_columns(df, [args.block], "block column")
     if args.path is not None and args.steps < 1:
         raise RsmInputError("--steps must be at least 1")
+    from ...fit.logit import LOGIT_RESPONSES, TRIALS_COLUMN
+    logit = {r: TRIALS_COLUMN for r in args.response if r in LOGIT_RESPONSES and TRIALS_COLUMN in df.columns}
+    for name in logit:
+        print(f"rsm fit: {name} is a share of {TRIALS_COLUMN}: fitting its empirical logit "
+              f"(ANOVA and coefficients on the logit scale; predictions are {name})", file=sys.stderr)
     result = fit_models(df, factors, args.response, args.model, args.reduce, args.alpha_out, str(args.data),
-                        block_column=args.block)
+                        block_column=args.block, logit_trials=logit)
     if args.path is not None:
         result.add_path("descent" if args.path == "descent" else "ascent", args.steps, args.step_size)
     result.extra.update({"command": command_line(args), "rsm_version": __version__,
