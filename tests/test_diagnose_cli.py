@@ -112,8 +112,11 @@ def test_both_responses_of_table6_in_refit_mode(tmp_path):
     force = doc["responses"]["force_N"]
     # the other response is never a covariate candidate
     assert not any(c.get("column") == "time_s" for c in force["candidates"])
-    # PRESS of the refitted quadratic is the one the README says the data give
-    assert force["error_before"]["press"] == pytest.approx(320.2, abs=0.1)
+    # PRESS of the refitted quadratic on every run is the one the README says the data give; runs 26
+    # and 35 reject the outlier test (in the detection family) and the search runs without them
+    assert force["error_before_all_runs"]["press"] == pytest.approx(320.2, abs=0.1)
+    assert sorted(o["run"] for o in force["outliers"]) == [26, 35]
+    assert force["n_runs_used"] == 34 and force["error_before"]["press"] < 320.2
 
 
 def _err(capsys):

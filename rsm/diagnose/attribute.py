@@ -46,6 +46,8 @@ class StepScores:
     single_basis: np.ndarray = field(repr=False)   # unit residualised columns of the one-column candidates
     single_pos: dict = field(repr=False, default_factory=dict)   # candidate index -> column of single_basis
     multi_bases: dict = field(repr=False, default_factory=dict)  # candidate index -> orthonormal basis
+    residual: np.ndarray | None = field(repr=False, default=None)  # current model's residual of z
+    dfr: int = 0                                                   # its residual degrees of freedom
 
 
 @dataclass(frozen=True, eq=False)
@@ -186,28 +188,59 @@ def score_candidates(z: np.ndarray, X: np.ndarray, pack: CandidatePack, active: 
     for i in tr:
         if i != best_tr:
             adj[i] = 1.0
-    return StepScores(stat, pval, adj, vif, tuple(reason), Ub, pos, multi_bases)
+    return StepScores(stat, pval, adj, vif, tuple(reason), Ub, pos, multi_bases, r, dfr)
 
 
-def alias_group(scores: StepScores, top: int, alias_corr: float) -> list[int]:
-    """Candidates the design cannot tell apart from ``top``: the largest canonical correlation of
-    their columns, after removing the current model, is at least ``alias_corr``."""
-    if top in scores.single_pos:
-        U = scores.single_basis[:, [scores.single_pos[top]]]
-    elif top in scores.multi_bases:
-        U = scores.multi_bases[top]
-    else:
-        return [top]
-    group = [top]
+def _basis(scores: StepScores, i: int) -> np.ndarray | None:
+    """Orthonormal basis of candidate i's columns after the current model (None if not scored)."""
+    if i in scores.single_pos:
+        return scores.single_basis[:, [scores.single_pos[i]]]
+    return scores.multi_bases.get(i)
+
+
+def correlated_with(scores: StepScores, top: int, corr_min: float, eligible) -> list[tuple[int, float]]:
+    """(candidate, canonical correlation) for every scored candidate in ``eligible`` whose columns,
+    after removing the current model, have largest canonical correlation with ``top``'s of at least
+    ``corr_min``."""
+    U = _basis(scores, top)
+    if U is None:
+        return []
+    out = []
     if scores.single_pos:
         idx = np.array(list(scores.single_pos.keys()))
         cols = np.array([scores.single_pos[i] for i in idx])
         s = np.linalg.norm(U.T @ scores.single_basis[:, cols], axis=0)  # canonical corr with one column
-        group += [int(i) for i, v in zip(idx, s) if i != top and v >= alias_corr]
+        out += [(int(i), float(min(v, 1.0))) for i, v in zip(idx, s) if i != top and v >= corr_min and eligible[i]]
     for j, V in scores.multi_bases.items():
-        if j != top and np.linalg.svd(U.T @ V, compute_uv=False)[0] >= alias_corr:
-            group.append(j)
-    return group
+        if j != top and eligible[j]:
+            v = float(np.linalg.svd(U.T @ V, compute_uv=False)[0])
+            if v >= corr_min:
+                out.append((int(j), min(v, 1.0)))
+    return sorted(out, key=lambda t: (-t[1], t[0]))
+
+
+def conditional_p(scores: StepScores, a: int, b: int) -> float:
+    """p value of the partial F test of candidate ``a`` added to the current model plus candidate
+    ``b``; 1 when ``a`` has nothing left once ``b`` is in (aliased), NaN when too few runs."""
+    Ua, Ub, r = _basis(scores, a), _basis(scores, b), scores.residual
+    if Ua is None or Ub is None or r is None:
+        return float("nan")
+    rb = r - Ub @ (Ub.T @ r)
+    # a's columns after b (Ua is already orthogonal to the model); a direction keeping less than
+    # RANK_TOL of its (unit) length is aliased with b, as in the scoring's estimability check
+    Wu, sv, _ = np.linalg.svd(Ua - Ub @ (Ub.T @ Ua), full_matrices=False)
+    W = Wu[:, sv**2 >= RANK_TOL]
+    k = W.shape[1]
+    if k == 0:
+        return 1.0
+    df2 = scores.dfr - Ub.shape[1] - k
+    if df2 < 1:
+        return float("nan")
+    proj = W.T @ rb
+    ss = float(proj @ proj)
+    denom = (float(rb @ rb) - ss) / df2
+    f = (ss / k) / denom if denom > 0 else np.inf
+    return float(special.fdtrc(k, df2, f))
 
 
 def _has_constant(Q: np.ndarray) -> bool:

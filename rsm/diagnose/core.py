@@ -4,7 +4,7 @@ Pure computation on arrays and a DataFrame; the CLI reads files and writes repor
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pandas as pd
@@ -14,9 +14,9 @@ from ..errors import RsmInputError
 from ..factors import Factor
 from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to_dict
 from .candidates import Candidate, LibraryContext, build_library
-from .detect import omnibus_tests
-from .result import (Coefficient, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
-from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, select_with_cv,
+from .detect import detection_family
+from .result import (Coefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
+from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
                      structure_of)
 
 MIN_TEST_DF = 3  # residual df the base model must leave so a candidate can be tested at all
@@ -37,6 +37,13 @@ class Problem:
     order: np.ndarray | None
     extra: dict = field(repr=False)
     model_mode: bool
+
+    def subset(self, keep: np.ndarray) -> "Problem":
+        """The same problem on the runs where ``keep`` is True (candidates' columns sliced alike)."""
+        cands = [c if c.columns is None else replace(c, columns=c.columns[keep]) for c in self.candidates]
+        return replace(self, y=self.y[keep], offset=self.offset[keep], x_coded=self.x_coded[keep], X0=self.X0[keep],
+                       candidates=cands, order=None if self.order is None else self.order[keep],
+                       extra={k: v[keep] for k, v in self.extra.items()})
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,16 +75,22 @@ def _fwd(y, lam):
 
 
 def build_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, base: str = "quadratic",
-                  model=None, order_column: str | None = None, exclude=()) -> Problem:
+                  model=None, order_column: str | None = None, exclude=(), covariates=()) -> Problem:
     """Check the data and build the base model matrix and the candidate library for ``response``.
 
-    ``model`` is a FittedModel (model mode: the discrepancy from its predictions is explained)."""
+    ``model`` is a FittedModel (model mode: the discrepancy from its predictions is explained).
+    ``covariates`` are columns to test as covariates even if they only number the rows."""
     names = [f.name for f in factors]
-    for col in names + [response] + ([order_column] if order_column else []) + list(exclude):
+    for col in names + [response] + ([order_column] if order_column else []) + list(exclude) + list(covariates):
         if col not in data.columns:
             raise RsmInputError(f"column {col!r} is not in the data (columns: {', '.join(map(str, data.columns))})")
     if response in names:
         raise RsmInputError(f"response {response!r} is also listed as a factor")
+    for col in covariates:
+        if col in names or col == response or col == order_column or col in exclude:
+            raise RsmInputError(f"--covariate {col!r} is also a factor, the response, the order column or excluded")
+        if not pd.api.types.is_numeric_dtype(data[col]):
+            raise RsmInputError(f"--covariate {col!r} must be a numeric column")
     if base not in MODEL_ORDERS:
         raise RsmInputError(f"--base must be one of {', '.join(MODEL_ORDERS)}")
     y = _numeric(data[response], f"response {response}")
@@ -121,7 +134,7 @@ def build_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, b
         s = data[col]
         extra[col] = s.to_numpy(dtype=float) if pd.api.types.is_numeric_dtype(s) else s.to_numpy(dtype=object)
     ctx = LibraryContext(tuple(names), x_coded, terms, model is not None, extra, order_column, order,
-                         bool(np.all(y > 0)))
+                         bool(np.all(y > 0)), tuple(covariates))
     return Problem(response, y, offset, x_coded, X0, base_label, tuple(names), build_library(ctx), order, extra,
                    model is not None)
 
@@ -134,19 +147,50 @@ def _numeric(s: pd.Series, what: str) -> np.ndarray:
     return v.to_numpy(dtype=float)
 
 
-def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: bool = True):
-    """Detection, attribution and cross-validated addition. Returns (Diagnosis, Corrected)."""
-    p, cands = problem, problem.candidates
+def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: bool = True,
+        column_tests: bool = True, outlier_tests: bool = True):
+    """Detection, attribution and cross-validated addition. Returns (Diagnosis, Corrected).
+
+    ``with_tests`` runs the detection family; within it ``column_tests`` (partial F of candidates
+    outside the factor space) and ``outlier_tests`` (externally studentised residuals; outlying runs
+    are left out of the search) can be switched off to compare with the omnibus-only gate."""
+    p, outliers, outlier_note = problem, (), ""
+    tests = []
+    if with_tests:
+        gate = dict(alpha=cfg.alpha, column_tests=column_tests, outlier_tests=outlier_tests and not p.model_mode)
+        tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset, **gate)
+        explained, label = _explained_outliers(p, outliers, keep, m, cfg)
+        if explained:
+            outlier_note = (f"run(s) {', '.join(str(o.run) for o in outliers if o.row in explained)} reject the "
+                            f"outlier test but are explained together by {label}: kept")
+            tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset,
+                                                        not_outlying=explained, **gate)
+        if gate["outlier_tests"]:
+            hidden = _hidden_outliers(problem, keep, m, cfg)
+            if hidden:
+                outliers = outliers + hidden
+                keep = keep.copy()
+                keep[[o.row for o in hidden]] = False
+                outlier_note = (outlier_note + "; " if outlier_note else "") + (
+                    f"run(s) {', '.join(str(o.run) for o in hidden)} stand out once {hidden[0].note} is in the "
+                    "model (Bonferroni over the family): also left out")
+        if outliers:
+            p = problem.subset(keep)
+    cands = p.candidates
+    detected = any(t.p_adjusted < cfg.alpha for t in tests if t.name != "outlier")
     allow_tr = not p.model_mode
-    tests = omnibus_tests(p.y, p.X0, p.x_coded, p.order, p.offset) if with_tests else []
-    detected = any(t.p_adjusted < cfg.alpha for t in tests)
     out = select_with_cv(p.y, p.offset, p.X0, cands, cfg, allow_tr)
     splits = out.splits
     base = Structure((), None)
     final = structure_of(out.accepted, cands)
-    err_before, fit_b = _errors(p, base, splits, out.cv_by_size[0])
-    err_after, fit_a = (err_before, fit_b) if not out.accepted else _errors(
-        p, final, splits, out.cv_by_size[len(out.accepted)])
+    err_before = _errors(p, base, splits, out.cv_by_size[0])
+    err_after = err_before if not out.accepted else _errors(p, final, splits, out.cv_by_size[len(out.accepted)])
+    before_all = None
+    if outliers:  # the base model as the user had it, on every run, for reference
+        full_splits = kfold_splits(len(problem.y), cfg.cv_folds, cfg.cv_repeats, cfg.seed)
+        before_all = _errors(problem, base, full_splits, cv_rmse(problem.y, problem.offset, problem.X0, None, full_splits))
+    fit_b = _predict(p, base, problem)           # every run, the left-out ones predicted by the fit without them
+    fit_a = fit_b if not out.accepted else _predict(p, final, problem)
     effects = tuple(_record(p, cands, s.index, s, out.frequency.get(s.index), final, cfg) for s in out.accepted)
     rejected = tuple(_record(p, cands, s.index, s, out.frequency.get(s.index), None, cfg, note=why)
                      for s, why in out.rejected)
@@ -163,19 +207,82 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
                                            p_adjusted=float(sc.p_adjusted[i]), vif=float(sc.vif[i])))
             else:
                 skipped.append(SkippedCandidate(c.kind, c.label, sc.reason[i]))
-    conclusion = _conclusion(detected, effects, ambiguous, rejected, tests, cfg)
-    diag = Diagnosis(p.response, "model" if p.model_mode else "refit", p.base_label, len(p.y), tuple(tests),
+    conclusion = _conclusion(detected, effects, ambiguous, rejected, tests, cfg, outliers)
+    if outlier_note:
+        conclusion = conclusion[:-1] + f"; {outlier_note}."
+    diag = Diagnosis(p.response, "model" if p.model_mode else "refit", p.base_label, len(problem.y), tuple(tests),
                      detected, effects, ambiguous, rejected, tuple(scores), tuple(skipped), err_before, err_after,
                      conclusion, cfg.cv_folds, cfg.cv_repeats, cfg.alpha,
-                     tuple(p.y - fit_b), tuple(p.y - fit_a), tuple(fit_b), tuple(fit_a))
+                     tuple(problem.y - fit_b), tuple(problem.y - fit_a), tuple(fit_b), tuple(fit_a), outliers, before_all)
     return diag, Corrected(p, base, final)
+
+
+def _first_candidate(p: Problem, cfg: SelectConfig):
+    """The candidate the selection would add first on ``p`` (or the first of the group it stops on)."""
+    from .attribute import CandidatePack
+    from .select import select_path
+    path = select_path(p.y, p.offset, p.X0, CandidatePack.build(p.candidates), replace(cfg, max_effects=1),
+                       not p.model_mode)
+    idx = path.steps[0].index if path.steps else (path.ambiguous[0] if path.ambiguous else None)
+    return None if idx is None else p.candidates[idx]
+
+
+def _studentised_with(p: Problem, c: Candidate):
+    from .candidates.transforms import forward
+    from .detect import studentised_residuals
+    if c.kind == "transform":
+        return studentised_residuals(forward(p.y, c.lam), p.X0)
+    return studentised_residuals(p.y, np.hstack([p.X0, c.columns]), p.offset)
+
+
+def _hidden_outliers(problem: Problem, keep: np.ndarray, family_size: int, cfg: SelectConfig):
+    """A real effect's lack of fit inflates the base model's residual sd and can hide a bad run from
+    the outlier tests. So, once, with the candidate the selection would add first on the runs kept
+    in the model, the kept runs' externally studentised residuals are tested again (Bonferroni over
+    the detection family); runs that now reject are left out too. Nothing happens unless some
+    candidate is significant after Holm, so under the null this second look rarely runs."""
+    from .result import OutlierRecord
+    sub = problem.subset(keep) if not keep.all() else problem
+    c = _first_candidate(sub, cfg)
+    if c is None:
+        return ()
+    stud = _studentised_with(sub, c)
+    if stud is None:
+        return ()
+    rows = np.flatnonzero(keep)
+    t, pv, _ = stud
+    hit = [j for j in np.argsort(np.nan_to_num(pv, nan=1.0)) if np.isfinite(pv[j]) and pv[j] * family_size < cfg.alpha]
+    return tuple(OutlierRecord(int(rows[j]) + 1, float(t[j]), float(min(1.0, pv[j] * family_size)), int(rows[j]),
+                               note=f"{c.kind} {c.label}") for j in hit)
+
+
+def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):
+    """Rows of outlying runs that an effect explains. Take the candidate the selection would add
+    first on all runs (or the first of the group it stops on) and the flagged runs that are no
+    longer outlying with it in the model (Bonferroni over the family). If there are two or more of
+    them, they are that effect's symptoms, not bad runs (in a face-centred CCD, for instance, an
+    A^2 B term lives on two axial runs). A single run is left out even then: a single bad run
+    cannot be told from an effect concentrated on it, and some term can always absorb it."""
+    if len(outliers) < 2:
+        return (), ""
+    c = _first_candidate(p, cfg)
+    stud = None if c is None else _studentised_with(p, c)
+    if stud is None:
+        return (), ""
+    rows = tuple(o.row for o in outliers if np.isfinite(stud[1][o.row]) and stud[1][o.row] * family_size >= cfg.alpha)
+    return (rows, f"{c.kind} {c.label}") if len(rows) >= 2 else ((), "")
+
+
+def _predict(fitted_on: Problem, st: Structure, at: Problem) -> np.ndarray:
+    """Predictions at the runs of ``at`` of structure ``st`` fitted to ``fitted_on``."""
+    return Corrected(fitted_on, st, st).predict("final", at)
 
 
 def _errors(p: Problem, st: Structure, splits, cv: float):
     X = design(p.X0, p.candidates, st)
     fitted, press, *_ = in_sample(p.y, p.offset, X, st.lam)
     rmse = float(np.sqrt(np.mean((p.y - fitted) ** 2)))
-    return ErrorSummary(rmse, cv, press), fitted
+    return ErrorSummary(rmse, cv, press)
 
 
 def _identity(p: Problem, c: Candidate) -> dict:
@@ -203,15 +310,21 @@ def _record(p, cands, i, step, freq, final: Structure | None, cfg, note=""):
         coefs = tuple(rows)
     kw = _identity(p, c)
     if step is not None:
-        kw.update(statistic=step.statistic, p=step.p, p_adjusted=step.p_adjusted, vif=step.vif)
+        kw.update(statistic=step.statistic, p=step.p, p_adjusted=step.p_adjusted, vif=step.vif,
+                  correlated=tuple(CorrelatedRecord(cands[q.other].kind, cands[q.other].label, cands[q.other].column,
+                                                    q.correlation, q.p_this_given_other, q.p_other_given_this)
+                                   for q in step.correlated))
     return EffectRecord(**kw, selection_frequency=float(freq) if freq is not None else float("nan"),
                         coefficients=coefs, note=note)
 
 
-def _conclusion(detected, effects, ambiguous, rejected, tests, cfg) -> str:
-    rej = [t.name for t in tests if t.p_adjusted < cfg.alpha]
-    head = (f"omnibus tests reject after Holm ({', '.join(rej)})" if detected
-            else "no omnibus test rejects after Holm")
+def _conclusion(detected, effects, ambiguous, rejected, tests, cfg, outliers=()) -> str:
+    rej = [t.name for t in tests if t.p_adjusted < cfg.alpha and t.name != "outlier"]
+    head = (f"detection tests reject after Holm ({', '.join(rej)})" if detected
+            else "no detection test rejects after Holm")
+    if outliers:
+        head += ("; outlying run(s) " + ", ".join(str(o.run) for o in outliers)
+                 + " (externally studentised residual, same Holm family) left out of the search")
     if effects:
         return head + "; added " + ", ".join(f"{e.kind} {e.label}" for e in effects) + "."
     if ambiguous:

@@ -5,17 +5,36 @@
 - Breusch-Pagan, Koenker's studentised form (squared residuals on the factors; n R^2 ~ chi-square),
 - run-order autocorrelation, Breusch-Godfrey of order 1 (residuals on the model and the previous
   run's residual, in run order; n R^2 ~ chi-square(1)); the Durbin-Watson statistic is noted.
+
+``detection_family`` adds, in ONE Holm family with those (statsmodels' ``multipletests``,
+method "holm"):
+
+- a partial F test of each candidate outside the factor space (covariates, blocks, run-order
+  drift: every column candidate that is not a polynomial term) added to the base model, so an
+  effect that the design's replicates absorb into pure error is still seen;
+- one test per run of the base model's externally studentised residual (two-sided, t with
+  n - p - 1 df), so an outlying run is a finding of its own.
+
+Runs whose outlier test rejects in the family are left out; the effect tests (omnibus and
+partial F) are then recomputed on the runs kept and the family adjusted again with the outlier
+tests' p values unchanged (the same hypotheses, the same family size). Under the global null no
+run is left out unless the family has already made an error, so the false-alarm rate of the
+family stays at most alpha.
 """
 from __future__ import annotations
 
 import numpy as np
 from scipy import stats
 from statsmodels.stats.diagnostic import het_breuschpagan
+from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.stattools import durbin_watson
 
 from .attribute import holm
 from .linalg import orthonormal_basis, residualise
-from .result import TestResult
+from .result import OutlierRecord, TestResult
+
+OUTSIDE_KINDS = ("covariate", "block", "run_order")  # candidates that lie outside the factor space
+MIN_OUTLIER_DF = 3  # residual df the base model must leave for studentised residuals to be tested
 
 
 def _f_test(r: np.ndarray, Q: np.ndarray, Z: np.ndarray, n: int):
@@ -50,8 +69,9 @@ def lack_of_fit(r: np.ndarray, x_coded: np.ndarray, p_model: int) -> TestResult 
 
 
 def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.ndarray | None,
-                  offset: np.ndarray | None = None) -> list[TestResult]:
-    """All applicable tests on the residuals of ``z`` (minus ``offset``) regressed on ``X``."""
+                  offset: np.ndarray | None = None, adjust: bool = True) -> list[TestResult]:
+    """All applicable tests on the residuals of ``z`` (minus ``offset``) regressed on ``X``; Holm-adjusted
+    among themselves unless ``adjust`` is False (then ``detection_family`` adjusts them)."""
     n = len(z)
     off = np.zeros(n) if offset is None else offset
     Q = orthonormal_basis(X)
@@ -85,5 +105,117 @@ def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.n
         lm = n * r2
         out.append(TestResult("run_order_autocorrelation", lm, "1", float(stats.chi2.sf(lm, 1)),
                               note=f"Breusch-Godfrey order 1; Durbin-Watson {durbin_watson(e):.3f}"))
+    if not adjust:
+        return out
     adj = holm(np.array([t.p for t in out])) if out else []
     return [TestResult(t.name, t.statistic, t.df, t.p, float(a), t.note) for t, a in zip(out, adj)]
+
+
+def _holm(p: np.ndarray) -> np.ndarray:
+    """Holm-adjusted p values by statsmodels (NaN entries stay NaN and are not in the family)."""
+    p = np.asarray(p, dtype=float)
+    out = np.full_like(p, np.nan)
+    ok = np.isfinite(p)
+    if ok.any():
+        out[ok] = multipletests(p[ok], method="holm")[1]
+    return out
+
+
+def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray | None = None) -> list[TestResult]:
+    """Partial F test of each estimable candidate outside the factor space added to the base model."""
+    n = len(z)
+    off = np.zeros(n) if offset is None else offset
+    Q = orthonormal_basis(X)
+    r = residualise(Q, (z - off)[:, None])[:, 0]
+    out = []
+    for c in candidates:
+        if c.kind not in OUTSIDE_KINDS or c.skip_reason is not None or c.columns is None:
+            continue
+        Z = c.columns - (c.columns.mean(axis=0) if _has_one(Q) else 0.0)
+        norm = np.linalg.norm(Z, axis=0)
+        if np.any(norm == 0):
+            continue
+        res = _f_test(r, Q, Z / norm, n)  # unit columns, so the rank check is on the share left
+        if res is None:
+            continue
+        f, k, df2, p = res
+        out.append(TestResult(f"partial_f[{c.key}]", f, f"{k},{df2}", p,
+                              note=f"{c.kind} {c.label} added to the base model"))
+    return out
+
+
+def studentised_residuals(z: np.ndarray, X: np.ndarray, offset: np.ndarray | None = None):
+    """Externally studentised residuals of the OLS fit of ``z`` on ``X`` and their two-sided p values
+    (t with n - p - 1 df); NaN for runs with leverage 1. None when too few residual df."""
+    n = len(z)
+    off = np.zeros(n) if offset is None else offset
+    Q = orthonormal_basis(X)
+    dfr = n - Q.shape[1]
+    if dfr - 1 < MIN_OUTLIER_DF or Q.shape[1] == 0:
+        return None
+    r = residualise(Q, (z - off)[:, None])[:, 0]
+    h = np.einsum("ij,ij->i", Q, Q)
+    ok = h < 1 - 1e-10
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s2 = (float(r @ r) - np.where(ok, r**2 / (1 - h), np.nan)) / (dfr - 1)
+        t = np.where(ok & (s2 > 0), r / np.sqrt(s2 * (1 - h)), np.nan)
+    p = np.where(np.isfinite(t), 2 * stats.t.sf(np.abs(t), dfr - 1), np.nan)
+    return t, p, dfr - 1
+
+
+def detection_family(z, X, x_coded, order, candidates, offset=None, *, alpha=0.05, column_tests=True,
+                     outlier_tests=True, run_labels=None, not_outlying=()):
+    """The detection gate as one Holm family. Returns (tests, outliers, keep, family_size): the effect
+    tests plus one summary row for the outlier tests, the outlying runs (OutlierRecord), the boolean
+    mask of the runs kept for the search, and the number of tests in the family. Rows in
+    ``not_outlying`` are not left out even if their test rejects (an effect explains them)."""
+    n = len(z)
+    off = np.zeros(n) if offset is None else offset
+    labels = np.arange(1, n + 1) if run_labels is None else np.asarray(run_labels)
+
+    def effect_tests(rows):
+        t = omnibus_tests(z[rows], X[rows], x_coded[rows], None if order is None else order[rows], off[rows],
+                          adjust=False)
+        if column_tests:
+            t += candidate_tests(z[rows], X[rows], [_rows(c, rows) for c in candidates], off[rows])
+        return t
+
+    everything = np.ones(n, dtype=bool)
+    tests = effect_tests(everything)
+    stud = studentised_residuals(z, X, off) if outlier_tests else None
+    p_out = stud[1] if stud is not None else np.empty(0)
+    p_eff = np.array([t.p for t in tests], dtype=float)
+    adj = _holm(np.concatenate([p_eff, p_out]))
+    adj_out = adj[len(tests):]
+    flagged = np.array([i for i in np.flatnonzero(np.nan_to_num(adj_out, nan=1.0) < alpha)
+                        if i not in set(not_outlying)], dtype=int)
+    keep = everything.copy()
+    keep[flagged] = False
+    if flagged.size:
+        tests = effect_tests(keep)
+        p_eff = np.array([t.p for t in tests], dtype=float)
+    adj_eff = _holm(np.concatenate([p_eff, p_out]))[: len(tests)]
+    out = [TestResult(t.name, t.statistic, t.df, t.p, float(a), t.note) for t, a in zip(tests, adj_eff)]
+    outliers = ()
+    if stud is not None and np.isfinite(p_out).any():
+        t_s, _, df = stud
+        j = int(np.nanargmin(p_out))
+        out.append(TestResult("outlier", float(abs(t_s[j])), str(df), float(p_out[j]), float(adj_out[j]),
+                              note=f"largest |externally studentised residual| (run {labels[j]}) of "
+                                   f"{int(np.isfinite(p_out).sum())} runs, each a test in this family"))
+        outliers = tuple(OutlierRecord(int(labels[i]), float(t_s[i]), float(adj_out[i]), int(i))
+                         for i in sorted(flagged, key=lambda i: p_out[i]))
+    return out, outliers, keep, int(np.isfinite(adj).sum())
+
+
+def _rows(c, rows):
+    from dataclasses import replace
+    return c if c.columns is None else replace(c, columns=c.columns[rows])
+
+
+def _has_one(Q: np.ndarray) -> bool:
+    if Q.shape[1] == 0:
+        return False
+    one = np.ones(Q.shape[0]) / np.sqrt(Q.shape[0])
+    left = one - Q @ (Q.T @ one)
+    return float(left @ left) < 1e-10

@@ -32,11 +32,19 @@ def residualise(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
 
 
 def lstsq_fit(X: np.ndarray, y: np.ndarray):
-    """OLS coefficients, residuals, residual df and the (X'X)^-1 matrix (for standard errors)."""
+    """OLS coefficients, residuals, residual df and the (X'X)^-1 matrix (for standard errors).
+
+    A rank-deficient X (a cross-validation fold that left out the runs a term needs) gets the
+    minimum-norm solution and a pseudo-inverse, not the huge coefficients a triangular solve with
+    a near-zero pivot would give."""
     n, p = X.shape
     if p == 0:
         return np.empty(0), y.copy(), n, np.empty((0, 0))
     Q, R = np.linalg.qr(X)
+    d = np.abs(np.diag(R))
+    if not np.all(d > RANK_TOL * max(d.max(), 1.0)):
+        beta, _, rank, _ = np.linalg.lstsq(X, y, rcond=None)
+        return beta, y - X @ beta, n - int(rank), np.linalg.pinv(X.T @ X)
     beta = np.linalg.solve(R, Q.T @ y)
     resid = y - X @ beta
     Rinv = np.linalg.solve(R, np.eye(p))

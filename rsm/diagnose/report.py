@@ -43,11 +43,26 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
         lines += [f"## {d.response}", "", f"Base: {d.base_label}; {d.n_runs} runs; alpha {d.alpha:g}; "
                   f"selection repeated in {d.cv_repeats} x {d.cv_folds}-fold cross-validation.", "",
                   f"**Finding:** {d.conclusion}", ""]
-        lines += ["### Omnibus tests on the base model's residuals (Holm-adjusted)", "",
+        lines += ["### Detection tests on the base model (one Holm family)", "",
+                  "Omnibus tests on the residuals, a partial F test of each candidate outside the factor space "
+                  "added to the base model, and one test per run of its externally studentised residual "
+                  "(the `outlier` row shows the largest), all Holm-adjusted together.", "",
                   "| test | statistic | df | p | p (Holm) | note |", "|---|---|---|---|---|---|"]
         for t in d.tests:
             lines.append(f"| {t.name} | {_f(t.statistic)} | {t.df} | {_f(t.p, 3)} | {_f(t.p_adjusted, 3)} | {t.note} |")
-        lines += ["", "### Effects added (in order)", ""]
+        lines += ["", "### Outlying runs", ""]
+        if d.outliers:
+            lines += [f"Left out of the search ({d.n_runs - len(d.outliers)} of {d.n_runs} runs used); "
+                      "their residuals below are predictions of the fit without them.", "",
+                      "| run (row in the data) | externally studentised residual | p (adjusted, family) | tested with |",
+                      "|---|---|---|---|"]
+            for o in d.outliers:
+                lines.append(f"| {o.run} | {_f(o.studentized_residual)} | {_f(o.p_adjusted, 3)} | "
+                             f"{('base + ' + o.note + ' (Bonferroni)') if o.note else 'base model (Holm)'} |")
+            lines.append("")
+        else:
+            lines += ["None.", ""]
+        lines += ["### Effects added (in order)", ""]
         if d.effects:
             lines += ["| kind | effect | p (Holm) | selected in folds | estimate | 95% CI (post-selection) |",
                       "|---|---|---|---|---|---|"]
@@ -59,6 +74,14 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
                     est, ci = "(transform)", "-"
                 lines.append(f"| {e.kind} | {e.label} | {_f(e.p_adjusted, 3)} | {_f(e.selection_frequency, 2)} "
                              f"| {est} | {ci} |")
+            if any(e.correlated for e in d.effects):
+                lines.append("")
+            for e in d.effects:
+                for c in e.correlated:
+                    lines.append(f"- {e.label} is correlated with {c.kind} {c.label} (canonical correlation "
+                                 f"{_f(c.correlation, 3)} after the model): p of {e.label} given it "
+                                 f"{_f(c.p_effect_given_other, 3)}, p of it given {e.label} "
+                                 f"{_f(c.p_other_given_effect, 3)}.")
             scale = next((e.label for e in d.effects if e.kind == "transform"), None)
             lines += ["", "Term estimates are in coded units (factors on [-1, +1]); covariates, blocks and run "
                       "order per unit of their column" + (f"; all on the transformed scale ({scale})" if scale else "")
@@ -86,6 +109,11 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
                   "| model | RMSE | cross-validated RMSE | PRESS |", "|---|---|---|---|",
                   f"| base | {_f(eb.rmse)} | {_f(eb.cv_rmse)} | {_f(eb.press)} |",
                   f"| final | {_f(ea.rmse)} | {_f(ea.cv_rmse)} | {_f(ea.press)} |", ""]
+        if d.error_before_all_runs is not None:
+            e0 = d.error_before_all_runs
+            lines[-1:-1] = [f"| base, every run (outlying ones included) | {_f(e0.rmse)} | {_f(e0.cv_rmse)} | "
+                            f"{_f(e0.press)} |"]
+            lines += [f"Base and final rows are on the {d.n_runs - len(d.outliers)} runs used.", ""]
         lines += ["### First-step scores of the candidates", "",
                   "| kind | candidate | statistic | p | p (Holm) | VIF |", "|---|---|---|---|---|---|"]
         for e in sorted(d.scores, key=lambda e: e.p):

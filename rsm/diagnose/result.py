@@ -36,6 +36,46 @@ class Coefficient:
 
 
 @dataclass(frozen=True)
+class OutlierRecord:
+    """A run whose externally studentised residual under the base model rejects in the detection
+    family; it is left out of the search. ``run`` is its 1-based row in the data; ``row`` 0-based."""
+
+    run: int
+    studentized_residual: float
+    p_adjusted: float
+    row: int
+    note: str = ""      # set when found only with this effect in the model (the second look)
+
+    def to_dict(self) -> dict:
+        d = {"run": self.run, "studentized_residual": _num(self.studentized_residual),
+             "p_adjusted": _num(self.p_adjusted)}
+        if self.note:
+            d["with_effect"] = self.note
+        return d
+
+
+@dataclass(frozen=True)
+class CorrelatedRecord:
+    """A candidate correlated with an added effect: the canonical correlation of their columns after
+    the model they were scored against, and each one's partial F p value given the other."""
+
+    kind: str
+    label: str
+    column: str | None
+    correlation: float
+    p_effect_given_other: float
+    p_other_given_effect: float
+
+    def to_dict(self) -> dict:
+        d = {"kind": self.kind, "label": self.label}
+        if self.column is not None:
+            d["column"] = self.column
+        d.update({"correlation": _num(self.correlation), "p_effect_given_other": _num(self.p_effect_given_other),
+                  "p_other_given_effect": _num(self.p_other_given_effect)})
+        return d
+
+
+@dataclass(frozen=True)
 class EffectRecord:
     """A candidate effect as reported: what it is, how it scored, and (if added) its estimate."""
 
@@ -52,6 +92,7 @@ class EffectRecord:
     selection_frequency: float = float("nan")
     coefficients: tuple[Coefficient, ...] = ()
     note: str = ""
+    correlated: tuple[CorrelatedRecord, ...] = ()
 
     def identity(self) -> dict:
         d = {"kind": self.kind, "label": self.label}
@@ -72,6 +113,8 @@ class EffectRecord:
             if len(self.coefficients) == 1:
                 c = self.coefficients[0]
                 d.update({"estimate": _num(c.estimate), "ci_low": _num(c.ci_low), "ci_high": _num(c.ci_high)})
+        if self.correlated:
+            d["correlated"] = [c.to_dict() for c in self.correlated]
         if self.note:
             d["note"] = self.note
         return d
@@ -109,7 +152,7 @@ class Diagnosis:
     base_label: str
     n_runs: int
     tests: tuple[TestResult, ...]
-    detected: bool                              # some omnibus test rejects after Holm
+    detected: bool                              # some effect test of the detection family rejects after Holm
     effects: tuple[EffectRecord, ...]           # accepted, in the order added
     ambiguous: tuple[tuple[EffectRecord, ...], ...]
     rejected: tuple[EffectRecord, ...]          # significant on the full data but failed the CV checks
@@ -125,6 +168,8 @@ class Diagnosis:
     residuals_after: tuple[float, ...] = field(default=(), repr=False)
     fitted_before: tuple[float, ...] = field(default=(), repr=False)
     fitted_after: tuple[float, ...] = field(default=(), repr=False)
+    outliers: tuple[OutlierRecord, ...] = ()   # runs left out of the search (in the detection family)
+    error_before_all_runs: ErrorSummary | None = None  # the base model on every run, when some were left out
 
     def to_dict(self) -> dict:
         return {
@@ -132,12 +177,15 @@ class Diagnosis:
             "mode": self.mode,
             "base": self.base_label,
             "n_runs": self.n_runs,
+            "n_runs_used": self.n_runs - len(self.outliers),
             "tests": [t.to_dict() for t in self.tests],
             "detected": self.detected,
+            "outliers": [o.to_dict() for o in self.outliers],
             "effects": [e.to_dict() for e in self.effects],
             "ambiguous": [[e.to_dict() for e in group] for group in self.ambiguous],
             "error_before": self.error_before.to_dict(),
             "error_after": self.error_after.to_dict(),
+            **({"error_before_all_runs": self.error_before_all_runs.to_dict()} if self.error_before_all_runs else {}),
             "conclusion": self.conclusion,
             "rejected": [e.to_dict() for e in self.rejected],
             "candidates": [e.to_dict() for e in self.scores],

@@ -5,6 +5,17 @@ An effect found on the full data is accepted only if it is significant after Hol
 lowers the cross-validated error of the model it joins, and the same selection run on the training
 part of each fold picks it in more than ``min_frequency`` of the folds. Effects after the first
 rejected one are not accepted (they were chosen conditional on it).
+
+Correlated candidates: before the best candidate is added, every candidate whose columns (after
+the current model) have canonical correlation at least ``corr_min`` with it is tested against it
+both ways (partial F of each given the other, at level alpha). If one is significant given the
+other and the other not, the first dominates: it is added (switching to it if it was not the
+best by p value) and the other is recorded as correlated with it. If both are, the one with the
+smaller p value given the other is added (it explains more beyond the other; for candidates of
+equal df that is also the better one alone) and the other recorded (it may still be added
+later). Only if neither is significant given the other is the pair ambiguous: the selection
+stops and reports the group, none added. A switch goes only to a candidate significant after
+Holm at this step.
 """
 from __future__ import annotations
 
@@ -12,7 +23,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .attribute import CandidatePack, StepScores, alias_group, score_candidates
+from .attribute import CandidatePack, StepScores, conditional_p, correlated_with, score_candidates
 from .candidates import Candidate
 from .candidates.transforms import forward, inverse, normalised
 from .linalg import hat_diagonal, lstsq_fit
@@ -24,12 +35,22 @@ class SelectConfig:
 
     alpha: float = 0.05
     max_effects: int = 2
-    alias_corr: float = 0.95        # canonical correlation at which two candidates count as indistinguishable
+    corr_min: float = 0.5           # canonical correlation from which two candidates are tested against each other
     vif_max: float = 1000.0         # above this a candidate is too close to the current model to attribute
     cv_folds: int = 10             # 10-fold keeps 90% of the runs for each fold's selection (small designs)
     cv_repeats: int = 2
     min_frequency: float = 0.5      # an effect must be selected in more than this share of folds
     seed: int = 0
+
+
+@dataclass(frozen=True)
+class Pairing:
+    """A candidate correlated with an added one: canonical correlation and both conditional p values."""
+
+    other: int
+    correlation: float
+    p_this_given_other: float
+    p_other_given_this: float
 
 
 @dataclass(frozen=True)
@@ -39,6 +60,7 @@ class Step:
     p: float
     p_adjusted: float
     vif: float
+    correlated: tuple[Pairing, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -102,15 +124,19 @@ def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: Candida
         tr = [i for i in ok if cands[i].kind == "transform"]
         pool = tr if tr else list(ok)  # transforms before terms: unequal variance mimics interactions
         top = min(pool, key=lambda i: (sc.p[i], -sc.statistic[i]))
+        pairs: tuple = ()
         if cands[top].kind != "transform":
-            group = alias_group(sc, top, cfg.alias_corr)
-            if len(group) > 1:
-                return SelectionPath(tuple(steps), tuple(group), "indistinguishable on this design", first)
+            eligible = active & np.isfinite(sc.p) & np.array([c.kind != "transform" for c in cands])
+            top, pairs, group = resolve_correlated(sc, top, set(int(i) for i in ok), eligible, cfg)
+            if group:
+                return SelectionPath(tuple(steps), (top,) + group,
+                                     "indistinguishable on this design: neither is significant given the other",
+                                     first)
             if sc.vif[top] > cfg.vif_max:
                 return SelectionPath(tuple(steps), (top,),
                                      f"VIF {sc.vif[top]:.3g} against the current model's columns", first)
         steps.append(Step(int(top), float(sc.statistic[top]), float(sc.p[top]), float(sc.p_adjusted[top]),
-                          float(sc.vif[top])))
+                          float(sc.vif[top]), pairs))
         active[top] = False
         if cands[top].kind == "transform":
             z = forward(y, cands[top].lam)
@@ -118,6 +144,31 @@ def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: Candida
         else:
             X = np.hstack([X, multi[top] if top in multi else pack.Zs[:, [single[top]]]])
     return SelectionPath(tuple(steps), (), "", first)
+
+
+def resolve_correlated(sc: StepScores, top: int, significant: set, eligible: np.ndarray, cfg: SelectConfig):
+    """Test ``top`` against each candidate correlated with it (see the module docstring). Returns
+    (the candidate to add, its Pairings, the candidates it cannot be told apart from)."""
+    seen = {top}
+    while True:
+        pairs, group, better = [], [], []
+        for j, rho in correlated_with(sc, top, cfg.corr_min, eligible):
+            p_top = conditional_p(sc, top, j)
+            p_j = conditional_p(sc, j, top)
+            top_sig, j_sig = p_top < cfg.alpha, p_j < cfg.alpha   # NaN (too few runs) is not significant
+            pairs.append(Pairing(j, rho, p_top, p_j))
+            if j_sig and not (p_top <= p_j):
+                better.append((p_j, j, top_sig))    # more evidence given top than top has given it
+            elif not j_sig and not top_sig:
+                group.append(j)
+        nxt = next((j for _, j, _ in sorted(better) if j in significant and j not in seen), None)
+        if nxt is None:
+            # a candidate that dominates top but may not be added itself (not significant after Holm):
+            # if top is not significant given it either way, the two cannot be told apart
+            group += [j for _, j, top_sig in better if not top_sig]
+            return top, tuple(pairs), tuple(group)
+        seen.add(nxt)
+        top = nxt
 
 
 def kfold_splits(n: int, folds: int, repeats: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -28,6 +28,21 @@ cannot represent has ``snr`` times the RMS noise sd of y: with R = RMS(lacking p
 RMS(exp(mu)), SNR = R / sqrt(exp(s^2) - 1), so s = sqrt(log(1 + (R / snr)^2)). On the ``raw``
 basis s = ``LOG_SIGMA`` and the RMS of the centred mu is ``snr * LOG_SIGMA`` (log-scale range over
 log-scale noise).
+
+Three options serve the detection gate's acceptance (issue 15); each draws from the seed's stream
+only when set, so the data sets of the other scenarios are unchanged:
+
+- ``blocks``: the design's runs carry these block labels (``blocked_design`` splits CCDs and
+  Box-Behnken designs, centre points included, across 2-4 blocks). The rows are then in run
+  order (the blocks one after another, runs randomised within each), the text column ``block``
+  names each run's block and ``run`` numbers the rows 1..n, so it correlates with the block.
+  Kind ``block`` shifts one block, chosen at random (scaled to the SNR). (Random shifts of every
+  block would often be nearly linear in block order, and so in run order: a drift and a block
+  shift are then honestly indistinguishable.)
+- ``aux_corr``: a harmless covariate ``aux2`` whose sample correlation with ``aux`` is exactly
+  this value (kind ``covariate`` plants on ``aux``).
+- ``outlier_sd`` (lo, hi): one run, chosen at random, is shifted by a uniform draw in
+  [lo, hi] noise sd with a random sign (not in the fresh, held-out replicate).
 """
 from __future__ import annotations
 
@@ -58,6 +73,9 @@ class Scenario:
     a2b_term: tuple[int, ...] = (2, 1, 0)
     cube_term: tuple[int, ...] = (3, 0, 0)
     snr_basis: str = "lacking"
+    blocks: tuple[str, ...] | None = None
+    aux_corr: float = 0.0
+    outlier_sd: tuple[float, float] | None = None
 
     def __post_init__(self):
         if self.snr_basis not in SNR_BASES:
@@ -71,6 +89,7 @@ class Truth:
     beta: np.ndarray
     scale: float
     block_shift_level: str = "b2"
+    block_shifts: dict | None = None   # level -> shift before scaling (blocked scenarios)
 
 
 def draw_truth(sc: Scenario, rng: np.random.Generator) -> Truth:
@@ -78,11 +97,57 @@ def draw_truth(sc: Scenario, rng: np.random.Generator) -> Truth:
     beta = np.concatenate([[QUAD_INTERCEPT], rng.standard_normal(p)])
     if sc.kind == "log":
         beta = np.concatenate([[np.log(QUAD_INTERCEPT)], rng.standard_normal(p)])
-    return Truth(beta, 1.0)
+    shifts = None
+    if sc.blocks is not None:  # one block, chosen at random, is shifted: "one day was different"
+        levels = sorted(set(sc.blocks))
+        hit = int(rng.integers(len(levels)))
+        shifts = {lev: float(k == hit) for k, lev in enumerate(levels)}
+    return Truth(beta, 1.0, block_shifts=shifts)
 
 
-def planted_column(sc: Scenario, extras: dict) -> np.ndarray:
-    x = sc.x_coded
+def blocked_design(x_coded: np.ndarray, n_blocks: int, seed: int, starts: int = 5) -> tuple[str, ...]:
+    """Block labels ``B1``..``Bk`` for the runs of a design, as a designer would block it: centre
+    points dealt round-robin across the blocks, the other runs dealt at random (seeded) into blocks
+    that differ by at most one run, then improved by exchanging pairs of non-centre runs between
+    blocks while that brings the block columns closer to orthogonal to the quadratic model (sum of
+    squared canonical correlations); the best of ``starts`` such searches is kept."""
+    rng = np.random.default_rng(seed)
+    n = len(x_coded)
+    centre = np.flatnonzero(np.all(np.abs(x_coded) < 1e-12, axis=1))
+    rest = np.setdiff1d(np.arange(n), centre)
+    X = model_matrix(x_coded, model_terms(x_coded.shape[1], "quadratic"))[:, 1:]
+    Q = np.linalg.qr(X - X.mean(axis=0))[0]
+
+    def cost(labels):
+        B = np.column_stack([(labels == k).astype(float) for k in range(1, n_blocks)])
+        Ub = np.linalg.qr(B - B.mean(axis=0))[0]
+        return float(np.sum((Ub.T @ Q) ** 2))
+
+    best, best_cost = None, np.inf
+    for _ in range(starts):
+        labels = np.empty(n, dtype=int)
+        labels[centre] = np.arange(len(centre)) % n_blocks
+        labels[rng.permutation(rest)] = (np.arange(len(rest)) + len(centre)) % n_blocks
+        c = cost(labels)
+        improved = True
+        while improved:
+            improved = False
+            for i in rest:
+                for j in rest:
+                    if i < j and labels[i] != labels[j]:
+                        labels[i], labels[j] = labels[j], labels[i]
+                        c2 = cost(labels)
+                        if c2 < c - 1e-12:
+                            c, improved = c2, True
+                        else:
+                            labels[i], labels[j] = labels[j], labels[i]
+        if c < best_cost - 1e-12:
+            best, best_cost = labels.copy(), c
+    return tuple(f"B{k + 1}" for k in best)
+
+
+def planted_column(sc: Scenario, extras: dict, truth: Truth | None = None) -> np.ndarray:
+    x = extras.get("x", sc.x_coded)
     if sc.kind == "a2b":
         return model_matrix(x, [sc.a2b_term], with_intercept=False)[:, 0]
     if sc.kind == "cube":
@@ -91,6 +156,8 @@ def planted_column(sc: Scenario, extras: dict) -> np.ndarray:
         return extras["aux"]
     if sc.kind == "drift":
         return extras["run"].astype(float)
+    if sc.kind == "block" and sc.blocks is not None:
+        return np.array([truth.block_shifts[b] for b in extras["block"]])
     if sc.kind == "block":
         return (extras["batch"] == "b2").astype(float)
     return np.zeros(len(x))
@@ -117,14 +184,27 @@ def log_noise_sd(sc: Scenario, mu: np.ndarray) -> float:
     return float(np.sqrt(np.log1p((ratio / sc.snr) ** 2)))
 
 
-def make_dataset(sc: Scenario, truth: Truth, rng: np.random.Generator, with_mean: bool = False):
+def make_dataset(sc: Scenario, truth: Truth, rng: np.random.Generator, with_mean: bool = False,
+                 corrupt: bool = True, details: dict | None = None):
     """One data set from the generator (fresh extras and noise; the truth is held fixed). With
-    ``with_mean`` also the noise-free response (the median for ``log``) of each run."""
+    ``with_mean`` also the noise-free response (the median for ``log``) of each run. ``corrupt``
+    False leaves out the outlier shift; ``details`` (a dict) receives the shifted row, if any."""
     n = len(sc.x_coded)
     extras = {"aux": rng.standard_normal(n),
               "batch": np.array(["b1", "b2"] * (n // 2) + ["b1"] * (n % 2))[rng.permutation(n)],
               "run": rng.permutation(n) + 1}
-    X0 = model_matrix(sc.x_coded, model_terms(sc.x_coded.shape[1], "quadratic"))
+    x = sc.x_coded
+    if sc.blocks is not None:  # rows in run order: blocks in sequence, randomised within each
+        b = np.asarray(sc.blocks, dtype=object)
+        perm = np.concatenate([rng.permutation(np.flatnonzero(b == lev)) for lev in sorted(set(sc.blocks))])
+        x = x[perm]
+        extras.update(x=x, block=b[perm], run=np.arange(1, n + 1))
+    if sc.aux_corr:
+        a = (extras["aux"] - extras["aux"].mean()) / extras["aux"].std()
+        w = rng.standard_normal(n)
+        w = w - w.mean() - (w @ a) / (a @ a) * a
+        extras["aux2"] = sc.aux_corr * a + np.sqrt(1 - sc.aux_corr**2) * w / w.std()
+    X0 = model_matrix(x, model_terms(x.shape[1], "quadratic"))
     mu = X0 @ truth.beta
     if sc.kind == "log":
         mu_c = mu - mu.mean()
@@ -133,19 +213,31 @@ def make_dataset(sc: Scenario, truth: Truth, rng: np.random.Generator, with_mean
         y = np.exp(mu + log_noise_sd(sc, mu) * rng.standard_normal(n))
         mean = np.exp(mu)
     else:
-        e = planted_column(sc, extras)
+        e = planted_column(sc, extras, truth)
         e = e - e.mean()
-        rms = _rms(lacking_part(sc.x_coded, e) if sc.snr_basis == "lacking" else e)
+        rms = _rms(lacking_part(x, e) if sc.snr_basis == "lacking" else e)
         if sc.kind != "none" and rms < 1e-9 * max(_rms(e), 1e-300):
             raise ValueError(f"the planted {sc.kind} effect lies inside the base model's span on this design")
         if sc.kind != "none" and rms > 0:
             mu = mu + e * (sc.snr * SIGMA / rms)
         y = mu + SIGMA * rng.standard_normal(n)
         mean = mu
-    actual = np.column_stack([f.decode(sc.x_coded[:, j]) for j, f in enumerate(sc.factors)])
+    if sc.outlier_sd is not None:
+        row = int(rng.integers(n))
+        shift = rng.uniform(*sc.outlier_sd) * SIGMA * rng.choice([-1.0, 1.0])
+        if corrupt:
+            y = y.copy()
+            y[row] += shift
+            if details is not None:
+                details.update(shifted_row=row, shift_sd=shift / SIGMA)
+    actual = np.column_stack([f.decode(x[:, j]) for j, f in enumerate(sc.factors)])
     df = pd.DataFrame(actual, columns=[f.name for f in sc.factors])
     df["aux"] = extras["aux"]
+    if "aux2" in extras:
+        df["aux2"] = extras["aux2"]
     df["batch"] = extras["batch"]
+    if "block" in extras:
+        df["block"] = extras["block"]
     df["run"] = extras["run"]
     df["y"] = y
     return (df, mean) if with_mean else df
@@ -156,7 +248,8 @@ def expected_key(sc: Scenario, factor_names) -> str:
     from ..terms import term_label
     names = list(factor_names)
     return {"a2b": f"term:{term_label(sc.a2b_term, names)}", "cube": f"term:{term_label(sc.cube_term, names)}",
-            "covariate": "covariate:aux", "drift": "run_order:run (linear drift)", "block": "block:batch",
+            "covariate": "covariate:aux", "drift": "run_order:run (linear drift)",
+            "block": "block:block" if sc.blocks is not None else "block:batch",
             "log": "transform:log"}.get(sc.kind, "")
 
 
@@ -165,7 +258,11 @@ class TrialOutcome:
     """What one seeded data set gave: the first effect added (key or ""), the keys of an ambiguous
     group (if the selection stopped on one), how many effects were added, and the RMSE of the base
     and final models on a fresh data set from the same generator (same truth, new noise and extras),
-    and the RMSE the true noise-free response would have there (the floor no model can beat)."""
+    and the RMSE the true noise-free response would have there (the floor no model can beat).
+    Also: the keys of every effect added, whether the detection family rejected, the rows reported
+    as outlying (0-based), the row shifted by the generator (-1 if none), the keys recorded as
+    correlated with the first effect, and (blocked designs) the canonical correlation of the run
+    column with the block columns after the base model."""
 
     first: str
     ambiguous: tuple[str, ...]
@@ -173,6 +270,12 @@ class TrialOutcome:
     heldout_rmse_before: float
     heldout_rmse_after: float
     heldout_rmse_truth: float
+    added: tuple[str, ...] = ()
+    detected: bool = False
+    outliers: tuple[int, ...] = ()
+    shifted_row: int = -1
+    correlated: tuple[str, ...] = ()
+    run_block_corr: float = float("nan")
 
     @property
     def heldout_ratio(self) -> float:
@@ -183,25 +286,48 @@ class TrialOutcome:
         """The ratio the true model would reach: the best any correction can do."""
         return self.heldout_rmse_truth / self.heldout_rmse_before
 
+    @property
+    def term_or_transform_added(self) -> bool:
+        return any(k.startswith(("term:", "transform:")) for k in self.added)
 
-def trial(sc: Scenario, seed: int, cfg=None) -> TrialOutcome:
+
+def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outlier_tests: bool = True) -> TrialOutcome:
     """Generate, diagnose (refit mode, order column ``run``) and score on fresh data."""
     from .core import build_problem, run
     from .select import SelectConfig
     cfg = cfg or SelectConfig()
     rng = np.random.default_rng(seed)
     truth = draw_truth(sc, rng)
-    df = make_dataset(sc, truth, rng)
+    details: dict = {}
+    df = make_dataset(sc, truth, rng, details=details)
     factors = list(sc.factors)
     prob = build_problem(df, factors, "y", order_column="run")
-    diag, corr = run(prob, cfg, with_tests=False)
-    fresh_df, fresh_mean = make_dataset(sc, truth, rng, with_mean=True)
+    diag, corr = run(prob, cfg, column_tests=column_tests, outlier_tests=outlier_tests)
+    fresh_df, fresh_mean = make_dataset(sc, truth, rng, with_mean=True, corrupt=False)
     fresh = build_problem(fresh_df, factors, "y", order_column="run")
     before = float(np.sqrt(np.mean((fresh.y - corr.predict("base", fresh)) ** 2)))
     after = float(np.sqrt(np.mean((fresh.y - corr.predict("final", fresh)) ** 2))) if diag.effects else before
     amb = tuple(e.key for e in diag.ambiguous[0]) if diag.ambiguous else ()
     floor = float(np.sqrt(np.mean((fresh.y - fresh_mean) ** 2)))
-    return TrialOutcome(diag.effects[0].key if diag.effects else "", amb, len(diag.effects), before, after, floor)
+    keys = {c.label: c.key for c in prob.candidates}
+    correlated = tuple(keys[c.label] for c in diag.effects[0].correlated) if diag.effects else ()
+    rb = float("nan")
+    if sc.blocks is not None:
+        rb = run_block_correlation(prob)
+    return TrialOutcome(diag.effects[0].key if diag.effects else "", amb, len(diag.effects), before, after, floor,
+                        tuple(e.key for e in diag.effects), diag.detected, tuple(o.row for o in diag.outliers),
+                        details.get("shifted_row", -1), correlated, rb)
+
+
+def run_block_correlation(prob) -> float:
+    """Largest canonical correlation between the run column (linear) and the block indicator
+    columns, both after the base model's columns: how far run order stands in for the block."""
+    from .linalg import orthonormal_basis, residualise
+    cols = {c.key: c.columns for c in prob.candidates if c.columns is not None}
+    Q = orthonormal_basis(prob.X0)
+    U = orthonormal_basis(residualise(Q, cols["block:block"]))
+    v = residualise(Q, cols["run_order:run (linear drift)"])[:, 0]
+    return float(np.linalg.norm(U.T @ (v / np.linalg.norm(v))))
 
 
 def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:

@@ -31,6 +31,8 @@ def add_arguments(p):
     p.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
                    help="coding range of a factor (default: the sidecar, else the data's min and max)")
     p.add_argument("--order-column", metavar="COL", help="numeric run-order column (enables drift candidates)")
+    p.add_argument("--covariate", action="append", default=[], metavar="COL",
+                   help="test this column as a covariate even if it only numbers the rows (repeatable)")
     p.add_argument("--exclude", action="append", nargs="+", default=[], metavar="COL",
                    help="columns that are not candidates (repeatable)")
     p.add_argument("--alpha", type=float, default=0.05, help="family-wise level of the Holm-adjusted tests (0.05)")
@@ -98,7 +100,7 @@ def run(args) -> int:
     for r in responses:
         others = [o for o in responses if o != r]
         prob = build_problem(df, factors, r, base=args.base, model=models[r] if models else None,
-                             order_column=args.order_column, exclude=exclude + others)
+                             order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
         d, c = run_diagnosis(prob, cfg)
         diags.append(d)
         corrected[r] = c

@@ -21,6 +21,7 @@ class LibraryContext:
     order_column: str | None = None
     order: np.ndarray | None = None          # numeric run order, same length as the data
     response_positive: bool = True
+    covariates: tuple[str, ...] = ()         # columns the user listed with --covariate (always candidates)
 
 
 @dataclass(frozen=True, eq=False)

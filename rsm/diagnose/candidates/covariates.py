@@ -1,5 +1,11 @@
 """Numeric columns of the data that are not factors, the response, the run order or excluded:
-each is a candidate covariate, entered linearly in its own units."""
+each is a candidate covariate, entered linearly in its own units.
+
+A column that only numbers the rows (strictly increasing integers) is skipped unless the user
+lists it with ``--covariate``: it carries run order only if the rows are in run order, which the
+data cannot say, so it is a run-order candidate when declared with ``--order-column`` and
+otherwise an identifier. Tested silently as a covariate it is a drift candidate in disguise that
+competes with (and, correlated with sequential blocks, hides) the effects it stands in for."""
 from __future__ import annotations
 
 import numpy as np
@@ -23,9 +29,20 @@ def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
         if np.ptp(v) == 0:
             out.append(Candidate(KIND, label, f"covariate:{name}", column=name, skip_reason="is constant"))
             continue
+        if name not in ctx.covariates and numbers_the_rows(v):
+            out.append(Candidate(KIND, label, f"covariate:{name}", column=name,
+                                 skip_reason="only numbers the rows (strictly increasing integers): a run-order "
+                                             "candidate with --order-column, a covariate with --covariate"))
+            continue
         col = v[:, None]  # raw units; the model's intercept absorbs the level
         out.append(Candidate(KIND, label, f"covariate:{name}", columns=col, column_names=(name,), column=name))
     return out
+
+
+def numbers_the_rows(v: np.ndarray) -> bool:
+    """True for strictly increasing integers (a row number or run index, whatever its name)."""
+    v = np.asarray(v, dtype=float)
+    return len(v) >= 3 and bool(np.all(v == np.round(v)) and np.all(np.diff(v) > 0))
 
 
 def _is_numeric(values) -> bool:
