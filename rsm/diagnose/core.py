@@ -154,15 +154,19 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
     ``with_tests`` runs the detection family; within it ``column_tests`` (partial F of candidates
     outside the factor space) and ``outlier_tests`` (externally studentised residuals; outlying runs
     are left out of the search) can be switched off to compare with the omnibus-only gate."""
-    p, outliers, outlier_note = problem, (), ""
+    p, outliers, outlier_note, outlier_group = problem, (), "", ()
     tests = []
     if with_tests:
         gate = dict(alpha=cfg.alpha, column_tests=column_tests, outlier_tests=outlier_tests and not p.model_mode)
         tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset, **gate)
-        explained, label = _explained_outliers(p, outliers, keep, m, cfg)
+        explained, label, outlier_group = _explained_outliers(p, outliers, keep, m, cfg)
+        if outlier_group:
+            outlier_note = (f"run(s) {', '.join(str(o.run) for o in outliers)} reject the outlier test, but {label} "
+                            "explains them as well as a bad run would and does not stand without them: left out, "
+                            "and reported as ambiguous with them")
         if explained:
             outlier_note = (f"run(s) {', '.join(str(o.run) for o in outliers if o.row in explained)} reject the "
-                            f"outlier test but are explained together by {label}: kept")
+                            f"outlier test but are explained by {label}: kept")
             tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset,
                                                         not_outlying=explained, **gate)
         if gate["outlier_tests"]:
@@ -179,7 +183,8 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
     cands = p.candidates
     detected = any(t.p_adjusted < cfg.alpha for t in tests if t.name != "outlier")
     allow_tr = not p.model_mode
-    out = select_with_cv(p.y, p.offset, p.X0, cands, cfg, allow_tr)
+    # a bad run that cannot be told from an effect concentrated on it: report both, add nothing
+    out = select_with_cv(p.y, p.offset, p.X0, cands, replace(cfg, max_effects=0) if outlier_group else cfg, allow_tr)
     splits = out.splits
     base = Structure((), None)
     final = structure_of(out.accepted, cands)
@@ -199,6 +204,11 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
     if out.path.ambiguous:
         ambiguous = (tuple(_record(p, cands, i, None, None, None, cfg, note=out.path.ambiguous_note)
                            for i in out.path.ambiguous),)
+    if outlier_group:
+        runs = ", ".join(str(o.run) for o in outliers)
+        ambiguous += (tuple(_record(p, cands, i, None, None, None, cfg,
+                                    note=f"or outlying run(s) {runs}: this effect explains them as well as a bad run "
+                                         "would, and does not stand without them") for i in outlier_group),)
     scores, skipped = [], []
     if sc is not None:
         for i, c in enumerate(cands):
@@ -218,13 +228,14 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
 
 
 def _first_candidate(p: Problem, cfg: SelectConfig):
-    """The candidate the selection would add first on ``p`` (or the first of the group it stops on)."""
+    """The candidate the selection would add first on ``p`` (or the first of the group it stops on),
+    the first step's scores, and the candidate indices of that effect (the group, if it stopped on one)."""
     from .attribute import CandidatePack
     from .select import select_path
     path = select_path(p.y, p.offset, p.X0, CandidatePack.build(p.candidates), replace(cfg, max_effects=1),
                        not p.model_mode)
-    idx = path.steps[0].index if path.steps else (path.ambiguous[0] if path.ambiguous else None)
-    return None if idx is None else p.candidates[idx]
+    group = (path.steps[0].index,) if path.steps else tuple(path.ambiguous)
+    return (p.candidates[group[0]] if group else None), path.first_scores, group
 
 
 def _studentised_with(p: Problem, c: Candidate):
@@ -243,7 +254,7 @@ def _hidden_outliers(problem: Problem, keep: np.ndarray, family_size: int, cfg: 
     candidate is significant after Holm, so under the null this second look rarely runs."""
     from .result import OutlierRecord
     sub = problem.subset(keep) if not keep.all() else problem
-    c = _first_candidate(sub, cfg)
+    c, _, _ = _first_candidate(sub, cfg)
     if c is None:
         return ()
     stud = _studentised_with(sub, c)
@@ -257,20 +268,32 @@ def _hidden_outliers(problem: Problem, keep: np.ndarray, family_size: int, cfg: 
 
 
 def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):
-    """Rows of outlying runs that an effect explains. Take the candidate the selection would add
-    first on all runs (or the first of the group it stops on) and the flagged runs that are no
-    longer outlying with it in the model (Bonferroni over the family). If there are two or more of
-    them, they are that effect's symptoms, not bad runs (in a face-centred CCD, for instance, an
-    A^2 B term lives on two axial runs). A single run is left out even then: a single bad run
-    cannot be told from an effect concentrated on it, and some term can always absorb it."""
-    if len(outliers) < 2:
-        return (), ""
-    c = _first_candidate(p, cfg)
+    """Which outlying runs an effect explains. Take the candidate E the selection would add first on
+    all runs (or the first of the group it stops on). If with E in the model none of the flagged
+    runs is outlying any more (Bonferroni over the family), then either they are E's symptoms or E
+    is a term that merely absorbs bad runs. They are E's symptoms, and are kept, when E stands
+    without relying on one of them: it explains two or more flagged runs at once, or it is still
+    significant after Holm on the runs kept without them. Otherwise the data cannot tell a bad run
+    from E concentrated on it: the runs stay out, E (with its alias group) is reported as ambiguous
+    with them, and nothing is added. When E leaves some flagged run outlying, all stay out.
+
+    Returns (rows to keep, E's label, candidate indices of the ambiguous group or ())."""
+    if not outliers:
+        return (), "", ()
+    c, _, group = _first_candidate(p, cfg)
     stud = None if c is None else _studentised_with(p, c)
     if stud is None:
-        return (), ""
-    rows = tuple(o.row for o in outliers if np.isfinite(stud[1][o.row]) and stud[1][o.row] * family_size >= cfg.alpha)
-    return (rows, f"{c.kind} {c.label}") if len(rows) >= 2 else ((), "")
+        return (), "", ()
+    pv = stud[1]
+    rows = tuple(o.row for o in outliers if np.isfinite(pv[o.row]) and pv[o.row] * family_size >= cfg.alpha)
+    if len(rows) < len(outliers):
+        return (), "", ()
+    if len(rows) < 2:
+        _, sc, _ = _first_candidate(p.subset(keep), cfg)
+        i = group[0]
+        if sc is None or not np.nan_to_num(sc.p_adjusted[i], nan=1.0) < cfg.alpha:
+            return (), f"{c.kind} {c.label}", group
+    return rows, f"{c.kind} {c.label}", ()
 
 
 def _predict(fitted_on: Problem, st: Structure, at: Problem) -> np.ndarray:

@@ -114,10 +114,12 @@ def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: Candida
         boxcox = normalised(ypos, np.array([cands[i].lam for i in pack.transforms] + [1.0]))
     # refit mode: the base has the intercept; model mode: unknown until a candidate adds it (recheck)
     has_const = True if X0.shape[1] and np.allclose(X0[:, 0], 1.0) else None
-    for _ in range(cfg.max_effects):
+    for step in range(max(cfg.max_effects, 1)):  # max_effects 0: score only (the report lists the scores)
         sc = score_candidates(z, X, pack, active, ypos, transformed, boxcox, has_const)
         if first is None:
             first = sc
+        if step >= cfg.max_effects:
+            break
         ok = np.flatnonzero(np.nan_to_num(sc.p_adjusted, nan=2.0) < cfg.alpha)
         if ok.size == 0:
             break

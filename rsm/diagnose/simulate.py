@@ -307,7 +307,7 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
     fresh = build_problem(fresh_df, factors, "y", order_column="run")
     before = float(np.sqrt(np.mean((fresh.y - corr.predict("base", fresh)) ** 2)))
     after = float(np.sqrt(np.mean((fresh.y - corr.predict("final", fresh)) ** 2))) if diag.effects else before
-    amb = tuple(e.key for e in diag.ambiguous[0]) if diag.ambiguous else ()
+    amb = tuple(e.key for g in diag.ambiguous for e in g)
     floor = float(np.sqrt(np.mean((fresh.y - fresh_mean) ** 2)))
     keys = {c.label: c.key for c in prob.candidates}
     correlated = tuple(keys[c.label] for c in diag.effects[0].correlated) if diag.effects else ()
