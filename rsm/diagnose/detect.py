@@ -6,8 +6,8 @@
 - run-order autocorrelation, Breusch-Godfrey of order 1 (residuals on the model and the previous
   run's residual, in run order; n R^2 ~ chi-square(1)); the Durbin-Watson statistic is noted.
 
-``detection_family`` adds, in ONE Holm family with those (statsmodels' ``multipletests``,
-method "holm"):
+``detection_family`` adds, in ONE Holm family with those (the adjustment of statsmodels'
+``multipletests``, method "holm"):
 
 - a partial F test of each candidate outside the factor space (covariates, blocks, run-order
   drift: every column candidate that is not a polynomial term) added to the base model, so an
@@ -26,7 +26,6 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 from statsmodels.stats.diagnostic import het_breuschpagan
-from statsmodels.stats.multitest import multipletests
 from statsmodels.stats.stattools import durbin_watson
 
 from .attribute import holm
@@ -112,13 +111,11 @@ def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.n
 
 
 def _holm(p: np.ndarray) -> np.ndarray:
-    """Holm-adjusted p values by statsmodels (NaN entries stay NaN and are not in the family)."""
-    p = np.asarray(p, dtype=float)
-    out = np.full_like(p, np.nan)
-    ok = np.isfinite(p)
-    if ok.any():
-        out[ok] = multipletests(p[ok], method="holm")[1]
-    return out
+    """Holm-adjusted p values (NaN entries stay NaN and are not in the family): the same numbers as
+    statsmodels' ``multipletests(p, method="holm")`` (a test checks it), computed by ``attribute.holm``
+    because statsmodels' Holm branch calls ``gc.collect()`` on every call, which costs tens of
+    milliseconds in a process holding many objects (two calls per data set tripled the bench's time)."""
+    return holm(p)
 
 
 def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray | None = None) -> list[TestResult]:

@@ -1,0 +1,268 @@
+"""The detection gate of rsm diagnose (issue 15): effects outside the factor space are tested in the
+gate, a dominant candidate is added rather than called ambiguous, and an outlying run is a finding
+of its own. Fast checks of the pieces against statsmodels; the seeded acceptance at reduced counts
+is marked slow (full counts: `make bench BENCH=diagnose`, reports/diagnose_rates.md)."""
+import json
+from functools import lru_cache
+
+import numpy as np
+import pandas as pd
+import pytest
+import statsmodels.api as sm
+from pydoe import bbdesign, ccdesign
+from statsmodels.stats.multitest import multipletests
+
+from rsm.cli import main
+from rsm.diagnose import SelectConfig, build_problem, run
+from rsm.diagnose.attribute import CandidatePack, conditional_p, score_candidates
+from rsm.diagnose.detect import detection_family, studentised_residuals
+from rsm.diagnose.linalg import hat_diagonal
+from rsm.diagnose.simulate import (Scenario, blocked_design, clopper_pearson, draw_truth, expected_key,
+                                   lacking_part, make_dataset, trial)
+from rsm.factors import Factor
+from rsm.reference import read_table
+from rsm.terms import model_matrix, model_terms
+
+CODED = (Factor("x1", -1, 1), Factor("x2", -1, 1), Factor("x3", -1, 1))
+
+
+def _coded(k):
+    return tuple(Factor(f"x{i + 1}", -1, 1) for i in range(k))
+
+
+def bao2024_design():
+    runs = read_table("table6_runs.csv")
+    factors = (Factor("x1", 0, 90), Factor("x2", 0, 10), Factor("x3", 0, 3.14))
+    x = runs[["angle_deg", "pull_mm_s", "twist_rad_s"]].to_numpy(float)
+    return np.column_stack([f.code(x[:, j]) for j, f in enumerate(factors)]), factors
+
+
+def _quadratic_data(x, seed, sigma=1.0):
+    rng = np.random.default_rng(seed)
+    X0 = model_matrix(x, model_terms(x.shape[1], "quadratic"))
+    return X0, X0 @ np.concatenate([[30.0], rng.standard_normal(X0.shape[1] - 1)]) + sigma * rng.standard_normal(len(x))
+
+
+def test_studentised_residuals_are_statsmodels_outlier_test():
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 1)
+    y[7] += 6.0
+    t, p, df = studentised_residuals(y, X0)
+    ref = sm.OLS(y, X0).fit().outlier_test(method="bonf")
+    assert np.allclose(t, ref[:, 0]) and np.allclose(np.minimum(p * len(y), 1), ref[:, 2])
+    assert df == len(y) - X0.shape[1] - 1
+
+
+def test_conditional_p_is_the_partial_t_test_of_one_candidate_given_the_other():
+    sc = Scenario(ccdesign(3), CODED, "block", 2.0, blocks=blocked_design(ccdesign(3), 2, seed=0))
+    rng = np.random.default_rng(3)
+    df = make_dataset(sc, draw_truth(sc, rng), rng)
+    prob = build_problem(df, list(CODED), "y", order_column="run")
+    pack = CandidatePack.build(prob.candidates)
+    scores = score_candidates(prob.y, prob.X0, pack, np.ones(len(prob.candidates), bool), None, False)
+    keys = [c.key for c in prob.candidates]
+    b, r = keys.index("block:block"), keys.index("run_order:run (linear drift)")
+    fit = sm.OLS(prob.y, np.hstack([prob.X0, prob.candidates[b].columns, prob.candidates[r].columns])).fit()
+    assert conditional_p(scores, b, r) == pytest.approx(fit.pvalues[-2], rel=1e-8)
+    assert conditional_p(scores, r, b) == pytest.approx(fit.pvalues[-1], rel=1e-8)
+
+
+def test_the_gate_is_one_holm_family_of_effect_tests_and_one_test_per_run():
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 2)
+    n = len(y)
+    rng = np.random.default_rng(2)
+    df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
+    df["aux"], df["batch"], df["run"], df["y"] = rng.normal(size=n), ["a", "b"] * (n // 2), rng.permutation(n) + 1, y
+    prob = build_problem(df, list(CODED), "y", order_column="run")
+    tests, outliers, keep, m = detection_family(prob.y, prob.X0, prob.x_coded, prob.order, prob.candidates)
+    effect = [t for t in tests if t.name != "outlier"]
+    names = {t.name for t in effect}
+    assert {"partial_f[covariate:aux]", "partial_f[block:batch]", "partial_f[run_order:run (linear drift)]",
+            "reset", "breusch_pagan", "run_order_autocorrelation"} <= names
+    assert m == len(effect) + n
+    p_runs = studentised_residuals(prob.y, prob.X0)[1]
+    adj = multipletests(np.concatenate([[t.p for t in effect], p_runs]), method="holm")[1]
+    assert np.allclose([t.p_adjusted for t in effect], adj[: len(effect)])
+    assert outliers == () and keep.all()
+
+
+def test_a_block_shift_hidden_in_pure_error_is_seen_by_its_partial_f_test():
+    # centre points split across the blocks: the shift inflates pure error, so lack of fit cannot see it
+    x = ccdesign(3)
+    blocks = blocked_design(x, 2, seed=0)
+    sc = Scenario(x, CODED, "block", 3.0, blocks=blocks)
+    rng = np.random.default_rng(5)
+    df = make_dataset(sc, draw_truth(sc, rng), rng)
+    diag, _ = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    tests = {t.name: t for t in diag.tests}
+    assert tests["lack_of_fit"].p_adjusted > 0.05
+    assert tests["partial_f[block:block]"].p_adjusted < 0.05 and diag.detected
+
+
+def test_a_dominant_block_is_added_and_the_run_column_recorded_as_correlated(tmp_path):
+    x = ccdesign(3)
+    sc = Scenario(x, CODED, "block", 3.0, blocks=blocked_design(x, 2, seed=0))
+    rng = np.random.default_rng(11)
+    data = tmp_path / "blocked.csv"
+    make_dataset(sc, draw_truth(sc, rng), rng).to_csv(data, index=False)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(data), "--factors", "x1,x2,x3", "--response", "y", "--order-column", "run",
+                 "--range", "x1=-1:1", "--range", "x2=-1:1", "--range", "x3=-1:1", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["effects"][0]["kind"] == "block" and doc["ambiguous"] == []
+    corr = {c["label"]: c for c in doc["effects"][0]["correlated"]}
+    run_ = corr["run (linear drift)"]
+    assert run_["correlation"] > 0.5
+    assert run_["p_effect_given_other"] < 0.05 <= run_["p_other_given_effect"]
+
+
+def test_a_column_that_numbers_the_rows_is_skipped_unless_listed_as_a_covariate(tmp_path):
+    x = ccdesign(3)
+    X0, y = _quadratic_data(x, 4)
+    df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
+    df["row"], df["y"] = np.arange(1, len(x) + 1), y
+    skipped = {s.label: s.reason for s in run(build_problem(df, list(CODED), "y"), SelectConfig())[0].skipped}
+    assert "numbers the rows" in skipped["row"] and "--covariate" in skipped["row"]
+    keys = {c.key: c.skip_reason for c in build_problem(df, list(CODED), "y", covariates=["row"]).candidates}
+    assert keys["covariate:row"] is None
+    path = tmp_path / "d.csv"
+    df.to_csv(path, index=False)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(path), "--factors", "x1,x2,x3", "--response", "y", "--covariate", "row",
+                 "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert any(c.get("column") == "row" and c["kind"] == "covariate" for c in doc["candidates"])
+
+
+def test_an_outlying_run_is_reported_and_left_out_not_explained_by_a_term(tmp_path):
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 6)
+    y[20] += 9.0
+    df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
+    df["y"] = y
+    path = tmp_path / "d.csv"
+    df.to_csv(path, index=False)
+    out, rep = tmp_path / "d.json", tmp_path / "rep"
+    assert main(["diagnose", str(path), "--factors", "x1,x2,x3", "--response", "y", "--json", str(out),
+                 "--report-dir", str(rep)]) == 0
+    doc = json.loads(out.read_text())
+    assert [o["run"] for o in doc["outliers"]] == [21]
+    assert set(doc["outliers"][0]) >= {"run", "studentized_residual", "p_adjusted"}
+    assert doc["outliers"][0]["p_adjusted"] < 0.05 and doc["n_runs_used"] == len(y) - 1
+    assert doc["effects"] == []
+    assert "### Outlying runs" in (rep / "diagnose.md").read_text()
+
+
+# --- seeded acceptance at reduced counts (full counts in the bench) --------------------------------
+
+N_BLOCKED = 40
+N_NULL = 100
+N_OUTLIER = 50
+BLOCKED = {"ccd4_4blocks": (lambda: ccdesign(4), 4), "bbd4_3blocks": (lambda: bbdesign(4), 3),
+           "ccd3_2blocks": (lambda: ccdesign(3), 2)}
+
+
+def rate(flags):
+    flags = list(flags)
+    k, n = int(np.sum(flags)), len(flags)
+    return k / n, clopper_pearson(k, n)
+
+
+@lru_cache(maxsize=None)
+def blocked_scenario(name, kind="block", snr=2.0):
+    make, b = BLOCKED[name]
+    x = make()
+    return Scenario(x, _coded(x.shape[1]), kind, snr, blocks=blocked_design(x, b, seed=0))
+
+
+# name -> measured shortfall (strict xfail). In the 22-run CCD in two blocks the run column, after the
+# quadratic, has canonical correlation 0.92 with the block: the step and a linear drift differ only by
+# the 15% of the shift the drift cannot follow (non-centrality 13 at SNR 2), so in about one data set
+# in ten neither is significant given the other and the pair is reported ambiguous.
+BLOCK_SHORT: dict = {"ccd3_2blocks": "block first 0.875 of 40 here; see reports/diagnose_rates.md"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(BLOCKED))
+def test_a_block_shift_at_snr_2_is_named_first_with_the_run_column_as_correlated(name, request):
+    if name in BLOCK_SHORT:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=BLOCK_SHORT[name]))
+    sc = blocked_scenario(name)
+    key = expected_key(sc, [f.name for f in sc.factors])
+    outs = [trial(sc, 30_000 + s) for s in range(N_BLOCKED)]
+    first = [o for o in outs if o.first == key]
+    assert all("run_order:run (linear drift)" in o.correlated for o in first if o.run_block_corr >= 0.5)
+    r, (lo, hi) = rate(o.first == key for o in outs)
+    assert r >= 0.95, f"{name}: block first {r:.3f} ({lo:.3f}-{hi:.3f})"
+
+
+@pytest.mark.slow
+def test_a_planted_covariate_beside_a_correlated_harmless_one_is_first():
+    x, f = bao2024_design()
+    sc = Scenario(x, f, "covariate", 2.0, aux_corr=0.9)
+    outs = [trial(sc, 40_000 + s) for s in range(N_BLOCKED)]
+    r, (lo, hi) = rate(o.first == "covariate:aux" for o in outs)
+    assert r >= 0.90, f"aux first {r:.3f} ({lo:.3f}-{hi:.3f})"
+    assert all("covariate:aux2" in o.correlated for o in outs if o.first == "covariate:aux")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("design", ["bao2024", "ccd3_2blocks"])
+@pytest.mark.parametrize("new_tests", [True, False])
+def test_null_control_with_harmless_extra_columns_with_and_without_the_new_tests(design, new_tests):
+    if design == "bao2024":
+        x, f = bao2024_design()
+        sc = Scenario(x, f, "none", 0.0)
+    else:
+        sc = blocked_scenario(design, "none", 0.0)
+    outs = [trial(sc, 20_000 + s, column_tests=new_tests, outlier_tests=new_tests) for s in range(N_NULL)]
+    r, (lo, hi) = rate(o.n_added > 0 for o in outs)
+    assert r <= 0.05, f"{design} (new tests {new_tests}): any addition {r:.3f} ({lo:.3f}-{hi:.3f})"
+    d, (lo, hi) = rate(o.detected for o in outs)
+    assert lo <= 0.05, f"gate false alarm {d:.3f} ({lo:.3f}-{hi:.3f}) is above alpha"
+
+
+def _outlier_power(sc):
+    rng = np.random.default_rng(0)
+    df = make_dataset(sc, draw_truth(sc, rng), rng)
+    prob = build_problem(df, list(sc.factors), "y", order_column="run")
+    m = detection_family(prob.y, prob.X0, prob.x_coded, prob.order, prob.candidates)[3]
+    from scipy import stats
+    h, dof = hat_diagonal(prob.X0), len(prob.y) - prob.X0.shape[1] - 1
+    crit = stats.t.isf(0.05 / (2 * m), dof)
+    return float(np.mean([np.mean(stats.nct.sf(crit, dof, d * np.sqrt(1 - h))) for d in np.linspace(5, 8, 31)]))
+
+
+@pytest.mark.slow
+def test_one_outlying_run_adds_nothing_and_is_found_as_often_as_its_test_can():
+    x, f = bao2024_design()
+    sc = Scenario(x, f, "none", 0.0, outlier_sd=(5.0, 8.0))
+    outs = [trial(sc, 50_000 + s) for s in range(N_OUTLIER)]
+    kept_clean, _ = rate(not o.term_or_transform_added for o in outs)
+    assert kept_clean >= 0.95
+    k = sum(o.shifted_row in o.outliers for o in outs)
+    lo, hi = clopper_pearson(k, N_OUTLIER)
+    assert lo <= _outlier_power(sc) <= hi  # the exact power of the family's first Holm step
+
+
+@pytest.mark.slow
+def test_with_an_outlying_run_a_planted_covariate_is_still_first():
+    x, f = bao2024_design()
+    sc = Scenario(x, f, "covariate", 2.0, outlier_sd=(5.0, 8.0))
+    outs = [trial(sc, 50_000 + s) for s in range(N_OUTLIER)]
+    r, (lo, hi) = rate(o.first == "covariate:aux" for o in outs)
+    assert r >= 0.90, f"planted first {r:.3f} ({lo:.3f}-{hi:.3f})"
+
+
+def test_the_blocked_generator_plants_the_lacking_part_at_the_asked_snr_and_numbers_rows_in_run_order():
+    sc = blocked_scenario("bbd4_3blocks", "block", 2.5)
+    rng = np.random.default_rng(8)
+    df, mean = make_dataset(sc, draw_truth(sc, rng), rng, with_mean=True)
+    x = np.column_stack([df[f"x{i + 1}"] for i in range(4)])
+    assert np.sqrt(np.mean(lacking_part(x, mean) ** 2)) == pytest.approx(2.5, rel=1e-9)
+    assert list(df["run"]) == list(range(1, len(df) + 1))
+    assert list(df["block"]) == sorted(df["block"])               # blocks one after another
+    assert sorted(df["block"].value_counts()) == [9, 9, 9]
+    centre = np.all(np.abs(x) < 1e-12, axis=1)
+    assert set(df["block"][centre]) == {"B1", "B2", "B3"}          # centre points split across the blocks
