@@ -273,7 +273,8 @@ def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int
     runs is outlying any more (Bonferroni over the family), then either they are E's symptoms or E
     is a term that merely absorbs bad runs. They are E's symptoms, and are kept, when E stands
     without relying on one of them: it explains two or more flagged runs at once, or it is still
-    significant after Holm on the runs kept without them. Otherwise the data cannot tell a bad run
+    significant on the runs kept without them (one confirmatory test of the one effect already
+    chosen, at level alpha). Otherwise the data cannot tell a bad run
     from E concentrated on it: the runs stay out, E (with its alias group) is reported as ambiguous
     with them, and nothing is added. When E leaves some flagged run outlying, all stay out.
 
@@ -291,7 +292,7 @@ def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int
     if len(rows) < 2:
         _, sc, _ = _first_candidate(p.subset(keep), cfg)
         i = group[0]
-        if sc is None or not np.nan_to_num(sc.p_adjusted[i], nan=1.0) < cfg.alpha:
+        if sc is None or not np.nan_to_num(sc.p[i], nan=1.0) < cfg.alpha:
             return (), f"{c.kind} {c.label}", group
     return rows, f"{c.kind} {c.label}", ()
 
