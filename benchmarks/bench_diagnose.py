@@ -200,7 +200,9 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
               "`first`: the block is the first effect added; `run listed`: of those, the share whose effect record "
               "lists the run column (run-order drift) as correlated, among data sets where the run column's "
               "canonical correlation with the block columns after the base model is at least 0.5 (the "
-              "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median).",
+              "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median). "
+              "Rows 'run column not declared': `run` is present but not given as `--order-column`, so it is "
+              "skipped as a column that only numbers the rows (the default) and no drift candidate competes.",
               "", "| design | SNR | basis | first | ambiguous | wrong | run listed | run-block corr. | N |",
               "|---|---|---|---|---|---|---|---|---|"]
     for name, (x, f, b) in blocked.items():
@@ -218,6 +220,14 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
                    f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
             lines.append("| " + " | ".join(map(str, row)) + " |")
             print(f"blocked {name} {basis} SNR {snr:g}: {row[3:]}", flush=True)
+        # the default: the run column present but not declared, so skipped as a row number
+        sc = Scenario(x, f, "block", 2.0, blocks=b)
+        key = expected_key(sc, [g.name for g in f])
+        outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
+        row = (name, "2", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
+               _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs), "-", "-", n)
+        lines.append("| " + " | ".join(map(str, row)) + " |")
+        print(f"blocked {name} undeclared run: {row[3:]}", flush=True)
     lines += ["", "### A planted covariate beside a correlated harmless one", "",
               "`aux` is planted at SNR 2 (lacking basis); `aux2` has sample correlation r with it and no effect. "
               "`aux2 listed`: of the data sets where aux is first, the share whose record lists aux2 as correlated.",

@@ -266,3 +266,16 @@ def test_the_blocked_generator_plants_the_lacking_part_at_the_asked_snr_and_numb
     assert sorted(df["block"].value_counts()) == [9, 9, 9]
     centre = np.all(np.abs(x) < 1e-12, axis=1)
     assert set(df["block"][centre]) == {"B1", "B2", "B3"}          # centre points split across the blocks
+
+
+def test_run_order_autocorrelation_is_the_f_form_of_statsmodels_breusch_godfrey():
+    # the LM form (n R^2 against chi-square 1) rejected about 10% of null data sets at 5% here
+    from statsmodels.stats.diagnostic import acorr_breusch_godfrey
+    from rsm.diagnose.detect import omnibus_tests
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 9)
+    order = np.random.default_rng(9).permutation(len(y)) + 1.0
+    t = next(t for t in omnibus_tests(y, X0, x, order) if t.name == "run_order_autocorrelation")
+    idx = np.argsort(order)
+    _, _, f, p = acorr_breusch_godfrey(sm.OLS(y[idx], X0[idx]).fit(), nlags=1, result_object=False)
+    assert t.statistic == pytest.approx(f, rel=1e-8) and t.p == pytest.approx(p, rel=1e-8)

@@ -142,5 +142,10 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
         lines.append("")
         for n in optimum.notes:
             lines.append(f"- {n}")
+        for d in diags:
+            if d.outliers:
+                lines.append(f"- {d.response}: base and corrected models are both fitted to the "
+                             f"{d.n_runs - len(d.outliers)} runs used (outlying run(s) "
+                             f"{', '.join(str(o.run) for o in d.outliers)} left out).")
         lines.append("")
     return "\n".join(lines)

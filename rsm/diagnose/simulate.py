@@ -291,8 +291,9 @@ class TrialOutcome:
         return any(k.startswith(("term:", "transform:")) for k in self.added)
 
 
-def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outlier_tests: bool = True) -> TrialOutcome:
-    """Generate, diagnose (refit mode, order column ``run``) and score on fresh data."""
+def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outlier_tests: bool = True,
+          order_column: str | None = "run") -> TrialOutcome:
+    """Generate, diagnose (refit mode, order column ``run`` unless told otherwise) and score on fresh data."""
     from .core import build_problem, run
     from .select import SelectConfig
     cfg = cfg or SelectConfig()
@@ -301,10 +302,10 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
     details: dict = {}
     df = make_dataset(sc, truth, rng, details=details)
     factors = list(sc.factors)
-    prob = build_problem(df, factors, "y", order_column="run")
+    prob = build_problem(df, factors, "y", order_column=order_column)
     diag, corr = run(prob, cfg, column_tests=column_tests, outlier_tests=outlier_tests)
     fresh_df, fresh_mean = make_dataset(sc, truth, rng, with_mean=True, corrupt=False)
-    fresh = build_problem(fresh_df, factors, "y", order_column="run")
+    fresh = build_problem(fresh_df, factors, "y", order_column=order_column)
     before = float(np.sqrt(np.mean((fresh.y - corr.predict("base", fresh)) ** 2)))
     after = float(np.sqrt(np.mean((fresh.y - corr.predict("final", fresh)) ** 2))) if diag.effects else before
     amb = tuple(e.key for g in diag.ambiguous for e in g)
@@ -312,7 +313,7 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
     keys = {c.label: c.key for c in prob.candidates}
     correlated = tuple(keys[c.label] for c in diag.effects[0].correlated) if diag.effects else ()
     rb = float("nan")
-    if sc.blocks is not None:
+    if sc.blocks is not None and order_column == "run":
         rb = run_block_correlation(prob)
     return TrialOutcome(diag.effects[0].key if diag.effects else "", amb, len(diag.effects), before, after, floor,
                         tuple(e.key for e in diag.effects), diag.detected, tuple(o.row for o in diag.outliers),
