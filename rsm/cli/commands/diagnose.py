@@ -14,7 +14,9 @@ HELP = "find the effect a response-surface model lacks, add it, and report the e
 DESCRIPTION = (
     "Refit mode (no --model): fit the base polynomial to DATA and diagnose its lack of fit. Model mode "
     "(--model FIT.json): explain DATA minus the predictions of a model fitted elsewhere. Omnibus tests on the "
-    "residuals (lack of fit, RESET, Breusch-Pagan, run-order autocorrelation; Holm-adjusted), then a candidate "
+    "residuals (lack of fit, RESET, Breusch-Pagan, run-order autocorrelation), partial F tests of the candidates "
+    "outside the factor space and one outlier test per run, Holm-adjusted as one family (outlying runs are left "
+    "out of the search); then a candidate "
     "library fixed in advance (higher-order terms, every other numeric column as a covariate and text column as "
     "a block, run-order drift, Box-Cox transforms) is scored with Holm adjustment and aliasing checks; the best "
     "survivor is added and the search repeated, and an effect is accepted only if the same selection repeated in "
