@@ -172,7 +172,7 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
     lines = ["## Detection gate (issue 15)", "",
              "The detection family: omnibus tests, a partial F test of each candidate outside the factor space "
              "(covariates, blocks, run-order drift) added to the base model, and one externally studentised "
-             "residual test per run, Holm-adjusted together (statsmodels multipletests, method 'holm'); runs "
+             "residual test per run, Holm-adjusted together (the adjustment of statsmodels' multipletests, method 'holm', computed by rsm.diagnose.attribute.holm, which a test checks equal); runs "
              "whose outlier test rejects are left out of the search. 'Without the new tests' is the gate of "
              "issue 6 (omnibus tests only, no run left out). Blocked designs (rsm/diagnose/simulate.py "
              "`blocked_design`, seed 0): centre points dealt across the blocks, the other runs dealt so the "
