@@ -14,7 +14,9 @@ HELP = "find the effect a response-surface model lacks, add it, and report the e
 DESCRIPTION = (
     "Refit mode (no --model): fit the base polynomial to DATA and diagnose its lack of fit. Model mode "
     "(--model FIT.json): explain DATA minus the predictions of a model fitted elsewhere. Omnibus tests on the "
-    "residuals (lack of fit, RESET, Breusch-Pagan, run-order autocorrelation; Holm-adjusted), then a candidate "
+    "residuals (lack of fit, RESET, Breusch-Pagan, run-order autocorrelation), partial F tests of the candidates "
+    "outside the factor space and one outlier test per run, Holm-adjusted as one family (outlying runs are left "
+    "out of the search); then a candidate "
     "library fixed in advance (higher-order terms, every other numeric column as a covariate and text column as "
     "a block, run-order drift, Box-Cox transforms) is scored with Holm adjustment and aliasing checks; the best "
     "survivor is added and the search repeated, and an effect is accepted only if the same selection repeated in "
@@ -31,6 +33,8 @@ def add_arguments(p):
     p.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
                    help="coding range of a factor (default: the sidecar, else the data's min and max)")
     p.add_argument("--order-column", metavar="COL", help="numeric run-order column (enables drift candidates)")
+    p.add_argument("--covariate", action="append", default=[], metavar="COL",
+                   help="test this column as a covariate even if it only numbers the rows (repeatable)")
     p.add_argument("--exclude", action="append", nargs="+", default=[], metavar="COL",
                    help="columns that are not candidates (repeatable)")
     p.add_argument("--alpha", type=float, default=0.05, help="family-wise level of the Holm-adjusted tests (0.05)")
@@ -98,7 +102,7 @@ def run(args) -> int:
     for r in responses:
         others = [o for o in responses if o != r]
         prob = build_problem(df, factors, r, base=args.base, model=models[r] if models else None,
-                             order_column=args.order_column, exclude=exclude + others)
+                             order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
         d, c = run_diagnosis(prob, cfg)
         diags.append(d)
         corrected[r] = c
