@@ -68,6 +68,8 @@ class _Drive:
         self.sysm, self.d, self.v, self.w = sysm, d, v, w
         self.free_tilt = sysm.node_c is not None
         n = sysm.node_c if self.free_tilt else sysm.node_s
+        if sysm.drive_node is not None:    # an effect's node between the gripper and the fruit
+            n = sysm.drive_node
         self.node = n
         fixed = np.zeros(sysm.ndof, bool)
         for m in sysm.fixed_nodes:
@@ -369,7 +371,7 @@ class _Bookkeeping:
 
 
 def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
-    sysm = build(p, fidelity)
+    sysm = build(p, fidelity, case=inputs)
     v, w = float(inputs.pull_mm_s), float(inputs.twist_rad_s)
     d = pull_direction(inputs.angle_deg, p.azimuth_deg)
     drive = _Drive(sysm, d, v, w)

@@ -1,7 +1,8 @@
 """Solver parameters: the frozen, flat, JSON-serialisable ``SolverParams`` and its loader.
 
 Defaults come from ``solver/params.toml`` (paper values with their sources, and the model's
-own numerical and uncertain parameters).
+own numerical and uncertain parameters) and, for the parameters a physics effect declares, from
+the effect's module (solver.effects: its ``off`` value, with its bounds checked here).
 """
 from __future__ import annotations
 
@@ -15,14 +16,26 @@ try:
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
+from . import effects
 from .interface import SolverInputError
 
 MIXED_MODE_LAWS = ("power", "bk")
 
 
+def _with_effect_parameters(cls):
+    """Add every effect-declared parameter (solver.effects) as a float field after the base ones."""
+    for spec in effects.declared_parameters():
+        if spec.field in cls.__annotations__:  # pragma: no cover - a packaging mistake
+            raise RuntimeError(f"effect parameter {spec.field} clashes with a base parameter")
+        cls.__annotations__[spec.field] = "float"
+    return cls
+
+
 @dataclass(frozen=True)
+@_with_effect_parameters
 class SolverParams:
-    """All model parameters (units in the names; stresses in MPa = N/mm2, energies in N/mm)."""
+    """All model parameters (units in the names; stresses in MPa = N/mm2, energies in N/mm); the
+    fields listed here and, after them, those the physics effects declare (solver.effects)."""
 
     stalk_length_mm: float
     stalk_diameter_mm: float
@@ -100,6 +113,11 @@ def _check(values: dict) -> None:
         raise SolverInputError(f"fruit_tilt_free = {values['fruit_tilt_free']:g} must be 0 or 1")
     if values["step_scale"] > 4:
         raise SolverInputError(f"step_scale = {values['step_scale']:g} must be at most 4")
+    for spec in effects.declared_parameters():
+        value = values[spec.field]
+        if not spec.low <= value <= spec.high or (spec.choices and value not in spec.choices):
+            raise SolverInputError(f"{spec.field} = {value:g} is outside its physical bounds "
+                                   f"[{spec.low:g}, {spec.high:g}] {spec.unit}")
 
 
 def load_params(overrides: dict | None = None) -> SolverParams:
@@ -108,7 +126,8 @@ def load_params(overrides: dict | None = None) -> SolverParams:
     Raises SolverInputError (one line naming the value) for an unknown name, a value of the
     wrong type, or a non-positive geometry/material value.
     """
-    values = _toml_defaults()
+    values = {spec.field: spec.off for spec in effects.declared_parameters()}
+    values.update(_toml_defaults())
     fields = {f.name: f.type for f in dataclasses.fields(SolverParams)}
     for name, value in (overrides or {}).items():
         if name not in fields:

@@ -83,6 +83,8 @@ class System:
     link: beam.BeamGroup | None = None   # rigid fruit between S and its centre node (tilt-free mode)
     node_c: int | None = None
     elements: tuple = ()                 # element groups (solver.elements.ElementGroup), assembled in order
+    drive_node: int | None = None        # the node the gripper drives, if an effect puts one between
+                                         # the gripper and the fruit (None: C when tilt-free, else S)
 
     @property
     def groups(self):
@@ -110,10 +112,10 @@ class System:
                                    x0=self.x0 if x0 is None else x0)
 
 
-def build(p, fidelity: str, effects=None) -> System:
+def build(p, fidelity: str, effects=None, case=None) -> System:
     """The system for parameters ``p`` at ``fidelity``, with the physics effects applied
-    (``effects``: callables ``(System, params) -> System``; None means every registered one,
-    solver.effects)."""
+    (``effects``: callables ``(System, params, case) -> System``; None means every registered
+    one, solver.effects; ``case``: the LoadCase the system is built for, or None)."""
     fid = FIDELITY[fidelity]
     nb, ns = fid["n_branch"], fid["n_stalk"]
     lb, ls = p.branch_half_length_mm, p.stalk_length_mm
@@ -173,7 +175,7 @@ def build(p, fidelity: str, effects=None) -> System:
         from .effects import registered
         effects = registered()
     for effect in effects:
-        sysm = effect(sysm, p)
+        sysm = effect(sysm, p, case)
     return sysm
 
 

@@ -53,7 +53,7 @@ class GroundSpring(ElementGroup):
 
 
 def spring_effect(stiffness, damping):
-    def apply(sysm, p):
+    def apply(sysm, p, case=None):
         node = sysm.layer.node_branch            # the branch at the joint, held back by the support
         return sysm.with_elements(GroundSpring(node, sysm.x0[node], stiffness, damping))
     return apply

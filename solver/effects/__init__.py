@@ -1,37 +1,99 @@
-"""Physics effects: the extension point of the solver (issue 13 adds them, one module each).
+"""Physics effects: the extension point of the solver, one module per effect (issue 13).
 
-An effect is one module in this package with
+An effect module defines
 
-    NAME = "grip_spring"                     # short, unique
-    def apply(sysm: System, p: SolverParams) -> System: ...
+    EFFECT = EffectSpec(name, models, parameters)     # what it models, its parameters
+    def apply(sysm, p, case) -> System: ...           # optional: the mechanism
 
-``structure.build`` calls every registered effect's ``apply`` in name order after the model's
-own groups are built; an effect whose parameters leave it off returns ``sysm`` unchanged, so
-with default parameters the answers stay those of the base model. ``apply`` may
+``EFFECT.parameters`` are ``ParameterSpec``s: the solver parameter each one sets, its physical
+bounds ``[low, high]`` with their source or argument, and the value ``off`` at which the effect
+is absent and the solver is bit-identical to the base model. A parameter with ``declared=True``
+belongs to the effect: ``solver.SolverParams`` gets it as a field, ``load_params`` gives it the
+``off`` value as its default (params.toml may name it too), and ``load_params({name: value})`` /
+``rsm solve --param name=value`` set it, checked against its bounds -- so adding an effect is
+adding one file. A parameter with ``declared=False`` maps onto an existing field of
+params.toml (the effect is a mechanism the base model already has, e.g. the damage viscosity).
+
+``structure.build`` calls every effect's ``apply(sysm, p, case)`` in name order after the
+model's own groups are built (``case``: the LoadCase, or None when the system is built without
+one). At its ``off`` value an effect returns ``sysm`` unchanged. ``apply`` may
 
 - add element groups (solver.elements.ElementGroup) and nodes: ``sysm.with_elements(group,
   x0=...)``; each group's ``stored_energy`` and ``dissipation`` feed the energy ledger (a new
   dissipation name becomes a new entry of ``RunResult.energies_Nmm`` and enters the balance);
-- change the geometry or the existing groups (``dataclasses.replace`` on the frozen data), e.g.
-  a stalk eccentric to the twist axis, a longer branch, a layer area unlike the stalk's section.
+- change the geometry, the supports, the driven node or the existing groups
+  (``dataclasses.replace`` on the frozen data).
 
-An effect's parameters are fields of solver.SolverParams with their defaults in params.toml
-(which switch it off), so `rsm solve --param` and campaigns see them like any other.
+Importing this package (as ``solver.params`` does) imports every effect module, so an effect
+module imports only numpy and this package at its top; the solver's modules inside ``apply``.
+
+The metadata has the fields of the calibration's candidate specs (``solver/candidates`` on the
+calibrate-data branch: ``ParameterSpec(field, low, high, off, unit, source, choices)`` and
+``EffectSpec(name, models, parameters)``), plus ``declared``, so the loop can treat both alike.
 """
 from __future__ import annotations
 
 import importlib
 import pkgutil
+from dataclasses import dataclass
 from functools import lru_cache
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter of an effect: the solver parameter it sets and its physical range."""
+
+    field: str                         # a solver parameter name (units in the name)
+    low: float
+    high: float
+    off: float                         # the effect is absent (the base model, bit for bit)
+    unit: str
+    source: str                        # where the bounds come from
+    choices: tuple[float, ...] = ()    # a discrete parameter: the values it may take
+    declared: bool = False             # True: a new parameter the effect brings (default = off)
+
+
+@dataclass(frozen=True)
+class EffectSpec:
+    name: str
+    models: str                        # what physical mechanism the effect stands for
+    parameters: tuple[ParameterSpec, ...]
 
 
 @lru_cache(maxsize=1)
 def _modules() -> tuple:
     mods = [importlib.import_module(f"{__name__}.{m.name}") for m in pkgutil.iter_modules(__path__)
             if not m.name.startswith("_")]
-    return tuple(sorted(mods, key=lambda m: m.NAME))
+    mods.sort(key=lambda m: m.EFFECT.name)
+    names = [m.EFFECT.name for m in mods]
+    if len(set(names)) != len(names):  # pragma: no cover - a packaging mistake
+        raise RuntimeError(f"an effect name is registered twice: {names}")
+    return tuple(mods)
+
+
+def registry() -> dict:
+    """Every effect's EffectSpec, by name (in name order)."""
+    return {m.EFFECT.name: m.EFFECT for m in _modules()}
+
+
+def declared_parameters() -> tuple:
+    """The ParameterSpecs the effects declare as new solver parameters (effect order)."""
+    out, seen = [], set()
+    for m in _modules():
+        for spec in m.EFFECT.parameters:
+            if spec.declared:
+                if spec.field in seen:  # pragma: no cover - a packaging mistake
+                    raise RuntimeError(f"solver parameter {spec.field} is declared by two effects")
+                seen.add(spec.field)
+                out.append(spec)
+    return tuple(out)
 
 
 def registered() -> list:
-    """The ``apply`` functions of every effect module in this package, in NAME order."""
-    return [m.apply for m in _modules()]
+    """The ``apply`` functions of every effect that has a mechanism of its own, in name order."""
+    return [m.apply for m in _modules() if hasattr(m, "apply")]
+
+
+def is_off(spec: EffectSpec, p) -> bool:
+    """Whether every parameter of ``spec`` is at its off value in ``p``."""
+    return all(getattr(p, q.field) == q.off for q in spec.parameters)
