@@ -89,19 +89,26 @@ class _Drive:
             self.tg = None
         self.free = np.flatnonzero(~fixed)
         self._k = np.zeros((sysm.ndof, sysm.ndof))   # the tangent's buffer: each assembly overwrites it
+        self.shift = None                            # the driven node's settled offset (settle())
+
+    def start_from(self, st):
+        """The gripper takes hold of the fruit where it hangs in ``st`` (after settle())."""
+        self.shift = st.x[self.node] - self.sysm.x0[self.node]
 
     def prescribe(self, trial, com, t_new, h):
         """Move the driven node to time t_new; returns the increment of its driven DOFs."""
         sysm, d, v, w = self.sysm, self.d, self.v, self.w
         c0 = sysm.fruit_centre_mm
         n = self.node
+        if self.shift is not None:
+            c0 = c0 + self.shift
         if self.free_tilt:
             x = c0 + d * (v * t_new)
             trial.r[n] = expm(d * (w * h)) @ com.r[n]
             inc = np.concatenate([x - com.x[n], [w * h]])
         else:
             rot = expm(d * (w * t_new))
-            x = c0 + d * (v * t_new) + rot @ (sysm.x0[n] - c0)
+            x = c0 + d * (v * t_new) + rot @ (sysm.x0[n] - sysm.fruit_centre_mm)
             trial.r[n] = rot
             inc = np.concatenate([x - com.x[n], d * (w * h)])
         trial.x[n] = x
@@ -318,6 +325,14 @@ class _Bookkeeping:
         self.hist_t, self.hist_f, self.hist_m = [0.0], [0.0], [0.0]
         self.steps = self.rejected = self.newton = 0
         self.t_peak = self.f_peak = self.spec_peak = 0.0
+        self.elastic0 = None     # stored energy when the drive starts (a settled state), else none
+
+    def start(self, com, out):
+        """The drive starts from a settled, loaded state: its layer force is the history's first
+        point, and the energies count from its stored energy."""
+        force, moment = resultant(self.sysm.layer, out["layer"].traction)
+        self.hist_f[0], self.hist_m[0] = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
+        self.elastic0 = float(sum(grp.stored_energy(out[grp.name]) for grp in self.sysm.elements))
 
     def accept(self, com, f_com, out_com, trial, f, out, du_s, t):
         """Book an accepted step from (com, f_com, out_com) to (trial, f, out) ending at time t."""
@@ -340,6 +355,8 @@ class _Bookkeeping:
     def result(self, status, t, com, out):
         sysm, p, v, w = self.sysm, self.p, self.v, self.w
         elastic = float(sum(grp.stored_energy(out[grp.name]) for grp in sysm.elements))
+        if self.elastic0 is not None:   # the change since the drive took hold
+            elastic -= self.elastic0
         dissipation = {k: val for k, val in self.ledger.items() if k != "external"}
         energies = {"external": self.ledger["external"], "elastic": elastic, **dissipation}
         balance = energies["external"] - (elastic + sum(dissipation.values()))
@@ -378,14 +395,19 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
     free = drive.free
     lin = _LinearSolver(sysm, free)
     r_s = 0.5 * p.stalk_diameter_mm
-    scale = np.where(free % 6 < 3, 1.0, 1.0 / r_s)
+    scale = scale_of(sysm, r_s)[free]
     f_ref = p.layer_normal_strength_MPa * sysm.section_area_mm2
     tol = p.newton_tol * f_ref
     control = _StepControl(p, sysm.fid, v, w)
     book = _Bookkeeping(sysm, drive, p, fidelity, v, w)
 
     com = initial_state(sysm)
+    if sysm.settle:
+        com = _settle(sysm, com, control.dt_max, scale_of(sysm, r_s), tol)
+        drive.start_from(com)
     f_com, _, out_com = drive.assemble(com, com, control.dt_max, tangent=False)
+    if sysm.settle:
+        book.start(com, out_com)
     t = 0.0
     prev_inc = None
     while t < p.t_max_s * (1 - 1e-12):
@@ -422,6 +444,54 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
             return book.result("ok", t, com, out)
         control.after_accepted(h, its, ddv)
     return book.result("no_separation", t, com, out_com)
+
+
+def scale_of(sysm, r_s):
+    """Residual scale per DOF: forces as they are, moments divided by the stalk's radius."""
+    return np.where(np.arange(sysm.ndof) % 6 < 3, 1.0, 1.0 / r_s)
+
+
+def _settle(sysm, st, dt, scale, tol):
+    """The static equilibrium under the effects' loads (e.g. the fruit's weight) with the fruit
+    hanging free, before the gripper holds it (``System.settle``): Newton on every DOF but the
+    supports' (dense: a few hundred DOFs), the loads ramped in equal increments (groups with a
+    ``load_factor``; 1, 2, 4, ... 64 increments until every one converges: a fruit hanging off its
+    stalk's axis swings, and the unloaded tangent has no pendulum stiffness), histories committed.
+    Raises _Fail if it does not converge."""
+    fixed = np.zeros(sysm.ndof, bool)
+    for m in sysm.fixed_nodes:
+        fixed[6 * m:6 * m + 6] = True
+    free = np.flatnonzero(~fixed)
+    loads = [grp for grp in sysm.elements if hasattr(grp, "load_factor")]
+    try:
+        for n_inc in (1, 2, 4, 8, 16, 32, 64):
+            trial = st.copy()
+            for i in range(1, n_inc + 1):
+                for grp in loads:
+                    grp.load_factor = i / n_inc
+                if not _settle_newton(sysm, trial, st, dt, free, scale[free], tol):
+                    break
+            else:
+                f, _, out = assemble(sysm, trial, st, dt, tangent=False)
+                trial.history = {grp.name: grp.accepted(out[grp.name]) for grp in sysm.elements}
+                return trial
+    finally:
+        for grp in loads:
+            grp.load_factor = 1.0
+    raise _Fail("the fruit's settling under its loads before the grip did not converge")
+
+
+def _settle_newton(sysm, trial, com, dt, free, scale, tol):
+    for _ in range(2 * MAX_NEWTON):
+        f, k, out = assemble(sysm, trial, com, dt)
+        norm = _norm(f[free], scale)
+        if norm <= tol:
+            return True
+        if not math.isfinite(norm) or norm > 1e9:
+            return False
+        du = np.linalg.solve(k[np.ix_(free, free)], -f[free])
+        _apply(trial, du, free)
+    return False
 
 
 def _increment(a, b):

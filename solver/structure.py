@@ -85,6 +85,8 @@ class System:
     elements: tuple = ()                 # element groups (solver.elements.ElementGroup), assembled in order
     drive_node: int | None = None        # the node the gripper drives, if an effect puts one between
                                          # the gripper and the fruit (None: C when tilt-free, else S)
+    settle: bool = False                 # solve the equilibrium under the effects' loads with the fruit
+                                         # free before the gripper holds it (e.g. the fruit's weight)
 
     @property
     def groups(self):
