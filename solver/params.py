@@ -116,8 +116,9 @@ def _check(values: dict) -> None:
     for spec in effects.declared_parameters():
         value = values[spec.field]
         if not spec.low <= value <= spec.high or (spec.choices and value not in spec.choices):
+            unit = f" {spec.unit}" if spec.unit else ""
             raise SolverInputError(f"{spec.field} = {value:g} is outside its physical bounds "
-                                   f"[{spec.low:g}, {spec.high:g}] {spec.unit}")
+                                   f"[{spec.low:g}, {spec.high:g}]{unit} (solver/effects)")
 
 
 def load_params(overrides: dict | None = None) -> SolverParams:

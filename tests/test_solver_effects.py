@@ -66,10 +66,11 @@ def with_effect(monkeypatch):
     return install
 
 
-def test_the_base_model_registers_no_effect():
-    assert solver.effects.registered() == []
+def test_at_default_parameters_the_registered_effects_add_nothing_to_the_system():
+    assert solver.effects.registered()          # the effects of issue 13 (tests/test_solver_effects_registry.py)
     sysm = build(load_params(), "coarse")
     assert [g.name for g in sysm.elements] == ["branch", "stalk", "link", "layer"]
+    assert sysm.drive_node is None and not sysm.settle
 
 
 def test_an_effect_that_adds_nothing_leaves_the_answers_bit_identical(with_effect):
