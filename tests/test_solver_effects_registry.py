@@ -231,3 +231,19 @@ def test_the_damage_viscosity_raises_a_fast_pulls_peak():
 def test_holding_the_fruits_tilt_weakens_an_oblique_pull():
     case = LoadCase(90, 5, 0)
     assert _run(case, fruit_tilt_free=0).force_N < 0.8 * _run(case).force_N
+
+
+@pytest.mark.parametrize("overrides", [
+    {"grip_axial_compliance_mm_N": 0.2, "grip_torsional_compliance_rad_Nmm": 0.1},
+    {"stalk_eccentricity_mm": 5.0},
+    {"fruit_mass_kg": 0.29},
+    {"layer_area_ratio": 1.2},
+    {"layer_rate_sensitivity": 0.1},
+    {"branch_clamp_compliance_rad_Nmm": 0.01},
+    {"fruit_tilt_free": 0, "grip_axial_compliance_mm_N": 0.2, "stalk_eccentricity_mm": 5.0, "fruit_mass_kg": 0.29},
+], ids=lambda ov: "+".join(ov))
+def test_every_new_mechanism_keeps_the_energy_balance_of_a_combined_pull_and_twist(overrides):
+    res = _run(LoadCase(45, 5, 1.57), **overrides)
+    e = res.energies_Nmm
+    assert e["external"] > 0
+    assert abs(res.info["energy_balance_error_Nmm"]) < 0.01 * e["external"]
