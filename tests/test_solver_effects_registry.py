@@ -247,3 +247,14 @@ def test_every_new_mechanism_keeps_the_energy_balance_of_a_combined_pull_and_twi
     e = res.energies_Nmm
     assert e["external"] > 0
     assert abs(res.info["energy_balance_error_Nmm"]) < 0.01 * e["external"]
+
+
+def test_an_effects_values_are_set_by_name_as_the_calibration_candidates_are():
+    p = solver.effects.with_values("grip_compliance", (0.1, 0.05))
+    assert (p.grip_axial_compliance_mm_N, p.grip_torsional_compliance_rad_Nmm) == (0.1, 0.05)
+    assert solver.effects.with_values("fruit_tilt", (0,), p).fruit_tilt_free == 0.0
+    assert solver.effects.is_off(solver.effects.registry()["layer_area"], p)
+    for bad, match in ((("nope", (1,)), "unknown effect"), (("layer_area", (1, 2)), "takes 1 value"),
+                       (("layer_area", (2.0,)), "outside its bounds")):
+        with pytest.raises(SolverInputError, match=match):
+            solver.effects.with_values(*bad)

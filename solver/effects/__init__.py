@@ -97,3 +97,30 @@ def registered() -> list:
 def is_off(spec: EffectSpec, p) -> bool:
     """Whether every parameter of ``spec`` is at its off value in ``p``."""
     return all(getattr(p, q.field) == q.off for q in spec.parameters)
+
+
+def with_values(name: str, values, params=None):
+    """``params`` (default: the defaults) with effect ``name``'s parameters set to ``values`` (one
+    per parameter, in EffectSpec order), through load_params' checks -- the same call as the
+    calibration candidates' ``apply(name, values, params)``. Raises SolverInputError in one line
+    for an unknown effect, a wrong count, or a value outside its bounds."""
+    import dataclasses
+
+    from ..interface import SolverInputError
+    from ..params import load_params
+
+    effects = registry()
+    if name not in effects:
+        raise SolverInputError(f"unknown effect {name!r} (known: {', '.join(effects)})")
+    spec = effects[name]
+    values = tuple(values)
+    if len(values) != len(spec.parameters):
+        raise SolverInputError(f"effect {name} takes {len(spec.parameters)} value(s), got {len(values)}")
+    changes = {}
+    for q, v in zip(spec.parameters, values):
+        v = float(v)
+        if not q.low <= v <= q.high or (q.choices and v not in q.choices):
+            raise SolverInputError(f"effect {name}: {q.field} = {v:g} is outside its bounds [{q.low:g}, {q.high:g}]")
+        changes[q.field] = v
+    base = params if params is not None else load_params()
+    return load_params({**dataclasses.asdict(base), **changes})
