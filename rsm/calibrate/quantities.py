@@ -1,0 +1,37 @@
+"""The measured quantities a data file may name: what each is, in which unit, how it is predicted.
+
+A quantity is either a **point** quantity, measured at one condition (``angle_deg``,
+``pull_mm_s``, ``twist_rad_s``), or an **angle sweep** quantity, a property of the curve over
+``SWEEP_ANGLES_DEG`` at the row's pull and twist (its ``angle_deg`` cell is left empty).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# Both of the paper's angle sweeps (Sections 2.7.2-2.7.3, the FE model; Section 3.2, the lab's
+# "10 angles x 3 repeats") are read as 0, 10, ..., 90 degrees.
+SWEEP_ANGLES_DEG = tuple(float(a) for a in range(0, 91, 10))
+
+
+@dataclass(frozen=True)
+class Quantity:
+    name: str
+    unit: str
+    sweep: bool          # True: a property of the angle sweep, not of one condition
+    meaning: str
+
+
+QUANTITIES = {q.name: q for q in (
+    Quantity("force_N", "N", False, "largest resultant force through the abscission layer before it separates"),
+    Quantity("time_s", "s", False, "fracture time: first load to full separation of the layer"),
+    Quantity("failure_displacement_mm", "mm", False,
+             "displacement of the stalk end relative to the branch at the peak force (the lab's failure displacement)"),
+    Quantity("max_stress_MPa", "MPa", False,
+             "peak stress as the paper reports it (its force over an area it does not state): not independent of force_N"),
+    Quantity("peak_torque_Nmm", "N*mm", False, "largest resultant moment through the layer"),
+    Quantity("damage_time_s", "s", False,
+             "time to damage in the layer as the paper words it (Section 2.5); not the fracture time"),
+    Quantity("force_argmin_angle_deg", "deg", True, "angle of the smallest force_N over the angle sweep"),
+    Quantity("force_argmax_angle_deg", "deg", True, "angle of the largest force_N over the angle sweep"),
+    Quantity("time_argmin_angle_deg", "deg", True, "angle of the shortest time_s over the angle sweep"),
+)}
