@@ -134,3 +134,24 @@ def load_params(overrides: dict | None = None) -> SolverParams:
             values[name] = float(values[name])
     _check(values)
     return SolverParams(**values)
+
+
+def load_params_file(path, overrides: dict | None = None) -> SolverParams:
+    """Parameters from a file in the format of solver/params.toml (sections for reading only,
+    every key a flat field), over the defaults, with ``overrides`` on top. A key given twice, a
+    file that is not TOML, or any value load_params refuses raises a one-line SolverInputError."""
+    from pathlib import Path
+
+    try:
+        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise SolverInputError(f"cannot read parameter file {path}: {exc.strerror or exc}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise SolverInputError(f"parameter file {path} is not valid TOML: {str(exc).splitlines()[0]}") from None
+    flat = {}
+    for key, value in data.items():
+        for name, item in (value.items() if isinstance(value, dict) else ((key, value),)):
+            if name in flat:
+                raise SolverInputError(f"parameter file {path}: {name} is given twice")
+            flat[name] = item
+    return load_params({**flat, **(overrides or {})})

@@ -108,8 +108,21 @@ def parse_param_value(text: str):
     return value
 
 
-def build_params(ref: SolverRef, assignments: list[str] | None) -> tuple[dict, dict]:
+def solver_defaults(ref: SolverRef) -> dict:
+    """The solver's default parameters as a plain dict (what a parameter file is checked against)."""
+    from solver.interface import SolverInputError
+
+    try:
+        return params_to_dict(load_callable(ref.loader_spec)(None))
+    except SolverInputError as exc:
+        raise RsmInputError(f"solver parameters: {exc}") from None
+
+
+def build_params(ref: SolverRef, assignments: list[str] | None, base: dict | None = None) -> tuple[dict, dict]:
     """Parse ``KEY=VALUE`` assignments and load the solver's parameters with them.
+
+    ``base``: overrides applied first (a ``--params`` file and a ``--setup``,
+    ``rsm.runs.paramfiles``), which the assignments may override in turn.
 
     Returns ``(overrides, params)``: the overrides as given (ints promoted to float where the
     default is a float, so ``--param x=1`` and ``x=1.0`` are the same run) and the full
@@ -122,15 +135,17 @@ def build_params(ref: SolverRef, assignments: list[str] | None) -> tuple[dict, d
         defaults = params_to_dict(loader(None))
     except SolverInputError as exc:
         raise RsmInputError(f"solver parameters: {exc}") from None
-    overrides: dict = {}
+    overrides: dict = dict(base or {})
+    given: set = set()
     for text in assignments or []:
         if "=" not in text:
             raise RsmInputError(f"--param {text!r} must be KEY=VALUE, e.g. viscosity_s=1e-4")
         key, raw = (s.strip() for s in text.split("=", 1))
         if not key or not raw:
             raise RsmInputError(f"--param {text!r} must be KEY=VALUE, e.g. viscosity_s=1e-4")
-        if key in overrides:
+        if key in given:
             raise RsmInputError(f"--param {key} is given twice")
+        given.add(key)
         if key not in defaults:
             raise RsmInputError(f"--param {key}: the solver has no parameter of that name")
         value = parse_param_value(raw)

@@ -10,6 +10,7 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...factors import read_sidecar, sidecar_path, write_sidecar
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..params_options import add_params_options, base_overrides
 
 NAME = "run"
 HELP = "solve a design with the FE solver (locally or on Dask), with a crash-safe result store"
@@ -66,6 +67,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable); a changed parameter is a new run")
+    add_params_options(parser)
     parser.add_argument("--timeout-s", type=_positive_float, metavar="T",
                         help="stop a run after T seconds of solving and record it as timeout (all executors)")
     parser.add_argument("--retries", type=_count(0), default=0, metavar="K",
@@ -136,11 +138,12 @@ def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
     from ...runs.executors import make_executor
-    from ...runs.solvers import build_params, resolve_solver
+    from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
 
     # Everything that can be wrong with the input is checked before any run starts.
     ref = resolve_solver(args.solver)
-    overrides, params = build_params(ref, args.param)
+    base, provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
+    overrides, params = build_params(ref, args.param, base=base)
     design = read_design(args.design)
     output = _check_output(Path(args.output), design.path, args.force)
     factors = read_sidecar(design.path)
@@ -179,6 +182,7 @@ def run(args) -> int:
         "solver_version": ref.version,
         "fidelity": args.fidelity,
         "params_overrides": overrides,
+        **provenance,
         "executor": described,
         "timeout_s": args.timeout_s,
         "retries": args.retries,

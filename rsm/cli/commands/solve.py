@@ -9,6 +9,7 @@ import sys
 from ... import __version__
 from ...errors import RsmInputError
 from ..io import command_line, ensure_writable, write_json_atomic
+from ..params_options import add_params_options, base_overrides
 
 NAME = "solve"
 HELP = "solve one picking motion with the FE surrogate solver"
@@ -36,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--twist-rad-s", type=float, required=True, metavar="W", help="twist speed (rad/s, >= 0)")
     parser.add_argument("--param", type=_param, action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable)")
+    add_params_options(parser)
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="mesh and step level")
     parser.add_argument("--json", nargs="?", const="-", metavar="PATH",
                         help="write the result as JSON (to PATH, or to stdout without one)")
@@ -85,14 +87,15 @@ def run(args) -> int:
     from solver import SOLVER_VERSION, LoadCase, load_params, simulate
 
     inputs = LoadCase(args.angle_deg, args.pull_mm_s, args.twist_rad_s)
-    params = load_params(_overrides(args.param))
+    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    params = load_params({**base, **_overrides(args.param)})
     if args.json and args.json != "-":
         ensure_writable(args.json)
     if args.plot:
         ensure_writable(args.plot)
     result = simulate(inputs, params, args.fidelity)
     data = result_dict(result, inputs, params, args.fidelity)
-    data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION)
+    data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION, **provenance)
     if args.plot and result.t_s:
         plot_history(result, args.plot, f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
                                         f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")

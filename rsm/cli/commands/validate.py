@@ -8,6 +8,7 @@ from pathlib import Path
 from ... import __version__
 from ...errors import RsmInputError
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..params_options import add_params_options, base_overrides
 
 NAME = "validate"
 HELP = "validate the FE solver against the paper's measurements and simulations"
@@ -52,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--angle-step", type=_step, default=10.0, metavar="DEG", help="force-angle step (default 10)")
     parser.add_argument("--table6-limit", type=_limit, metavar="N", help="compare only the first N Table 6 runs")
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the viscosity/azimuth runs")
+    add_params_options(parser)
     parser.add_argument("--json", action="store_true", help="print the JSON to stdout as well (no progress bar)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing -o that is not an earlier "
                         "validation table")
@@ -94,8 +96,13 @@ def _read_runs(path):
 def run(args) -> int:
     import json
 
+    import dataclasses
+
+    from solver.params import load_params
     from solver.validation import count_runs, markdown, plot_curves, run_validation, table_csv
 
+    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    params = load_params(base) if base else None
     out = Path(args.output)
     if out.suffix.lower() != ".json":
         raise RsmInputError(f"-o {out}: the output must be a .json file")
@@ -109,11 +116,11 @@ def run(args) -> int:
         bar = tqdm(total=total, desc="rsm validate", unit="run")
     try:
         report = run_validation(args.fidelity, args.angle_step, args.table6_limit, runs,
-                                not args.no_sensitivity, progress=(bar.update if bar else None))
+                                not args.no_sensitivity, params=params, progress=(bar.update if bar else None))
     finally:
         if bar:
             bar.close()
-    report = {"command": command_line(args), "rsm_version": __version__, **report}
+    report = {"command": command_line(args), "rsm_version": __version__, **provenance, **report}
     write_json_atomic(out, report)
     write_text_atomic(out.with_suffix(".md"), markdown(report))
     write_text_atomic(out.with_suffix(".csv"), table_csv(report))
