@@ -19,6 +19,8 @@ class Quantity:
     unit: str
     sweep: bool          # True: a property of the angle sweep, not of one condition
     meaning: str
+    of: str = ""         # a sweep quantity: the point quantity it reduces ...
+    reduce: str = ""     # ... with "argmin" or "argmax" over SWEEP_ANGLES_DEG
 
 
 QUANTITIES = {q.name: q for q in (
@@ -31,7 +33,32 @@ QUANTITIES = {q.name: q for q in (
     Quantity("peak_torque_Nmm", "N*mm", False, "largest resultant moment through the layer"),
     Quantity("damage_time_s", "s", False,
              "time to damage in the layer as the paper words it (Section 2.5); not the fracture time"),
-    Quantity("force_argmin_angle_deg", "deg", True, "angle of the smallest force_N over the angle sweep"),
-    Quantity("force_argmax_angle_deg", "deg", True, "angle of the largest force_N over the angle sweep"),
-    Quantity("time_argmin_angle_deg", "deg", True, "angle of the shortest time_s over the angle sweep"),
+    Quantity("force_argmin_angle_deg", "deg", True, "angle of the smallest force_N over the angle sweep",
+             "force_N", "argmin"),
+    Quantity("force_argmax_angle_deg", "deg", True, "angle of the largest force_N over the angle sweep",
+             "force_N", "argmax"),
+    Quantity("time_argmin_angle_deg", "deg", True, "angle of the shortest time_s over the angle sweep",
+             "time_s", "argmin"),
 )}
+
+
+def sweep_extremum(angles_deg, values, reduce: str) -> float | None:
+    """The angle of the least ("argmin") or largest ("argmax") value over a sweep, refined by the
+    vertex of the parabola through the grid extremum and its neighbours (so that it moves
+    continuously with the model's parameters instead of jumping between grid angles). None when
+    any value along the sweep is missing."""
+    import numpy as np
+
+    if any(v is None for v in values):
+        return None
+    a = np.asarray(angles_deg, float)
+    y = np.asarray(values, float) * (1.0 if reduce == "argmin" else -1.0)
+    i = int(np.argmin(y))
+    if i == 0 or i == len(y) - 1:
+        return float(a[i])
+    y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+    h = a[i + 1] - a[i]
+    curvature = y0 - 2 * y1 + y2
+    if curvature <= 0 or a[i] - a[i - 1] != h:
+        return float(a[i])
+    return float(a[i] + 0.5 * h * (y0 - y2) / curvature)

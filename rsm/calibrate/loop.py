@@ -1,0 +1,192 @@
+"""Forward selection of physical effects against measurements (issue 13's loop).
+
+The rule, at each step with the current model M (the effects added so far, refitted) and the
+m candidates not yet in it:
+
+1. **Fit** each candidate C jointly with M's effects (bounded least squares on the weighted
+   residuals, started from the best point of a grid over C's parameters).
+2. **Noise test.** The drop of the weighted residual sum of squares, L = S(M) - S(M + C), is
+   compared with chi-square(p_C), p_C = C's number of parameters: what measurement noise alone
+   gives when C is absent (Wilks; conservative when C's off value is on a bound). C passes when
+   P(chi2(p_C) > L) < alpha / m (Bonferroni over the step's m candidates).
+3. **Held-out test.** The leave-one-group-out weighted RMS error of M + C must be below M's.
+4. The candidate that passes both with the smallest held-out error is **added**; the loop then
+   repeats from M + C. It stops when no candidate passes (or at ``max_effects``).
+5. **Ambiguous.** When another candidate that passes the noise test fits within
+   chi2_1(1 - alpha) of the best one's residual sum, the data cannot tell them apart; with
+   ``ambiguity="stop"`` (default) none of them is added, they are reported as ambiguous and the
+   loop stops; with ``"add_best"`` the best is added and the ambiguity reported.
+6. **Unexplained.** Rows whose held-out weighted residual under the final model exceeds the
+   two-sided normal quantile at alpha / n (Bonferroni over the n rows).
+
+Residuals are weighted by each row's standard error (``rsm.calibrate.noise``): by its sd when
+the file gives one, relative to its value (a stated relative noise) when not; each residual in
+the result says which.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import stats
+
+from ..errors import RsmInputError
+from .effects import Effect
+from .fitting import FitResult, Problem
+from .measurements import MeasurementSet
+from .noise import noise_model
+from .predict import Evaluator, Predictor
+from .result import CalibrationResult, quantity_errors, residual_rows
+
+RULE = ("add the candidate with the lowest leave-one-group-out weighted RMS error among those whose "
+        "drop in weighted residual sum of squares exceeds the chi-square(p) quantile at alpha/m "
+        "(Bonferroni over the m candidates of the step) and whose held-out error is below the "
+        "current model's; report as ambiguous candidates passing the noise test within the "
+        "chi-square(1) quantile at 1-alpha of the best fit")
+
+
+@dataclass(frozen=True)
+class Settings:
+    alpha: float = 0.05
+    relative_noise: float | None = None    # None: estimated from the data's replicates
+    max_effects: int | None = None
+    scan_points: int = 7                   # grid points per parameter for the start of each fit
+    ambiguity: str = "stop"                # "stop" or "add_best"
+    fd_step: float = 1e-3                  # forward-difference step, as a fraction of each range
+
+
+@dataclass
+class _Step:
+    effect: Effect
+    fit: FitResult | None = None
+    lr: float = 0.0
+    p_value: float = 1.0
+    heldout_rmse: float | None = None
+    heldout_pred: np.ndarray | None = None
+    reason: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def _rms(z) -> float:
+    return float(np.sqrt(np.mean(np.asarray(z) ** 2)))
+
+
+def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effect, ...],
+              base: dict | None = None, settings: Settings = Settings()) -> CalibrationResult:
+    """Run the loop on ``data`` with ``predictor``, starting from the parameters ``base``."""
+    if settings.ambiguity not in ("stop", "add_best"):
+        raise RsmInputError(f"ambiguity {settings.ambiguity!r} must be stop or add_best")
+    names = [c.name for c in candidates]
+    if len(set(names)) != len(names):
+        raise RsmInputError("a candidate effect is given twice")
+    if not data.rows:
+        raise RsmInputError("no measurements to calibrate on")
+    noise = noise_model(data, settings.relative_noise)
+    y = np.array([r.value for r in data.rows], float)
+    evaluator = Evaluator(data, predictor, base)
+    group_names = data.groups()
+    groups = [np.array([i for i, r in enumerate(data.rows) if r.group == g]) for g in group_names]
+    n = len(y)
+
+    def problem(effects):
+        return Problem(evaluator, y, noise.sigma, tuple(effects), settings.fd_step)
+
+    current: list[Effect] = []
+    model = problem(current)
+    fit = model.fit(np.zeros(0))
+    before_pred = fit.predicted
+    heldout_pred = model.heldout(fit.values, groups)
+    heldout = _rms(model.weighted(heldout_pred))
+    before = {"predicted": before_pred, "heldout": heldout_pred}
+
+    added, ambiguous, rejected_last = [], [], {}
+    remaining = list(candidates)
+    while remaining and (settings.max_effects is None or len(current) < settings.max_effects):
+        m = len(remaining)
+        steps = []
+        for cand in remaining:
+            step = _Step(cand)
+            steps.append(step)
+            try:
+                trial = problem(current + [cand])
+            except RsmInputError as exc:
+                step.reason = str(exc)
+                continue
+            k = model.size
+            x_start = np.concatenate([fit.values, np.array(cand.off_values(), float)])
+            x_start = trial.scan_start(x_start, slice(k, trial.size), settings.scan_points)
+            step.fit = trial.fit(x_start)
+            step.lr = max(0.0, fit.cost - step.fit.cost)
+            dof = len(cand.parameters)
+            step.p_value = float(stats.chi2.sf(step.lr, dof))
+            threshold = float(stats.chi2.isf(settings.alpha / m, dof))
+            step.extra = {"chi2_drop": step.lr, "chi2_threshold": threshold, "p_value": step.p_value,
+                          "bonferroni_m": m}
+            if step.lr <= threshold:
+                step.reason = (f"the weighted residual sum drops by {step.lr:.3g}, within noise "
+                               f"(chi-square({dof}) threshold {threshold:.3g} at alpha/{m}; p = {step.p_value:.3g})")
+                continue
+            step.heldout_pred = trial.heldout(step.fit.values, groups)
+            step.heldout_rmse = _rms(trial.weighted(step.heldout_pred))
+            if step.heldout_rmse >= heldout:
+                step.reason = (f"fits better in sample (drop {step.lr:.3g}) but its held-out error does not "
+                               f"improve ({heldout:.4g} -> {step.heldout_rmse:.4g})")
+        passing = [s for s in steps if s.fit is not None and s.extra and s.lr > s.extra["chi2_threshold"]]
+        eligible = [s for s in passing if s.heldout_rmse is not None and s.heldout_rmse < heldout]
+        for s in steps:
+            rejected_last[s.effect.name] = s.reason
+        if not eligible:
+            break
+        best = min(eligible, key=lambda s: (s.heldout_rmse, s.fit.cost))
+        for s in eligible:
+            if s is not best:
+                rejected_last[s.effect.name] = (f"passed, but {best.effect.name} has the lower held-out error "
+                                                f"({best.heldout_rmse:.4g} against {s.heldout_rmse:.4g})")
+        margin = float(stats.chi2.isf(settings.alpha, 1))
+        tied = [s for s in passing if s is not best and s.fit.cost - best.fit.cost < margin]
+        if tied:
+            ambiguous.append(sorted([best.effect.name] + [s.effect.name for s in tied]))
+            for s in [best] + tied:
+                rejected_last.pop(s.effect.name, None)
+            if settings.ambiguity == "stop":
+                break
+        trial = problem(current + [best.effect])
+        intervals, corr = trial.interval(best.fit, n)
+        k = model.size
+        added.append({
+            "effect": best.effect.name,
+            "parameters": {p.name: float(v) for p, v in zip(best.effect.parameters, best.fit.values[k:])},
+            "interval": {p.name: iv for p, iv in zip(best.effect.parameters, intervals[k:])},
+            "heldout_rmse_before": heldout,
+            "heldout_rmse_after": best.heldout_rmse,
+            "refitted": {p.name: float(v) for p, v in zip(model.parameters, best.fit.values[:k])},
+            "correlations": {"parameters": [p.name for p in trial.parameters], "matrix": corr.tolist()},
+            **best.extra,
+        })
+        rejected_last.pop(best.effect.name, None)
+        current.append(best.effect)
+        remaining = [c for c in remaining if c is not best.effect]
+        model, fit, heldout, heldout_pred = trial, best.fit, best.heldout_rmse, best.heldout_pred
+
+    ambiguous_names = {name for group in ambiguous for name in group}
+    added_names = {a["effect"] for a in added}
+    rejected = [{"effect": name, "reason": reason} for name, reason in rejected_last.items()
+                if name not in added_names and name not in ambiguous_names]
+    after = {"predicted": fit.predicted, "heldout": heldout_pred}
+    z_heldout = model.weighted(heldout_pred)
+    z_crit = float(stats.norm.isf(settings.alpha / (2 * n)))
+    rows = residual_rows(data, noise, before, after, model)
+    unexplained = [dict(r, heldout_z=float(z)) for r, z in zip(rows, z_heldout) if abs(z) > z_crit]
+    return CalibrationResult(
+        effects_added=tuple(added), ambiguous=tuple(tuple(a) for a in ambiguous), rejected=tuple(rejected),
+        residuals=tuple(rows),
+        error_before=quantity_errors(data, y, before), error_after=quantity_errors(data, y, after),
+        unexplained=tuple(unexplained),
+        parameters=model.overrides(fit.values),
+        noise={"relative_noise": noise.relative_noise, "source": noise.relative_noise_source,
+               "weighting": {w: noise.weighting.count(w) for w in ("sd", "relative")}},
+        rule={"text": RULE, "alpha": settings.alpha, "ambiguity": settings.ambiguity,
+              "unexplained_z": z_crit},
+        heldout_rmse={"before": _rms(problem([]).weighted(before["heldout"])), "after": _rms(z_heldout)},
+        predictions=evaluator.requested,
+    )

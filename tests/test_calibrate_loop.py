@@ -1,0 +1,137 @@
+"""The calibration loop's statistics on a closed-form double of the solver (fast, seeded):
+a planted effect is named first and recovered, null data add nothing, an aliased pair is ambiguous."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rsm.calibrate import analytic_double as ad
+from rsm.calibrate.loop import Settings, calibrate
+from rsm.calibrate.measurements import Condition, Measurement, MeasurementSet
+from rsm.calibrate.quantities import sweep_extremum
+from rsm.calibrate.synthetic import synthetic_measurements
+from rsm.designs import preset_design
+from rsm.errors import RsmInputError
+
+CANDIDATES = tuple(ad.EFFECTS.values())
+SETTINGS = Settings(relative_noise=0.05)
+
+
+def conditions():
+    """The 36 design points of the study plus pure pulls at 0 and 90 deg."""
+    table = preset_design("bao2024").table[["angle_deg", "pull_mm_s", "twist_rad_s"]]
+    return [tuple(map(float, r)) for r in table.itertuples(index=False)] + [(0.0, 5.0, 0.0), (90.0, 5.0, 0.0)]
+
+
+def run(planted, seed, candidates=CANDIDATES):
+    data = synthetic_measurements(ad.predictor(), conditions(), planted, seed=seed)
+    return calibrate(data, ad.predictor(), candidates, settings=SETTINGS)
+
+
+@pytest.mark.parametrize("effect, parameter, value", [
+    ("angle_dip", "dip_depth", 0.3), ("grip_compliance", "grip_compliance_mm_N", 0.05),
+    ("rate_strength", "rate_beta", 0.2), ("twist_coupling", "twist_coupling_N_s", 1.0)])
+def test_a_planted_effect_is_named_first_recovered_within_15_percent_and_halves_the_heldout_error(
+        effect, parameter, value):
+    for seed in (11, 12):
+        result = run({parameter: value}, seed)
+        first = result.effects_added[0]
+        assert first["effect"] == effect
+        assert first["parameters"][parameter] == pytest.approx(value, rel=0.15)
+        low, high = first["interval"][parameter]
+        assert low <= first["parameters"][parameter] <= high
+        assert first["heldout_rmse_after"] < 0.5 * first["heldout_rmse_before"]
+
+
+def test_null_data_add_nothing_in_at_least_9_of_10_seeds():
+    added = [len(run({}, seed).effects_added) for seed in range(10)]
+    assert sum(n == 0 for n in added) >= 9, added
+
+
+def test_two_effects_the_data_cannot_tell_apart_are_reported_ambiguous_and_neither_is_added():
+    result = run({"strength_scale": 1.3}, seed=3)
+    assert result.ambiguous == (("layer_area", "layer_strength"),)
+    assert result.effects_added == ()
+    assert {r["effect"] for r in result.rejected}.isdisjoint({"layer_area", "layer_strength"})
+
+
+def test_with_add_best_an_ambiguous_pair_still_gets_one_effect_added_and_reported():
+    data = synthetic_measurements(ad.predictor(), conditions(), {"strength_scale": 1.3}, seed=3)
+    result = calibrate(data, ad.predictor(), CANDIDATES, settings=Settings(relative_noise=0.05, ambiguity="add_best"))
+    assert result.ambiguous == (("layer_area", "layer_strength"),)
+    assert result.effects_added[0]["effect"] in {"layer_area", "layer_strength"}
+
+
+def test_an_effect_the_candidates_lack_leaves_unexplained_residuals_and_nothing_is_added_for_it():
+    # the measured force at 45 deg is 40% above the model, a pattern no candidate produces
+    cond = conditions()
+    data = synthetic_measurements(ad.predictor(), cond, {}, seed=5, relative_noise=0.02)
+    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (1.4 if r.condition.angle_deg == 45
+                             and r.quantity == "force_N" else 1.0), None, None, r.source, r.group) for r in data.rows)
+    result = calibrate(MeasurementSet("<x>", rows), ad.predictor(), CANDIDATES, settings=Settings(relative_noise=0.02))
+    flagged = {(u["angle_deg"], u["quantity"]) for u in result.unexplained}
+    assert (45.0, "force_N") in flagged
+    assert all(angle == 45.0 for angle, _ in flagged)
+
+
+def test_the_result_has_issue_13s_json_contract_and_serialises():
+    result = run({"dip_depth": 0.3}, seed=1)
+    data = json.loads(json.dumps(result.to_json(), allow_nan=False))
+    assert {"effects_added", "ambiguous", "rejected", "residuals", "error_before", "error_after",
+            "unexplained"} <= set(data)
+    entry = data["effects_added"][0]
+    assert {"effect", "parameters", "interval", "heldout_rmse_before", "heldout_rmse_after"} <= set(entry)
+    for q in ("force_N", "time_s"):
+        assert set(data["error_before"][q]) >= {"rmse", "rel_rmse", "heldout_rmse", "heldout_rel_rmse"}
+    assert data["error_after"]["force_N"]["heldout_rel_rmse"] < data["error_before"]["force_N"]["heldout_rel_rmse"]
+    res = data["residuals"][0]
+    assert {"angle_deg", "pull_mm_s", "twist_rad_s", "quantity", "measured", "before", "after", "weighting"} <= set(res)
+    assert res["weighting"] == "relative"
+    assert {r["effect"] for r in data["rejected"]} == set(ad.EFFECTS) - {"angle_dip"}
+
+
+def test_rows_with_an_sd_are_weighted_by_it_and_the_others_relatively():
+    rows = (Measurement(2, Condition(0.0, 5.0, 0.0), "force_N", 25.0, 1.0, 4, "lab", "a"),
+            Measurement(3, Condition(90.0, 5.0, 0.0), "force_N", 12.0, None, None, "lab", "b"))
+    result = calibrate(MeasurementSet("<x>", rows), ad.predictor(), (), settings=SETTINGS)
+    sd_row, rel_row = result.residuals
+    assert sd_row["weighting"] == "sd" and sd_row["sigma"] == pytest.approx(0.5)
+    assert rel_row["weighting"] == "relative" and rel_row["sigma"] == pytest.approx(0.05 * 12.0)
+
+
+def test_without_an_sd_or_replicates_the_relative_noise_must_be_given():
+    rows = (Measurement(2, Condition(0.0, 5.0, 0.0), "force_N", 25.0, None, None, "lab", "a"),)
+    with pytest.raises(RsmInputError, match="no replicates"):
+        calibrate(MeasurementSet("<x>", rows), ad.predictor(), ())
+
+
+def test_the_relative_noise_is_estimated_from_replicates_when_not_given():
+    values = [26.14, 25.79, 23.86]
+    rows = tuple(Measurement(i + 2, Condition(0.0, 5.0, 0.0), "force_N", v, None, 1, "orchard", "o")
+                 for i, v in enumerate(values))
+    result = calibrate(MeasurementSet("<x>", rows), ad.predictor(), ())
+    mean = np.mean(values)
+    expected = math.sqrt(sum(((v - mean) / mean) ** 2 for v in values) / 2)
+    assert result.noise["relative_noise"] == pytest.approx(expected) and result.noise["source"] == "replicates (2 dof)"
+
+
+def test_a_sweep_quantity_is_the_refined_extremum_of_the_curve():
+    angles = [0, 10, 20, 30, 40]
+    assert sweep_extremum(angles, [(a - 23.0) ** 2 for a in angles], "argmin") == pytest.approx(23.0)
+    assert sweep_extremum(angles, [-((a - 31.0) ** 2) for a in angles], "argmax") == pytest.approx(31.0)
+    assert sweep_extremum(angles, [5, 4, 3, 2, 1], "argmin") == 40
+    assert sweep_extremum(angles, [5, None, 3, 2, 1], "argmin") is None
+
+
+def test_the_predictor_is_never_asked_the_same_request_twice_in_one_calibration():
+    asked = []
+
+    class Recording:
+        def predict(self, requests):
+            asked.extend((tuple(sorted(p.items())), inputs) for p, inputs in requests)
+            return ad.predictor().predict(requests)
+
+    data = synthetic_measurements(ad.predictor(), conditions()[:8], {"dip_depth": 0.3}, seed=0)
+    result = calibrate(data, Recording(), CANDIDATES[:3], settings=SETTINGS)
+    assert len(asked) == len(set(asked)) == result.predictions > 0
