@@ -177,6 +177,11 @@ class RunStore:
         row = self._db.execute("SELECT history FROM runs WHERE run_key = ?", (run_key,)).fetchone()
         return decode_history(row["history"] if row else None)
 
+    def info(self, run_key: str) -> dict:
+        """The solver's ``info`` of a run (steps, peak time, displacements, ...); {} if none."""
+        row = self._db.execute("SELECT info_json FROM runs WHERE run_key = ?", (run_key,)).fetchone()
+        return json.loads(row["info_json"]) if row and row["info_json"] else {}
+
     def attempts(self, run_key: str | None = None) -> list[dict]:
         sql, args = "SELECT * FROM attempts", ()
         if run_key is not None:

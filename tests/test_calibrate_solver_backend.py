@@ -1,0 +1,64 @@
+"""The solver-backed predictor: every solve goes through rsm.runs' store, so nothing is solved twice."""
+from doubles.fake_solver import LoadCase, load_params, simulate
+from doubles.harness import FAKE
+from rsm.calibrate.solver_backend import SolverPredictor
+from rsm.runs import RunStore
+
+REQUESTS = [({}, (0.0, 10.0, 0.0)), ({}, (45.0, 5.0, 1.57)), ({"strength_N": 20.0}, (0.0, 10.0, 0.0))]
+
+
+def test_predictions_are_the_solvers_and_a_second_predictor_on_the_store_reuses_every_run(tmp_path):
+    store = RunStore(tmp_path / "runs.sqlite")
+    try:
+        first = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        answers = first.predict(REQUESTS)
+        assert (first.solved, first.reused, first.campaigns) == (3, 0, 2)
+        for (params, inputs), answer in zip(REQUESTS, answers):
+            direct = simulate(LoadCase(*inputs), load_params(params), "coarse")
+            assert answer["force_N"] == direct.force_N and answer["time_s"] == direct.time_s
+        again = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        assert again.predict(REQUESTS) == answers
+        assert (again.solved, again.reused) == (0, 3)
+    finally:
+        store.close()
+        from rsm.runs import host
+        host.close_all()
+
+
+def test_different_parameters_are_different_runs_in_the_store(tmp_path):
+    store = RunStore(tmp_path / "runs.sqlite")
+    try:
+        predictor = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        a, b = predictor.predict([({}, (0.0, 10.0, 0.0)), ({"strength_N": 20.0}, (0.0, 10.0, 0.0))])
+        assert a["force_N"] != b["force_N"]
+        assert len(store.all_runs()) == 2
+    finally:
+        store.close()
+        from rsm.runs import host
+        host.close_all()
+
+
+def test_a_calibration_through_the_store_is_repeated_without_solving_again(tmp_path):
+    from rsm.calibrate.effects import Effect, EffectParameter
+    from rsm.calibrate.loop import Settings, calibrate
+    from rsm.calibrate.synthetic import synthetic_measurements
+
+    strength = Effect("layer_strength", "the layer's strength", (EffectParameter("strength_N", 15.0, 30.0, 24.5),))
+    conditions = [(0.0, 10.0, 0.0), (30.0, 5.0, 0.0), (60.0, 5.0, 1.57), (90.0, 10.0, 0.0), (45.0, 0.0, 3.14)]
+    store = RunStore(tmp_path / "runs.sqlite")
+    try:
+        truth = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        data = synthetic_measurements(truth, conditions, {"strength_N": 20.0}, relative_noise=0.02, seed=1)
+        first = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        result = calibrate(data, first, (strength,), settings=Settings(relative_noise=0.02, scan_points=4))
+        assert result.effects_added[0]["effect"] == "layer_strength"
+        assert result.effects_added[0]["parameters"]["strength_N"] > 17.0
+        assert first.solved > 0
+        second = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        again = calibrate(data, second, (strength,), settings=Settings(relative_noise=0.02, scan_points=4))
+        assert second.solved == 0 and second.reused > 0
+        assert again.to_json() == result.to_json()
+    finally:
+        store.close()
+        from rsm.runs import host
+        host.close_all()
