@@ -135,3 +135,24 @@ def test_the_predictor_is_never_asked_the_same_request_twice_in_one_calibration(
     data = synthetic_measurements(ad.predictor(), conditions()[:8], {"dip_depth": 0.3}, seed=0)
     result = calibrate(data, Recording(), CANDIDATES[:3], settings=SETTINGS)
     assert len(asked) == len(set(asked)) == result.predictions > 0
+
+
+def test_a_planted_discrete_effect_is_named_first_with_its_setting():
+    candidates = CANDIDATES + (ad.TILT_HELD,)
+    for seed in (21, 22):
+        result = run({"tilt_free": 0.0}, seed, candidates)
+        first = result.effects_added[0]
+        assert first["effect"] == "fruit_tilt" and first["parameters"] == {"tilt_free": 0.0}
+        assert first["heldout_rmse_after"] < 0.5 * first["heldout_rmse_before"]
+    nulls = [run({}, seed, candidates).effects_added for seed in range(5)]
+    assert all("fruit_tilt" not in [a["effect"] for a in added] for added in nulls)
+
+
+def test_the_solver_effect_registry_converts_to_loop_effects_with_the_same_bounds():
+    from rsm.calibrate.effects import from_solver_effect
+    from solver.effects import registry
+
+    for spec in registry().values():
+        effect = from_solver_effect(spec)
+        assert effect.name == spec.name and effect.off_values() == tuple(p.off for p in spec.parameters)
+    assert from_solver_effect(registry()["fruit_tilt"]).discrete

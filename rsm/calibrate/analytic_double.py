@@ -20,7 +20,7 @@ DEFAULTS = {
     "strength_N": 24.0, "shear_ratio": 0.45, "lever_mm": 10.0, "failure_travel_mm": 1.6,
     # effects, at their off values
     "rate_beta": 0.0, "dip_depth": 0.0, "twist_coupling_N_s": 0.0, "grip_compliance_mm_N": 0.0,
-    "strength_scale": 1.0, "area_scale": 1.0,
+    "strength_scale": 1.0, "area_scale": 1.0, "tilt_free": 1.0,
 }
 
 
@@ -35,6 +35,7 @@ def predict_point(params: dict, inputs) -> dict:
     force *= 1.0 - p["dip_depth"] * math.exp(-(((angle - 60.0) / 20.0) ** 2))  # a minimum near 60 deg
     force += p["twist_coupling_N_s"] * twist * (0.5 + math.sin(a))           # twist loads the layer
     force *= p["strength_scale"] * p["area_scale"]                           # indistinguishable pair
+    force *= 1.0 + 0.5 * (1.0 - p["tilt_free"]) * math.sin(2 * a) ** 2      # a held fruit stiffens mid angles
     travel = p["failure_travel_mm"] * (1.0 + 0.5 * math.sin(a) ** 2)
     time = (travel + p["grip_compliance_mm_N"] * force) / v_eff              # a series spring adds F*C
     return {"force_N": force, "time_s": time, "failure_displacement_mm": travel}
@@ -56,3 +57,7 @@ EFFECTS = {e.name: e for e in (
     _one("layer_strength", "strength_scale", 0.5, 2.0, 1.0, "the layer's strength differs by a factor"),
     _one("layer_area", "area_scale", 0.5, 2.0, 1.0, "the failing area differs by a factor"),
 )}
+
+# a discrete effect (kept out of EFFECTS, which benchmarks/bench_calibrate_core.py measures)
+TILT_HELD = Effect("fruit_tilt", "the grip holds the fruit's attitude (0) or not (1)",
+                   (EffectParameter("tilt_free", 0.0, 1.0, 1.0, choices=(0.0, 1.0)),))

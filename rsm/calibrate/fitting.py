@@ -37,12 +37,17 @@ class Problem:
     """The model with ``effects`` switched on: their parameters are the unknowns."""
 
     def __init__(self, evaluator: Evaluator, y: np.ndarray, sigma: np.ndarray, effects: tuple[Effect, ...],
-                 fd_step: float = 1e-3):
+                 fd_step: float = 1e-3, fixed: dict | None = None):
         self.evaluator, self.y, self.sigma, self.effects = evaluator, y, sigma, tuple(effects)
-        self.parameters = tuple(p for e in self.effects for p in e.parameters)
-        names = [p.name for p in self.parameters]
+        names = [p.name for e in self.effects for p in e.parameters]
         if len(set(names)) != len(names):
             raise RsmInputError(f"effects {', '.join(e.name for e in self.effects)} set the same model parameter")
+        # discrete effects are not fitted by least squares: they are set (``fixed``) by the loop
+        self.fixed = dict(fixed or {})
+        missing = [p.name for e in self.effects if e.discrete for p in e.parameters if p.name not in self.fixed]
+        if missing:
+            raise RsmInputError(f"discrete parameter {missing[0]} has no value")
+        self.parameters = tuple(p for e in self.effects if not e.discrete for p in e.parameters)
         self.low = np.array([p.low for p in self.parameters], float)
         self.high = np.array([p.high for p in self.parameters], float)
         self.scale = self.high - self.low
@@ -53,7 +58,7 @@ class Problem:
         return len(self.parameters)
 
     def overrides(self, values) -> dict:
-        return {p.name: float(v) for p, v in zip(self.parameters, values)}
+        return {**self.fixed, **{p.name: float(v) for p, v in zip(self.parameters, values)}}
 
     def predict(self, states) -> np.ndarray:
         return self.evaluator.predict([self.overrides(v) for v in states])
@@ -147,3 +152,17 @@ class Problem:
         with np.errstate(invalid="ignore", divide="ignore"):
             corr = cov / np.outer(se, se)
         return intervals, np.nan_to_num(corr)
+
+
+def heldout_choice(problems: list[Problem], x_full: np.ndarray, groups: list[np.ndarray]) -> np.ndarray:
+    """Leave one group out for a discrete choice: for each group, the choice (one Problem each,
+    same continuous parameters) that fits the other groups best, refitted, predicts the group."""
+    n = len(problems[0].y)
+    out = np.full(n, np.nan)
+    for idx in groups:
+        mask = np.ones(n, bool)
+        mask[idx] = False
+        fits = [pr.fit(x_full, mask) for pr in problems]
+        best = min(fits, key=lambda f: f.cost)
+        out[idx] = best.predicted[idx]
+    return out

@@ -9,6 +9,9 @@ m candidates not yet in it:
    compared with chi-square(p_C), p_C = C's number of parameters: what measurement noise alone
    gives when C is absent (Wilks; conservative when C's off value is on a bound). C passes when
    P(chi2(p_C) > L) < alpha / m (Bonferroni over the step's m candidates).
+   A discrete effect (e.g. the fruit's tilt held or free) is "fitted" by trying each of its
+   settings other than off, the model's continuous parameters refitted each time; it counts
+   one degree of freedom per parameter.
 3. **Held-out test.** The leave-one-group-out weighted RMS error of M + C must be below M's.
 4. The candidate that passes both with the smallest held-out error is **added**; the loop then
    repeats from M + C. It stops when no candidate passes (or at ``max_effects``).
@@ -32,7 +35,7 @@ from scipy import stats
 
 from ..errors import RsmInputError
 from .effects import Effect
-from .fitting import FitResult, Problem
+from .fitting import FitResult, Problem, heldout_choice
 from .measurements import MeasurementSet
 from .noise import noise_model
 from .predict import Evaluator, Predictor
@@ -65,6 +68,9 @@ class _Step:
     heldout_pred: np.ndarray | None = None
     reason: str = ""
     extra: dict = field(default_factory=dict)
+    trial: Problem | None = None          # the model with this candidate on
+    options: list = field(default_factory=list)   # a discrete candidate: one Problem per setting
+    assignment: dict = field(default_factory=dict)  # a discrete candidate: its best setting
 
 
 def _rms(z) -> float:
@@ -88,8 +94,10 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
     groups = [np.array([i for i, r in enumerate(data.rows) if r.group == g]) for g in group_names]
     n = len(y)
 
-    def problem(effects):
-        return Problem(evaluator, y, noise.sigma, tuple(effects), settings.fd_step)
+    fixed: dict = {}   # the values chosen for the discrete effects added so far
+
+    def problem(effects, extra=None):
+        return Problem(evaluator, y, noise.sigma, tuple(effects), settings.fd_step, {**fixed, **(extra or {})})
 
     current: list[Effect] = []
     model = problem(current)
@@ -108,14 +116,23 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
             step = _Step(cand)
             steps.append(step)
             try:
-                trial = problem(current + [cand])
+                if cand.discrete:
+                    # a discrete effect: each setting other than off, the model's parameters refitted
+                    step.options = [problem(current + [cand], a) for a in cand.assignments()]
+                    fits = [pr.fit(fit.values) for pr in step.options]
+                    best_i = int(np.argmin([f.cost for f in fits]))
+                    step.trial, step.fit = step.options[best_i], fits[best_i]
+                    step.assignment = cand.assignments()[best_i]
+                else:
+                    step.trial = problem(current + [cand])
+                    k = model.size
+                    x_start = np.concatenate([fit.values, np.array(cand.off_values(), float)])
+                    x_start = step.trial.scan_start(x_start, slice(k, step.trial.size), settings.scan_points)
+                    step.fit = step.trial.fit(x_start)
             except RsmInputError as exc:
                 step.reason = str(exc)
+                step.fit = None
                 continue
-            k = model.size
-            x_start = np.concatenate([fit.values, np.array(cand.off_values(), float)])
-            x_start = trial.scan_start(x_start, slice(k, trial.size), settings.scan_points)
-            step.fit = trial.fit(x_start)
             step.lr = max(0.0, fit.cost - step.fit.cost)
             dof = len(cand.parameters)
             step.p_value = float(stats.chi2.sf(step.lr, dof))
@@ -126,8 +143,11 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                 step.reason = (f"the weighted residual sum drops by {step.lr:.3g}, within noise "
                                f"(chi-square({dof}) threshold {threshold:.3g} at alpha/{m}; p = {step.p_value:.3g})")
                 continue
-            step.heldout_pred = trial.heldout(step.fit.values, groups)
-            step.heldout_rmse = _rms(trial.weighted(step.heldout_pred))
+            if cand.discrete:
+                step.heldout_pred = heldout_choice(step.options, step.fit.values, groups)
+            else:
+                step.heldout_pred = step.trial.heldout(step.fit.values, groups)
+            step.heldout_rmse = _rms(step.trial.weighted(step.heldout_pred))
             if step.heldout_rmse >= heldout:
                 step.reason = (f"fits better in sample (drop {step.lr:.3g}) but its held-out error does not "
                                f"improve ({heldout:.4g} -> {step.heldout_rmse:.4g})")
@@ -150,13 +170,19 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                 rejected_last.pop(s.effect.name, None)
             if settings.ambiguity == "stop":
                 break
-        trial = problem(current + [best.effect])
+        trial = best.trial
         intervals, corr = trial.interval(best.fit, n)
         k = model.size
+        if best.effect.discrete:
+            values = dict(best.assignment)
+            interval = {name: [v, v] for name, v in values.items()}  # a choice, not an estimate
+        else:
+            values = {p.name: float(v) for p, v in zip(best.effect.parameters, best.fit.values[k:])}
+            interval = {p.name: iv for p, iv in zip(best.effect.parameters, intervals[k:])}
         added.append({
             "effect": best.effect.name,
-            "parameters": {p.name: float(v) for p, v in zip(best.effect.parameters, best.fit.values[k:])},
-            "interval": {p.name: iv for p, iv in zip(best.effect.parameters, intervals[k:])},
+            "parameters": values,
+            "interval": interval,
             "heldout_rmse_before": heldout,
             "heldout_rmse_after": best.heldout_rmse,
             "refitted": {p.name: float(v) for p, v in zip(model.parameters, best.fit.values[:k])},
@@ -165,6 +191,8 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
         })
         rejected_last.pop(best.effect.name, None)
         current.append(best.effect)
+        if best.effect.discrete:
+            fixed.update(best.assignment)
         remaining = [c for c in remaining if c is not best.effect]
         model, fit, heldout, heldout_pred = trial, best.fit, best.heldout_rmse, best.heldout_pred
 

@@ -1,0 +1,48 @@
+"""The registry of candidate effects: each is a map onto existing SolverParams fields, and at its
+off value the parameters are exactly today's defaults."""
+import dataclasses
+
+import pytest
+
+from solver.effects import apply, registry
+from solver.interface import SolverInputError
+from solver.params import SolverParams, load_params
+
+EFFECTS = registry()
+FIELDS = {f.name for f in dataclasses.fields(SolverParams)}
+
+
+def test_the_registry_has_one_effect_per_module_each_with_a_meaning_and_sourced_bounds():
+    assert len(EFFECTS) >= 7
+    for name, effect in EFFECTS.items():
+        assert effect.name == name and effect.models and effect.parameters
+        for p in effect.parameters:
+            assert p.field in FIELDS and p.low <= p.off <= p.high and p.low < p.high and p.source
+
+
+@pytest.mark.parametrize("name", sorted(EFFECTS))
+def test_at_its_off_value_an_effect_gives_parameters_identical_to_the_defaults(name):
+    effect = EFFECTS[name]
+    params = apply(name, [p.off for p in effect.parameters])
+    assert params == load_params()
+    assert dataclasses.asdict(params) == dataclasses.asdict(load_params())
+
+
+@pytest.mark.parametrize("name", sorted(EFFECTS))
+def test_an_effect_sets_only_its_own_fields_and_its_bounds_are_parameters_the_solver_accepts(name):
+    effect = EFFECTS[name]
+    default = dataclasses.asdict(load_params())
+    for end in ("low", "high"):
+        values = [getattr(p, end) for p in effect.parameters]
+        changed = {k for k, v in dataclasses.asdict(apply(name, values)).items() if v != default[k]}
+        assert changed <= {p.field for p in effect.parameters}
+        assert changed or all(getattr(p, end) == p.off for p in effect.parameters)
+
+
+def test_a_value_outside_an_effects_bounds_or_choices_is_refused():
+    with pytest.raises(SolverInputError, match="outside its bounds"):
+        apply("stalk_length", [40.0])
+    with pytest.raises(SolverInputError, match="outside its bounds"):
+        apply("fruit_tilt", [0.5])
+    with pytest.raises(SolverInputError, match="unknown effect"):
+        apply("grip_compliance", [1.0])
