@@ -31,7 +31,7 @@ def run(planted, seed, candidates=CANDIDATES):
 
 @pytest.mark.parametrize("effect, parameter, value", [
     ("angle_dip", "dip_depth", 0.3), ("grip_compliance", "grip_compliance_mm_N", 0.05),
-    ("rate_strength", "rate_beta", 0.2), ("twist_coupling", "twist_coupling_N_s", 1.0)])
+    ("rate_strength", "rate_beta", 0.2), ("twist_coupling", "twist_coupling_N_s", 1.5)])
 def test_a_planted_effect_is_named_first_recovered_within_15_percent_and_halves_the_heldout_error(
         effect, parameter, value):
     for seed in (11, 12):

@@ -42,7 +42,7 @@ def predict_point(params: dict, inputs) -> dict:
 
 
 def predictor() -> PointwisePredictor:
-    return PointwisePredictor(predict_point)
+    return PointwisePredictor(predict_point, {"force_N", "time_s", "failure_displacement_mm"})
 
 
 def _one(name, param, low, high, off, meaning):

@@ -38,7 +38,8 @@ from .effects import Effect
 from .fitting import FitResult, Problem, heldout_choice
 from .measurements import MeasurementSet
 from .noise import noise_model
-from .predict import Evaluator, Predictor
+from .predict import Evaluator, Predictor, predictable
+from .quantities import QUANTITIES
 from .result import CalibrationResult, quantity_errors, residual_rows
 
 RULE = ("add the candidate with the lowest leave-one-group-out weighted RMS error among those whose "
@@ -85,8 +86,9 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
     names = [c.name for c in candidates]
     if len(set(names)) != len(names):
         raise RsmInputError("a candidate effect is given twice")
+    data, not_used = predictable(data, getattr(predictor, "quantities", QUANTITIES))
     if not data.rows:
-        raise RsmInputError("no measurements to calibrate on")
+        raise RsmInputError("no measurements of a quantity the model predicts")
     noise = noise_model(data, settings.relative_noise)
     y = np.array([r.value for r in data.rows], float)
     evaluator = Evaluator(data, predictor, base)
@@ -217,4 +219,6 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
               "unexplained_z": z_crit},
         heldout_rmse={"before": _rms(problem([]).weighted(before["heldout"])), "after": _rms(z_heldout)},
         predictions=evaluator.requested,
+        not_used=tuple({"line": r.line, "group": r.group, "quantity": r.quantity, "reason": "the model does not "
+                        "predict this quantity"} for r in not_used.rows),
     )

@@ -25,15 +25,30 @@ Inputs = tuple  # (angle_deg, pull_mm_s, twist_rad_s)
 
 
 class Predictor(Protocol):
+    quantities: frozenset      # the point quantities it predicts (rows of others are not used)
+
     def predict(self, requests: Sequence[tuple[Mapping, Inputs]]) -> list[Mapping[str, float | None]]:
         ...
+
+
+def predictable(data: MeasurementSet, quantities) -> tuple[MeasurementSet, MeasurementSet]:
+    """``data`` split into the rows whose quantity the predictor gives (a sweep: its point
+    quantity) and the rest."""
+    from dataclasses import replace
+
+    def ok(r):
+        spec = QUANTITIES[r.quantity]
+        return (spec.of if spec.sweep else r.quantity) in quantities
+    return (replace(data, rows=tuple(r for r in data.rows if ok(r))),
+            replace(data, rows=tuple(r for r in data.rows if not ok(r))))
 
 
 class PointwisePredictor:
     """A predictor from a function ``fn(params: dict, inputs: tuple) -> {quantity: value}``."""
 
-    def __init__(self, fn: Callable[[dict, Inputs], Mapping[str, float | None]]):
+    def __init__(self, fn: Callable[[dict, Inputs], Mapping[str, float | None]], quantities=None):
         self.fn = fn
+        self.quantities = frozenset(quantities if quantities is not None else QUANTITIES)
         self.calls = 0
 
     def predict(self, requests):

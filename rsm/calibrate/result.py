@@ -60,10 +60,12 @@ class CalibrationResult:
     rule: dict
     heldout_rmse: dict            # weighted, all rows: before and after
     predictions: int              # point predictions requested from the predictor
+    not_used: tuple = ()          # rows of quantities the model does not predict
 
     def to_json(self) -> dict:
         return {"effects_added": list(self.effects_added), "ambiguous": [list(a) for a in self.ambiguous],
                 "rejected": list(self.rejected), "residuals": list(self.residuals),
                 "error_before": self.error_before, "error_after": self.error_after,
                 "unexplained": list(self.unexplained), "parameters": self.parameters, "noise": self.noise,
-                "rule": self.rule, "heldout_rmse": self.heldout_rmse, "predictions": self.predictions}
+                "rule": self.rule, "heldout_rmse": self.heldout_rmse, "predictions": self.predictions,
+                "not_used": list(self.not_used)}

@@ -50,6 +50,8 @@ class _KeptAlive:
 class SolverPredictor:
     """``predict(requests)`` by solving through ``rsm.runs`` (see the module docstring)."""
 
+    quantities = frozenset({"force_N", "time_s", *INFO_QUANTITIES})
+
     def __init__(self, store: RunStore, executor_factory: Callable | None = None, solver: str = DEFAULT_SOLVER,
                  fidelity: str = "default", timeout_s: float | None = None, progress=None):
         self.store = store

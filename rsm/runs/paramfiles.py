@@ -154,3 +154,16 @@ def resolve_setup(name: str | None, setups_path: str | Path | None, defaults: di
     if name not in setups:
         raise RsmInputError(f"--setup {name}: no such setup in {path} (it has {', '.join(sorted(setups))})")
     return setups[name]
+
+
+def params_toml(overrides: dict, comment: str = "") -> str:
+    """A parameter file (the format ``read_params_file`` reads) holding ``overrides``."""
+    import json
+
+    lines = [f"# {line}" if line else "#" for line in comment.splitlines()]
+    lines.append("[calibrated]")
+    for name in sorted(overrides):
+        value = overrides[name]
+        text = json.dumps(value) if isinstance(value, str) else repr(float(value))
+        lines.append(f"{name} = {text}")
+    return "\n".join(lines) + "\n"

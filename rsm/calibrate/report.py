@@ -1,0 +1,93 @@
+"""The calibration's Markdown page and figures (residuals against each input, measured against predicted)."""
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def _f(v, digits=4):
+    return "—" if v is None else f"{v:.{digits}g}"
+
+
+def markdown(result: dict, title: str = "Calibration") -> str:
+    """The page for ``result`` (the JSON of ``CalibrationResult.to_json()`` plus provenance)."""
+    lines = [f"# {title}", ""]
+    if result.get("data"):
+        lines += [f"Data: `{result['data']}`. Model: {result.get('model', 'as given')}.", ""]
+    lines += [f"Rule: {result['rule']['text']} (alpha = {result['rule']['alpha']}).", "",
+              f"Noise: {result['noise']}.", "", "## Effects added", ""]
+    if result["effects_added"]:
+        lines += ["| effect | parameters | 95% interval | held-out RMSE before | after | chi-square drop | threshold |",
+                  "|---|---|---|---|---|---|---|"]
+        for a in result["effects_added"]:
+            params = ", ".join(f"{k} = {_f(v)}" for k, v in a["parameters"].items())
+            ivs = ", ".join(f"[{_f(lo)}, {_f(hi)}]" for lo, hi in a["interval"].values())
+            lines.append(f"| {a['effect']} | {params} | {ivs} | {_f(a['heldout_rmse_before'])} | "
+                         f"{_f(a['heldout_rmse_after'])} | {_f(a['chi2_drop'])} | {_f(a['chi2_threshold'])} |")
+    else:
+        lines.append("None.")
+    lines += ["", "## Ambiguous", ""]
+    lines += [f"- {', '.join(a)}: explain the residual equally within noise" for a in result["ambiguous"]] or ["None."]
+    lines += ["", "## Rejected", ""]
+    lines += [f"- {r['effect']}: {r['reason']}" for r in result["rejected"]] or ["None."]
+    lines += ["", "## Error per quantity (before -> after; held-out = leave one group out)", "",
+              "| quantity | rows | RMSE | rel. RMSE | held-out RMSE | held-out rel. RMSE |", "|---|---|---|---|---|---|"]
+    for q, b in result["error_before"].items():
+        a = result["error_after"][q]
+        lines.append(f"| {q} | {b['rows']} | {_f(b['rmse'])} -> {_f(a['rmse'])} | {_f(b['rel_rmse'])} -> "
+                     f"{_f(a['rel_rmse'])} | {_f(b['heldout_rmse'])} -> {_f(a['heldout_rmse'])} | "
+                     f"{_f(b['heldout_rel_rmse'])} -> {_f(a['heldout_rel_rmse'])} |")
+    lines += ["", "## Unexplained residuals", ""]
+    if result["unexplained"]:
+        lines += ["| line | group | quantity | angle | pull | twist | measured | held-out after | z |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for u in result["unexplained"]:
+            lines.append(f"| {u['line']} | {u['group']} | {u['quantity']} | {_f(u['angle_deg'])} | "
+                         f"{_f(u['pull_mm_s'])} | {_f(u['twist_rad_s'])} | {_f(u['measured'])} | "
+                         f"{_f(u['heldout_after'])} | {u['heldout_z']:.2f} |")
+    else:
+        lines.append("None beyond what noise explains.")
+    if result.get("not_used"):
+        lines += ["", f"Rows not used (the model does not predict their quantity): "
+                      f"{', '.join(str(r['line']) for r in result['not_used'])}."]
+    return "\n".join(lines) + "\n"
+
+
+def plot_residuals(result: dict, folder: Path) -> list[Path]:
+    """Per quantity: relative residual before and after against each input, and measured
+    against predicted. Returns the PNG paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder = Path(folder)
+    paths = []
+    quantities = dict.fromkeys(r["quantity"] for r in result["residuals"])
+    for q in quantities:
+        rows = [r for r in result["residuals"] if r["quantity"] == q]
+        fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
+        for ax, name in zip(axes[:3], ("angle_deg", "pull_mm_s", "twist_rad_s")):
+            for key, colour in (("before", "C3"), ("after", "C0")):
+                pts = [(r[name], (r[key] - r["measured"]) / abs(r["measured"])) for r in rows
+                       if r[key] is not None and r[name] is not None]
+                if pts:
+                    ax.scatter(*zip(*pts), s=14, color=colour, label=key)
+            ax.axhline(0, color="k", lw=0.6)
+            ax.set_xlabel(name)
+            ax.set_ylabel("(predicted - measured) / measured")
+        axes[0].legend(fontsize=7)
+        ax = axes[3]
+        for key, colour in (("before", "C3"), ("after", "C0")):
+            pts = [(r["measured"], r[key]) for r in rows if r[key] is not None]
+            if pts:
+                ax.scatter(*zip(*pts), s=14, color=colour, label=key)
+        lim = [min(r["measured"] for r in rows), max(r["measured"] for r in rows)]
+        ax.plot(lim, lim, color="k", lw=0.6)
+        ax.set_xlabel(f"measured {q}")
+        ax.set_ylabel(f"predicted {q}")
+        fig.suptitle(q, fontsize=9)
+        fig.tight_layout()
+        path = folder / f"calibrate_{q}_residuals.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,229 @@
+"""``rsm calibrate``: find the physical effect the solver lacks in measured data, add it, report the error."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ... import __version__
+from ...errors import RsmInputError
+from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+
+NAME = "calibrate"
+HELP = "calibrate the solver on measurements: add the candidate effects the data support"
+DESCRIPTION = """\
+Run issue 13's loop on DATA.csv (the measurement format of rsm/calibrate/measurements.py; the
+paper's are rsm/data/bao2024/bao2024_measured.csv and, as a model rather than a measurement,
+bao2024_fe_model.csv): residuals of the solver at every measured condition; for each candidate
+effect (solver/effects), the bounded least-squares fit of its parameters and its held-out
+(leave one group out) error; an effect is added when its drop in the weighted residual sum of
+squares exceeds the chi-square quantile at alpha over the number of candidates and its held-out
+error improves; repeated from the new model. Every solve goes through rsm.runs (--store), so a
+rerun, or a calibration resumed after an interruption, reuses every finished solve.
+
+The candidates registered today are maps onto parameters the solver already has; the mechanisms
+that need solver changes (grip compliance, eccentricity, fruit weight, rate-dependent strength)
+are not available yet, and a full calibration at default fidelity solves many runs: start with
+--fidelity coarse and a few effects.
+Exit status: 0 when the loop finished, 1 when solves failed, 2 for bad input (before any solve)."""
+
+
+def _probability(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 < v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be between 0 and 1")
+    return v
+
+
+def _positive(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (v > 0 and v != float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+def _count(text):
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return v
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from solver.interface import FIDELITIES
+
+    from ...runs.solvers import DEFAULT_SOLVER
+
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.add_argument("data", metavar="DATA.csv", help="measurements, one row per measured quantity")
+    parser.add_argument("--effects", default="auto", metavar="auto|NAME,...",
+                        help="candidate effects: all registered (auto, default) or a comma-separated list")
+    parser.add_argument("--fidelity", choices=FIDELITIES, default="coarse", help="solver fidelity (default coarse)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count, metavar="N", help="local solver processes (default 1)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786")
+    where.add_argument("--dask-local", type=_count, metavar="N", help="a Dask LocalCluster of N one-thread workers")
+    parser.add_argument("--store", metavar="PATH", default="calibrate.sqlite",
+                        help="SQLite result store of the solves (default calibrate.sqlite)")
+    parser.add_argument("--params", metavar="FILE.toml", help="starting parameters (format of solver/params.toml)")
+    parser.add_argument("--setups", metavar="FILE.toml",
+                        help="setups named by the data's setup column (default: rsm/data/bao2024/bao2024_setups.toml)")
+    parser.add_argument("--alpha", type=_probability, default=0.05, help="significance level of the rule (0.05)")
+    parser.add_argument("--relative-noise", type=_positive, metavar="R",
+                        help="relative sd of rows without sd (default: estimated from the data's replicates)")
+    parser.add_argument("--max-effects", type=_count, metavar="K", help="add at most K effects")
+    parser.add_argument("--timeout-s", type=_positive, metavar="T", help="stop a solve after T seconds")
+    parser.add_argument("--json", metavar="PATH", help="write the result as JSON to PATH ('-' for stdout)")
+    parser.add_argument("--report-dir", metavar="DIR", help="write calibrate.md and residual figures to DIR")
+    parser.add_argument("--params-out", metavar="FILE.toml",
+                        help="write the calibrated parameters as a parameter file (for --params)")
+    parser.add_argument("--design-setup", metavar="NAME",
+                        help="fold this setup's parameters into --params-out's defaults (e.g. chuck, the rig "
+                             "that imitates the robot's claw)")
+    parser.add_argument("--solver", default=DEFAULT_SOLVER, metavar="MODULE:FUNCTION", help=argparse.SUPPRESS)
+
+
+def _candidates(spec: str):
+    from solver.effects import registry
+
+    from ...calibrate.effects import from_solver_effect
+
+    known = registry()
+    if spec == "auto":
+        names = list(known)
+    else:
+        names = [n.strip() for n in spec.split(",")]
+        if not all(names):
+            raise RsmInputError(f"--effects {spec!r}: an empty name")
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise RsmInputError(f"--effects: unknown effect {unknown[0]!r} (known: {', '.join(known)})")
+        if len(set(names)) != len(names):
+            raise RsmInputError("--effects: an effect is named twice")
+    return tuple(from_solver_effect(known[n]) for n in names)
+
+
+class _Progress:
+    """One bar over every campaign of the calibration: solves done and reused."""
+
+    def __init__(self, enabled: bool):
+        self.enabled, self.bar = enabled, None
+        self.counts = {"solved": 0, "failed": 0, "reused": 0}
+
+    def start(self, total: int, reused: int) -> None:
+        self.counts["reused"] += reused
+        if self.enabled and self.bar is None:
+            from tqdm import tqdm
+            self.bar = tqdm(unit="solve", file=sys.stderr, desc="rsm calibrate", dynamic_ncols=True)
+        self._show(0)
+
+    def reuse(self, n: int) -> None:
+        self.counts["reused"] += n
+        self._show(0)
+
+    def finish(self, status: str) -> None:
+        self.counts["failed" if status in ("failed", "timeout") else "solved"] += 1
+        self._show(1)
+
+    def _show(self, n):
+        if self.bar is not None:
+            self.bar.set_postfix(self.counts, refresh=False)
+            self.bar.update(n)
+
+    def close(self) -> None:
+        pass  # one bar for the whole calibration: closed by finish_all
+
+    def finish_all(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run(args) -> int:
+    from ...calibrate.loop import Settings, calibrate
+    from ...calibrate.measurements import load_measurements
+    from ...calibrate.noise import noise_model
+    from ...calibrate.predict import predictable
+    from ...calibrate.report import markdown, plot_residuals
+    from ...calibrate.solver_backend import SolverPredictor
+    from ...runs import RunStore
+    from ...runs.executors import make_executor
+    from ...runs.paramfiles import params_toml, read_params_file, resolve_setup
+    from ...runs.solvers import build_params, resolve_solver, solver_defaults
+
+    # Everything that can be wrong with the input is checked before any solve.
+    ref = resolve_solver(args.solver)
+    defaults = solver_defaults(ref)
+    base = read_params_file(args.params, defaults) if args.params else {}
+    build_params(ref, [], base=base)
+    data = load_measurements(args.data, args.setups, defaults)
+    for s in data.setups:
+        build_params(ref, [], base={**base, **s.as_dict()})
+    candidates = _candidates(args.effects)
+    used, _ = predictable(data, SolverPredictor.quantities)
+    if not used.rows:
+        raise RsmInputError(f"{args.data}: no row measures a quantity the solver predicts "
+                            f"({', '.join(sorted(SolverPredictor.quantities))})")
+    noise_model(used, args.relative_noise)
+    design_setup = resolve_setup(args.design_setup, args.setups, defaults) if args.design_setup else None
+    if args.design_setup and args.params_out is None:
+        raise RsmInputError("--design-setup needs --params-out")
+    json_path = None if args.json in (None, "-") else ensure_writable(args.json)
+    params_out = ensure_writable(args.params_out) if args.params_out else None
+    report_dir = Path(args.report_dir) if args.report_dir else None
+    if report_dir is not None:
+        ensure_writable(report_dir / "calibrate.md")
+    store_path = ensure_writable(args.store)
+
+    settings = Settings(alpha=args.alpha, relative_noise=args.relative_noise, max_effects=args.max_effects)
+    progress = _Progress(enabled=args.json != "-" and sys.stderr.isatty())
+    store = RunStore(store_path)
+    workers = args.workers if (args.workers or args.scheduler or args.dask_local) else 1
+    try:
+        with SolverPredictor(store, lambda: make_executor(workers=workers, scheduler=args.scheduler,
+                                                          dask_local=args.dask_local),
+                             solver=ref.spec, fidelity=args.fidelity, timeout_s=args.timeout_s,
+                             progress=progress) as predictor:
+            result = calibrate(data, predictor, candidates, base, settings)
+            solved, reused, campaigns = predictor.solved, predictor.reused, predictor.campaigns
+    finally:
+        progress.finish_all()
+        store.close()
+
+    out = {"command": command_line(args), "rsm_version": __version__, "solver": ref.spec,
+           "solver_version": ref.version, "fidelity": args.fidelity, "data": str(args.data),
+           "model": f"solver parameters {'from ' + args.params if args.params else 'as in solver/params.toml'}",
+           "candidates": [c.name for c in candidates], "store": str(store_path),
+           "solves": {"solved": solved, "reused": reused, "campaigns": campaigns, "failed": progress.counts["failed"]},
+           **result.to_json()}
+    written = []
+    if params_out is not None:
+        calibrated = {**base, **result.parameters, **(design_setup.as_dict() if design_setup else {})}
+        comment = (f"Written by {' '.join(command_line(args))}\nrsm {__version__}, solver {ref.version}, "
+                   f"fidelity {args.fidelity}\nEffects added: {', '.join(a['effect'] for a in result.effects_added) or 'none'}"
+                   + (f"\nDefaults include setup {design_setup.name}: {design_setup.description}" if design_setup else ""))
+        written.append(str(write_text_atomic(params_out, params_toml(calibrated, comment))))
+    if report_dir is not None:
+        written.append(str(write_text_atomic(report_dir / "calibrate.md", markdown(out, f"rsm calibrate {args.data}"))))
+        written += [str(p) for p in plot_residuals(out, report_dir)]
+    out["paths_written"] = written + ([str(json_path)] if json_path else [])
+    if json_path is not None:
+        write_json_atomic(json_path, out)
+    elif args.json == "-":
+        json.dump(out, sys.stdout, indent=2, allow_nan=False)
+        sys.stdout.write("\n")
+    if args.json != "-":
+        names = ", ".join(a["effect"] for a in result.effects_added) or "none"
+        print(f"rsm calibrate: effects added: {names}; ambiguous: {result.ambiguous or 'none'}; "
+              f"held-out weighted RMSE {result.heldout_rmse['before']:.3g} -> {result.heldout_rmse['after']:.3g}; "
+              f"{solved} solved, {reused} reused")
+    return 1 if progress.counts["failed"] else 0
