@@ -36,8 +36,8 @@ def conditions():
     return [tuple(map(float, r)) for r in table.itertuples(index=False)] + [(0.0, 5.0, 0.0), (90.0, 5.0, 0.0)]
 
 
-def one(planted, seed):
-    data = synthetic_measurements(ad.predictor(), conditions(), planted, seed=seed)
+def one(planted, seed, noise=0.05):
+    data = synthetic_measurements(ad.predictor(), conditions(), planted, seed=seed, relative_noise=noise)
     start = time.perf_counter()
     result = calibrate(data, ad.predictor(), tuple(ad.EFFECTS.values()), settings=SETTINGS)
     return result, time.perf_counter() - start
@@ -79,12 +79,29 @@ def main() -> int:
         result, wall = one({}, 5000 + seed)
         walls.append(wall)
         null_adds += bool(result.effects_added)
+    weak = []
+    for value in (0.1, 0.05):   # power at smaller effects: what the conservative rule costs
+        k = 0
+        for seed in range(n):
+            result, wall = one({"dip_depth": value}, 3000 + seed)
+            walls.append(wall)
+            added = result.effects_added
+            k += bool(added) and added[0]["effect"] == "angle_dip"
+        weak.append(f"dip_depth = {value:g}: named first in {rate(k, n)}")
+    wrong = 0
+    for seed in range(n):   # null data whose noise is 7.5% while the loop assumes 5%
+        result, wall = one({}, 7000 + seed, noise=0.075)
+        walls.append(wall)
+        wrong += bool(result.effects_added)
     amb = 0
     for seed in range(n):
         result, wall = one({"strength_scale": 1.3}, 9000 + seed)
         walls.append(wall)
         amb += result.ambiguous == (("layer_area", "layer_strength"),) and not result.effects_added
     lines += ["", f"- Null data (no effect planted): any effect added in {rate(null_adds, n_null)} of the data sets.",
+              f"- Null data with 7.5% noise while the loop assumes 5% (noise underestimated by a third): any effect "
+              f"added in {rate(wrong, n)}: the noise test is only as good as the noise model.",
+              f"- Smaller planted effects (angle_dip): {'; '.join(weak)}.",
               f"- Aliased pair (layer_strength planted at 1.3; layer_area multiplies the force identically): reported "
               f"ambiguous, nothing added, in {rate(amb, n)}.",
               f"- Wall time of one loop: median {1000 * np.median(walls):.0f} ms "

@@ -74,7 +74,8 @@ def plot_residuals(result: dict, folder: Path) -> list[Path]:
             ax.axhline(0, color="k", lw=0.6)
             ax.set_xlabel(name)
             ax.set_ylabel("(predicted - measured) / measured")
-        axes[0].legend(fontsize=7)
+        if axes[0].get_legend_handles_labels()[0]:
+            axes[0].legend(fontsize=7)
         ax = axes[3]
         for key, colour in (("before", "C3"), ("after", "C0")):
             pts = [(r["measured"], r[key]) for r in rows if r[key] is not None]
