@@ -1,4 +1,6 @@
 """The solver-backed predictor: every solve goes through rsm.runs' store, so nothing is solved twice."""
+import pytest
+
 from doubles.fake_solver import LoadCase, load_params, simulate
 from doubles.harness import FAKE
 from rsm.calibrate.solver_backend import SolverPredictor
@@ -62,3 +64,76 @@ def test_a_calibration_through_the_store_is_repeated_without_solving_again(tmp_p
         store.close()
         from rsm.runs import host
         host.close_all()
+
+
+SCRIPT = """
+import json, sys
+from doubles.fake_solver import LoadCase, load_params, simulate
+from doubles.harness import FAKE
+from rsm.calibrate.effects import Effect, EffectParameter
+from rsm.calibrate.loop import Settings, calibrate
+from rsm.calibrate.predict import PointwisePredictor
+from rsm.calibrate.solver_backend import SolverPredictor
+from rsm.calibrate.synthetic import synthetic_measurements
+from rsm.runs import RunStore
+
+def direct(params, inputs):
+    r = simulate(LoadCase(*inputs), load_params(params), "coarse")
+    return {"force_N": r.force_N, "time_s": r.time_s}
+
+conditions = [(0.0, 10.0, 0.0), (30.0, 5.0, 0.0), (60.0, 5.0, 1.57), (90.0, 10.0, 0.0)]
+data = synthetic_measurements(PointwisePredictor(direct), conditions, {"strength_N": 20.0}, relative_noise=0.02, seed=1)
+strength = Effect("layer_strength", "", (EffectParameter("strength_N", 15.0, 30.0, 24.5),))
+store = RunStore(sys.argv[1])
+with SolverPredictor(store, solver=FAKE, fidelity="coarse") as predictor:
+    result = calibrate(data, predictor, (strength,), base={"sleep_s": 0.01},
+                       settings=Settings(relative_noise=0.02, scan_points=4))
+print(json.dumps({"solved": predictor.solved, "reused": predictor.reused, "result": result.to_json()}))
+"""
+
+
+@pytest.mark.slow
+def test_a_calibration_killed_mid_way_resumes_from_the_store_without_solving_any_run_twice(tmp_path):
+    import json
+    import os
+    import signal
+    import sqlite3
+    import subprocess
+    import sys
+    import time
+
+    from doubles.harness import env
+
+    script = tmp_path / "calibrate_fake.py"
+    script.write_text(SCRIPT)
+    store = tmp_path / "runs.sqlite"
+    command = [sys.executable, str(script), str(store)]
+
+    def finished_runs():
+        if not store.exists():
+            return 0
+        with sqlite3.connect(store) as db:
+            try:
+                return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+            except sqlite3.OperationalError:
+                return 0
+
+    proc = subprocess.Popen(command, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 120
+    while finished_runs() < 8 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the calibration finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = finished_runs()
+    assert before >= 8
+    resumed = subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    second = json.loads(resumed.stdout)
+    assert second["reused"] >= before
+    with sqlite3.connect(store) as db:
+        total, most = db.execute("SELECT COUNT(*), MAX(solves) FROM runs").fetchone()
+    assert most == 1 and total == before + second["solved"]  # no run was solved twice
+    again = json.loads(subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300).stdout)
+    assert again["solved"] == 0 and again["result"] == second["result"]
+    assert second["result"]["effects_added"][0]["effect"] == "layer_strength"
