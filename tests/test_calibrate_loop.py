@@ -150,7 +150,7 @@ def test_a_planted_discrete_effect_is_named_first_with_its_setting():
 
 def test_the_solver_effect_registry_converts_to_loop_effects_with_the_same_bounds():
     from rsm.calibrate.effects import from_solver_effect
-    from solver.effects import registry
+    from solver.candidates import registry
 
     for spec in registry().values():
         effect = from_solver_effect(spec)

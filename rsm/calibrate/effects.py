@@ -66,6 +66,6 @@ class Effect:
 
 
 def from_solver_effect(spec) -> Effect:
-    """A ``solver.effects`` EffectSpec as the loop's Effect (the same fields, bounds and off values)."""
+    """A ``solver.candidates`` EffectSpec as the loop's Effect (the same fields, bounds and off values)."""
     return Effect(spec.name, spec.models, tuple(
         EffectParameter(p.field, p.low, p.high, p.off, p.unit, p.source, tuple(p.choices)) for p in spec.parameters))

@@ -16,7 +16,7 @@ DESCRIPTION = """\
 Run issue 13's loop on DATA.csv (the measurement format of rsm/calibrate/measurements.py; the
 paper's are rsm/data/bao2024/bao2024_measured.csv and, as a model rather than a measurement,
 bao2024_fe_model.csv): residuals of the solver at every measured condition; for each candidate
-effect (solver/effects), the bounded least-squares fit of its parameters and its held-out
+effect (solver/candidates), the bounded least-squares fit of its parameters and its held-out
 (leave one group out) error; an effect is added when its drop in the weighted residual sum of
 squares exceeds the chi-square quantile at alpha over the number of candidates and its held-out
 error improves; repeated from the new model. Every solve goes through rsm.runs (--store), so a
@@ -94,7 +94,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _candidates(spec: str):
-    from solver.effects import registry
+    from solver.candidates import registry
 
     from ...calibrate.effects import from_solver_effect
 

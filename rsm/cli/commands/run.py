@@ -10,7 +10,6 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...factors import read_sidecar, sidecar_path, write_sidecar
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
-from ..params_options import add_params_options, base_overrides
 
 NAME = "run"
 HELP = "solve a design with the FE solver (locally or on Dask), with a crash-safe result store"
@@ -52,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
     from ...runs.solvers import DEFAULT_SOLVER
+    from ..params_options import add_params_options
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: columns angle_deg, pull_mm_s, twist_rad_s "
@@ -64,10 +64,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--dask-local", type=_count(1), metavar="N",
                        help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
+    add_params_options(parser)
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable); a changed parameter is a new run")
-    add_params_options(parser)
     parser.add_argument("--timeout-s", type=_positive_float, metavar="T",
                         help="stop a run after T seconds of solving and record it as timeout (all executors)")
     parser.add_argument("--retries", type=_count(0), default=0, metavar="K",
@@ -139,6 +139,7 @@ def run(args) -> int:
     from ...runs.design import read_design, results_csv
     from ...runs.executors import make_executor
     from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
+    from ..params_options import base_overrides
 
     # Everything that can be wrong with the input is checked before any run starts.
     ref = resolve_solver(args.solver)

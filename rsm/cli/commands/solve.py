@@ -9,7 +9,6 @@ import sys
 from ... import __version__
 from ...errors import RsmInputError
 from ..io import command_line, ensure_writable, write_json_atomic
-from ..params_options import add_params_options, base_overrides
 
 NAME = "solve"
 HELP = "solve one picking motion with the FE surrogate solver"
@@ -30,6 +29,8 @@ def _param(text: str):
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
+
+    from ..params_options import add_params_options
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("--angle-deg", type=float, required=True, metavar="DEG", help="angle to the fruit axis, 0-180")
@@ -86,6 +87,8 @@ def result_dict(result, inputs, params, fidelity) -> dict:
 def run(args) -> int:
     from solver import SOLVER_VERSION, LoadCase, load_params, simulate
 
+    from ..params_options import base_overrides
+
     inputs = LoadCase(args.angle_deg, args.pull_mm_s, args.twist_rad_s)
     base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
     params = load_params({**base, **_overrides(args.param)})
@@ -95,7 +98,8 @@ def run(args) -> int:
         ensure_writable(args.plot)
     result = simulate(inputs, params, args.fidelity)
     data = result_dict(result, inputs, params, args.fidelity)
-    data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION, **provenance)
+    data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION)
+    data.update(provenance)  # --params file and --setup
     if args.plot and result.t_s:
         plot_history(result, args.plot, f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
                                         f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")

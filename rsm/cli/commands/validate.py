@@ -2,13 +2,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
-from ..params_options import add_params_options, base_overrides
 
 NAME = "validate"
 HELP = "validate the FE solver against the paper's measurements and simulations"
@@ -53,6 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--angle-step", type=_step, default=10.0, metavar="DEG", help="force-angle step (default 10)")
     parser.add_argument("--table6-limit", type=_limit, metavar="N", help="compare only the first N Table 6 runs")
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the viscosity/azimuth runs")
+    from ..params_options import add_params_options
     add_params_options(parser)
     parser.add_argument("--json", action="store_true", help="print the JSON to stdout as well (no progress bar)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing -o that is not an earlier "
@@ -96,18 +97,18 @@ def _read_runs(path):
 def run(args) -> int:
     import json
 
-    import dataclasses
-
-    from solver.params import load_params
     from solver.validation import count_runs, markdown, plot_curves, run_validation, table_csv
 
-    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
-    params = load_params(base) if base else None
     out = Path(args.output)
     if out.suffix.lower() != ".json":
         raise RsmInputError(f"-o {out}: the output must be a .json file")
     ensure_writable(out)
     _check_replaceable(out, args.force)
+    from solver.params import load_params
+
+    from ..params_options import base_overrides
+    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    params = load_params(base) if base else None  # --params file and --setup; None: the defaults
     runs = _read_runs(args.runs) if args.runs else None
     total = count_runs(args.angle_step, args.table6_limit, runs, not args.no_sensitivity)
     bar = None

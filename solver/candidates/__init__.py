@@ -1,12 +1,14 @@
-"""Candidate physical effects for calibration (issue 13): a registry, one module per effect.
+"""Candidate physical effects for calibration (issue 13): a registry, one module per candidate.
 
 Each module defines ``EFFECT``, an ``EffectSpec``: what the effect models and its parameter(s),
 each a field of ``solver.SolverParams`` with physical bounds, their source or argument, and the
 value that switches the effect off -- today's default in solver/params.toml, at which the solver
-is exactly today's. The effects registered here are pure parameter maps onto EXISTING fields;
-mechanisms the solver does not have yet (grip compliance in series, the stalk's eccentricity from
-the twist axis, the fruit's weight, rate-dependent layer strength, ...) need solver changes and
-are not registered until they exist.
+is exactly today's. This is the calibration's view of an effect (what ``rsm calibrate`` may fit);
+the physics of a mechanism the solver lacks goes in the solver's own extension point (a module
+that changes the built system), and its candidate spec here. The candidates registered today are
+pure parameter maps onto EXISTING fields; mechanisms the solver does not have yet (grip
+compliance in series, the stalk's eccentricity from the twist axis, the fruit's weight,
+rate-dependent layer strength, ...) need solver changes and are not registered until they exist.
 
 ``registry()`` -> {name: EffectSpec}; ``apply(name, values, params=None)`` -> SolverParams.
 """

@@ -1,10 +1,10 @@
-"""The registry of candidate effects: each is a map onto existing SolverParams fields, and at its
+"""The registry of candidate effects (solver/candidates): each is a map onto existing SolverParams fields, and at its
 off value the parameters are exactly today's defaults."""
 import dataclasses
 
 import pytest
 
-from solver.effects import apply, registry
+from solver.candidates import apply, registry
 from solver.interface import SolverInputError
 from solver.params import SolverParams, load_params
 
