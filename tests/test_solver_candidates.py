@@ -46,3 +46,22 @@ def test_a_value_outside_an_effects_bounds_or_choices_is_refused():
         apply("fruit_tilt", [0.5])
     with pytest.raises(SolverInputError, match="unknown effect"):
         apply("grip_compliance", [1.0])
+
+
+def test_editing_a_candidates_bounds_keeps_the_solver_version_and_so_the_stored_runs(tmp_path, monkeypatch):
+    import sys
+
+    from rsm.runs.solvers import source_fingerprint
+
+    pkg = tmp_path / "fakesolver"
+    (pkg / "candidates").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("SOLVER_VERSION = '1'\n")
+    (pkg / "model.py").write_text("K = 1\n")
+    (pkg / "candidates" / "__init__.py").write_text("LOW = 0\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    sys.modules.pop("fakesolver", None)
+    before = source_fingerprint("fakesolver")
+    (pkg / "candidates" / "__init__.py").write_text("LOW = 5\n")
+    assert source_fingerprint("fakesolver") == before
+    (pkg / "model.py").write_text("K = 2\n")
+    assert source_fingerprint("fakesolver") != before

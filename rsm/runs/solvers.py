@@ -42,6 +42,9 @@ def load_callable(spec: str):
     return fn
 
 
+NOT_SOLVED = "candidates"  # a solver package's folder that no solve reads (see source_fingerprint)
+
+
 def source_fingerprint(module_name: str) -> str:
     """sha256 (12 hex digits) of the source files (.py, .toml, .json) of a module's top-level
     package: a solver edited without bumping SOLVER_VERSION still gets new run keys."""
@@ -52,8 +55,11 @@ def source_fingerprint(module_name: str) -> str:
     files = getattr(top, "__path__", None)
     root = Path(list(files)[0]) if files else Path(top.__file__).parent
     digest = hashlib.sha256()
+    # ``candidates/`` (solver/candidates: the calibration's bounds and off values of effects) does
+    # not take part in a solve, so editing a bound does not throw away every stored run
     paths = [top.__file__] if not files else sorted(
-        p for p in root.rglob("*") if p.suffix in (".py", ".toml", ".json") and "__pycache__" not in p.parts)
+        p for p in root.rglob("*") if p.suffix in (".py", ".toml", ".json") and "__pycache__" not in p.parts
+        and p.relative_to(root).parts[0] != NOT_SOLVED)
     for path in paths:
         path = Path(path)
         digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
