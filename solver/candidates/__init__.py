@@ -43,7 +43,9 @@ class EffectSpec:
 
 
 def registry() -> dict[str, EffectSpec]:
-    """Every effect module's EFFECT, by name (modules in this package, in name order)."""
+    """Every candidate by name: this package's modules (in name order), then the specs of the
+    solver's physics effects (``solver.effects.registry()``, where that registry exists), which
+    replace a candidate of the same name here: the effect with the mechanism is the one to fit."""
     found = {}
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
@@ -52,7 +54,13 @@ def registry() -> dict[str, EffectSpec]:
         if effect.name in found:  # pragma: no cover - a packaging mistake
             raise RuntimeError(f"effect {effect.name} is registered twice")
         found[effect.name] = effect
-    return found
+    try:
+        from .. import effects as physics
+    except ImportError:
+        physics = None
+    if physics is not None and hasattr(physics, "registry"):
+        found.update(physics.registry())
+    return dict(sorted(found.items()))
 
 
 def apply(name: str, values, params=None):
