@@ -15,7 +15,7 @@ def write(path, text):
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--effects", "grip_compliance"], "unknown effect 'grip_compliance'"),
+    (["--effects", "no_such_effect"], "unknown effect 'no_such_effect'"),
     (["--effects", "fruit_tilt,fruit_tilt"], "named twice"),
     (["--alpha", "1.5"], "must be between 0 and 1"),
     (["--relative-noise", "-0.1"], "must be a positive number"),

@@ -45,7 +45,7 @@ def test_a_value_outside_an_effects_bounds_or_choices_is_refused():
     with pytest.raises(SolverInputError, match="outside its bounds"):
         apply("fruit_tilt", [0.5])
     with pytest.raises(SolverInputError, match="unknown effect"):
-        apply("grip_compliance", [1.0])
+        apply("no_such_effect", [1.0])
 
 
 def test_editing_a_candidates_bounds_keeps_the_solver_version_and_so_the_stored_runs(tmp_path, monkeypatch):
