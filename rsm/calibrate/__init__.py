@@ -7,7 +7,8 @@
 - ``noise``: each row's standard error (its sd, or a relative noise given or from replicates).
 - ``fitting``: bounded least squares of effects' parameters and leave-one-group-out errors.
 - ``loop``: forward selection with a chi-square noise test and a held-out test (``calibrate``).
-- ``result``: the result and its JSON.
+- ``result``: the result and its JSON; ``report``: its Markdown page and residual figures.
+- ``solver_backend``: the solver as a batch predictor, every solve through ``rsm.runs``' store.
 - ``synthetic``, ``analytic_double``: planted-effect data and a closed-form stand-in for the
   solver, for testing the statistics without solving.
 """
