@@ -42,6 +42,9 @@ def load_callable(spec: str):
     return fn
 
 
+NOT_SOLVED = "candidates"  # a solver package's folder that no solve reads (see source_fingerprint)
+
+
 def source_fingerprint(module_name: str) -> str:
     """sha256 (12 hex digits) of the source files (.py, .toml, .json) of a module's top-level
     package: a solver edited without bumping SOLVER_VERSION still gets new run keys."""
@@ -52,8 +55,11 @@ def source_fingerprint(module_name: str) -> str:
     files = getattr(top, "__path__", None)
     root = Path(list(files)[0]) if files else Path(top.__file__).parent
     digest = hashlib.sha256()
+    # ``candidates/`` (solver/candidates: the calibration's bounds and off values of effects) does
+    # not take part in a solve, so editing a bound does not throw away every stored run
     paths = [top.__file__] if not files else sorted(
-        p for p in root.rglob("*") if p.suffix in (".py", ".toml", ".json") and "__pycache__" not in p.parts)
+        p for p in root.rglob("*") if p.suffix in (".py", ".toml", ".json") and "__pycache__" not in p.parts
+        and p.relative_to(root).parts[0] != NOT_SOLVED)
     for path in paths:
         path = Path(path)
         digest.update(str(path.relative_to(root)).encode() + b"\0" + path.read_bytes() + b"\0")
@@ -108,8 +114,21 @@ def parse_param_value(text: str):
     return value
 
 
-def build_params(ref: SolverRef, assignments: list[str] | None) -> tuple[dict, dict]:
+def solver_defaults(ref: SolverRef) -> dict:
+    """The solver's default parameters as a plain dict (what a parameter file is checked against)."""
+    from solver.interface import SolverInputError
+
+    try:
+        return params_to_dict(load_callable(ref.loader_spec)(None))
+    except SolverInputError as exc:
+        raise RsmInputError(f"solver parameters: {exc}") from None
+
+
+def build_params(ref: SolverRef, assignments: list[str] | None, base: dict | None = None) -> tuple[dict, dict]:
     """Parse ``KEY=VALUE`` assignments and load the solver's parameters with them.
+
+    ``base``: overrides applied first (a ``--params`` file and a ``--setup``,
+    ``rsm.runs.paramfiles``), which the assignments may override in turn.
 
     Returns ``(overrides, params)``: the overrides as given (ints promoted to float where the
     default is a float, so ``--param x=1`` and ``x=1.0`` are the same run) and the full
@@ -122,15 +141,17 @@ def build_params(ref: SolverRef, assignments: list[str] | None) -> tuple[dict, d
         defaults = params_to_dict(loader(None))
     except SolverInputError as exc:
         raise RsmInputError(f"solver parameters: {exc}") from None
-    overrides: dict = {}
+    overrides: dict = dict(base or {})
+    given: set = set()
     for text in assignments or []:
         if "=" not in text:
             raise RsmInputError(f"--param {text!r} must be KEY=VALUE, e.g. viscosity_s=1e-4")
         key, raw = (s.strip() for s in text.split("=", 1))
         if not key or not raw:
             raise RsmInputError(f"--param {text!r} must be KEY=VALUE, e.g. viscosity_s=1e-4")
-        if key in overrides:
+        if key in given:
             raise RsmInputError(f"--param {key} is given twice")
+        given.add(key)
         if key not in defaults:
             raise RsmInputError(f"--param {key}: the solver has no parameter of that name")
         value = parse_param_value(raw)

@@ -51,6 +51,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
     from ...runs.solvers import DEFAULT_SOLVER
+    from ..params_options import add_params_options
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: columns angle_deg, pull_mm_s, twist_rad_s "
@@ -63,6 +64,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--dask-local", type=_count(1), metavar="N",
                        help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
+    add_params_options(parser)
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable); a changed parameter is a new run")
@@ -136,11 +138,13 @@ def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
     from ...runs.executors import make_executor
-    from ...runs.solvers import build_params, resolve_solver
+    from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
+    from ..params_options import base_overrides
 
     # Everything that can be wrong with the input is checked before any run starts.
     ref = resolve_solver(args.solver)
-    overrides, params = build_params(ref, args.param)
+    base, provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
+    overrides, params = build_params(ref, args.param, base=base)
     design = read_design(args.design)
     output = _check_output(Path(args.output), design.path, args.force)
     factors = read_sidecar(design.path)
@@ -179,6 +183,7 @@ def run(args) -> int:
         "solver_version": ref.version,
         "fidelity": args.fidelity,
         "params_overrides": overrides,
+        **provenance,
         "executor": described,
         "timeout_s": args.timeout_s,
         "retries": args.retries,
