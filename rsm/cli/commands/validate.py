@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -52,6 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--angle-step", type=_step, default=10.0, metavar="DEG", help="force-angle step (default 10)")
     parser.add_argument("--table6-limit", type=_limit, metavar="N", help="compare only the first N Table 6 runs")
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the viscosity/azimuth runs")
+    from ..params_options import add_params_options
+    add_params_options(parser)
     parser.add_argument("--json", action="store_true", help="print the JSON to stdout as well (no progress bar)")
     parser.add_argument("--force", action="store_true", help="overwrite an existing -o that is not an earlier "
                         "validation table")
@@ -101,6 +104,11 @@ def run(args) -> int:
         raise RsmInputError(f"-o {out}: the output must be a .json file")
     ensure_writable(out)
     _check_replaceable(out, args.force)
+    from solver.params import load_params
+
+    from ..params_options import base_overrides
+    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    params = load_params(base) if base else None  # --params file and --setup; None: the defaults
     runs = _read_runs(args.runs) if args.runs else None
     total = count_runs(args.angle_step, args.table6_limit, runs, not args.no_sensitivity)
     bar = None
@@ -109,11 +117,11 @@ def run(args) -> int:
         bar = tqdm(total=total, desc="rsm validate", unit="run")
     try:
         report = run_validation(args.fidelity, args.angle_step, args.table6_limit, runs,
-                                not args.no_sensitivity, progress=(bar.update if bar else None))
+                                not args.no_sensitivity, params=params, progress=(bar.update if bar else None))
     finally:
         if bar:
             bar.close()
-    report = {"command": command_line(args), "rsm_version": __version__, **report}
+    report = {"command": command_line(args), "rsm_version": __version__, **provenance, **report}
     write_json_atomic(out, report)
     write_text_atomic(out.with_suffix(".md"), markdown(report))
     write_text_atomic(out.with_suffix(".csv"), table_csv(report))
