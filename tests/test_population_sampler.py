@@ -140,6 +140,8 @@ def test_the_red_fuji_population_draws_table_1_stalks():
     assert np.array_equal(d["joint_offset_mm"], 0.5 * d["branch_diameter_mm"])
     axial = d["fruit_axial_diameter_mm"]
     assert 59.6 <= axial.min() and axial.max() <= 92.8 and abs(axial.mean() - 72.3) < 4 * 6.64 / math.sqrt(N)
+    mass = d["fruit_mass_kg"]
+    assert 0.1752 <= mass.min() and mass.max() <= 0.3891 and abs(mass.mean() - 0.2876) < 4 * 0.0428 / math.sqrt(N)
 
 
 def _wilson(k, n, z=1.959963984540054):
