@@ -41,6 +41,7 @@ def test_retention_is_fitted_on_the_logit_scale_and_recovers_a_known_logit_surfa
     assert "empirical logit" in capsys.readouterr().err
     d = json.loads(fit.read_text())["responses"]["retention_rate"]
     assert d["scale"] == "logit" and d["model"]["scale"] == "logit"
+    assert d["equation"]["coded"].startswith("logit(retention_rate) = ")
     coef = np.array(d["model"]["coef_coded"])
     se = np.sqrt(np.diag(d["model"]["cov_coded"]))
     assert np.all(np.abs(coef - TRUE) < 4 * se), (coef, se)

@@ -153,7 +153,8 @@ class ResponseFit:
 
     def equation(self, units: str = "coded") -> str:
         coefs = self.coded if units == "coded" else self.actual
-        return format_equation(self.response, coefs, self.names, coded=units == "coded")
+        left = f"logit({self.response})" if self.model.scale == "logit" else self.response   # rsm.fit.logit
+        return format_equation(left, coefs, self.names, coded=units == "coded")
 
 
 def _type3_sum_sq(results, j: int) -> float:
