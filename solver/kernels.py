@@ -48,7 +48,7 @@ H_CS = 1e-30      # complex-step size (as structure.H_CS)
 _SMALL = 1e-4     # |angle|^2 below which the series forms are used (as rotations._SMALL)
 _TINY = 1e-30     # as cohesive._TINY
 
-jit = njit(cache=True, nogil=True)
+jit = njit(cache=True, nogil=True, error_model="numpy")
 
 
 # --------------------------------------------------------------------------- complex-step arithmetic
@@ -454,12 +454,11 @@ def _perturb(x, r, c, xp, rp, sk):
 @jit
 def _full_tangent(k2, f, x1, x2, ke):
     """Element tangent (12, 12) from its second-node columns k2 (12, 6), as structure._full_tangent."""
-    d = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            d[i, j] = 0.0
     sx = np.empty((3, 3))
-    _skew(x1 - x2, sx)
+    dx = np.empty(3)
+    for i in range(3):
+        dx[i] = x1[i] - x2[i]
+    _skew(dx, sx)
     for row in range(12):
         b = 3 * (row // 3)
         fb0, fb1, fb2 = f[b], f[b + 1], f[b + 2]

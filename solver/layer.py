@@ -58,5 +58,9 @@ def resultant(layer: Layer, t):
     """Resultant force (N) and moment about the disk centre (N mm) in the layer frame."""
     t = np.real(t)
     force = (t * layer.w_mm2[:, None]).sum(-2)
-    moment = (np.cross(layer.y_mm, t) * layer.w_mm2[:, None]).sum(-2)
+    y = layer.y_mm
+    # y x t written out (np.cross's axis handling costs more than the product on 48 points)
+    cross = np.stack([y[..., 1] * t[..., 2] - y[..., 2] * t[..., 1], y[..., 2] * t[..., 0] - y[..., 0] * t[..., 2],
+                      y[..., 0] * t[..., 1] - y[..., 1] * t[..., 0]], -1)
+    moment = (cross * layer.w_mm2[:, None]).sum(-2)
     return force, moment

@@ -95,7 +95,10 @@ class _Drive:
         n = self.node
         if self.free_tilt:
             x = c0 + d * (v * t_new)
-            trial.r[n] = expm(d * (w * h)) @ com.r[n]
+            if w != 0:   # (exp(0) = I exactly: a pure pull skips the Rodrigues formula)
+                trial.r[n] = expm(d * (w * h)) @ com.r[n]
+            else:
+                trial.r[n] = com.r[n]
             inc = np.concatenate([x - com.x[n], [w * h]])
         else:
             rot = expm(d * (w * t_new))
