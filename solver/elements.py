@@ -84,6 +84,10 @@ class BeamElements(ElementGroup):
         else:
             self._fy, self._fw = np.zeros((0, 2)), np.zeros(0)
         self._mat = np.array([g.modulus_MPa, g.hardening_MPa, g.yield_MPa, g.failure_MPa], float)
+        # kernels.beam_group's constant arguments, and the (n, 0) fibre arrays of an elastic section
+        self._static = (self._nodes, self.dofs, self._frame, self._length, self._cg, self._ck, bool(g.plastic),
+                        self._fy, self._fw, self._mat)
+        self._none = np.empty((g.n, 0))
 
     def initial_history(self):
         if not self.group.plastic:
@@ -93,15 +97,14 @@ class BeamElements(ElementGroup):
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
         n, nf = self.group.n, self._fw.size
-        plastic = self.group.plastic
         strain = np.empty((n, 6))
-        sig, ep, alpha = np.empty((n, nf)), np.empty((n, nf)), np.empty((n, nf))
-        ep_old = history["ep"] if plastic else sig
-        alpha_old = history["alpha"] if plastic else sig
-        kernels.beam_group(x, r, self._nodes, self.dofs, self._frame, self._length, self._cg, self._ck, plastic,
-                           self._fy, self._fw, self._mat, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
-        if plastic:
+        if self.group.plastic:
+            sig, ep, alpha = np.empty((3, n, nf))   # (one allocation: evaluate runs ~500 times a run)
+            kernels.beam_group(x, r, *self._static, history["ep"], history["alpha"], tangent, f, k,
+                               strain, sig, ep, alpha)
             return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
+        none = self._none
+        kernels.beam_group(x, r, *self._static, none, none, tangent, f, k, strain, none, none, none)
         return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
 
     def accepted(self, out):

@@ -291,14 +291,17 @@ def _fibre(e, h, sy, su, eps, ep_old, alpha_old):
 
 
 @jit
-def _beam_rotations(r1, r2, frame, wm, wv):
+def _beam_rotations(r1, r2, frame, wm, wv, first=True):
     """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
     relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
-    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3)."""
+    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3).
+    ``first=False``: the first node's triad l1 in wm[0] is still valid (a perturbation of the
+    second node only)."""
     l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
     jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
     phi, tmp, half = wv[0], wv[2], wv[3]
-    _mm(r1, frame, l1)
+    if first:
+        _mm(r1, frame, l1)
     _mm(r2, frame, l2)
     _mtm(l1, l2, q)
     _logm(q, phi, tmp)
@@ -544,7 +547,7 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
         for c in range(6):
             _perturb(x2, r2, c, x2p, r2p, sk)
             if c >= 3:
-                _beam_rotations(r1, r2p, frame[el], wm, wv)
+                _beam_rotations(r1, r2p, frame[el], wm, wv, False)
             _beam_forces(x1, x2p, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
                          fp, junk, sig2, ep2, alpha2, wm, wv, False, dsec, sbase)
             for i in range(12):
@@ -606,27 +609,34 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
 
 
 @jit
-def _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts):
-    """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
-    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point."""
-    lam = np.empty((3, 3), np.complex128)
-    rte = np.empty((3, 3), np.complex128)
+def _layer_face(rj, frame, offset, y, lam, ccs):
+    """The branch face's part of _layer_eval, which a perturbation of the stalk node T leaves
+    unchanged: its frame lam = R_J E_L and, per point, cc = R_J (o + E_L Y) (np, 3)."""
     _mm(rj, frame, lam)
+    oy = np.empty(3)
+    for p in range(y.shape[0]):
+        for i in range(3):
+            oy[i] = offset[i] + (y[p, 0] * frame[i, 0] + y[p, 1] * frame[i, 1] + y[p, 2] * frame[i, 2])
+        for i in range(3):
+            ccs[p, i] = rj[i, 0] * oy[0] + rj[i, 1] * oy[1] + rj[i, 2] * oy[2]
+
+
+@jit
+def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
+    """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face."""
+    rte = np.empty((3, 3), np.complex128)
     _mm(rt, frame, rte)
     res = np.empty(8, np.complex128)
     for i in range(12):
         f[i] = 0.0
     bb = np.empty(3, np.complex128)
-    cc = np.empty(3, np.complex128)
     aa = np.empty(3, np.complex128)
-    oy = np.empty(3)
     tau = np.empty(3, np.complex128)
     for p in range(w.shape[0]):
-        for i in range(3):
-            oy[i] = offset[i] + (y[p, 0] * frame[i, 0] + y[p, 1] * frame[i, 1] + y[p, 2] * frame[i, 2])
+        cc = ccs[p]
         for i in range(3):
             bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-            cc[i] = rj[i, 0] * oy[0] + rj[i, 1] * oy[1] + rj[i, 2] * oy[2]
         for i in range(3):
             aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
         g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
@@ -673,7 +683,10 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
             rt[i, j] = r[nt, i, j]
     f = np.empty(12, np.complex128)
     pts = np.empty((npnt, 11), np.complex128)
-    _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts)
+    lam = np.empty((3, 3), np.complex128)
+    ccs = np.empty((npnt, 3), np.complex128)
+    _layer_face(rj, frame, offset, y, lam, ccs)
+    _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts)
     f0 = np.empty(12)
     for i in range(12):
         f0[i] = f[i].real
@@ -689,7 +702,7 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
     sk = np.empty((3, 3), np.complex128)
     for c in range(6):
         _perturb(xt, rt, c, xtp, rtp, sk)
-        _layer_eval(xj, rj, xtp, rtp, frame, offset, y, w, law, d_old, dv_old, dt_s, fp, pts)
+        _layer_eval(xj, lam, ccs, xtp, rtp, frame, y, w, law, d_old, dv_old, dt_s, fp, pts)
         for i in range(12):
             k2[i, c] = fp[i].imag / H_CS
     ke = np.empty((12, 12))
@@ -757,11 +770,14 @@ def band_solve(lu, kl, ku, piv, b):
 
 @jit
 def band_factor(k, index, a, kl, ku, piv):
-    """a <- k[index][:, index], then band_lu(a): the free-free tangent in the band order."""
+    """a <- k[index][:, index] within the band, then band_lu(a): the free-free tangent in the band
+    order. Only columns i - kl .. i + kl + ku of row i are copied: all that band_lu and
+    band_solve read (the rest of ``a`` is never touched, so it may hold anything)."""
     n = index.shape[0]
     for i in range(n):
-        for j in range(n):
-            a[i, j] = k[index[i], index[j]]
+        ki = index[i]
+        for j in range(max(0, i - kl), min(n, i + kl + ku + 1)):
+            a[i, j] = k[ki, index[j]]
     return band_lu(a, kl, ku, piv)
 
 
@@ -787,6 +803,36 @@ def change_basis(f, k, row0, basis, tangent):
             t[i] = k[rr, row0] * basis[0, i] + k[rr, row0 + 1] * basis[1, i] + k[rr, row0 + 2] * basis[2, i]
         for i in range(3):
             k[rr, row0 + i] = t[i]
+
+
+@jit
+def layer_resultant(y, w, t, out):
+    """out (6,) = resultant force (N) and moment about the disk centre (N mm) of tractions t
+    (np, 3) MPa at points y (np, 3) with weights w (np,), as layer.resultant: products first,
+    then the points summed in order (numpy's order for a sum over the leading axis)."""
+    for i in range(6):
+        out[i] = 0.0
+    for p in range(w.shape[0]):
+        t0, t1, t2 = t[p, 0], t[p, 1], t[p, 2]
+        out[0] += t0 * w[p]
+        out[1] += t1 * w[p]
+        out[2] += t2 * w[p]
+        out[3] += (y[p, 1] * t2 - y[p, 2] * t1) * w[p]
+        out[4] += (y[p, 2] * t0 - y[p, 0] * t2) * w[p]
+        out[5] += (y[p, 0] * t1 - y[p, 1] * t0) * w[p]
+
+
+@jit
+def max_scaled(f, index, scale):
+    """max_i |f[index[i]]| scale[i] (NaN if any is NaN): the Newton residual norm."""
+    m = 0.0
+    for i in range(index.shape[0]):
+        v = abs(f[index[i]]) * scale[i]
+        if v != v:
+            return v
+        if v > m:
+            m = v
+    return m
 
 
 def warm_up() -> None:

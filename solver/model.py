@@ -30,7 +30,6 @@ from scipy.sparse.csgraph import reverse_cuthill_mckee
 
 from . import kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
-from .layer import resultant
 from .params import SolverParams, load_params
 from .rotations import expm
 from .structure import assemble, build, initial_state
@@ -87,6 +86,8 @@ class _Drive:
             self.tg = None
         self.free = np.flatnonzero(~fixed)
         self._k = np.zeros((sysm.ndof, sysm.ndof))   # the tangent's buffer: each assembly overwrites it
+        self._inc = np.zeros(sysm.ndof)                # _apply's buffer
+        self._spin_h, self._spin_r = None, None
 
     def prescribe(self, trial, com, t_new, h):
         """Move the driven node to time t_new; returns the increment of its driven DOFs."""
@@ -96,7 +97,7 @@ class _Drive:
         if self.free_tilt:
             x = c0 + d * (v * t_new)
             if w != 0:   # (exp(0) = I exactly: a pure pull skips the Rodrigues formula)
-                trial.r[n] = expm(d * (w * h)) @ com.r[n]
+                trial.r[n] = self._spin(h) @ com.r[n]
             else:
                 trial.r[n] = com.r[n]
             inc = np.concatenate([x - com.x[n], [w * h]])
@@ -107,6 +108,12 @@ class _Drive:
             inc = np.concatenate([x - com.x[n], d * (w * h)])
         trial.x[n] = x
         return inc
+
+    def _spin(self, h):
+        """exp([d w h]x), remembered for the last step size (most steps repeat it)."""
+        if h != self._spin_h:
+            self._spin_h, self._spin_r = h, expm(self.d * (self.w * h))
+        return self._spin_r
 
     def assemble(self, trial, com, dt, tangent=True):
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
@@ -129,12 +136,13 @@ class _Drive:
         return inc
 
 
-def _apply(st, du, nodes_free_dof, drive=None):
+def _apply(st, du, nodes_free_dof, drive):
     """Add the free-DOF increment du: translations, and spins R <- exp([w]x) R."""
-    inc = np.zeros(st.x.size * 2)
+    inc = drive._inc
+    inc.fill(0.0)
     inc[nodes_free_dof] = du
-    if drive is not None:
-        inc = drive.to_global(inc)
+    if drive.tg is not None:   # (as drive.to_global, in place in the buffer)
+        inc[drive.rows] = np.einsum("ij,j->i", drive.basis, inc[drive.rows])
     kernels.apply_increment(st.x, st.r, inc.reshape(-1, 6))
 
 
@@ -170,10 +178,11 @@ class _LinearSolver:
         self.kl = int(max(0, (i - j).max()))
         self.ku = int(max(0, (j - i).max()))
         self.piv = np.zeros(len(free), np.int64)
+        self._a = np.empty((len(free), len(free)))
         self.lu = None
 
     def factor(self, k):
-        a = np.empty((self.index.size, self.index.size))
+        a = self._a   # (reused: the factors of the last tangent are all that is kept)
         self.lu = a if kernels.band_factor(k, self.index, a, self.kl, self.ku, self.piv) else None
         return self.lu is not None
 
@@ -195,7 +204,7 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     loading/unloading flipping between iterations), so the caller can cut the time step.
     """
     f, k, out = drive.assemble(trial, com, dt)
-    norm = _norm(f[free], scale)
+    norm = _norm(f, free, scale)
     history = [norm]
     for it in range(1, MAX_NEWTON + 1):
         if norm <= tol:
@@ -213,7 +222,7 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
         for _ in range(4):
             _apply(trial, step * du, free, drive)
             f_new, k_new, out_new = drive.assemble(trial, com, dt, tangent=not cheap)
-            norm_new = _norm(f_new[free], scale)
+            norm_new = _norm(f_new, free, scale)
             if norm_new < norm or it == 1 or step < 0.2:
                 break
             trial.x[:], trial.r[:] = base_x, base_r
@@ -227,9 +236,9 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     return (norm <= tol), MAX_NEWTON, f, out
 
 
-def _norm(r, scale):
-    # (simulate ignores floating-point warnings: an overflow shows up as a non-finite norm)
-    return float(np.max(np.abs(r) * scale))
+def _norm(f, free, scale):
+    """max |f[free]| * scale (NaN if any entry is NaN; an overflow shows up as a non-finite norm)."""
+    return kernels.max_scaled(f, free, scale)
 
 
 def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str = "default") -> RunResult:
@@ -319,6 +328,9 @@ class _Bookkeeping:
         self.hist_t, self.hist_f, self.hist_m = [0.0], [0.0], [0.0]
         self.steps = self.rejected = self.newton = 0
         self.t_peak = self.f_peak = self.spec_peak = 0.0
+        self._y = np.ascontiguousarray(sysm.layer.y_mm, dtype=float)
+        self._w = np.ascontiguousarray(sysm.layer.w_mm2, dtype=float)
+        self._fm = np.empty(6)     # the layer's resultant force and moment (kernels.layer_resultant)
 
     def accept(self, com, f_com, out_com, trial, f, out, du_s, t):
         """Book an accepted step from (com, f_com, out_com) to (trial, f, out) ending at time t."""
@@ -329,8 +341,8 @@ class _Bookkeeping:
             for name, value in grp.dissipation(out_com[grp.name], out[grp.name], com.history[grp.name]).items():
                 self.ledger[name] = self.ledger.get(name, 0.0) + value
         self.steps += 1
-        force, moment = resultant(sysm.layer, out["layer"].traction)
-        fmag, mmag = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
+        kernels.layer_resultant(self._y, self._w, out["layer"].traction, self._fm)
+        fmag, mmag = float(np.linalg.norm(self._fm[:3])), float(np.linalg.norm(self._fm[3:]))
         self.hist_t.append(t)
         self.hist_f.append(fmag)
         self.hist_m.append(mmag)
