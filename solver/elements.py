@@ -88,6 +88,7 @@ class BeamElements(ElementGroup):
         self._static = (self._nodes, self.dofs, self._frame, self._length, self._cg, self._ck, bool(g.plastic),
                         self._fy, self._fw, self._mat)
         self._none = np.empty((g.n, 0))
+        self._n, self._plastic = g.n, bool(g.plastic)
 
     def initial_history(self):
         if not self.group.plastic:
@@ -96,9 +97,9 @@ class BeamElements(ElementGroup):
         return {"ep": z.copy(), "alpha": z.copy(), "sigma": z.copy()}
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
-        n, nf = self.group.n, self._fw.size
+        n, nf = self._n, self._fw.size
         strain = np.empty((n, 6))
-        if self.group.plastic:
+        if self._plastic:
             sig, ep, alpha = np.empty((3, n, nf))   # (one allocation: evaluate runs ~500 times a run)
             kernels.beam_group(x, r, *self._static, history["ep"], history["alpha"], tangent, f, k,
                                strain, sig, ep, alpha)

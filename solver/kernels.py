@@ -156,6 +156,12 @@ def _quat(q, v):
 @jit
 def _logm(q, phi, v):
     w = _quat(q, v)
+    _logq(w, v, phi)
+
+
+@jit
+def _logq(w, v, phi):
+    """log of the unit quaternion (w, v): the rotation vector phi (3,)."""
     s2 = _dot3(v, v)
     if s2.real < _SMALL:
         r2 = _div(s2, w * w)
@@ -168,8 +174,8 @@ def _logm(q, phi, v):
 
 
 @jit
-def _half_rotation(q, out, v, k, kk):
-    w = _quat(q, v)
+def _half_rotation_q(w, v, out, k, kk):
+    """The half rotation of the unit quaternion (w, v) (v is overwritten)."""
     wp = 1.0 + w
     n = _sqrt(wp * wp + _dot3(v, v))
     wn = _div(wp, n)
@@ -184,8 +190,11 @@ def _half_rotation(q, out, v, k, kk):
 
 
 @jit
-def _jr(phi, out, k, kk):
-    t2 = _dot3(phi, phi)
+def _jr_half(t2, k, kk, out):
+    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
+    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
+    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
+    t2 = 0.25 * t2
     if t2.real < _SMALL:
         a = 0.5 - _divr(t2, 24.0) + _divr(t2 * t2, 720.0) - _divr(t2 * t2 * t2, 40320.0)
         b = 1 / 6 - _divr(t2, 120.0) + _divr(t2 * t2, 5040.0) - _divr(t2 * t2 * t2, 362880.0)
@@ -193,11 +202,9 @@ def _jr(phi, out, k, kk):
         t = _sqrt(t2)
         a = _div(1 - _cos(t), t2)
         b = _div(t - _sin(t), t2 * t)
-    _skew(phi, k)
-    _mm(k, k, kk)
     for i in range(3):
         for j in range(3):
-            out[i, j] = -a * k[i, j] + b * kk[i, j]
+            out[i, j] = -a * (0.5 * k[i, j]) + b * (0.25 * kk[i, j])
         out[i, i] += 1.0
 
 
@@ -273,18 +280,19 @@ def increment(xa, ra, xb, rb, out):
 # --------------------------------------------------------------------------- beams
 
 @jit
-def _fibre(e, h, sy, su, eps, ep_old, alpha_old):
-    """1D return mapping (beam.fibre_stress) of one fibre: (sigma, ep, alpha)."""
+def _fibre_real(e, h, sy, su, eps, ep_old, alpha_old):
+    """1D return mapping (beam.fibre_stress) of one fibre: (sigma, ep, alpha), in real arithmetic
+    (the fibres run in the unperturbed evaluation only)."""
     s_tr = e * (eps - ep_old)
-    sgn = 1.0 if s_tr.real >= 0 else -1.0
+    sgn = 1.0 if s_tr >= 0 else -1.0
     a_tr = s_tr * sgn
     sy_old = min(sy + h * alpha_old, su)
     f_tr = a_tr - sy_old
-    dg = 0.0 + 0.0j
-    if f_tr.real > 0:
-        dg_h = _divr(f_tr, e + h)
-        if (sy + h * (alpha_old + dg_h)).real > su:
-            dg = _divr(a_tr - su, e)
+    dg = 0.0
+    if f_tr > 0:
+        dg_h = f_tr / (e + h)
+        if (sy + h * (alpha_old + dg_h)) > su:
+            dg = (a_tr - su) / e
         else:
             dg = dg_h
     return s_tr - e * dg * sgn, ep_old + dg * sgn, alpha_old + dg
@@ -299,18 +307,17 @@ def _beam_rotations(r1, r2, frame, wm, wv, first=True):
     second node only)."""
     l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
     jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
-    phi, tmp, half = wv[0], wv[2], wv[3]
+    phi, tmp = wv[0], wv[2]
     if first:
         _mm(r1, frame, l1)
     _mm(r2, frame, l2)
     _mtm(l1, l2, q)
-    _logm(q, phi, tmp)
-    _half_rotation(q, hq, tmp, k, kk)
+    w = _quat(q, tmp)          # one quaternion for the log and the half rotation
+    _logq(w, tmp, phi)
+    _half_rotation_q(w, tmp, hq, k, kk)
     _mm(l1, hq, lm)
     _jr_inv(phi, jinv, k, kk)
-    for i in range(3):
-        half[i] = 0.5 * phi[i]
-    _jr(half, jh, k, kk)
+    _jr_half(_dot3(phi, phi), k, kk, jh)
     _mm(jh, jinv, t1)
     # (. @ l2^T)[i, j] = sum_k .[i, k] l2[j, k]
     for i in range(3):
@@ -341,24 +348,27 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
     if plastic:
         if base:
             e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
-            n = 0.0 + 0.0j
-            m1 = 0.0 + 0.0j
-            m2 = 0.0 + 0.0j
             for r in range(3):
                 for c in range(3):
                     dsec[r, c] = 0.0
             e_t_hard = e - e * e / (e + hh)
+            # the unperturbed evaluation has zero imaginary parts throughout, so its fibres run
+            # in real arithmetic: the same real parts, to the bit, at a third of the cost
+            nr = 0.0
+            m1r = 0.0
+            m2r = 0.0
+            s2, s3, s4 = strain[2].real, strain[3].real, strain[4].real
             for p in range(fw.shape[0]):
-                eps = strain[2] + strain[3] * fy[p, 1] - strain[4] * fy[p, 0]
-                sg, e_p, a_p = _fibre(e, hh, sy, su, eps, ep_old[p], alpha_old[p])
+                eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
+                sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
                 sig[p] = sg
                 ep[p] = e_p
                 alpha[p] = a_p
-                n += sg * fw[p]
-                m1 += (sg * fy[p, 1]) * fw[p]
-                m2 += -(sg * fy[p, 0]) * fw[p]
+                nr += sg * fw[p]
+                m1r += (sg * fy[p, 1]) * fw[p]
+                m2r += -(sg * fy[p, 0]) * fw[p]
                 # the fibre's tangent modulus, as the complex step of _fibre gives it
-                s_tr = e * (eps.real - ep_old[p])
+                s_tr = e * (eps_r - ep_old[p])
                 a_tr = abs(s_tr)
                 sy_old = min(sy + hh * alpha_old[p], su)
                 if a_tr - sy_old <= 0:
@@ -378,9 +388,12 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             dsec[1, 0] = dsec[0, 1]
             dsec[2, 0] = dsec[0, 2]
             dsec[2, 1] = dsec[1, 2]
-            sbase[0] = n.real
-            sbase[1] = m1.real
-            sbase[2] = m2.real
+            n = complex(nr, 0.0)
+            m1 = complex(m1r, 0.0)
+            m2 = complex(m2r, 0.0)
+            sbase[0] = nr
+            sbase[1] = m1r
+            sbase[2] = m2r
             sbase[3] = strain[2].real
             sbase[4] = strain[3].real
             sbase[5] = strain[4].real
