@@ -678,6 +678,96 @@ def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, 
 
 
 @jit
+def _cohesive_point_real(law, g0, g1, g2, d_old, dv_old, dt_s, res):
+    """_cohesive_point in real arithmetic, operation for operation (the unperturbed evaluation:
+    the complex form's real parts with zero imaginary parts are these numbers, to the bit)."""
+    k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
+    gn = g2 if g2 > 0 else 0.0
+    gs2 = g0 * g0 + g1 * g1
+    d2 = gn * gn + gs2
+    if d2 > _TINY:
+        delta = math.sqrt(d2)
+        m_n = (gn * gn) / d2
+        m_s = gs2 / d2
+    else:
+        delta = 0.0
+        m_n = 1.0
+        m_s = 0.0
+    d0 = (dn * ds) / math.sqrt(ds * ds * m_n + dn * dn * m_s)
+    if bk == 0.0:
+        pn = (m_n / gi) ** ex if m_n > 0 else 0.0
+        ps = (m_s / gii) ** ex if m_s > 0 else 0.0
+        gc = (pn + ps) ** (-1.0 / ex)
+    else:
+        b = m_s ** ex if m_s > 0 else 0.0
+        gc = gi + (gii - gi) * b
+    df = (2.0 * gc) / (k * d0)
+    if delta > d0:
+        d_trial = (df * (delta - d0)) / (delta * (df - d0))
+    else:
+        d_trial = 0.0
+    if d_trial > 1.0:
+        d_trial = 1.0
+    d = d_trial if d_trial > d_old else d_old
+    if eta > 0:
+        rr = dt_s / eta
+        dv = (dv_old + rr * d) / (1.0 + rr)
+    else:
+        dv = d
+    s = 1.0 - dv
+    res[0] = s * k * g0
+    res[1] = s * k * g1
+    res[2] = s * k * g2 if g2 > 0 else k * g2
+    res[3] = d
+    res[4] = dv
+    res[5] = delta
+    res[6] = d0
+    res[7] = df
+
+
+@jit
+def _layer_eval_real(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
+    """_layer_eval in real arithmetic (the unperturbed evaluation), operation for operation."""
+    rte = np.empty((3, 3))
+    _mm(rt, frame, rte)
+    res = np.empty(8)
+    for i in range(12):
+        f[i] = 0.0
+    bb = np.empty(3)
+    aa = np.empty(3)
+    tau = np.empty(3)
+    for p in range(w.shape[0]):
+        cc = ccs[p]
+        for i in range(3):
+            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
+        for i in range(3):
+            aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
+        g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
+        g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
+        g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
+        _cohesive_point_real(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
+        for i in range(3):
+            tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
+        ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
+        f[6] += tau[0]
+        f[7] += tau[1]
+        f[8] += tau[2]
+        f[9] += bb[1] * tau[2] - bb[2] * tau[1]
+        f[10] += bb[2] * tau[0] - bb[0] * tau[2]
+        f[11] += bb[0] * tau[1] - bb[1] * tau[0]
+        f[3] -= ac1 * tau[2] - ac2 * tau[1]
+        f[4] -= ac2 * tau[0] - ac0 * tau[2]
+        f[5] -= ac0 * tau[1] - ac1 * tau[0]
+        pts[p, 0] = g0
+        pts[p, 1] = g1
+        pts[p, 2] = g2
+        for i in range(8):
+            pts[p, 3 + i] = res[i]
+    for i in range(3):
+        f[i] = -f[6 + i]
+
+
+@jit
 def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tangent, f_glob, k_glob, pts_out):
     """The cohesive layer between nodes nj and nt (element DOFs ``dofs`` (12,)): adds its
     forces into f_glob and, when ``tangent``, its tangent into k_glob; writes the per-point
@@ -694,21 +784,20 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
         for j in range(3):
             rj[i, j] = r[nj, i, j]
             rt[i, j] = r[nt, i, j]
-    f = np.empty(12, np.complex128)
+    # the unperturbed evaluation in real arithmetic (the same numbers as the complex form's real parts)
+    lam_r = np.empty((3, 3))
+    ccs_r = np.empty((npnt, 3))
+    _layer_face(r[nj], frame, offset, y, lam_r, ccs_r)
+    f0 = np.empty(12)
+    _layer_eval_real(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
+    for i in range(12):
+        f_glob[dofs[i]] += f0[i]
+    if not tangent:
+        return
     pts = np.empty((npnt, 11), np.complex128)
     lam = np.empty((3, 3), np.complex128)
     ccs = np.empty((npnt, 3), np.complex128)
     _layer_face(rj, frame, offset, y, lam, ccs)
-    _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts)
-    f0 = np.empty(12)
-    for i in range(12):
-        f0[i] = f[i].real
-        f_glob[dofs[i]] += f0[i]
-    for p in range(npnt):
-        for i in range(11):
-            pts_out[p, i] = pts[p, i].real
-    if not tangent:
-        return
     k2 = np.empty((12, 6))
     fp = np.empty(12, np.complex128)
     xtp = np.empty(3, np.complex128)
