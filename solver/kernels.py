@@ -42,13 +42,15 @@ if "NUMBA_CACHE_DIR" not in os.environ:
 import math  # noqa: E402
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+from numba import njit, types  # noqa: E402
+from numba.extending import overload  # noqa: E402
 
 H_CS = 1e-30      # complex-step size (as structure.H_CS)
 _SMALL = 1e-4     # |angle|^2 below which the series forms are used (as rotations._SMALL)
 _TINY = 1e-30     # as cohesive._TINY
 
 jit = njit(cache=True, nogil=True, error_model="numpy")
+_OVERLOAD_OPTIONS = {"error_model": "numpy", "nogil": True}
 
 
 # --------------------------------------------------------------------------- complex-step arithmetic
@@ -57,47 +59,130 @@ jit = njit(cache=True, nogil=True, error_model="numpy")
 # f(a + ib) = f(a) + i b f'(a), exactly as the complex step itself. These forms give the same
 # numbers as the complex library functions to round-off, without their costly general branches.
 
-@jit
+# The helpers below are generic (numba.extending.overload): on complex numbers the first-order
+# forms, on real numbers the plain real operation, which is the complex form's real part. So the
+# same beam and rotation code compiles for the unperturbed evaluation in real arithmetic (the
+# same real parts, to the bit, at a fraction of the cost) and for the perturbed ones in complex.
+
+def _is_complex(*tys):
+    return any(isinstance(t, types.Complex) for t in tys)
+
+
 def _div(x, y):
     """x / y"""
-    yr = y.real
-    return complex(x.real / yr, (x.imag * yr - x.real * y.imag) / (yr * yr))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_div, jit_options=_OVERLOAD_OPTIONS)
+def _div_impl(x, y):
+    if _is_complex(x, y):
+        def impl(x, y):
+            yr = y.real
+            return complex(x.real / yr, (x.imag * yr - x.real * y.imag) / (yr * yr))
+        return impl
+    return lambda x, y: x / y
+
+
 def _divr(x, e):
     """x / e for a real e (componentwise: the real part is the real division)"""
-    return complex(x.real / e, x.imag / e)
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_divr, jit_options=_OVERLOAD_OPTIONS)
+def _divr_impl(x, e):
+    if _is_complex(x):
+        return lambda x, e: complex(x.real / e, x.imag / e)
+    return lambda x, e: x / e
+
+
 def _sqrt(z):
-    s = math.sqrt(z.real)
-    return complex(s, z.imag / (2.0 * s))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_sqrt, jit_options=_OVERLOAD_OPTIONS)
+def _sqrt_impl(z):
+    if _is_complex(z):
+        def impl(z):
+            s = math.sqrt(z.real)
+            return complex(s, z.imag / (2.0 * s))
+        return impl
+    return lambda z: math.sqrt(z)
+
+
 def _atan(z):
-    a = z.real
-    return complex(math.atan(a), z.imag / (1.0 + a * a))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_atan, jit_options=_OVERLOAD_OPTIONS)
+def _atan_impl(z):
+    if _is_complex(z):
+        def impl(z):
+            a = z.real
+            return complex(math.atan(a), z.imag / (1.0 + a * a))
+        return impl
+    return lambda z: math.atan(z)
+
+
 def _cos(z):
-    return complex(math.cos(z.real), -z.imag * math.sin(z.real))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_cos, jit_options=_OVERLOAD_OPTIONS)
+def _cos_impl(z):
+    if _is_complex(z):
+        return lambda z: complex(math.cos(z.real), -z.imag * math.sin(z.real))
+    return lambda z: math.cos(z)
+
+
 def _sin(z):
-    return complex(math.sin(z.real), z.imag * math.cos(z.real))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_sin, jit_options=_OVERLOAD_OPTIONS)
+def _sin_impl(z):
+    if _is_complex(z):
+        return lambda z: complex(math.sin(z.real), z.imag * math.cos(z.real))
+    return lambda z: math.sin(z)
+
+
+def _zero_of(a):
+    """0 of the array a's number type"""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_zero_of, jit_options=_OVERLOAD_OPTIONS)
+def _zero_of_impl(a):
+    if _is_complex(a.dtype):
+        return lambda a: 0.0 + 0.0j
+    return lambda a: 0.0
+
+
+def _number_of(re, im, a):
+    """re + i im in the array a's number type (a real array: re)"""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_number_of, jit_options=_OVERLOAD_OPTIONS)
+def _number_of_impl(re, im, a):
+    if _is_complex(a.dtype):
+        return lambda re, im, a: complex(re, im)
+    return lambda re, im, a: re
+
+
 def _pow(z, p):
     """z ** p for z with a positive real part"""
-    a = z.real
-    v = a ** p
-    return complex(v, z.imag * p * v / a)
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_pow, jit_options=_OVERLOAD_OPTIONS)
+def _pow_impl(z, p):
+    if _is_complex(z):
+        def impl(z, p):
+            a = z.real
+            v = a ** p
+            return complex(v, z.imag * p * v / a)
+        return impl
+    return lambda z, p: z ** p
 
 
 # --------------------------------------------------------------------------- small 3x3 algebra
@@ -165,7 +250,7 @@ def _logq(w, v, phi):
     s2 = _dot3(v, v)
     if s2.real < _SMALL:
         r2 = _div(s2, w * w)
-        g = _div(2.0 + 0.0j, w) * (1 - _divr(r2, 3.0) + _divr(r2 * r2, 5.0) - _divr(r2 * r2 * r2, 7.0))
+        g = _div(2.0, w) * (1 - _divr(r2, 3.0) + _divr(r2 * r2, 5.0) - _divr(r2 * r2 * r2, 7.0))
     else:
         s = _sqrt(s2)
         g = _div(2.0 * _atan(_div(s, w)), s)
@@ -215,7 +300,7 @@ def _jr_inv(phi, out, k, kk):
         c = 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
     else:
         t = _sqrt(t2)
-        c = _div(1.0 + 0.0j, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+        c = _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
     _skew(phi, k)
     _mm(k, k, kk)
     for i in range(3):
@@ -388,9 +473,9 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             dsec[1, 0] = dsec[0, 1]
             dsec[2, 0] = dsec[0, 2]
             dsec[2, 1] = dsec[1, 2]
-            n = complex(nr, 0.0)
-            m1 = complex(m1r, 0.0)
-            m2 = complex(m2r, 0.0)
+            n = _number_of(nr, 0.0, f)
+            m1 = _number_of(m1r, 0.0, f)
+            m2 = _number_of(m2r, 0.0, f)
             sbase[0] = nr
             sbase[1] = m1r
             sbase[2] = m2r
@@ -401,9 +486,9 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             d0 = strain[2].imag
             d1 = strain[3].imag
             d2 = strain[4].imag
-            n = complex(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2)
-            m1 = complex(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2)
-            m2 = complex(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2)
+            n = _number_of(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2, f)
+            m1 = _number_of(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2, f)
+            m2 = _number_of(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2, f)
         s0[0] = cg[0] * strain[0]
         s0[1] = cg[1] * strain[1]
         s0[2] = n
@@ -422,10 +507,10 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             a[i, j] = 0.5 * (vh[i, 0] * pm[0, j] + vh[i, 1] * pm[1, j] + vh[i, 2] * pm[2, j])
             vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
     for j in range(3):
-        fu = 0.0 + 0.0j    # sum_i Lm^T[i, j] s_i = (Lm s)_j
-        fa = 0.0 + 0.0j
-        fk = 0.0 + 0.0j
-        fv = 0.0 + 0.0j
+        fu = _zero_of(f)    # sum_i Lm^T[i, j] s_i = (Lm s)_j
+        fa = _zero_of(f)
+        fk = _zero_of(f)
+        fv = _zero_of(f)
         for i in range(3):
             fu += lm[j, i] * s0[i]
             fa += a[i, j] * s0[i]
@@ -509,13 +594,8 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     r1 = np.empty((3, 3), np.complex128)
     r2 = np.empty((3, 3), np.complex128)
     r2p = np.empty((3, 3), np.complex128)
-    f = np.empty(12, np.complex128)
     fp = np.empty(12, np.complex128)
-    strain = np.empty(6, np.complex128)
     junk = np.empty(6, np.complex128)
-    sig = np.empty(nf, np.complex128)
-    ep = np.empty(nf, np.complex128)
-    alpha = np.empty(nf, np.complex128)
     sig2 = np.empty(nf, np.complex128)
     ep2 = np.empty(nf, np.complex128)
     alpha2 = np.empty(nf, np.complex128)
@@ -530,6 +610,12 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     sk = np.empty((3, 3), np.complex128)
     dsec = np.zeros((3, 3))
     sbase = np.zeros(6)
+    wm_r = np.empty((14, 3, 3))
+    wv_r = np.empty((6, 3))
+    strain_r = np.empty(6)
+    sig_r = np.empty(nf)
+    ep_r = np.empty(nf)
+    alpha_r = np.empty(nf)
     for el in range(nodes.shape[0]):
         a, b = nodes[el, 0], nodes[el, 1]
         for i in range(3):
@@ -541,21 +627,29 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
         if plastic:
             ea = ep_old[el]
             aa = alpha_old[el]
-        _beam_rotations(r1, r2, frame[el], wm, wv)
-        _beam_forces(x1, x2, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                     f, strain, sig, ep, alpha, wm, wv, True, dsec, sbase)
+        # the unperturbed evaluation in real arithmetic (the complex form's real parts, to the bit)
+        _beam_rotations(r[a], r[b], frame[el], wm_r, wv_r)
+        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                     f0, strain_r, sig_r, ep_r, alpha_r, wm_r, wv_r, True, dsec, sbase)
         for i in range(12):
-            f0[i] = f[i].real
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
-            strain_out[el, i] = strain[i].real
+            strain_out[el, i] = strain_r[i]
         if plastic:
             for p in range(nf):
-                sig_out[el, p] = sig[p].real
-                ep_out[el, p] = ep[p].real
-                alpha_out[el, p] = alpha[p].real
+                sig_out[el, p] = sig_r[p]
+                ep_out[el, p] = ep_r[p]
+                alpha_out[el, p] = alpha_r[p]
         if not tangent:
             continue
+        # the perturbed evaluations start from the unperturbed rotation quantities (complex)
+        for m in range(14):
+            for i in range(3):
+                for j in range(3):
+                    wm[m, i, j] = wm_r[m, i, j]
+        for m in range(6):
+            for i in range(3):
+                wv[m, i] = wv_r[m, i]
         # translations first: they leave the rotation quantities of the base evaluation valid
         for c in range(6):
             _perturb(x2, r2, c, x2p, r2p, sk)
@@ -578,7 +672,8 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
     """cohesive.update at one point; law = (K, dn, ds, G1, G2, bk?, exponent, viscosity).
     Writes res = (t0, t1, t2, d, dv, delta, d0, df)."""
     k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
-    gn = g2 if g2.real > 0 else 0.0 + 0.0j
+    zero = _zero_of(res)
+    gn = g2 if g2.real > 0 else zero
     gs2 = g0 * g0 + g1 * g1
     d2 = gn * gn + gs2
     if d2.real > _TINY:
@@ -586,25 +681,25 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
         m_n = _div(gn * gn, d2)
         m_s = _div(gs2, d2)
     else:
-        delta = 0.0 + 0.0j
-        m_n = 1.0 + 0.0j
-        m_s = 0.0 + 0.0j
-    d0 = _div(dn * ds + 0.0j, _sqrt(ds * ds * m_n + dn * dn * m_s))
+        delta = zero
+        m_n = _number_of(1.0, 0.0, res)
+        m_s = zero
+    d0 = _div(_number_of(dn * ds, 0.0, res), _sqrt(ds * ds * m_n + dn * dn * m_s))
     if bk == 0.0:
-        pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else 0.0 + 0.0j
-        ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else 0.0 + 0.0j
+        pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else zero
+        ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else zero
         gc = _pow(pn + ps, -1.0 / ex)
     else:
-        b = _pow(m_s, ex) if m_s.real > 0 else 0.0 + 0.0j
+        b = _pow(m_s, ex) if m_s.real > 0 else zero
         gc = gi + (gii - gi) * b
     df = _div(2.0 * gc, k * d0)
     if delta.real > d0.real:
         d_trial = _div(df * (delta - d0), delta * (df - d0))
     else:
-        d_trial = 0.0 + 0.0j
+        d_trial = zero
     if d_trial.real > 1.0:
-        d_trial = 1.0 + 0.0j
-    d = d_trial if d_trial.real > d_old.real else d_old + 0.0j
+        d_trial = _number_of(1.0, 0.0, res)
+    d = d_trial if d_trial.real > d_old.real else _number_of(d_old, 0.0, res)
     if eta > 0:
         rr = dt_s / eta
         dv = _divr(dv_old + rr * d, 1.0 + rr)
@@ -637,15 +732,16 @@ def _layer_face(rj, frame, offset, y, lam, ccs):
 @jit
 def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
     """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
-    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face."""
-    rte = np.empty((3, 3), np.complex128)
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face.
+    Real arrays: the unperturbed evaluation in real arithmetic; complex: a complex step."""
+    rte = np.empty_like(lam)
     _mm(rt, frame, rte)
-    res = np.empty(8, np.complex128)
+    res = np.empty_like(f[:8])
     for i in range(12):
         f[i] = 0.0
-    bb = np.empty(3, np.complex128)
-    aa = np.empty(3, np.complex128)
-    tau = np.empty(3, np.complex128)
+    bb = np.empty_like(f[:3])
+    aa = np.empty_like(f[:3])
+    tau = np.empty_like(f[:3])
     for p in range(w.shape[0]):
         cc = ccs[p]
         for i in range(3):
@@ -656,96 +752,6 @@ def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, 
         g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
         g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
         _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
-        for i in range(3):
-            tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
-        ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
-        f[6] += tau[0]
-        f[7] += tau[1]
-        f[8] += tau[2]
-        f[9] += bb[1] * tau[2] - bb[2] * tau[1]
-        f[10] += bb[2] * tau[0] - bb[0] * tau[2]
-        f[11] += bb[0] * tau[1] - bb[1] * tau[0]
-        f[3] -= ac1 * tau[2] - ac2 * tau[1]
-        f[4] -= ac2 * tau[0] - ac0 * tau[2]
-        f[5] -= ac0 * tau[1] - ac1 * tau[0]
-        pts[p, 0] = g0
-        pts[p, 1] = g1
-        pts[p, 2] = g2
-        for i in range(8):
-            pts[p, 3 + i] = res[i]
-    for i in range(3):
-        f[i] = -f[6 + i]
-
-
-@jit
-def _cohesive_point_real(law, g0, g1, g2, d_old, dv_old, dt_s, res):
-    """_cohesive_point in real arithmetic, operation for operation (the unperturbed evaluation:
-    the complex form's real parts with zero imaginary parts are these numbers, to the bit)."""
-    k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
-    gn = g2 if g2 > 0 else 0.0
-    gs2 = g0 * g0 + g1 * g1
-    d2 = gn * gn + gs2
-    if d2 > _TINY:
-        delta = math.sqrt(d2)
-        m_n = (gn * gn) / d2
-        m_s = gs2 / d2
-    else:
-        delta = 0.0
-        m_n = 1.0
-        m_s = 0.0
-    d0 = (dn * ds) / math.sqrt(ds * ds * m_n + dn * dn * m_s)
-    if bk == 0.0:
-        pn = (m_n / gi) ** ex if m_n > 0 else 0.0
-        ps = (m_s / gii) ** ex if m_s > 0 else 0.0
-        gc = (pn + ps) ** (-1.0 / ex)
-    else:
-        b = m_s ** ex if m_s > 0 else 0.0
-        gc = gi + (gii - gi) * b
-    df = (2.0 * gc) / (k * d0)
-    if delta > d0:
-        d_trial = (df * (delta - d0)) / (delta * (df - d0))
-    else:
-        d_trial = 0.0
-    if d_trial > 1.0:
-        d_trial = 1.0
-    d = d_trial if d_trial > d_old else d_old
-    if eta > 0:
-        rr = dt_s / eta
-        dv = (dv_old + rr * d) / (1.0 + rr)
-    else:
-        dv = d
-    s = 1.0 - dv
-    res[0] = s * k * g0
-    res[1] = s * k * g1
-    res[2] = s * k * g2 if g2 > 0 else k * g2
-    res[3] = d
-    res[4] = dv
-    res[5] = delta
-    res[6] = d0
-    res[7] = df
-
-
-@jit
-def _layer_eval_real(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
-    """_layer_eval in real arithmetic (the unperturbed evaluation), operation for operation."""
-    rte = np.empty((3, 3))
-    _mm(rt, frame, rte)
-    res = np.empty(8)
-    for i in range(12):
-        f[i] = 0.0
-    bb = np.empty(3)
-    aa = np.empty(3)
-    tau = np.empty(3)
-    for p in range(w.shape[0]):
-        cc = ccs[p]
-        for i in range(3):
-            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-        for i in range(3):
-            aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
-        g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
-        g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
-        g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
-        _cohesive_point_real(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
         for i in range(3):
             tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
         ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
@@ -789,7 +795,7 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
     ccs_r = np.empty((npnt, 3))
     _layer_face(r[nj], frame, offset, y, lam_r, ccs_r)
     f0 = np.empty(12)
-    _layer_eval_real(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
+    _layer_eval(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
     for i in range(12):
         f_glob[dofs[i]] += f0[i]
     if not tangent:
