@@ -42,13 +42,15 @@ if "NUMBA_CACHE_DIR" not in os.environ:
 import math  # noqa: E402
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+from numba import njit, types  # noqa: E402
+from numba.extending import overload  # noqa: E402
 
 H_CS = 1e-30      # complex-step size (as structure.H_CS)
 _SMALL = 1e-4     # |angle|^2 below which the series forms are used (as rotations._SMALL)
 _TINY = 1e-30     # as cohesive._TINY
 
-jit = njit(cache=True, nogil=True)
+jit = njit(cache=True, nogil=True, error_model="numpy")
+_OVERLOAD_OPTIONS = {"error_model": "numpy", "nogil": True}
 
 
 # --------------------------------------------------------------------------- complex-step arithmetic
@@ -57,47 +59,130 @@ jit = njit(cache=True, nogil=True)
 # f(a + ib) = f(a) + i b f'(a), exactly as the complex step itself. These forms give the same
 # numbers as the complex library functions to round-off, without their costly general branches.
 
-@jit
+# The helpers below are generic (numba.extending.overload): on complex numbers the first-order
+# forms, on real numbers the plain real operation, which is the complex form's real part. So the
+# same beam and rotation code compiles for the unperturbed evaluation in real arithmetic (the
+# same real parts, to the bit, at a fraction of the cost) and for the perturbed ones in complex.
+
+def _is_complex(*tys):
+    return any(isinstance(t, types.Complex) for t in tys)
+
+
 def _div(x, y):
     """x / y"""
-    yr = y.real
-    return complex(x.real / yr, (x.imag * yr - x.real * y.imag) / (yr * yr))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_div, jit_options=_OVERLOAD_OPTIONS)
+def _div_impl(x, y):
+    if _is_complex(x, y):
+        def impl(x, y):
+            yr = y.real
+            return complex(x.real / yr, (x.imag * yr - x.real * y.imag) / (yr * yr))
+        return impl
+    return lambda x, y: x / y
+
+
 def _divr(x, e):
     """x / e for a real e (componentwise: the real part is the real division)"""
-    return complex(x.real / e, x.imag / e)
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_divr, jit_options=_OVERLOAD_OPTIONS)
+def _divr_impl(x, e):
+    if _is_complex(x):
+        return lambda x, e: complex(x.real / e, x.imag / e)
+    return lambda x, e: x / e
+
+
 def _sqrt(z):
-    s = math.sqrt(z.real)
-    return complex(s, z.imag / (2.0 * s))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_sqrt, jit_options=_OVERLOAD_OPTIONS)
+def _sqrt_impl(z):
+    if _is_complex(z):
+        def impl(z):
+            s = math.sqrt(z.real)
+            return complex(s, z.imag / (2.0 * s))
+        return impl
+    return lambda z: math.sqrt(z)
+
+
 def _atan(z):
-    a = z.real
-    return complex(math.atan(a), z.imag / (1.0 + a * a))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_atan, jit_options=_OVERLOAD_OPTIONS)
+def _atan_impl(z):
+    if _is_complex(z):
+        def impl(z):
+            a = z.real
+            return complex(math.atan(a), z.imag / (1.0 + a * a))
+        return impl
+    return lambda z: math.atan(z)
+
+
 def _cos(z):
-    return complex(math.cos(z.real), -z.imag * math.sin(z.real))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_cos, jit_options=_OVERLOAD_OPTIONS)
+def _cos_impl(z):
+    if _is_complex(z):
+        return lambda z: complex(math.cos(z.real), -z.imag * math.sin(z.real))
+    return lambda z: math.cos(z)
+
+
 def _sin(z):
-    return complex(math.sin(z.real), z.imag * math.cos(z.real))
+    raise NotImplementedError("compiled code only")
 
 
-@jit
+@overload(_sin, jit_options=_OVERLOAD_OPTIONS)
+def _sin_impl(z):
+    if _is_complex(z):
+        return lambda z: complex(math.sin(z.real), z.imag * math.cos(z.real))
+    return lambda z: math.sin(z)
+
+
+def _zero_of(a):
+    """0 of the array a's number type"""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_zero_of, jit_options=_OVERLOAD_OPTIONS)
+def _zero_of_impl(a):
+    if _is_complex(a.dtype):
+        return lambda a: 0.0 + 0.0j
+    return lambda a: 0.0
+
+
+def _number_of(re, im, a):
+    """re + i im in the array a's number type (a real array: re)"""
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_number_of, jit_options=_OVERLOAD_OPTIONS)
+def _number_of_impl(re, im, a):
+    if _is_complex(a.dtype):
+        return lambda re, im, a: complex(re, im)
+    return lambda re, im, a: re
+
+
 def _pow(z, p):
     """z ** p for z with a positive real part"""
-    a = z.real
-    v = a ** p
-    return complex(v, z.imag * p * v / a)
+    raise NotImplementedError("compiled code only")
+
+
+@overload(_pow, jit_options=_OVERLOAD_OPTIONS)
+def _pow_impl(z, p):
+    if _is_complex(z):
+        def impl(z, p):
+            a = z.real
+            v = a ** p
+            return complex(v, z.imag * p * v / a)
+        return impl
+    return lambda z, p: z ** p
 
 
 # --------------------------------------------------------------------------- small 3x3 algebra
@@ -156,10 +241,16 @@ def _quat(q, v):
 @jit
 def _logm(q, phi, v):
     w = _quat(q, v)
+    _logq(w, v, phi)
+
+
+@jit
+def _logq(w, v, phi):
+    """log of the unit quaternion (w, v): the rotation vector phi (3,)."""
     s2 = _dot3(v, v)
     if s2.real < _SMALL:
         r2 = _div(s2, w * w)
-        g = _div(2.0 + 0.0j, w) * (1 - _divr(r2, 3.0) + _divr(r2 * r2, 5.0) - _divr(r2 * r2 * r2, 7.0))
+        g = _div(2.0, w) * (1 - _divr(r2, 3.0) + _divr(r2 * r2, 5.0) - _divr(r2 * r2 * r2, 7.0))
     else:
         s = _sqrt(s2)
         g = _div(2.0 * _atan(_div(s, w)), s)
@@ -168,8 +259,8 @@ def _logm(q, phi, v):
 
 
 @jit
-def _half_rotation(q, out, v, k, kk):
-    w = _quat(q, v)
+def _half_rotation_q(w, v, out, k, kk):
+    """The half rotation of the unit quaternion (w, v) (v is overwritten)."""
     wp = 1.0 + w
     n = _sqrt(wp * wp + _dot3(v, v))
     wn = _div(wp, n)
@@ -184,8 +275,11 @@ def _half_rotation(q, out, v, k, kk):
 
 
 @jit
-def _jr(phi, out, k, kk):
-    t2 = _dot3(phi, phi)
+def _jr_half(t2, k, kk, out):
+    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
+    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
+    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
+    t2 = 0.25 * t2
     if t2.real < _SMALL:
         a = 0.5 - _divr(t2, 24.0) + _divr(t2 * t2, 720.0) - _divr(t2 * t2 * t2, 40320.0)
         b = 1 / 6 - _divr(t2, 120.0) + _divr(t2 * t2, 5040.0) - _divr(t2 * t2 * t2, 362880.0)
@@ -193,11 +287,9 @@ def _jr(phi, out, k, kk):
         t = _sqrt(t2)
         a = _div(1 - _cos(t), t2)
         b = _div(t - _sin(t), t2 * t)
-    _skew(phi, k)
-    _mm(k, k, kk)
     for i in range(3):
         for j in range(3):
-            out[i, j] = -a * k[i, j] + b * kk[i, j]
+            out[i, j] = -a * (0.5 * k[i, j]) + b * (0.25 * kk[i, j])
         out[i, i] += 1.0
 
 
@@ -208,7 +300,7 @@ def _jr_inv(phi, out, k, kk):
         c = 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
     else:
         t = _sqrt(t2)
-        c = _div(1.0 + 0.0j, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+        c = _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
     _skew(phi, k)
     _mm(k, k, kk)
     for i in range(3):
@@ -273,41 +365,44 @@ def increment(xa, ra, xb, rb, out):
 # --------------------------------------------------------------------------- beams
 
 @jit
-def _fibre(e, h, sy, su, eps, ep_old, alpha_old):
-    """1D return mapping (beam.fibre_stress) of one fibre: (sigma, ep, alpha)."""
+def _fibre_real(e, h, sy, su, eps, ep_old, alpha_old):
+    """1D return mapping (beam.fibre_stress) of one fibre: (sigma, ep, alpha), in real arithmetic
+    (the fibres run in the unperturbed evaluation only)."""
     s_tr = e * (eps - ep_old)
-    sgn = 1.0 if s_tr.real >= 0 else -1.0
+    sgn = 1.0 if s_tr >= 0 else -1.0
     a_tr = s_tr * sgn
     sy_old = min(sy + h * alpha_old, su)
     f_tr = a_tr - sy_old
-    dg = 0.0 + 0.0j
-    if f_tr.real > 0:
-        dg_h = _divr(f_tr, e + h)
-        if (sy + h * (alpha_old + dg_h)).real > su:
-            dg = _divr(a_tr - su, e)
+    dg = 0.0
+    if f_tr > 0:
+        dg_h = f_tr / (e + h)
+        if (sy + h * (alpha_old + dg_h)) > su:
+            dg = (a_tr - su) / e
         else:
             dg = dg_h
     return s_tr - e * dg * sgn, ep_old + dg * sgn, alpha_old + dg
 
 
 @jit
-def _beam_rotations(r1, r2, frame, wm, wv):
+def _beam_rotations(r1, r2, frame, wm, wv, first=True):
     """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
     relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
-    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3)."""
+    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3).
+    ``first=False``: the first node's triad l1 in wm[0] is still valid (a perturbation of the
+    second node only)."""
     l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
     jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
-    phi, tmp, half = wv[0], wv[2], wv[3]
-    _mm(r1, frame, l1)
+    phi, tmp = wv[0], wv[2]
+    if first:
+        _mm(r1, frame, l1)
     _mm(r2, frame, l2)
     _mtm(l1, l2, q)
-    _logm(q, phi, tmp)
-    _half_rotation(q, hq, tmp, k, kk)
+    w = _quat(q, tmp)          # one quaternion for the log and the half rotation
+    _logq(w, tmp, phi)
+    _half_rotation_q(w, tmp, hq, k, kk)
     _mm(l1, hq, lm)
     _jr_inv(phi, jinv, k, kk)
-    for i in range(3):
-        half[i] = 0.5 * phi[i]
-    _jr(half, jh, k, kk)
+    _jr_half(_dot3(phi, phi), k, kk, jh)
     _mm(jh, jinv, t1)
     # (. @ l2^T)[i, j] = sum_k .[i, k] l2[j, k]
     for i in range(3):
@@ -338,24 +433,27 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
     if plastic:
         if base:
             e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
-            n = 0.0 + 0.0j
-            m1 = 0.0 + 0.0j
-            m2 = 0.0 + 0.0j
             for r in range(3):
                 for c in range(3):
                     dsec[r, c] = 0.0
             e_t_hard = e - e * e / (e + hh)
+            # the unperturbed evaluation has zero imaginary parts throughout, so its fibres run
+            # in real arithmetic: the same real parts, to the bit, at a third of the cost
+            nr = 0.0
+            m1r = 0.0
+            m2r = 0.0
+            s2, s3, s4 = strain[2].real, strain[3].real, strain[4].real
             for p in range(fw.shape[0]):
-                eps = strain[2] + strain[3] * fy[p, 1] - strain[4] * fy[p, 0]
-                sg, e_p, a_p = _fibre(e, hh, sy, su, eps, ep_old[p], alpha_old[p])
+                eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
+                sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
                 sig[p] = sg
                 ep[p] = e_p
                 alpha[p] = a_p
-                n += sg * fw[p]
-                m1 += (sg * fy[p, 1]) * fw[p]
-                m2 += -(sg * fy[p, 0]) * fw[p]
+                nr += sg * fw[p]
+                m1r += (sg * fy[p, 1]) * fw[p]
+                m2r += -(sg * fy[p, 0]) * fw[p]
                 # the fibre's tangent modulus, as the complex step of _fibre gives it
-                s_tr = e * (eps.real - ep_old[p])
+                s_tr = e * (eps_r - ep_old[p])
                 a_tr = abs(s_tr)
                 sy_old = min(sy + hh * alpha_old[p], su)
                 if a_tr - sy_old <= 0:
@@ -375,9 +473,12 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             dsec[1, 0] = dsec[0, 1]
             dsec[2, 0] = dsec[0, 2]
             dsec[2, 1] = dsec[1, 2]
-            sbase[0] = n.real
-            sbase[1] = m1.real
-            sbase[2] = m2.real
+            n = _number_of(nr, 0.0, f)
+            m1 = _number_of(m1r, 0.0, f)
+            m2 = _number_of(m2r, 0.0, f)
+            sbase[0] = nr
+            sbase[1] = m1r
+            sbase[2] = m2r
             sbase[3] = strain[2].real
             sbase[4] = strain[3].real
             sbase[5] = strain[4].real
@@ -385,9 +486,9 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             d0 = strain[2].imag
             d1 = strain[3].imag
             d2 = strain[4].imag
-            n = complex(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2)
-            m1 = complex(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2)
-            m2 = complex(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2)
+            n = _number_of(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2, f)
+            m1 = _number_of(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2, f)
+            m2 = _number_of(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2, f)
         s0[0] = cg[0] * strain[0]
         s0[1] = cg[1] * strain[1]
         s0[2] = n
@@ -406,10 +507,10 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
             a[i, j] = 0.5 * (vh[i, 0] * pm[0, j] + vh[i, 1] * pm[1, j] + vh[i, 2] * pm[2, j])
             vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
     for j in range(3):
-        fu = 0.0 + 0.0j    # sum_i Lm^T[i, j] s_i = (Lm s)_j
-        fa = 0.0 + 0.0j
-        fk = 0.0 + 0.0j
-        fv = 0.0 + 0.0j
+        fu = _zero_of(f)    # sum_i Lm^T[i, j] s_i = (Lm s)_j
+        fa = _zero_of(f)
+        fk = _zero_of(f)
+        fv = _zero_of(f)
         for i in range(3):
             fu += lm[j, i] * s0[i]
             fa += a[i, j] * s0[i]
@@ -454,12 +555,11 @@ def _perturb(x, r, c, xp, rp, sk):
 @jit
 def _full_tangent(k2, f, x1, x2, ke):
     """Element tangent (12, 12) from its second-node columns k2 (12, 6), as structure._full_tangent."""
-    d = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            d[i, j] = 0.0
     sx = np.empty((3, 3))
-    _skew(x1 - x2, sx)
+    dx = np.empty(3)
+    for i in range(3):
+        dx[i] = x1[i] - x2[i]
+    _skew(dx, sx)
     for row in range(12):
         b = 3 * (row // 3)
         fb0, fb1, fb2 = f[b], f[b + 1], f[b + 2]
@@ -494,13 +594,8 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     r1 = np.empty((3, 3), np.complex128)
     r2 = np.empty((3, 3), np.complex128)
     r2p = np.empty((3, 3), np.complex128)
-    f = np.empty(12, np.complex128)
     fp = np.empty(12, np.complex128)
-    strain = np.empty(6, np.complex128)
     junk = np.empty(6, np.complex128)
-    sig = np.empty(nf, np.complex128)
-    ep = np.empty(nf, np.complex128)
-    alpha = np.empty(nf, np.complex128)
     sig2 = np.empty(nf, np.complex128)
     ep2 = np.empty(nf, np.complex128)
     alpha2 = np.empty(nf, np.complex128)
@@ -515,6 +610,12 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     sk = np.empty((3, 3), np.complex128)
     dsec = np.zeros((3, 3))
     sbase = np.zeros(6)
+    wm_r = np.empty((14, 3, 3))
+    wv_r = np.empty((6, 3))
+    strain_r = np.empty(6)
+    sig_r = np.empty(nf)
+    ep_r = np.empty(nf)
+    alpha_r = np.empty(nf)
     for el in range(nodes.shape[0]):
         a, b = nodes[el, 0], nodes[el, 1]
         for i in range(3):
@@ -526,26 +627,34 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
         if plastic:
             ea = ep_old[el]
             aa = alpha_old[el]
-        _beam_rotations(r1, r2, frame[el], wm, wv)
-        _beam_forces(x1, x2, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                     f, strain, sig, ep, alpha, wm, wv, True, dsec, sbase)
+        # the unperturbed evaluation in real arithmetic (the complex form's real parts, to the bit)
+        _beam_rotations(r[a], r[b], frame[el], wm_r, wv_r)
+        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
+                     f0, strain_r, sig_r, ep_r, alpha_r, wm_r, wv_r, True, dsec, sbase)
         for i in range(12):
-            f0[i] = f[i].real
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
-            strain_out[el, i] = strain[i].real
+            strain_out[el, i] = strain_r[i]
         if plastic:
             for p in range(nf):
-                sig_out[el, p] = sig[p].real
-                ep_out[el, p] = ep[p].real
-                alpha_out[el, p] = alpha[p].real
+                sig_out[el, p] = sig_r[p]
+                ep_out[el, p] = ep_r[p]
+                alpha_out[el, p] = alpha_r[p]
         if not tangent:
             continue
+        # the perturbed evaluations start from the unperturbed rotation quantities (complex)
+        for m in range(14):
+            for i in range(3):
+                for j in range(3):
+                    wm[m, i, j] = wm_r[m, i, j]
+        for m in range(6):
+            for i in range(3):
+                wv[m, i] = wv_r[m, i]
         # translations first: they leave the rotation quantities of the base evaluation valid
         for c in range(6):
             _perturb(x2, r2, c, x2p, r2p, sk)
             if c >= 3:
-                _beam_rotations(r1, r2p, frame[el], wm, wv)
+                _beam_rotations(r1, r2p, frame[el], wm, wv, False)
             _beam_forces(x1, x2p, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
                          fp, junk, sig2, ep2, alpha2, wm, wv, False, dsec, sbase)
             for i in range(12):
@@ -563,7 +672,8 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
     """cohesive.update at one point; law = (K, dn, ds, G1, G2, bk?, exponent, viscosity).
     Writes res = (t0, t1, t2, d, dv, delta, d0, df)."""
     k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
-    gn = g2 if g2.real > 0 else 0.0 + 0.0j
+    zero = _zero_of(res)
+    gn = g2 if g2.real > 0 else zero
     gs2 = g0 * g0 + g1 * g1
     d2 = gn * gn + gs2
     if d2.real > _TINY:
@@ -571,25 +681,25 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
         m_n = _div(gn * gn, d2)
         m_s = _div(gs2, d2)
     else:
-        delta = 0.0 + 0.0j
-        m_n = 1.0 + 0.0j
-        m_s = 0.0 + 0.0j
-    d0 = _div(dn * ds + 0.0j, _sqrt(ds * ds * m_n + dn * dn * m_s))
+        delta = zero
+        m_n = _number_of(1.0, 0.0, res)
+        m_s = zero
+    d0 = _div(_number_of(dn * ds, 0.0, res), _sqrt(ds * ds * m_n + dn * dn * m_s))
     if bk == 0.0:
-        pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else 0.0 + 0.0j
-        ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else 0.0 + 0.0j
+        pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else zero
+        ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else zero
         gc = _pow(pn + ps, -1.0 / ex)
     else:
-        b = _pow(m_s, ex) if m_s.real > 0 else 0.0 + 0.0j
+        b = _pow(m_s, ex) if m_s.real > 0 else zero
         gc = gi + (gii - gi) * b
     df = _div(2.0 * gc, k * d0)
     if delta.real > d0.real:
         d_trial = _div(df * (delta - d0), delta * (df - d0))
     else:
-        d_trial = 0.0 + 0.0j
+        d_trial = zero
     if d_trial.real > 1.0:
-        d_trial = 1.0 + 0.0j
-    d = d_trial if d_trial.real > d_old.real else d_old + 0.0j
+        d_trial = _number_of(1.0, 0.0, res)
+    d = d_trial if d_trial.real > d_old.real else _number_of(d_old, 0.0, res)
     if eta > 0:
         rr = dt_s / eta
         dv = _divr(dv_old + rr * d, 1.0 + rr)
@@ -607,27 +717,35 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
 
 
 @jit
-def _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts):
-    """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
-    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point."""
-    lam = np.empty((3, 3), np.complex128)
-    rte = np.empty((3, 3), np.complex128)
+def _layer_face(rj, frame, offset, y, lam, ccs):
+    """The branch face's part of _layer_eval, which a perturbation of the stalk node T leaves
+    unchanged: its frame lam = R_J E_L and, per point, cc = R_J (o + E_L Y) (np, 3)."""
     _mm(rj, frame, lam)
-    _mm(rt, frame, rte)
-    res = np.empty(8, np.complex128)
-    for i in range(12):
-        f[i] = 0.0
-    bb = np.empty(3, np.complex128)
-    cc = np.empty(3, np.complex128)
-    aa = np.empty(3, np.complex128)
     oy = np.empty(3)
-    tau = np.empty(3, np.complex128)
-    for p in range(w.shape[0]):
+    for p in range(y.shape[0]):
         for i in range(3):
             oy[i] = offset[i] + (y[p, 0] * frame[i, 0] + y[p, 1] * frame[i, 1] + y[p, 2] * frame[i, 2])
         for i in range(3):
+            ccs[p, i] = rj[i, 0] * oy[0] + rj[i, 1] * oy[1] + rj[i, 2] * oy[2]
+
+
+@jit
+def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
+    """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face.
+    Real arrays: the unperturbed evaluation in real arithmetic; complex: a complex step."""
+    rte = np.empty_like(lam)
+    _mm(rt, frame, rte)
+    res = np.empty_like(f[:8])
+    for i in range(12):
+        f[i] = 0.0
+    bb = np.empty_like(f[:3])
+    aa = np.empty_like(f[:3])
+    tau = np.empty_like(f[:3])
+    for p in range(w.shape[0]):
+        cc = ccs[p]
+        for i in range(3):
             bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-            cc[i] = rj[i, 0] * oy[0] + rj[i, 1] * oy[1] + rj[i, 2] * oy[2]
         for i in range(3):
             aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
         g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
@@ -672,25 +790,27 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
         for j in range(3):
             rj[i, j] = r[nj, i, j]
             rt[i, j] = r[nt, i, j]
-    f = np.empty(12, np.complex128)
-    pts = np.empty((npnt, 11), np.complex128)
-    _layer_eval(xj, rj, xt, rt, frame, offset, y, w, law, d_old, dv_old, dt_s, f, pts)
+    # the unperturbed evaluation in real arithmetic (the same numbers as the complex form's real parts)
+    lam_r = np.empty((3, 3))
+    ccs_r = np.empty((npnt, 3))
+    _layer_face(r[nj], frame, offset, y, lam_r, ccs_r)
     f0 = np.empty(12)
+    _layer_eval(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
     for i in range(12):
-        f0[i] = f[i].real
         f_glob[dofs[i]] += f0[i]
-    for p in range(npnt):
-        for i in range(11):
-            pts_out[p, i] = pts[p, i].real
     if not tangent:
         return
+    pts = np.empty((npnt, 11), np.complex128)
+    lam = np.empty((3, 3), np.complex128)
+    ccs = np.empty((npnt, 3), np.complex128)
+    _layer_face(rj, frame, offset, y, lam, ccs)
     k2 = np.empty((12, 6))
     fp = np.empty(12, np.complex128)
     xtp = np.empty(3, np.complex128)
     sk = np.empty((3, 3), np.complex128)
     for c in range(6):
         _perturb(xt, rt, c, xtp, rtp, sk)
-        _layer_eval(xj, rj, xtp, rtp, frame, offset, y, w, law, d_old, dv_old, dt_s, fp, pts)
+        _layer_eval(xj, lam, ccs, xtp, rtp, frame, y, w, law, d_old, dv_old, dt_s, fp, pts)
         for i in range(12):
             k2[i, c] = fp[i].imag / H_CS
     ke = np.empty((12, 12))
@@ -758,11 +878,14 @@ def band_solve(lu, kl, ku, piv, b):
 
 @jit
 def band_factor(k, index, a, kl, ku, piv):
-    """a <- k[index][:, index], then band_lu(a): the free-free tangent in the band order."""
+    """a <- k[index][:, index] within the band, then band_lu(a): the free-free tangent in the band
+    order. Only columns i - kl .. i + kl + ku of row i are copied: all that band_lu and
+    band_solve read (the rest of ``a`` is never touched, so it may hold anything)."""
     n = index.shape[0]
     for i in range(n):
-        for j in range(n):
-            a[i, j] = k[index[i], index[j]]
+        ki = index[i]
+        for j in range(max(0, i - kl), min(n, i + kl + ku + 1)):
+            a[i, j] = k[ki, index[j]]
     return band_lu(a, kl, ku, piv)
 
 
@@ -788,6 +911,36 @@ def change_basis(f, k, row0, basis, tangent):
             t[i] = k[rr, row0] * basis[0, i] + k[rr, row0 + 1] * basis[1, i] + k[rr, row0 + 2] * basis[2, i]
         for i in range(3):
             k[rr, row0 + i] = t[i]
+
+
+@jit
+def layer_resultant(y, w, t, out):
+    """out (6,) = resultant force (N) and moment about the disk centre (N mm) of tractions t
+    (np, 3) MPa at points y (np, 3) with weights w (np,), as layer.resultant: products first,
+    then the points summed in order (numpy's order for a sum over the leading axis)."""
+    for i in range(6):
+        out[i] = 0.0
+    for p in range(w.shape[0]):
+        t0, t1, t2 = t[p, 0], t[p, 1], t[p, 2]
+        out[0] += t0 * w[p]
+        out[1] += t1 * w[p]
+        out[2] += t2 * w[p]
+        out[3] += (y[p, 1] * t2 - y[p, 2] * t1) * w[p]
+        out[4] += (y[p, 2] * t0 - y[p, 0] * t2) * w[p]
+        out[5] += (y[p, 0] * t1 - y[p, 1] * t0) * w[p]
+
+
+@jit
+def max_scaled(f, index, scale):
+    """max_i |f[index[i]]| scale[i] (NaN if any is NaN): the Newton residual norm."""
+    m = 0.0
+    for i in range(index.shape[0]):
+        v = abs(f[index[i]]) * scale[i]
+        if v != v:
+            return v
+        if v > m:
+            m = v
+    return m
 
 
 def warm_up() -> None:

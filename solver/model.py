@@ -91,6 +91,8 @@ class _Drive:
         self.free = np.flatnonzero(~fixed)
         self._k = np.zeros((sysm.ndof, sysm.ndof))   # the tangent's buffer: each assembly overwrites it
         self.shift = None                            # the driven node's settled offset (settle())
+        self._inc = np.zeros(sysm.ndof)                # _apply's buffer
+        self._spin_h, self._spin_r = None, None
 
     def start_from(self, st):
         """The gripper takes hold of the fruit where it hangs in ``st`` (after settle())."""
@@ -105,7 +107,10 @@ class _Drive:
             c0 = c0 + self.shift
         if self.free_tilt:
             x = c0 + d * (v * t_new)
-            trial.r[n] = expm(d * (w * h)) @ com.r[n]
+            if w != 0:   # (exp(0) = I exactly: a pure pull skips the Rodrigues formula)
+                trial.r[n] = self._spin(h) @ com.r[n]
+            else:
+                trial.r[n] = com.r[n]
             inc = np.concatenate([x - com.x[n], [w * h]])
         else:
             rot = expm(d * (w * t_new))
@@ -114,6 +119,12 @@ class _Drive:
             inc = np.concatenate([x - com.x[n], d * (w * h)])
         trial.x[n] = x
         return inc
+
+    def _spin(self, h):
+        """exp([d w h]x), remembered for the last step size (most steps repeat it)."""
+        if h != self._spin_h:
+            self._spin_h, self._spin_r = h, expm(self.d * (self.w * h))
+        return self._spin_r
 
     def assemble(self, trial, com, dt, tangent=True):
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
@@ -136,12 +147,13 @@ class _Drive:
         return inc
 
 
-def _apply(st, du, nodes_free_dof, drive=None):
+def _apply(st, du, nodes_free_dof, drive):
     """Add the free-DOF increment du: translations, and spins R <- exp([w]x) R."""
-    inc = np.zeros(st.x.size * 2)
+    inc = drive._inc
+    inc.fill(0.0)
     inc[nodes_free_dof] = du
-    if drive is not None:
-        inc = drive.to_global(inc)
+    if drive.tg is not None:   # (as drive.to_global, in place in the buffer)
+        inc[drive.rows] = np.einsum("ij,j->i", drive.basis, inc[drive.rows])
     kernels.apply_increment(st.x, st.r, inc.reshape(-1, 6))
 
 
@@ -177,10 +189,11 @@ class _LinearSolver:
         self.kl = int(max(0, (i - j).max()))
         self.ku = int(max(0, (j - i).max()))
         self.piv = np.zeros(len(free), np.int64)
+        self._a = np.empty((len(free), len(free)))
         self.lu = None
 
     def factor(self, k):
-        a = np.empty((self.index.size, self.index.size))
+        a = self._a   # (reused: the factors of the last tangent are all that is kept)
         self.lu = a if kernels.band_factor(k, self.index, a, self.kl, self.ku, self.piv) else None
         return self.lu is not None
 
@@ -202,7 +215,7 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     loading/unloading flipping between iterations), so the caller can cut the time step.
     """
     f, k, out = drive.assemble(trial, com, dt)
-    norm = _norm(f[free], scale)
+    norm = _norm(f, free, scale)
     history = [norm]
     for it in range(1, MAX_NEWTON + 1):
         if norm <= tol:
@@ -220,7 +233,7 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
         for _ in range(4):
             _apply(trial, step * du, free, drive)
             f_new, k_new, out_new = drive.assemble(trial, com, dt, tangent=not cheap)
-            norm_new = _norm(f_new[free], scale)
+            norm_new = _norm(f_new, free, scale)
             if norm_new < norm or it == 1 or step < 0.2:
                 break
             trial.x[:], trial.r[:] = base_x, base_r
@@ -234,9 +247,9 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     return (norm <= tol), MAX_NEWTON, f, out
 
 
-def _norm(r, scale):
-    # (simulate ignores floating-point warnings: an overflow shows up as a non-finite norm)
-    return float(np.max(np.abs(r) * scale))
+def _norm(f, free, scale):
+    """max |f[free]| * scale (NaN if any entry is NaN; an overflow shows up as a non-finite norm)."""
+    return kernels.max_scaled(f, free, scale)
 
 
 def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str = "default") -> RunResult:
@@ -328,6 +341,9 @@ class _Bookkeeping:
         self.t_peak = self.f_peak = self.spec_peak = 0.0
         self.stalk_broken = False   # set by accept (solver.outcome's criterion)
         self.elastic0 = None     # stored energy when the drive starts (a settled state), else none
+        self._y = np.ascontiguousarray(sysm.layer.y_mm, dtype=float)
+        self._w = np.ascontiguousarray(sysm.layer.w_mm2, dtype=float)
+        self._fm = np.empty(6)     # the layer's resultant force and moment (kernels.layer_resultant)
 
     def start(self, com, out):
         """The drive starts from a settled, loaded state: its layer force is the history's first
@@ -345,8 +361,8 @@ class _Bookkeeping:
             for name, value in grp.dissipation(out_com[grp.name], out[grp.name], com.history[grp.name]).items():
                 self.ledger[name] = self.ledger.get(name, 0.0) + value
         self.steps += 1
-        force, moment = resultant(sysm.layer, out["layer"].traction)
-        fmag, mmag = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
+        kernels.layer_resultant(self._y, self._w, out["layer"].traction, self._fm)
+        fmag, mmag = float(np.linalg.norm(self._fm[:3])), float(np.linalg.norm(self._fm[3:]))
         self.hist_t.append(t)
         self.hist_f.append(fmag)
         self.hist_m.append(mmag)
