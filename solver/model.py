@@ -507,13 +507,14 @@ def _settle(sysm, st, dt, scale, tol):
 def _settle_newton(sysm, trial, com, dt, free, scale, tol):
     for _ in range(2 * MAX_NEWTON):
         f, k, out = assemble(sysm, trial, com, dt)
-        norm = _norm(f[free], scale)
+        norm = _norm(f, free, scale)
         if norm <= tol:
             return True
         if not math.isfinite(norm) or norm > 1e9:
             return False
-        du = np.linalg.solve(k[np.ix_(free, free)], -f[free])
-        _apply(trial, du, free)
+        inc = np.zeros(sysm.ndof)   # (no drive yet: the increment is already in global components)
+        inc[free] = np.linalg.solve(k[np.ix_(free, free)], -f[free])
+        kernels.apply_increment(trial.x, trial.r, inc.reshape(-1, 6))
     return False
 
 
