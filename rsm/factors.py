@@ -15,6 +15,12 @@ import numpy as np
 
 from .errors import RsmInputError
 
+# Beyond 1e15 float64 cannot tell neighbouring whole numbers apart (2**53 ~ 9e15), and the cubes in
+# a model's actual-unit coefficients would overflow long before any real factor needed such values.
+MAX_FACTOR_MAGNITUDE = 1e15
+# A range narrower than this fraction of its values leaves too few floating-point steps to code.
+MIN_RELATIVE_RANGE = 1e-9
+
 
 @dataclass(frozen=True)
 class Factor:
@@ -25,12 +31,23 @@ class Factor:
     high: float
 
     def __post_init__(self):
+        if not isinstance(self.name, str):
+            raise RsmInputError(f"factor name {self.name!r} must be text such as angle_deg")
+        for value in (self.low, self.high):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise RsmInputError(f"factor {self.name}: low and high must be numbers, not {value!r}")
         if not self.name or not self.name.replace("_", "a").isalnum() or self.name[0].isdigit():
             raise RsmInputError(f"factor name {self.name!r} must be an identifier such as angle_deg")
         if not (math.isfinite(self.low) and math.isfinite(self.high)):
             raise RsmInputError(f"factor {self.name}: low and high must be finite numbers")
         if not self.low < self.high:
             raise RsmInputError(f"factor {self.name}: low ({self.low:g}) must be below high ({self.high:g})")
+        if max(abs(self.low), abs(self.high)) > MAX_FACTOR_MAGNITUDE:
+            raise RsmInputError(f"factor {self.name}: {self.low:g}:{self.high:g} reaches beyond "
+                                f"+-{MAX_FACTOR_MAGNITUDE:g}; rescale it (choose other units)")
+        if not self.high - self.low > MIN_RELATIVE_RANGE * max(abs(self.low), abs(self.high)):
+            raise RsmInputError(f"factor {self.name}: the range {self.low!r}:{self.high!r} is too narrow to code "
+                                f"in floating point (at least {MIN_RELATIVE_RANGE:g} of its magnitude)")
 
     @property
     def centre(self) -> float:
@@ -55,7 +72,7 @@ class Factor:
 def parse_number(text: str, what: str) -> float:
     try:
         value = float(text)
-    except ValueError:
+    except (TypeError, ValueError):
         raise RsmInputError(f"{what}: {text!r} is not a number") from None
     if not math.isfinite(value):
         raise RsmInputError(f"{what}: {text!r} is not a finite number")
@@ -86,13 +103,15 @@ def load_factors_toml(path: str | Path) -> list[Factor]:
         low = 0
         high = 90
     """
+    from .io import read_text
+
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise RsmInputError(f"factor file {path} does not exist") from None
+        data = tomllib.loads(read_text(path, "factor file"))
     except tomllib.TOMLDecodeError as exc:
-        raise RsmInputError(f"factor file {path} is not valid TOML: {exc}") from None
+        raise RsmInputError(f"factor file {path} is not valid TOML: {str(exc).splitlines()[0]}") from None
+    except RecursionError:
+        raise RsmInputError(f"factor file {path} nests too deep to read") from None
     table = data.get("factors")
     if not isinstance(table, dict) or not table:
         raise RsmInputError(f"factor file {path} has no [factors.NAME] tables")
@@ -100,8 +119,15 @@ def load_factors_toml(path: str | Path) -> list[Factor]:
     for name, spec in table.items():
         if not isinstance(spec, dict) or "low" not in spec or "high" not in spec:
             raise RsmInputError(f"factor file {path}: factor {name} needs low and high")
-        factors.append(Factor(name, float(spec["low"]), float(spec["high"])))
+        low, high = (_toml_number(spec[k], f"factor file {path}: factor {name} {k}") for k in ("low", "high"))
+        factors.append(Factor(name, low, high))
     return factors
+
+
+def _toml_number(value, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RsmInputError(f"{what} = {value!r} is not a number")
+    return parse_number(value, what)
 
 
 def sidecar_path(csv_path: str | Path) -> Path:
@@ -118,14 +144,25 @@ def write_sidecar(csv_path: str | Path, factors: list[Factor]) -> Path:
 
 def read_sidecar(csv_path: str | Path) -> list[Factor] | None:
     """The factors stored beside a CSV, or None when there is no sidecar."""
+    from .io import check_unique_columns, read_json
+
     path = sidecar_path(csv_path)
-    if not path.exists():
+    if not path.exists() and not path.is_symlink():
         return None
-    try:
-        data = json.loads(path.read_text())
-        return [Factor(d["name"], float(d["low"]), float(d["high"])) for d in data["factors"]]
-    except (ValueError, KeyError, TypeError) as exc:
-        raise RsmInputError(f"factor sidecar {path} is unreadable: {exc}") from None
+    data = read_json(path, "factor sidecar")
+    items = data.get("factors") if isinstance(data, dict) else None
+    if not isinstance(items, list) or not all(isinstance(d, dict) for d in items):
+        raise RsmInputError(f"factor sidecar {path} is not a list of factors "
+                            f'({{"factors": [{{"name": ..., "low": ..., "high": ...}}]}})')
+    factors = []
+    for i, d in enumerate(items):
+        if not isinstance(d.get("name"), str):
+            raise RsmInputError(f"factor sidecar {path}: factor {i + 1} has no name")
+        low, high = (_toml_number(d.get(k), f"factor sidecar {path}: factor {d['name']} {k}")
+                     for k in ("low", "high"))
+        factors.append(Factor(d["name"], low, high))
+    check_unique_columns([f.name for f in factors], f"factor sidecar {path}", "factor name")
+    return factors
 
 
 def factors_from_dicts(items) -> list[Factor]:

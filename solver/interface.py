@@ -12,6 +12,14 @@ from dataclasses import dataclass, field
 INPUT_NAMES = ("angle_deg", "pull_mm_s", "twist_rad_s")
 FIDELITIES = ("coarse", "default", "fine")
 STATUSES = ("ok", "no_separation", "no_load", "failed")
+# Upper limits of the speeds, so that no input makes a run's work unbounded (at 1e300 mm/s the
+# step size underflows and a run never ends). 1000 mm/s (1 m/s) is faster than any picking
+# end effector pulls and 100x the paper's fastest pull (10 mm/s); 1000 rad/s (~9,500 rpm) is
+# 300x its fastest twist (3.14 rad/s). The model is quasi-static (no inertia), so it has nothing
+# to say beyond these anyway. At the limits a run takes 1-6 s (default fidelity): the number of steps
+# is set by the travel per step, not by the speed.
+MAX_PULL_MM_S = 1000.0
+MAX_TWIST_RAD_S = 1000.0
 
 
 class SolverInputError(ValueError):
@@ -38,6 +46,11 @@ class LoadCase:
             raise SolverInputError(f"pull_mm_s = {self.pull_mm_s:g} is negative")
         if self.twist_rad_s < 0:
             raise SolverInputError(f"twist_rad_s = {self.twist_rad_s:g} is negative")
+        if self.pull_mm_s > MAX_PULL_MM_S:
+            raise SolverInputError(f"pull_mm_s = {self.pull_mm_s:g} is above the limit of {MAX_PULL_MM_S:g} mm/s")
+        if self.twist_rad_s > MAX_TWIST_RAD_S:
+            raise SolverInputError(f"twist_rad_s = {self.twist_rad_s:g} is above the limit of "
+                                   f"{MAX_TWIST_RAD_S:g} rad/s")
 
 
 @dataclass(frozen=True)

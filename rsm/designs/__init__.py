@@ -45,7 +45,7 @@ class Design:
 
     def write(self, path: str | Path) -> Path:
         """Write the CSV and its factor sidecar (``NAME.factors.json``)."""
-        from ..cli.io import write_text_atomic
+        from ..io import write_text_atomic
 
         path = write_text_atomic(path, self.table.to_csv(index=False, float_format="%.10g"))
         write_sidecar(path, list(self.factors))
@@ -78,7 +78,11 @@ def make_design(kind: str, factors: list[Factor], args=None, **options) -> Desig
     opts = _options(args, **options)
     if opts.center < 0 or opts.replicates < 1:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
+    from .pydoe_backend import check_design_runs
+    check_design_runs(opts.center * opts.replicates, f"--center {opts.center} with --replicates {opts.replicates}")
+    check_design_runs(opts.replicates, f"--replicates {opts.replicates}")
     coded = DESIGN_TYPES[kind].coded(len(factors), opts)
+    check_design_runs((len(coded) + opts.center) * opts.replicates, f"this {kind} design")
     if opts.center:
         coded = np.vstack([coded, np.zeros((opts.center, len(factors)))])
     coded = np.vstack([coded] * opts.replicates)

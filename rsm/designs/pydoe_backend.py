@@ -1,8 +1,24 @@
 """The one module that calls pydoe (the maintained continuation of pyDOE3), so the choice of
-design library stays easy to change. Every function returns a design in coded units."""
+design library stays easy to change. Every function returns a design in coded units, and checks
+the number of runs before pydoe allocates it (``--levels 100000`` on two factors would be 149 GiB)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from ..errors import RsmInputError
+
+# More runs than any campaign of this solver could finish (at ~2 s a run, 100,000 runs are
+# two days on two cores); a larger request is a typing error, not a design.
+MAX_DESIGN_RUNS = 100_000
+
+
+def check_design_runs(n_runs: int, what: str) -> None:
+    """One-line RsmInputError when a design would have more than MAX_DESIGN_RUNS runs."""
+    if n_runs > MAX_DESIGN_RUNS:
+        shown = f"{n_runs:,}" if n_runs < 10**15 else f"{float(n_runs):.3g}"
+        raise RsmInputError(f"{what} would have {shown} runs; at most {MAX_DESIGN_RUNS:,} are made")
 
 
 def _pydoe():
@@ -13,12 +29,16 @@ def _pydoe():
 
 def full_factorial(levels: list[int]) -> np.ndarray:
     """Coded full factorial: each factor's levels spread evenly over [-1, +1]."""
+    check_design_runs(math.prod(int(lv) for lv in levels),
+                      f"a full factorial of {', '.join(map(str, sorted(set(levels))))} levels on {len(levels)} factors")
     idx = _pydoe().fullfact(np.asarray(levels))
     return np.column_stack([-1 + 2 * idx[:, j] / (lv - 1) for j, lv in enumerate(levels)])
 
 
 def fractional_factorial(generator: str) -> np.ndarray:
     """Two-level fractional factorial from a generator string such as ``"a b c abc"``."""
+    main = sum(1 for word in generator.split() if len(word.lstrip("+-")) == 1)
+    check_design_runs(2 ** main, f"a fractional factorial with {main} main factors")
     return np.asarray(_pydoe().fracfact(generator), dtype=float)
 
 
@@ -27,15 +47,19 @@ def fractional_factorial_by_resolution(n_factors: int, resolution: int) -> np.nd
 
 
 def central_composite(n_factors: int, centre_factorial: int, centre_axial: int, alpha: str, face: str) -> np.ndarray:
+    check_design_runs(2 ** n_factors + 2 * n_factors + centre_factorial + centre_axial,
+                      f"a central composite design of {n_factors} factors")
     return np.asarray(_pydoe().ccdesign(n_factors, center=(centre_factorial, centre_axial), alpha=alpha, face=face),
                       dtype=float)
 
 
 def box_behnken(n_factors: int, centre: int) -> np.ndarray:
+    check_design_runs(2 * n_factors * (n_factors - 1) + centre, f"a Box-Behnken design of {n_factors} factors")
     return np.asarray(_pydoe().bbdesign(n_factors, center=centre), dtype=float)
 
 
 def latin_hypercube(n_factors: int, samples: int, criterion: str | None, seed: int) -> np.ndarray:
     """Coded LHS: pydoe samples on [0, 1], mapped to [-1, +1]."""
+    check_design_runs(samples, f"a Latin hypercube of {samples} samples")
     unit = _pydoe().lhs(n_factors, samples=samples, criterion=criterion, seed=np.random.default_rng(seed))
     return 2.0 * np.asarray(unit, dtype=float) - 1.0

@@ -9,21 +9,13 @@ import pandas as pd
 
 from ..errors import RsmInputError
 from ..factors import Factor, read_sidecar
+from ..io import cell_text, read_csv_table
 
 
 def read_csv(path: str | Path) -> pd.DataFrame:
-    path = Path(path)
-    if not path.exists():
-        raise RsmInputError(f"data file {path} does not exist")
-    try:
-        df = pd.read_csv(path)
-    except pd.errors.EmptyDataError:
-        raise RsmInputError(f"data file {path} is empty") from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise RsmInputError(f"data file {path} is not a readable CSV: {str(exc).splitlines()[0]}") from None
-    if df.empty:
-        raise RsmInputError(f"data file {path} has a header but no rows")
-    return df
+    """The data CSV (see ``rsm.io.read_csv_table``: a folder, bad encoding, a repeated column
+    name or a header without rows is a one-line error)."""
+    return read_csv_table(path, "data file")
 
 
 def require_columns(df: pd.DataFrame, names: list[str], what: str = "column") -> None:
@@ -40,8 +32,26 @@ def numeric_column(df: pd.DataFrame, name: str) -> np.ndarray:
     bad = values.isna() | ~np.isfinite(values.to_numpy(dtype=float, na_value=np.nan))
     if bad.any():
         row = int(np.flatnonzero(bad.to_numpy())[0])
-        raise RsmInputError(f"column {name!r} row {row + 1}: {df[name].iloc[row]!r} is not a finite number")
+        raise RsmInputError(f"column {name!r} row {row + 1}: {cell_text(df[name].iloc[row])} is not a finite number")
     return values.to_numpy(dtype=float)
+
+
+# The largest magnitude whose square, summed over a few thousand runs, stays finite in float64
+# (sqrt(1.8e308 / 1e4) ~ 1e152): beyond it sums of squares overflow and every statistic is inf.
+MAX_RESPONSE_MAGNITUDE = 1e150
+
+
+def check_response(y: np.ndarray, name: str) -> None:
+    """A response the least-squares statistics can work with: it varies, and its squares are finite."""
+    big = float(np.max(np.abs(y))) if len(y) else 0.0
+    if big > MAX_RESPONSE_MAGNITUDE:
+        raise RsmInputError(f"response {name!r} reaches {big:.3g}, too large to square in floating point "
+                            f"(at most {MAX_RESPONSE_MAGNITUDE:g}); rescale it")
+    with np.errstate(all="ignore"):
+        ss = float(np.sum((y - y.mean()) ** 2)) if len(y) else 0.0
+    if not ss > 0:
+        value = f" (all runs at {y[0]:g})" if len(y) and np.ptp(y) == 0 else " (its variation underflows)"
+        raise RsmInputError(f"response {name!r} has no variation{value}; there is nothing to fit")
 
 
 def resolve_factors(df: pd.DataFrame, names: list[str], ranges: dict[str, Factor],
@@ -65,6 +75,22 @@ def resolve_factors(df: pd.DataFrame, names: list[str], ranges: dict[str, Factor
     return factors
 
 
+# A run this many half-ranges outside its factor's coding range means the range does not belong to
+# the data (a --range or sidecar typed in other units); its powers would swamp or overflow the fit.
+MAX_CODED_MAGNITUDE = 1e6
+
+
+def check_coded(factor: Factor, x: np.ndarray) -> None:
+    """One-line error when a factor's values lie absurdly far outside its coding range."""
+    with np.errstate(all="ignore"):
+        z = np.abs(factor.code(x))
+    worst = int(np.argmax(z))
+    if not z[worst] <= MAX_CODED_MAGNITUDE:
+        raise RsmInputError(f"factor {factor.name!r} row {worst + 1}: {x[worst]:g} lies far outside its coding range "
+                            f"{factor.low:g}:{factor.high:g} (more than {MAX_CODED_MAGNITUDE:g} half-ranges away); "
+                            f"check --range or the sidecar")
+
+
 def design_arrays(df: pd.DataFrame, factors: list[Factor], response: str) -> tuple[np.ndarray, np.ndarray]:
     """(x_actual of shape (n, k), y) after checking every value."""
     require_columns(df, [f.name for f in factors], "factor")
@@ -73,7 +99,9 @@ def design_arrays(df: pd.DataFrame, factors: list[Factor], response: str) -> tup
     for j, f in enumerate(factors):
         if np.ptp(x[:, j]) == 0:
             raise RsmInputError(f"factor {f.name!r} never varies (all runs at {x[0, j]:g}); it cannot be fitted")
+        check_coded(f, x[:, j])
     y = numeric_column(df, response)
+    check_response(y, response)
     return x, y
 
 

@@ -5,7 +5,6 @@ Coefficients and their covariance are in coded units; the factors carry the codi
 """
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -89,14 +88,14 @@ class FittedModel:
 
 
 def load_models(path: str | Path) -> dict[str, FittedModel]:
-    """Read every response's model from a fit JSON written by ``rsm fit --json``."""
+    """Read every response's model from a fit JSON written by ``rsm fit --json``, checked
+    against its schema (``rsm.fit.schema``) first: a wrong type or a non-finite number is one line."""
+    from ..io import read_json
+    from .schema import check_fit_document
+
     path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise RsmInputError(f"fit file {path} does not exist") from None
-    except ValueError as exc:
-        raise RsmInputError(f"fit file {path} is not JSON: {exc}") from None
+    data = read_json(path, "fit file")
+    check_fit_document(data, f"fit file {path}")
     try:
         factors = factors_from_dicts(data["factors"])
         return {name: FittedModel.from_dict(name, factors, r["model"]) for name, r in data["responses"].items()}

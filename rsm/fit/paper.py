@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..cli.io import write_text_atomic
+from ..io import write_text_atomic
 from ..reference import read_table, reference_path
 from ..terms import term_label
 

@@ -5,7 +5,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..cli.io import write_text_atomic
+from ..io import write_text_atomic
 
 
 def _p_text(p):

@@ -6,10 +6,13 @@ and division a non-zero constant divisor, so every side stays linear. Strict and
 comparisons mean the same (the optimum of a continuous function over an open set is the one over
 its closure). Nothing is evaluated as Python.
 
-Each comparison becomes ``sum_j a_j * x_j <= b`` with x in actual units.
+Each comparison becomes ``sum_j a_j * x_j <= b`` with x in actual units. Nesting (parentheses
+and signs) is bounded at ``MAX_DEPTH`` levels, so the recursion stays far from Python's limit, and
+every number and coefficient must be finite.
 """
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -19,6 +22,8 @@ from ..errors import RsmInputError
 
 _TOKEN = re.compile(r"\s*(?:(?P<num>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)|(?P<name>[A-Za-z_][A-Za-z0-9_]*)"
                     r"|(?P<op><=|>=|=<|=>|==|!=|[-+*/()<>=]))")
+MAX_DEPTH = 50   # parentheses and unary signs; a real constraint needs two or three
+MAX_LENGTH = 2000
 _REL = {"<=": "<=", "=<": "<=", "<": "<=", ">=": ">=", "=>": ">=", ">": ">="}
 
 
@@ -79,8 +84,11 @@ class _Parser:
     def __init__(self, text: str, names: list[str]):
         self.text = text
         self.names = names
+        if len(text) > MAX_LENGTH:
+            raise RsmInputError(f"constraint of {len(text)} characters is too long (at most {MAX_LENGTH})")
         self.tokens = _tokenize(text)
         self.i = 0
+        self.depth = 0
 
     def error(self, msg):
         raise RsmInputError(f"constraint {self.text!r}: {msg}")
@@ -142,16 +150,25 @@ class _Parser:
         return left
 
     def unary(self) -> _Linear:
-        if self.peek() in (("op", "+"), ("op", "-")):
-            _, op = self.take()
-            inner = self.unary()
-            return inner if op == "+" else inner.scale(-1.0)
-        return self.primary()
+        self.depth += 1  # every nesting (a sign or a parenthesis) passes through here
+        try:
+            if self.depth > MAX_DEPTH:
+                self.error(f"nests parentheses or signs more than {MAX_DEPTH} levels deep")
+            if self.peek() in (("op", "+"), ("op", "-")):
+                _, op = self.take()
+                inner = self.unary()
+                return inner if op == "+" else inner.scale(-1.0)
+            return self.primary()
+        finally:
+            self.depth -= 1
 
     def primary(self) -> _Linear:
         kind, val = self.take()
         if kind == "num":
-            return _Linear(float(val))
+            value = float(val)
+            if not math.isfinite(value):
+                self.error(f"the number {val} is too large")
+            return _Linear(value)
         if kind == "name":
             if val not in self.names:
                 self.error(f"unknown factor {val!r} (factors: {', '.join(self.names)})")
@@ -173,6 +190,8 @@ def parse_constraint(text: str, factor_names: list[str]) -> list[LinearConstrain
         # left rel right  ->  (left - right) <= 0  or  (right - left) <= 0
         form = left.add(right, -1.0) if rel == "<=" else right.add(left, -1.0)
         coefs = tuple(float(form.coef.get(n, 0.0)) for n in factor_names)
+        if not all(math.isfinite(v) for v in coefs + (form.const,)) or max(map(abs, coefs + (form.const,))) > 1e300:
+            raise RsmInputError(f"constraint {text!r}: its coefficients overflow floating point")
         if not any(coefs):
             raise RsmInputError(f"constraint {text!r} involves no factor")
         out.append(LinearConstraint(coefs, -form.const, text.strip()))

@@ -51,7 +51,7 @@ def write_report(study_dir: str | Path, html_path: str | Path, figures: bool = T
     twin (same name, ``.md``) atomically; ``figures=False`` writes the tables only.
 
     An existing file is replaced only when an earlier ``rsm report`` wrote it, or with ``force``."""
-    from ..cli.io import ensure_writable, write_text_atomic
+    from ..io import ensure_writable, write_text_atomic
     from ..errors import RsmInputError
 
     html_path = Path(html_path)

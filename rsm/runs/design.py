@@ -16,6 +16,7 @@ from solver.interface import INPUT_NAMES, LoadCase, SolverInputError
 
 from ..errors import RsmInputError
 from ..factors import parse_number
+from ..io import check_unique_columns, read_text
 
 LABEL_COLUMN = "run"
 RESULT_COLUMNS = ("force_N", "time_s", "status", "reason", "run_key")
@@ -36,18 +37,15 @@ class Design:
 
 def read_design(path: str | Path) -> Design:
     path = Path(path)
+    text = read_text(path, "design")  # UTF-8; a spreadsheet may start the file with a BOM
     try:
-        text = path.read_text(encoding="utf-8-sig")  # a spreadsheet may start the file with a BOM
-    except FileNotFoundError:
-        raise RsmInputError(f"design {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RsmInputError(f"cannot read design {path}: {exc}") from None
-    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+        rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    except csv.Error as exc:
+        raise RsmInputError(f"design {path} is not a readable CSV: {exc}") from None
     if not rows:
         raise RsmInputError(f"design {path} is empty")
     header = tuple(c.strip() for c in rows[0])
-    if len(set(header)) != len(header):
-        raise RsmInputError(f"design {path} has a repeated column name")
+    check_unique_columns(header, f"design {path}")
     unknown = [c for c in header if c not in INPUT_NAMES and c != LABEL_COLUMN]
     if unknown:
         raise RsmInputError(f"design {path}: column {unknown[0]!r} is not a solver input "

@@ -11,6 +11,10 @@
   not solve the same run twice. A claim is stale when its lease has expired or, on the same
   host, when its process is gone (after a crash a rerun does not have to wait for the lease).
 - ``PRAGMA user_version`` holds the schema version.
+- An existing file is first inspected read-only (``check_store_file``): only an empty database or
+  a store of this schema version is opened for writing, so a file that is refused (another
+  program's database, a newer store, not SQLite at all) is left exactly as it was, journal mode
+  and user_version included.
 """
 from __future__ import annotations
 
@@ -104,6 +108,77 @@ def decode_history(blob: bytes | None) -> dict:
     return json.loads(zlib.decompress(blob))
 
 
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _expected_columns() -> dict[str, set[str]]:
+    """Table -> columns of this schema version, from the schema itself (never out of step)."""
+    db = sqlite3.connect(":memory:")
+    try:
+        db.executescript(_SCHEMA)
+        tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                           "AND name NOT LIKE 'sqlite_%'")]
+        return {t: {r[1] for r in db.execute(f"PRAGMA table_info({t})")} for t in tables}
+    finally:
+        db.close()
+
+
+def check_store_file(path: str | Path) -> None:
+    """Raise a one-line RsmInputError unless ``path`` is absent, empty, an empty SQLite database or
+    a run store of this schema version. Reads only: nothing is created or changed, not even the
+    WAL files (a database without a ``-wal`` file is opened immutable)."""
+    path = Path(path)
+    if path.is_dir():
+        raise RsmInputError(f"store {path} is a folder, not a file")
+    if not path.exists():
+        return
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(SQLITE_MAGIC))
+    except OSError as exc:
+        raise RsmInputError(f"cannot read store {path}: {exc.strerror or exc}") from None
+    if not head:
+        return
+    if head != SQLITE_MAGIC:
+        raise RsmInputError(f"cannot open store {path}: it is not an SQLite file, so not an rsm run "
+                            f"store; give --store another path")
+    wal = path.with_name(path.name + "-wal")
+    mode = "mode=ro" if wal.exists() else "immutable=1"
+    from urllib.parse import quote
+    try:
+        db = sqlite3.connect(f"file:{quote(str(path.resolve()))}?{mode}", uri=True, timeout=60)
+        try:
+            version = db.execute("PRAGMA user_version").fetchone()[0]
+            tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                                "AND name NOT LIKE 'sqlite_%'")}
+            objects = db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+            columns = {t: {r[1] for r in db.execute(f"PRAGMA table_info({_quote_name(t)})")} for t in tables}
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as exc:
+        raise RsmInputError(f"cannot open store {path}: {str(exc).splitlines()[0]}") from None
+    if version > SCHEMA_VERSION:
+        raise RsmInputError(f"store {path} has schema version {version}; this rsm knows {SCHEMA_VERSION} "
+                            f"(upgrade rsm)")
+    if version == 0 and objects == 0:
+        return  # an empty database: ours to set up
+    if version != SCHEMA_VERSION:
+        shown = ", ".join(sorted(tables)[:5]) or "no tables"
+        raise RsmInputError(f"store {path} is not an rsm run store (SQLite schema version {version}, "
+                            f"tables: {shown}); give --store another path")
+    for table, wanted in _expected_columns().items():
+        if table not in columns:
+            raise RsmInputError(f"store {path} is not an rsm run store: it has no table {table}")
+        missing = sorted(wanted - columns[table])
+        if missing:
+            raise RsmInputError(f"store {path} is not an rsm run store: table {table} lacks "
+                                f"column{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
+
+
+def _quote_name(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -119,6 +194,7 @@ class RunStore:
 
     def __init__(self, path: str | Path, timeout_s: float = 60.0):
         self.path = Path(path)
+        check_store_file(self.path)  # read-only: a refused file stays exactly as it was
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(str(self.path), timeout=timeout_s, isolation_level=None)

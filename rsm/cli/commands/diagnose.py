@@ -7,9 +7,10 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...factors import parse_range
 from ...terms import MODEL_ORDERS
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
 
 NAME = "diagnose"
+MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
 HELP = "find the effect a response-surface model lacks, add it, and report the error before and after"
 DESCRIPTION = (
     "Refit mode (no --model): fit the base polynomial to DATA and diagnose its lack of fit. Model mode "
@@ -63,9 +64,13 @@ def run(args) -> int:
         raise RsmInputError("--max-effects must be at least 1")
     if args.cv_folds < 2 or args.cv_repeats < 1:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
+    if args.cv_repeats > MAX_CV_REPEATS:
+        raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
     names = [s.strip() for s in args.factors.split(",") if s.strip()]
     if not names:
         raise RsmInputError("--factors needs at least one column name")
+    if len(set(names)) != len(names):
+        raise RsmInputError(f"--factors repeats a name: {args.factors}")
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]
     json_path = ensure_writable(args.json) if args.json else None
@@ -91,6 +96,7 @@ def run(args) -> int:
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")
         factors = list(next(iter(models.values())).factors)
+    _check_data(df, factors, responses, args.cv_folds)
     cfg = SelectConfig(alpha=args.alpha, max_effects=args.max_effects, cv_folds=args.cv_folds,
                        cv_repeats=args.cv_repeats, seed=args.seed)
     goals, bounds = _goals(args, responses, names)
@@ -128,10 +134,24 @@ def run(args) -> int:
     return 0
 
 
+def _check_data(df, factors, responses, cv_folds) -> None:
+    """The input checks rsm fit makes, before any diagnosis: finite factor values near their coding
+    range, responses that vary and can be squared, and no more folds than runs."""
+    from ...fit.data import check_coded, check_response, numeric_column
+
+    for f in factors:
+        check_coded(f, numeric_column(df, f.name))
+    for r in responses:
+        check_response(numeric_column(df, r), r)
+    if cv_folds > len(df):
+        raise RsmInputError(f"--cv-folds {cv_folds} is more than the {len(df)} runs; use at most {len(df)} "
+                            f"(leave-one-out)")
+
+
 def _write(writer, path, payload):
     """Write through ``writer``; an OS failure is one line, not a traceback."""
     try:
-        return writer(path, payload)
+        return writer(make_parent(path), payload)
     except OSError as exc:
         raise RsmInputError(f"cannot write {path}: {exc.strerror or exc}") from None
 

@@ -52,9 +52,6 @@ def run(args) -> int:
     if not 0 < args.alpha_out < 1:
         raise RsmInputError("--alpha-out must be between 0 and 1")
     df, left_out = finished_runs(read_csv(args.data))
-    if len(left_out):
-        runs = ", ".join(str(r) for r in (left_out["run"] if "run" in left_out else left_out.index + 1))
-        print(f"rsm fit: leaving out {len(left_out)} run(s) whose status is not ok: {runs}", file=sys.stderr)
     if df.empty:
         raise RsmInputError(f"{args.data} has no run with status ok")
     require_columns(df, names, "factor")
@@ -62,8 +59,11 @@ def run(args) -> int:
     ranges = {r.name: r for r in map(parse_range, args.range)}
     factors = resolve_factors(df, names, ranges, args.data)
     result = fit_models(df, factors, args.response, args.model, args.reduce, args.alpha_out, str(args.data))
+    if len(left_out):  # said once the fit stands, so that an error stays the only line on stderr
+        runs = ", ".join(str(r) for r in (left_out["run"] if "run" in left_out else left_out.index + 1))
+        print(f"rsm fit: leaving out {len(left_out)} run(s) whose status is not ok: {runs}", file=sys.stderr)
     result.extra.update({"command": command_line(args), "rsm_version": __version__,
-                         "left_out_runs": [{"run": int(r.get("run", i + 1)), "status": str(r.get("status")),
+                         "left_out_runs": [{"run": _run_label(r.get("run"), i), "status": str(r.get("status")),
                                             "reason": str(r.get("reason", "") if pd.notna(r.get("reason", "")) else "")}
                                            for i, r in left_out.iterrows()]})
     comparison = None
@@ -85,3 +85,15 @@ def run(args) -> int:
         from ...fit.tables import markdown_report
         print(markdown_report(result, f"Fit of {args.data}"))
     return 0
+
+
+def _run_label(value, index) -> int | str:
+    """A left-out run's label: its ``run`` cell (a whole number, else the text), else its row number."""
+    import math
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return int(index) + 1
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return str(value)
+    return int(number) if math.isfinite(number) and number == int(number) else str(value)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
 
 NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
@@ -77,24 +77,22 @@ def _design_points(args, factor_names):
     """(points or None, source or None)."""
     import numpy as np
     import pandas as pd
+
+    from ..io import read_csv_table, read_json
     path = args.design
     if path is None:
-        try:
-            path = json.loads(Path(args.fit_json).read_text()).get("data_path")
-        except (OSError, ValueError, AttributeError):
-            path = None
-        if not path or not Path(path).is_file():
+        data = read_json(args.fit_json, "fit file")  # already checked by load_models
+        path = data.get("data_path") if isinstance(data, dict) else None
+        if not isinstance(path, str) or not path or not Path(path).is_file():
             return None, None
         explicit = False
     else:
         explicit = True
-        if not Path(path).is_file():
-            raise RsmInputError(f"design file {path} does not exist")
     try:
-        df = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        df = read_csv_table(path, "design file")
+    except RsmInputError:
         if explicit:
-            raise RsmInputError(f"design file {path} is not a readable CSV: {exc}") from None
+            raise
         return None, None
     missing = [n for n in factor_names if n not in df.columns]
     if missing:
@@ -189,7 +187,7 @@ def run(args) -> int:
     command = command_line(args)
     written_plot = None
     if plot_path:
-        written_plot = plot_desirability(result, plot_path, plot_factors)
+        written_plot = plot_desirability(result, make_parent(plot_path), plot_factors)
     if md_path:
         rel = None
         if written_plot:

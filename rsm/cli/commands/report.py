@@ -35,6 +35,8 @@ def run(args) -> int:
     from ..io import command_line, ensure_writable, write_json_atomic
 
     study = Path(args.study)
+    if study.exists() and not study.is_dir():
+        raise RsmInputError(f"--study {study} is a file; give the study folder")
     if not study.is_dir():
         raise RsmInputError(f"study folder {study} does not exist")
     out = Path(args.output) if args.output else study / "reports" / "index.html"

@@ -25,13 +25,19 @@ Exit status: 0 when every run has a result, 1 when some failed or timed out (unl
 --allow-failures), 2 for bad input (reported before any run starts)."""
 
 
-def _positive_float(text: str) -> float:
+DEFAULT_TIMEOUT_S = 600.0  # 150x a fine-fidelity run (~4 s); stops a run that would never end
+
+
+def _timeout(text: str) -> float | None:
+    """``--timeout-s``: seconds > 0, or ``none`` for no limit (0 is refused: it reads like "no time")."""
+    if text.strip().lower() == "none":
+        return None
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds (or none for no limit)") from None
     if not value > 0 or value != value or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number of seconds")
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number of seconds (or none for no limit)")
     return value
 
 
@@ -66,8 +72,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable); a changed parameter is a new run")
-    parser.add_argument("--timeout-s", type=_positive_float, metavar="T",
-                        help="stop a run after T seconds of solving and record it as timeout (all executors)")
+    parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
+                        help=f"stop a run after T seconds of solving and record it as timeout (all executors; "
+                             f"default {DEFAULT_TIMEOUT_S:g}; none: no limit)")
     parser.add_argument("--retries", type=_count(0), default=0, metavar="K",
                         help="attempt failed or timed-out runs up to K more times in this command (default 0); "
                              "a rerun of the command attempts them again anyway")

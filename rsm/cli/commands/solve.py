@@ -8,7 +8,7 @@ import sys
 
 from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, write_json_atomic
+from ..io import command_line, ensure_writable, make_parent, write_json_atomic
 
 NAME = "solve"
 HELP = "solve one picking motion with the FE surrogate solver"
@@ -94,7 +94,7 @@ def run(args) -> int:
     data = result_dict(result, inputs, params, args.fidelity)
     data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION)
     if args.plot and result.t_s:
-        plot_history(result, args.plot, f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
+        plot_history(result, make_parent(args.plot), f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
                                         f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")
     if args.json == "-":
         json.dump(data, sys.stdout, indent=2, allow_nan=False)

@@ -76,18 +76,30 @@ def _check_replaceable(out: Path, force: bool) -> None:
 def _read_runs(path):
     import pandas as pd
 
-    p = Path(path)
-    if not p.is_file():
-        raise RsmInputError(f"--runs {path}: no such file")
-    try:
-        df = pd.read_csv(p)
-    except Exception as exc:  # noqa: BLE001 - any parse failure is bad input
-        raise RsmInputError(f"--runs {path}: cannot read CSV ({type(exc).__name__})") from None
+    from ...io import read_csv_table
+
+    df = read_csv_table(path, "--runs")  # a folder, bad encoding, a repeated or unnamed column: one line
     missing = {"angle_deg", "pull_mm_s", "twist_rad_s", "force_N", "time_s"} - set(df.columns)
     if missing:
         raise RsmInputError(f"--runs {path}: missing columns {', '.join(sorted(missing))}")
+    from ...fit.data import numeric_column
+    from ...io import cell_text
+    for name in ("angle_deg", "pull_mm_s", "twist_rad_s"):
+        try:
+            df[name] = numeric_column(df, name)
+        except RsmInputError as exc:
+            raise RsmInputError(f"--runs {path}: {exc}") from None
+    for name in ("force_N", "time_s"):  # empty where a run did not end ok
+        values = pd.to_numeric(df[name], errors="coerce")
+        bad = values.isna() & df[name].notna()
+        if bad.any():
+            row = int(bad.to_numpy().nonzero()[0][0])
+            raise RsmInputError(f"--runs {path}: column {name!r} row {row + 1}: {cell_text(df[name].iloc[row])} "
+                                f"is not a number")
+        df[name] = values
     if "status" not in df.columns:
         df["status"] = "ok"
+    df["status"] = df["status"].astype(str)
     return df
 
 

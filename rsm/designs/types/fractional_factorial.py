@@ -18,7 +18,10 @@ def coded(n_factors, args):
             raise RsmInputError(f"--generator has {len(words)} words for {n_factors} factors")
         if any(not w.isalpha() for w in words):
             raise RsmInputError(f"--generator {args.generator!r} must be letters and spaces, e.g. 'a b ab'")
-        return pydoe_backend.fractional_factorial(args.generator)
+        try:
+            return pydoe_backend.fractional_factorial(args.generator)
+        except ValueError as exc:  # pydoe's own check of the words (letters, confounding, repeats)
+            raise RsmInputError(f"--generator {args.generator!r} is not valid: {exc}") from None
     if args.resolution is None:
         raise RsmInputError("fractional-factorial needs --generator or --resolution")
     try:

@@ -1,0 +1,113 @@
+"""The part of a fit JSON (``rsm fit --json``) that ``rsm optimise`` and ``rsm diagnose`` use,
+checked before use: types, sizes and finite numbers. Every problem is one line naming the field.
+
+    {"factors": [{"name": str, "low": number, "high": number}, ...],      # distinct names
+     "data_path": str | null (optional),
+     "responses": {NAME: {"model": {"terms": [{FACTOR: power}, ...],
+                                    "coef_coded": [number] * (terms + 1),
+                                    "cov_coded": [[number] * (terms + 1)] * (terms + 1),
+                                    "sigma": number >= 0, "df_resid": whole number >= 0}}}}
+"""
+from __future__ import annotations
+
+import math
+
+from ..errors import RsmInputError
+from ..io import check_unique_columns
+
+MAX_POWER = 6          # rsm fit writes at most cubic terms; diagnose's candidates stay below this
+MAX_TERMS = 1000
+
+
+class _Bad(Exception):
+    pass
+
+
+def _number(value, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _Bad(f"{where} must be a number, not {_kind(value)}")
+    if not math.isfinite(value):
+        raise _Bad(f"{where} = {value!r} is not a finite number")
+    return float(value)
+
+
+def _kind(value) -> str:
+    return {dict: "an object", list: "a list", str: "text", bool: "true/false", type(None): "null"}.get(
+        type(value), type(value).__name__)
+
+
+def _require(obj, key: str, typ, where: str):
+    if not isinstance(obj, dict) or key not in obj:
+        raise _Bad(f"{where} has no {key!r}")
+    value = obj[key]
+    if not isinstance(value, typ):
+        want = {dict: "an object", list: "a list", str: "text"}.get(typ, getattr(typ, "__name__", str(typ)))
+        raise _Bad(f"{where}.{key} must be {want}, not {_kind(value)}")
+    return value
+
+
+def _check_model(model: dict, names: list[str], where: str) -> None:
+    terms = _require(model, "terms", list, where)
+    if len(terms) > MAX_TERMS:
+        raise _Bad(f"{where}.terms has {len(terms)} terms (at most {MAX_TERMS})")
+    for i, term in enumerate(terms):
+        if not isinstance(term, dict) or not term:
+            raise _Bad(f"{where}.terms[{i}] must map factor names to powers, e.g. {{\"{names[0]}\": 2}}")
+        for factor, power in term.items():
+            if factor not in names:
+                raise _Bad(f"{where}.terms[{i}] names {factor!r}, which is not a factor ({', '.join(names)})")
+            if isinstance(power, bool) or not isinstance(power, int) or not 1 <= power <= MAX_POWER:
+                raise _Bad(f"{where}.terms[{i}].{factor} must be a whole power 1-{MAX_POWER}, not {power!r}")
+    p = len(terms) + 1
+    coef = _require(model, "coef_coded", list, where)
+    if len(coef) != p:
+        raise _Bad(f"{where}.coef_coded has {len(coef)} numbers for {len(terms)} terms and the intercept")
+    total = 0.0
+    for i, c in enumerate(coef):
+        total += abs(_number(c, f"{where}.coef_coded[{i}]"))
+    if not math.isfinite(total) or total > 1e300:
+        raise _Bad(f"{where}.coef_coded is too large to evaluate in floating point")
+    cov = _require(model, "cov_coded", list, where)
+    if len(cov) != p or not all(isinstance(row, list) and len(row) == p for row in cov):
+        raise _Bad(f"{where}.cov_coded must be a {p} x {p} list of lists")
+    for i, row in enumerate(cov):
+        for j, v in enumerate(row):
+            if abs(_number(v, f"{where}.cov_coded[{i}][{j}]")) > 1e300:
+                raise _Bad(f"{where}.cov_coded[{i}][{j}] is too large to evaluate in floating point")
+    sigma = _number(model.get("sigma"), f"{where}.sigma")
+    if sigma < 0 or sigma > 1e150:
+        raise _Bad(f"{where}.sigma = {sigma:g} must be between 0 and 1e150")
+    df = model.get("df_resid")
+    if isinstance(df, bool) or not isinstance(df, int) or df < 0:
+        raise _Bad(f"{where}.df_resid must be a whole number >= 0, not {df!r}")
+
+
+def check_fit_document(data, name: str) -> None:
+    """Raise a one-line RsmInputError unless ``data`` (a parsed fit JSON) is usable by load_models."""
+    try:
+        if not isinstance(data, dict):
+            raise _Bad(f"the file holds {_kind(data)}, not an object")
+        factors = _require(data, "factors", list, "the file")
+        if not factors:
+            raise _Bad("factors is empty")
+        names = []
+        for i, f in enumerate(factors):
+            where = f"factors[{i}]"
+            fname = _require(f, "name", str, where)
+            _number(f.get("low"), f"{where}.low")
+            _number(f.get("high"), f"{where}.high")
+            names.append(fname)
+        if "data_path" in data and data["data_path"] is not None and not isinstance(data["data_path"], str):
+            raise _Bad(f"data_path must be text, not {_kind(data['data_path'])}")
+        responses = _require(data, "responses", dict, "the file")
+        if not responses:
+            raise _Bad("responses is empty")
+        for rname, r in responses.items():
+            where = f"responses.{rname}"
+            model = _require(r, "model", dict, where) if isinstance(r, dict) else None
+            if model is None:
+                raise _Bad(f"{where} must be an object, not {_kind(r)}")
+            _check_model(model, names, f"{where}.model")
+    except _Bad as exc:
+        raise RsmInputError(f"{name} is not a fit written by 'rsm fit --json': {exc}") from None
+    check_unique_columns(names, name, "factor name")

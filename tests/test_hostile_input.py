@@ -1,0 +1,300 @@
+"""Issue 17: each hostile input that once hung, crashed, changed a refused file or exited 0 with
+nonsense now ends with exit 2 and one line naming the problem, with no traceback, no file created
+or changed (the whole working folder is hashed before and after), in under 5 s."""
+import json
+import sqlite3
+
+import pytest
+
+from doubles.harness import FAKE, write_design
+from hostile_support import one_line_error, run_main, tree
+from rsm.reference import read_table
+
+FACTORS = "angle_deg,pull_mm_s,twist_rad_s"
+TABLE6 = read_table("table6_runs.csv").drop(columns=["order"])
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _warm_imports():
+    """Import the heavy libraries once, so the 5 s bound measures each command, not numpy's import."""
+    import rsm.diagnose.core  # noqa: F401
+    import rsm.fit  # noqa: F401
+    import rsm.optimise  # noqa: F401
+    import solver  # noqa: F401
+
+
+def _table(tmp_path, name="data.csv", **columns):
+    df = TABLE6.copy()
+    for k, v in columns.items():
+        df[k] = v
+    path = tmp_path / name
+    df.to_csv(path, index=False)
+    return path
+
+
+def _fit_json(tmp_path):
+    data = _table(tmp_path, "fit_data.csv")
+    out = tmp_path / "fit.json"
+    res = run_main(["fit", data, "--factors", FACTORS, "--response", "force_N", "--json", out, "-q"])
+    assert res.code == 0, res.err
+    return out
+
+
+def _check(tmp_path, argv, expected):
+    """Run ``argv``; assert exit 2, one line of ours containing ``expected``, nothing changed, < 5 s."""
+    before = tree(tmp_path)
+    res = run_main(argv)
+    problem = one_line_error(res, argv[0])
+    assert problem is None, problem
+    assert expected in res.err_lines[0], res.err_lines[0]
+    assert "np.float64" not in res.err
+    assert tree(tmp_path) == before, "a file or folder was created or changed"
+    assert res.seconds < 5.0, f"took {res.seconds:.1f} s"
+    return res.err_lines[0]
+
+
+# ---------------------------------------------------------------- hangs: the solver's work is bounded
+
+@pytest.mark.parametrize("pull, twist, expected", [("1e300", "0", "pull_mm_s = 1e+300 is above the limit of 1000"),
+                                                   ("1e12", "0", "pull_mm_s = 1e+12 is above the limit"),
+                                                   ("5", "1e6", "twist_rad_s = 1e+06 is above the limit of 1000")])
+def test_solve_with_an_absurd_speed_is_refused_with_the_limit(tmp_path, pull, twist, expected):
+    _check(tmp_path, ["solve", "--fidelity", "coarse", "--angle-deg", "60", "--pull-mm-s", pull,
+                      "--twist-rad-s", twist, "--json", tmp_path / "out" / "r.json"], expected)
+
+
+def test_run_of_a_design_with_an_absurd_speed_is_refused_before_any_run(tmp_path):
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0), (2, 60, "1e300", 0)])
+    _check(tmp_path, ["run", design, "-o", tmp_path / "out" / "r.csv", "--solver", FAKE, "--workers", "1"],
+           "line 3: pull_mm_s = 1e+300 is above the limit of 1000 mm/s")
+
+
+def test_run_has_a_default_per_run_timeout_that_can_be_changed_or_disabled():
+    from rsm.cli import build_parser
+    from rsm.cli.commands.run import DEFAULT_TIMEOUT_S
+
+    parse = build_parser().parse_args
+    assert parse(["run", "d.csv", "-o", "r.csv"]).timeout_s == DEFAULT_TIMEOUT_S == 600.0
+    assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "2.5"]).timeout_s == 2.5
+    assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "none"]).timeout_s is None
+    assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "None"]).timeout_s is None
+
+
+def test_run_reports_the_default_timeout_it_applied(tmp_path):
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
+    res = run_main(["run", design, "-o", tmp_path / "r.csv", "--solver", FAKE, "--workers", "1",
+                    "--json", tmp_path / "s.json"])
+    assert res.code == 0, res.err
+    assert json.loads((tmp_path / "s.json").read_text())["timeout_s"] == 600.0
+
+
+# ---------------------------------------------------------------- refused stores stay untouched
+
+def _foreign_store(path, wal=False, version=0):
+    db = sqlite3.connect(path)
+    if wal:
+        db.execute("PRAGMA journal_mode = WAL")
+    db.execute("CREATE TABLE runs (a, b)")
+    db.execute("INSERT INTO runs VALUES (1, 2)")
+    if version:
+        db.execute(f"PRAGMA user_version = {version}")
+    db.commit()
+    db.close()
+    return path
+
+
+@pytest.mark.parametrize("wal", [False, True], ids=["rollback-journal", "wal"])
+def test_a_store_of_another_program_is_refused_and_left_byte_for_byte(tmp_path, wal):
+    store = _foreign_store(tmp_path / "theirs.sqlite", wal=wal)
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
+    line = _check(tmp_path, ["run", design, "-o", tmp_path / "out" / "r.csv", "--store", store, "--solver", FAKE,
+                             "--workers", "1"], "is not an rsm run store")
+    assert "tables: runs" in line
+
+
+def test_a_store_of_a_newer_schema_is_refused_without_touching_its_header(tmp_path):
+    from rsm.runs.store import RunStore
+    store = tmp_path / "newer.sqlite"
+    RunStore(store).close()
+    db = sqlite3.connect(store)
+    db.execute("PRAGMA journal_mode = DELETE")  # a rollback-journal header: WAL mode would rewrite it
+    db.execute("PRAGMA user_version = 99")
+    db.commit()
+    db.close()
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
+    _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--store", store, "--solver", FAKE, "--workers", "1"],
+           "schema version 99; this rsm knows 1")
+
+
+def test_a_store_that_is_not_sqlite_is_refused(tmp_path):
+    store = tmp_path / "notes.sqlite"
+    store.write_text("my notes\n")
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
+    _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--store", store, "--solver", FAKE],
+           "is not an SQLite file")
+
+
+# ---------------------------------------------------------------- fit: tracebacks and silent nonsense
+
+def _fit(tmp_path, data, *extra):
+    return ["fit", data, "--factors", FACTORS, "--response", "force_N", "--json", tmp_path / "out" / "fit.json",
+            "-q", *extra]
+
+
+def test_fit_of_a_constant_response_is_bad_input(tmp_path):
+    data = _table(tmp_path, force_N=5.0)
+    _check(tmp_path, _fit(tmp_path, data), "response 'force_N' has no variation (all runs at 5)")
+
+
+def test_fit_of_a_response_near_1e300_is_bad_input(tmp_path):
+    data = _table(tmp_path, force_N=TABLE6["force_N"] * 1e299)
+    _check(tmp_path, _fit(tmp_path, data), "too large to square in floating point")
+
+
+def test_fit_of_a_folder_as_data_file_is_one_line(tmp_path):
+    (tmp_path / "data.csv").mkdir()
+    _check(tmp_path, _fit(tmp_path, tmp_path / "data.csv"), "data.csv is a folder, not a file")
+
+
+def test_fit_with_a_folder_as_factor_sidecar_is_one_line(tmp_path):
+    data = _table(tmp_path)
+    (tmp_path / "data.factors.json").mkdir()
+    _check(tmp_path, _fit(tmp_path, data), "factor sidecar")
+
+
+def test_fit_of_a_file_with_a_repeated_column_name_is_refused(tmp_path):
+    data = tmp_path / "rep.csv"
+    TABLE6.assign(extra=TABLE6["force_N"]).to_csv(data, index=False)
+    data.write_text(data.read_text().replace(",extra", ",force_N", 1))
+    _check(tmp_path, _fit(tmp_path, data), "repeats the column name 'force_N'")
+
+
+@pytest.mark.parametrize("cell, shown", [("n/a", "'n/a'"), ("", "an empty cell"), ("NaN", "'NaN'")])
+def test_a_bad_cell_is_reported_by_its_text(tmp_path, cell, shown):
+    df = TABLE6.astype({"force_N": object})
+    df.loc[3, "force_N"] = cell
+    df.to_csv(tmp_path / "data.csv", index=False)
+    _check(tmp_path, _fit(tmp_path, tmp_path / "data.csv"), f"column 'force_N' row 4: {shown} is not a finite number")
+
+
+def test_fit_with_a_new_report_dir_checks_the_data_before_creating_folders(tmp_path):
+    data = _table(tmp_path, force_N=1.0)
+    _check(tmp_path, _fit(tmp_path, data, "--report-dir", tmp_path / "new" / "dir"), "has no variation")
+
+
+# ---------------------------------------------------------------- optimise: schema, nesting, constraints
+
+def _optimise(fit, *extra):
+    return ["optimise", fit, "--goal", "force_N=min:0:30", "--no-plot", *extra]
+
+
+def test_optimise_of_a_folder_is_one_line(tmp_path):
+    (tmp_path / "fit.json").mkdir()
+    _check(tmp_path, _optimise(tmp_path / "fit.json"), "fit file")
+
+
+def test_optimise_of_a_fit_whose_responses_is_a_list_is_refused(tmp_path):
+    fit = _fit_json(tmp_path)
+    data = json.loads(fit.read_text())
+    data["responses"] = list(data["responses"].values())
+    fit.write_text(json.dumps(data))
+    _check(tmp_path, _optimise(fit), "responses must be an object, not a list")
+
+
+def test_optimise_of_json_nested_200000_levels_is_refused(tmp_path):
+    fit = tmp_path / "deep.json"
+    fit.write_text("[" * 200_000 + "]" * 200_000)
+    _check(tmp_path, _optimise(fit), "nests 200000 levels deep; at most 64")
+
+
+def test_optimise_of_a_fit_with_nan_coefficients_is_refused(tmp_path):
+    fit = _fit_json(tmp_path)
+    data = json.loads(fit.read_text())
+    model = data["responses"]["force_N"]["model"]
+    model["coef_coded"] = [float("nan")] * len(model["coef_coded"])
+    fit.write_text(json.dumps(data))  # json writes NaN, which Python's reader accepts
+    _check(tmp_path, _optimise(fit), "coef_coded[0] = nan is not a finite number")
+
+
+def test_a_constraint_coefficient_of_1e999_is_refused(tmp_path):
+    fit = _fit_json(tmp_path)
+    _check(tmp_path, _optimise(fit, "--constraint", "1e999*pull_mm_s <= 5"), "the number 1e999 is too large")
+
+
+@pytest.mark.parametrize("depth, expected", [(3000, "too long"), (60, "more than 50 levels deep")])
+def test_deeply_nested_constraint_parentheses_are_refused(tmp_path, depth, expected):
+    fit = _fit_json(tmp_path)
+    text = "(" * depth + "pull_mm_s" + ")" * depth + " <= 5"
+    _check(tmp_path, _optimise(fit, "--constraint", text), expected)
+
+
+# ---------------------------------------------------------------- design
+
+def test_design_with_an_invalid_fractional_factorial_generator_is_one_line(tmp_path):
+    _check(tmp_path, ["design", "--type", "fractional-factorial", "--factor", "a:0:1", "--factor", "b:0:1",
+                      "--factor", "c:0:1", "--generator", "a b z", "-o", tmp_path / "d.csv"], "--generator 'a b z'")
+
+
+def test_design_with_a_factor_low_that_is_not_a_number_is_one_line(tmp_path):
+    toml = tmp_path / "f.toml"
+    toml.write_text('[factors.angle_deg]\nlow = "zero"\nhigh = 90\n')
+    _check(tmp_path, ["design", "--type", "full-factorial", "--factors-file", toml, "-o", tmp_path / "d.csv"],
+           "factor angle_deg low = 'zero' is not a number")
+
+
+def test_design_with_100000_levels_is_refused_with_the_limit(tmp_path):
+    _check(tmp_path, ["design", "--type", "full-factorial", "--factor", "a:0:1", "--factor", "b:0:1",
+                      "--levels", "100000", "-o", tmp_path / "d.csv"],
+           "10,000,000,000 runs; at most 100,000 are made")
+
+
+# ---------------------------------------------------------------- diagnose
+
+def _diagnose(tmp_path, data, *extra):
+    return ["diagnose", data, "--factors", FACTORS, "--response", "force_N", "--json", tmp_path / "out" / "d.json",
+            *extra]
+
+
+@pytest.mark.parametrize("values, expected", [(5.0, "no variation (all runs at 5)"),
+                                              (0.0, "no variation (all runs at 0)"),
+                                              (TABLE6["force_N"] * 1e299, "too large to square")],
+                         ids=["constant", "all zero", "near 1e300"])
+def test_diagnose_of_a_response_without_variation_or_too_large_is_bad_input(tmp_path, values, expected):
+    data = _table(tmp_path, force_N=values)
+    _check(tmp_path, _diagnose(tmp_path, data), expected)
+
+
+def test_diagnose_with_more_folds_than_runs_is_refused(tmp_path):
+    data = _table(tmp_path)
+    _check(tmp_path, _diagnose(tmp_path, data, "--cv-folds", "1000"), "--cv-folds 1000 is more than the 36 runs")
+
+
+def test_diagnose_of_a_file_with_a_repeated_column_name_is_refused(tmp_path):
+    data = tmp_path / "rep.csv"
+    data.write_text(_table(tmp_path, "x.csv").read_text().replace("time_s", "force_N", 1))
+    _check(tmp_path, _diagnose(tmp_path, data), "repeats the column name 'force_N'")
+
+
+# ---------------------------------------------------------------- report, validate, run
+
+def test_report_study_that_is_a_file_says_so(tmp_path):
+    study = tmp_path / "study.txt"
+    study.write_text("x")
+    _check(tmp_path, ["report", "--study", study, "-o", tmp_path / "r.html"], "is a file; give the study folder")
+
+
+def test_validate_runs_with_only_a_header_is_refused(tmp_path):
+    runs = tmp_path / "runs.csv"
+    runs.write_text("angle_deg,pull_mm_s,twist_rad_s,force_N,time_s,status\n")
+    _check(tmp_path, ["validate", "--runs", runs, "-o", tmp_path / "out" / "v.json"], "has a header but no rows")
+
+
+def test_validate_runs_with_a_repeated_column_name_is_refused(tmp_path):
+    runs = tmp_path / "runs.csv"
+    runs.write_text("angle_deg,pull_mm_s,twist_rad_s,force_N,force_N,time_s\n0,10,0,25,25,0.5\n")
+    _check(tmp_path, ["validate", "--runs", runs, "-o", tmp_path / "v.json"], "repeats the column name 'force_N'")
+
+
+def test_run_of_a_design_with_a_repeated_column_name_is_refused(tmp_path):
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0, 1)], header="run,angle_deg,pull_mm_s,twist_rad_s,run\n")
+    _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--solver", FAKE], "repeats the column name 'run'")
