@@ -169,14 +169,21 @@ def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names:
 def fit_statistics(results, X: np.ndarray, y: np.ndarray) -> FitStatistics:
     n, p = X.shape
     h = OLSInfluence(results).hat_matrix_diag
-    press = float(np.sum((results.resid / (1.0 - h)) ** 2))
     ss_tot = float(np.sum((y - y.mean()) ** 2))
     sd = float(np.sqrt(results.mse_resid))
     fitted = results.fittedvalues
+    nan = float("nan")
+    # A run with leverage 1 has no leave-one-out prediction (PRESS undefined); an exact fit has no
+    # noise to compare the signal with (Adeq Precision undefined); a zero mean has no C.V.%.
+    # Each is then NaN (null in the JSON), not a division by zero.
+    press = float(np.sum((results.resid / (1.0 - h)) ** 2)) if np.all(h < 1.0 - 1e-10) else nan
+    mse = float(results.mse_resid)
     # Design-Expert: signal range over the average prediction variance, V(yhat) averaged = p * sigma^2 / n
-    adeq = float((fitted.max() - fitted.min()) / np.sqrt(p * results.mse_resid / n))
-    return FitStatistics(sd, float(y.mean()), 100.0 * sd / float(y.mean()), float(results.rsquared),
-                         float(results.rsquared_adj), 1.0 - press / ss_tot, press, adeq)
+    adeq = float((fitted.max() - fitted.min()) / np.sqrt(p * mse / n)) if mse > 0 else nan
+    mean = float(y.mean())
+    cv = 100.0 * sd / mean if mean != 0 else nan
+    pred_r2 = 1.0 - press / ss_tot if ss_tot > 0 else nan
+    return FitStatistics(sd, mean, cv, float(results.rsquared), float(results.rsquared_adj), pred_r2, press, adeq)
 
 
 def _vifs(X: np.ndarray) -> list[float | None]:
