@@ -57,8 +57,8 @@ class FittedModel:
     def predict_intervals(self, x_actual, alpha: float = 0.05) -> Prediction:
         X = self.design_matrix(x_actual)
         mean = X @ self.coef_coded
-        var_mean = np.einsum("ij,jk,ik->i", X, self.cov_coded, X)
-        se_mean = np.sqrt(np.maximum(var_mean, 0.0))
+        var_mean = np.maximum(np.einsum("ij,jk,ik->i", X, self.cov_coded, X), 0.0)  # >= 0 up to round-off
+        se_mean = np.sqrt(var_mean)
         se_pred = np.sqrt(var_mean + self.sigma**2)
         from scipy import stats  # imported here: scipy.stats takes ~1 s to import
 

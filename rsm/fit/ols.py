@@ -3,6 +3,7 @@ of squares), fit statistics, coefficients in coded and actual units, per-run dia
 a Box-Cox check. Everything is computed from arrays; statsmodels does the regression."""
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from math import comb
 
@@ -10,6 +11,7 @@ import numpy as np
 import statsmodels.api as sm
 from scipy import stats
 from statsmodels.stats.outliers_influence import OLSInfluence, variance_inflation_factor
+from statsmodels.tools.sm_exceptions import SingularMatrixWarning
 
 from ..errors import RsmInputError
 from ..factors import Factor
@@ -122,7 +124,14 @@ class ResponseFit:
 
 
 def _type3_sum_sq(results, j: int) -> float:
-    """Partial SS of coefficient j: F of dropping it alone, times the residual mean square."""
+    """Partial SS of coefficient j: F of dropping it alone, times the residual mean square. For an
+    exact fit (no residual) the F test is undefined; the partial SS is then the residual SS of the
+    model refitted without column j."""
+    if not results.mse_resid > 0:
+        X, y = results.model.exog, results.model.endog
+        reduced = np.delete(X, j, axis=1)
+        beta = np.linalg.lstsq(reduced, y, rcond=None)[0]
+        return float(np.sum((y - reduced @ beta) ** 2))
     r = np.zeros(len(results.params))
     r[j] = 1.0
     return float(results.f_test(r).fvalue) * float(results.mse_resid)
@@ -280,7 +289,10 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
     actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T,
                                  _vifs(model_matrix(x_actual, terms)), df_res)
     infl = OLSInfluence(results)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # A run with leverage 1 leaves a rank-deficient design when it is left out: its leave-one-out
+    # measures are then undefined (NaN, null in the JSON), and statsmodels' warning says nothing more.
+    with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", SingularMatrixWarning)
         diag = RunDiagnostics(y, results.fittedvalues, results.resid, infl.hat_matrix_diag,
                               infl.resid_studentized_internal, infl.resid_studentized_external,
                               infl.cooks_distance[0], infl.dffits[0])

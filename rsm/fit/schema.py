@@ -74,6 +74,12 @@ def _check_model(model: dict, names: list[str], where: str) -> None:
         for j, v in enumerate(row):
             if abs(_number(v, f"{where}.cov_coded[{i}][{j}]")) > 1e300:
                 raise _Bad(f"{where}.cov_coded[{i}][{j}] is too large to evaluate in floating point")
+    for i in range(p):  # a covariance: variances >= 0, symmetric (to round-off)
+        if cov[i][i] < 0:
+            raise _Bad(f"{where}.cov_coded[{i}][{i}] = {cov[i][i]:g} is a negative variance")
+        for j in range(i):
+            if abs(cov[i][j] - cov[j][i]) > 1e-9 * max(abs(cov[i][j]), abs(cov[j][i]), abs(cov[i][i]), abs(cov[j][j])):
+                raise _Bad(f"{where}.cov_coded is not symmetric ([{i}][{j}] differs from [{j}][{i}])")
     sigma = _number(model.get("sigma"), f"{where}.sigma")
     if sigma < 0 or sigma > 1e150:
         raise _Bad(f"{where}.sigma = {sigma:g} must be between 0 and 1e150")

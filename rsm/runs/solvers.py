@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 import re
 from dataclasses import dataclass
 
@@ -105,6 +106,8 @@ def parse_param_value(text: str):
         return text
     if isinstance(value, (dict, list)):
         raise RsmInputError(f"--param value {text!r} must be a number, true/false or a string")
+    if isinstance(value, float) and not math.isfinite(value):  # JSON reads 1e999 as inf and accepts NaN
+        raise RsmInputError(f"--param value {text!r} is not a finite number")
     return value
 
 
