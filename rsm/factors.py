@@ -20,6 +20,9 @@ from .errors import RsmInputError
 MAX_FACTOR_MAGNITUDE = 1e15
 # A range narrower than this fraction of its values leaves too few floating-point steps to code.
 MIN_RELATIVE_RANGE = 1e-9
+# A range narrower than this (in any unit) makes 1/range**3, in a cubic model's actual-unit
+# coefficients, approach overflow.
+MIN_RANGE = 1e-30
 
 
 @dataclass(frozen=True)
@@ -45,6 +48,9 @@ class Factor:
         if max(abs(self.low), abs(self.high)) > MAX_FACTOR_MAGNITUDE:
             raise RsmInputError(f"factor {self.name}: {self.low:g}:{self.high:g} reaches beyond "
                                 f"+-{MAX_FACTOR_MAGNITUDE:g}; rescale it (choose other units)")
+        if not self.high - self.low >= MIN_RANGE:
+            raise RsmInputError(f"factor {self.name}: the range {self.low!r}:{self.high!r} is narrower than "
+                                f"{MIN_RANGE:g}; rescale it (choose other units)")
         if not self.high - self.low > MIN_RELATIVE_RANGE * max(abs(self.low), abs(self.high)):
             raise RsmInputError(f"factor {self.name}: the range {self.low!r}:{self.high!r} is too narrow to code "
                                 f"in floating point (at least {MIN_RELATIVE_RANGE:g} of its magnitude)")

@@ -551,3 +551,42 @@ def test_fuzz_design_options_and_factor_files(kind, factors, toml, options):
         for flag, value in options:
             argv.append(f"{flag}={value}")
         check(argv, work, lambda res: out.read_text())
+
+
+# ---------------------------------------------------------------- rsm validate --runs
+
+RUNS_COLUMNS = {"angle_deg": _plausible(0, 90), "pull_mm_s": _plausible(0, 10), "twist_rad_s": _plausible(0, 3.14),
+                "force_N": _plausible(0, 30), "time_s": _plausible(0, 3)}
+
+
+class _Reached(Exception):
+    """Raised by the stand-in for the validation: the --runs table was accepted."""
+
+
+def _accepting_validation(fidelity, angle_step, table6_limit, runs, sensitivity, progress=None):
+    """Stands in for solver.validation.run_validation (which solves the real curves): checks that the
+    table handed over is clean, then stops."""
+    for name in ("angle_deg", "pull_mm_s", "twist_rad_s"):
+        assert runs[name].dtype.kind == "f" and runs[name].map(math.isfinite).all(), name
+    for name in ("force_N", "time_s"):
+        assert runs[name].dtype.kind == "f", name
+    raise _Reached
+
+
+@_settings(40)
+@given(data=csv_files(base=RUNS_COLUMNS))
+def test_fuzz_validate_runs_csv(data):
+    from unittest import mock
+    with workdir() as work, mock.patch("solver.validation.run_validation", _accepting_validation):
+        (work / "runs.csv").write_bytes(data)
+        before = tree(work)
+        with _time_limit(HANG_S):
+            res = run_main(["validate", "--runs", work / "runs.csv", "-o", work / "out" / "v.json"])
+        if isinstance(res.exception, _Reached):
+            event("accepted")
+            return
+        event(f"exit {res.code}")
+        problem = one_line_error(res, "validate")
+        assert problem is None, problem
+        assert not res.warnings, [str(w.message) for w in res.warnings]
+        assert tree(work) == before

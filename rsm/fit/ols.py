@@ -198,8 +198,11 @@ def fit_statistics(results, X: np.ndarray, y: np.ndarray) -> FitStatistics:
 def _vifs(X: np.ndarray) -> list[float | None]:
     """VIF of every non-intercept column (X includes the intercept column first)."""
     out: list[float | None] = [None]
-    for j in range(1, X.shape[1]):
-        with np.errstate(divide="ignore", invalid="ignore"):
+    # In actual units the columns can be badly scaled; statsmodels then warns that the VIFs may be
+    # inaccurate. The VIFs that matter are the coded ones (Design-Expert reports those).
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for j in range(1, X.shape[1]):
             out.append(float(variance_inflation_factor(X, j)))
     return out
 
@@ -285,9 +288,10 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
     cov = np.asarray(results.cov_params())
     coded_coefs = _coefficients(terms_all, results.params, cov, _vifs(X), df_res)
     T = coded_to_actual_matrix(terms_all, factors)
-    beta_actual = T @ results.params
-    actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T,
-                                 _vifs(model_matrix(x_actual, terms)), df_res)
+    with np.errstate(all="ignore"):  # far from the origin the actual-unit coefficients can overflow (null in JSON)
+        beta_actual = T @ results.params
+        actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T,
+                                     _vifs(model_matrix(x_actual, terms)), df_res)
     infl = OLSInfluence(results)
     # A run with leverage 1 leaves a rank-deficient design when it is left out: its leave-one-out
     # measures are then undefined (NaN, null in the JSON), and statsmodels' warning says nothing more.

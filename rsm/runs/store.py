@@ -14,7 +14,7 @@
 - An existing file is first inspected read-only (``check_store_file``): only an empty database or
   a store of this schema version is opened for writing, so a file that is refused (another
   program's database, a newer store, not SQLite at all) is left exactly as it was, journal mode
-  and user_version included.
+  and user_version included (a -wal/-shm pair the read-only look created is removed again).
 """
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ import sqlite3
 import time
 import uuid
 import zlib
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -109,6 +109,7 @@ def decode_history(blob: bytes | None) -> dict:
 
 
 SQLITE_MAGIC = b"SQLite format 3\x00"
+_OPEN_HERE: dict[str, int] = {}  # real path -> stores this process has open on it (any thread)
 
 
 def _expected_columns() -> dict[str, set[str]]:
@@ -125,8 +126,7 @@ def _expected_columns() -> dict[str, set[str]]:
 
 def check_store_file(path: str | Path) -> None:
     """Raise a one-line RsmInputError unless ``path`` is absent, empty, an empty SQLite database or
-    a run store of this schema version. Reads only: nothing is created or changed, not even the
-    WAL files (a database without a ``-wal`` file is opened immutable)."""
+    a run store of this schema version. Reads only: nothing of a refused file is changed."""
     path = Path(path)
     if path.is_dir():
         raise RsmInputError(f"store {path} is a folder, not a file")
@@ -142,11 +142,25 @@ def check_store_file(path: str | Path) -> None:
     if head != SQLITE_MAGIC:
         raise RsmInputError(f"cannot open store {path}: it is not an SQLite file, so not an rsm run "
                             f"store; give --store another path")
-    wal = path.with_name(path.name + "-wal")
-    mode = "mode=ro" if wal.exists() else "immutable=1"
+    # Read-only, not immutable: an immutable connection takes no locks, and closing it would drop the
+    # POSIX locks this process's other connections hold on the file. A read-only connection to a WAL
+    # database creates its -wal and -shm files; those we created are removed again if we refuse it.
+    sidecars = [path.with_name(path.name + suffix) for suffix in ("-wal", "-shm")]
+    existed = {p: p.exists() for p in sidecars}
+    try:
+        _refuse_unless_ours(path)
+    except RsmInputError:
+        for p, was in existed.items():
+            if not was and p.exists():
+                with suppress(OSError):
+                    p.unlink()
+        raise
+
+
+def _refuse_unless_ours(path: Path) -> None:
     from urllib.parse import quote
     try:
-        db = sqlite3.connect(f"file:{quote(str(path.resolve()))}?{mode}", uri=True, timeout=60)
+        db = sqlite3.connect(f"file:{quote(str(path.resolve()))}?mode=ro", uri=True, timeout=60)
         try:
             version = db.execute("PRAGMA user_version").fetchone()[0]
             tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
@@ -194,7 +208,12 @@ class RunStore:
 
     def __init__(self, path: str | Path, timeout_s: float = 60.0):
         self.path = Path(path)
-        check_store_file(self.path)  # read-only: a refused file stays exactly as it was
+        self._key = os.path.realpath(self.path)
+        if not _OPEN_HERE.get(self._key):
+            # Read-only look first: a refused file stays exactly as it was. Not when this process has
+            # the store open already: closing that look would release this process's POSIX locks on
+            # the file (they are per process), and SQLite would then delete the WAL under the open one.
+            check_store_file(self.path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(str(self.path), timeout=timeout_s, isolation_level=None)
@@ -217,10 +236,16 @@ class RunStore:
         except OSError as exc:
             raise RsmInputError(f"cannot open store {self.path}: {exc.strerror or exc}") from None
         if str(mode).lower() != "wal":
+            self._db.close()
             raise RsmInputError(f"store {self.path}: the file system does not support SQLite's WAL mode")
+        _OPEN_HERE[self._key] = _OPEN_HERE.get(self._key, 0) + 1
+        self._open = True
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
 
     def close(self) -> None:
+        if getattr(self, "_open", False):
+            self._open = False
+            _OPEN_HERE[self._key] -= 1
         self._db.close()
 
     @contextmanager

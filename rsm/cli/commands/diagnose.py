@@ -96,7 +96,7 @@ def run(args) -> int:
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")
         factors = list(next(iter(models.values())).factors)
-    _check_data(df, factors, responses, args.cv_folds)
+    _check_data(df, factors, responses, args.cv_folds, None if models else args.base)
     cfg = SelectConfig(alpha=args.alpha, max_effects=args.max_effects, cv_folds=args.cv_folds,
                        cv_repeats=args.cv_repeats, seed=args.seed)
     goals, bounds = _goals(args, responses, names)
@@ -134,13 +134,27 @@ def run(args) -> int:
     return 0
 
 
-def _check_data(df, factors, responses, cv_folds) -> None:
+def _check_data(df, factors, responses, cv_folds, base) -> None:
     """The input checks rsm fit makes, before any diagnosis: finite factor values near their coding
-    range, responses that vary and can be squared, and no more folds than runs."""
-    from ...fit.data import check_coded, check_response, numeric_column
+    range, a design that can estimate the base model (refit mode), responses that vary and can be
+    squared, and no more folds than runs."""
+    import numpy as np
 
+    from ...diagnose.core import MIN_TEST_DF
+    from ...fit.data import check_coded, check_response, numeric_column
+    from ...terms import model_matrix, model_terms
+
+    columns = []
     for f in factors:
-        check_coded(f, numeric_column(df, f.name))
+        x = numeric_column(df, f.name)
+        check_coded(f, x)
+        columns.append(f.code(x))
+    if base is not None:
+        X = model_matrix(np.column_stack(columns), model_terms(len(factors), base))
+        # (too few runs for the base model is build_problem's message, so that one comes first)
+        if X.shape[0] - X.shape[1] >= MIN_TEST_DF and np.linalg.matrix_rank(X) < X.shape[1]:
+            raise RsmInputError(f"the design cannot estimate every term of the {base} base model (aliased "
+                                f"terms); choose a smaller --base")
     for r in responses:
         check_response(numeric_column(df, r), r)
     if cv_folds > len(df):

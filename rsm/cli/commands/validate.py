@@ -86,7 +86,7 @@ def _read_runs(path):
     from ...io import cell_text
     for name in ("angle_deg", "pull_mm_s", "twist_rad_s"):
         try:
-            df[name] = numeric_column(df, name)
+            df[name] = numeric_column(df, name).astype(float)
         except RsmInputError as exc:
             raise RsmInputError(f"--runs {path}: {exc}") from None
     for name in ("force_N", "time_s"):  # empty where a run did not end ok
@@ -96,7 +96,7 @@ def _read_runs(path):
             row = int(bad.to_numpy().nonzero()[0][0])
             raise RsmInputError(f"--runs {path}: column {name!r} row {row + 1}: {cell_text(df[name].iloc[row])} "
                                 f"is not a number")
-        df[name] = values
+        df[name] = values.astype(float)
     if "status" not in df.columns:
         df["status"] = "ok"
     df["status"] = df["status"].astype(str)
