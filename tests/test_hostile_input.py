@@ -63,6 +63,16 @@ def test_solve_with_an_absurd_speed_is_refused_with_the_limit(tmp_path, pull, tw
                       "--twist-rad-s", twist, "--json", tmp_path / "out" / "r.json"], expected)
 
 
+def test_solve_whose_parameters_make_the_steps_tiny_stops_at_its_timeout_and_says_so(tmp_path):
+    out = tmp_path / "r.json"
+    res = run_main(["solve", "--fidelity", "coarse", "--angle-deg", "60", "--pull-mm-s", "5", "--twist-rad-s", "0",
+                    "--param", "step_scale=1e-6", "--timeout-s", "1", "--json", out])
+    assert res.code == 1 and res.exception is None, res.err
+    data = json.loads(out.read_text())
+    assert data["status"] == "timeout" and "exceeded --timeout-s 1 s" in data["reason"]
+    assert res.seconds < 5.0
+
+
 def test_run_of_a_design_with_an_absurd_speed_is_refused_before_any_run(tmp_path):
     design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0), (2, 60, "1e300", 0)])
     _check(tmp_path, ["run", design, "-o", tmp_path / "out" / "r.csv", "--solver", FAKE, "--workers", "1"],
@@ -75,6 +85,7 @@ def test_run_has_a_default_per_run_timeout_that_can_be_changed_or_disabled():
 
     parse = build_parser().parse_args
     assert parse(["run", "d.csv", "-o", "r.csv"]).timeout_s == DEFAULT_TIMEOUT_S == 600.0
+    assert parse(["solve", "--angle-deg", "0", "--pull-mm-s", "1", "--twist-rad-s", "0"]).timeout_s == 600.0
     assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "2.5"]).timeout_s == 2.5
     assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "none"]).timeout_s is None
     assert parse(["run", "d.csv", "-o", "r.csv", "--timeout-s", "None"]).timeout_s is None

@@ -2,13 +2,17 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import signal
 import sys
+import threading
 
 from ... import __version__
 from ...errors import RsmInputError
 from ..io import command_line, ensure_writable, make_parent, write_json_atomic
+from .run import DEFAULT_TIMEOUT_S, _timeout
 
 NAME = "solve"
 HELP = "solve one picking motion with the FE surrogate solver"
@@ -17,7 +21,31 @@ Solve one picking motion: the end effector's axis at --angle-deg to the fruit ax
 at --pull-mm-s and twisted at --twist-rad-s. Prints the status, the abscission force force_N
 (largest resultant through the layer before separation) and the fracture time time_s.
 --param KEY=VALUE overrides a parameter of solver/params.toml (repeatable).
-Exit status: 0 when the run ends ok, no_load or no_separation, 1 when it failed, 2 for bad input."""
+Exit status: 0 when the run ends ok, no_load or no_separation, 1 when it failed or timed out
+(--timeout-s, default 600 s), 2 for bad input."""
+
+
+class _Timeout(BaseException):
+    """Raised by the alarm; a BaseException, so the solver's own ``except Exception`` lets it through."""
+
+
+@contextlib.contextmanager
+def _time_limit(seconds: float | None):
+    """SIGALRM after ``seconds`` in the main thread (no limit elsewhere, or with None)."""
+    usable = seconds and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not usable:
+        yield
+        return
+
+    def alarm(signum, frame):
+        raise _Timeout
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _param(text: str):
@@ -40,6 +68,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", nargs="?", const="-", metavar="PATH",
                         help="write the result as JSON (to PATH, or to stdout without one)")
     parser.add_argument("--plot", metavar="PATH", help="write the force and torque histories as a PNG")
+    parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
+                        help=f"stop the run after T seconds (status timeout, exit 1; default {DEFAULT_TIMEOUT_S:g}; "
+                             f"none: no limit), e.g. when a --param makes the steps tiny")
 
 
 def _overrides(pairs):
@@ -90,7 +121,13 @@ def run(args) -> int:
         ensure_writable(args.json)
     if args.plot:
         ensure_writable(args.plot)
-    result = simulate(inputs, params, args.fidelity)
+    try:
+        with _time_limit(args.timeout_s):
+            result = simulate(inputs, params, args.fidelity)
+    except _Timeout:  # recorded like rsm run records it: status timeout with its reason
+        from solver import RunResult
+        result = RunResult("timeout", reason=f"exceeded --timeout-s {args.timeout_s:g} s; the solver was stopped",
+                           info={"fidelity": args.fidelity})
     data = result_dict(result, inputs, params, args.fidelity)
     data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION)
     if args.plot and result.t_s:
@@ -108,4 +145,4 @@ def run(args) -> int:
                   f"{result.info['wall_s']:.2f} s wall)")
         else:
             print(f"status {result.status}: {result.reason}")
-    return 1 if result.status == "failed" else 0
+    return 1 if result.status in ("failed", "timeout") else 0
