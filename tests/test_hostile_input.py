@@ -309,3 +309,12 @@ def test_validate_runs_with_a_repeated_column_name_is_refused(tmp_path):
 def test_run_of_a_design_with_a_repeated_column_name_is_refused(tmp_path):
     design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0, 1)], header="run,angle_deg,pull_mm_s,twist_rad_s,run\n")
     _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--solver", FAKE], "repeats the column name 'run'")
+
+
+def test_report_lists_a_deeply_nested_piece_as_unreadable_instead_of_crashing(tmp_path):
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "fit.json").write_text("[" * 200_000 + "]" * 200_000)
+    res = run_main(["report", "--study", tmp_path, "--no-figures", "--json", tmp_path / "summary.json"])
+    assert res.code == 0 and res.exception is None, res.err
+    missing = {m["piece"]: m["reason"] for m in json.loads((tmp_path / "summary.json").read_text())["missing"]}
+    assert "nests 200000 levels deep" in missing["fit"]

@@ -17,7 +17,6 @@ When a default name is absent a single other candidate in the same folder is use
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -111,8 +110,10 @@ LAYOUT = {
 
 
 def _json_safe_load(path: Path):
-    # Python's json accepts NaN/Infinity, which some writers emit; keep them as floats.
-    return json.loads(path.read_text())
+    # Python's json accepts NaN/Infinity, which some writers emit; keep them as floats. rsm.io bounds
+    # the nesting (a RecursionError is no ValueError) and turns bad encoding into a ValueError.
+    from ..io import read_json
+    return read_json(path)
 
 
 def _locate(root: Path, piece: str, missing: list[Missing], preferred: Path | None = None) -> Path | None:
