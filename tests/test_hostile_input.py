@@ -318,3 +318,60 @@ def test_report_lists_a_deeply_nested_piece_as_unreadable_instead_of_crashing(tm
     assert res.code == 0 and res.exception is None, res.err
     missing = {m["piece"]: m["reason"] for m in json.loads((tmp_path / "summary.json").read_text())["missing"]}
     assert "nests 200000 levels deep" in missing["fit"]
+
+
+# ---------------------------------------------------------------- found by the fuzz harness (tests/test_fuzz_cli.py)
+
+def _csv(tmp_path, text):
+    path = tmp_path / "data.csv"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text, field", [("a,b,y\n0,0,1\n1,0,-1\n0,1,2\n1,1,-2\n0.5,0.5,0\n", "cv_percent"),
+                                         ("a,b,y\n0,0,0\n0,0,0\n0,0,0\n0,1,0\n1,0,1\n", None)],
+                         ids=["zero mean", "exact fit"])
+def test_fit_statistics_that_are_undefined_are_null_not_a_crash(tmp_path, text, field):
+    out = tmp_path / "fit.json"
+    res = run_main(["fit", _csv(tmp_path, text), "--factors", "a,b", "--response", "y", "--model", "linear",
+                    "--json", out])
+    assert res.code == 0 and res.exception is None and not res.warnings, (res.err, res.warnings)
+    fit = json.loads(out.read_text())["responses"]["y"]["fit"]
+    assert field is None or fit[field] is None
+
+
+def test_fit_of_a_response_spanning_hundreds_of_decades_skips_box_cox(tmp_path):
+    out = tmp_path / "fit.json"
+    res = run_main(["fit", _csv(tmp_path, "a,b,y\n0,0,1\n0,0,3.624e-262\n0,1,1\n1,0,1\n"), "--factors", "a,b",
+                    "--response", "y", "--model", "linear", "--json", out, "-q"])
+    assert res.code == 0 and res.exception is None and not res.warnings, res.err
+    assert "not applicable" in json.loads(out.read_text())["responses"]["y"]["box_cox"]["recommendation"]
+
+
+def test_a_param_of_1e999_is_one_line(tmp_path):
+    design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
+    _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--solver", FAKE, "--param", "stiffness_N_mm=1e999"],
+           "'1e999' is not a finite number")
+
+
+def test_a_goal_range_too_narrow_for_floating_point_is_one_line(tmp_path):
+    fit = _fit_json(tmp_path)
+    _check(tmp_path, ["optimise", fit, "--goal", "force_N=min:0:2.23e-309", "--no-plot"], "too narrow")
+
+
+def test_a_negative_design_seed_is_one_line(tmp_path):
+    _check(tmp_path, ["design", "--type", "full-factorial", "--factor", "a:0:1", "--seed", "-1", "-o",
+                      tmp_path / "d.csv"], "--seed -1 must be a whole number >= 0")
+
+
+def test_diagnose_of_a_design_that_aliases_the_base_model_is_one_line(tmp_path):
+    data = _csv(tmp_path, "a,b,y\n" + "".join(f"{v},{v},{v * v + (v % 3)}\n" for v in range(12)))
+    _check(tmp_path, ["diagnose", data, "--factors", "a,b", "--response", "y", "--base", "linear"], "aliased")
+
+
+def test_a_fit_json_whose_covariance_has_a_negative_variance_is_refused(tmp_path):
+    fit = _fit_json(tmp_path)
+    data = json.loads(fit.read_text())
+    data["responses"]["force_N"]["model"]["cov_coded"][1][1] = -1.0
+    fit.write_text(json.dumps(data))
+    _check(tmp_path, _optimise(fit), "cov_coded[1][1] = -1 is a negative variance")

@@ -78,6 +78,8 @@ def make_design(kind: str, factors: list[Factor], args=None, **options) -> Desig
     opts = _options(args, **options)
     if opts.center < 0 or opts.replicates < 1:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
+    if opts.seed is not None and opts.seed < 0:
+        raise RsmInputError(f"--seed {opts.seed} must be a whole number >= 0")
     from .pydoe_backend import check_design_runs
     check_design_runs(opts.center * opts.replicates, f"--center {opts.center} with --replicates {opts.replicates}")
     check_design_runs(opts.replicates, f"--replicates {opts.replicates}")

@@ -16,7 +16,8 @@ def normalised(y: np.ndarray, lams: np.ndarray) -> np.ndarray:
 
 def ln_residual_ss(y: np.ndarray, X: np.ndarray, lams: np.ndarray) -> np.ndarray:
     """ln(residual SS) of the least-squares fit of each normalised transform on X."""
-    Z = normalised(y, lams)
-    Q, _ = np.linalg.qr(X)
-    R = Z - Q @ (Q.T @ Z)
-    return np.log(np.sum(R**2, axis=0))
+    with np.errstate(all="ignore"):  # a response spanning hundreds of decades under- or overflows: NaN/inf
+        Z = normalised(y, lams)
+        Q, _ = np.linalg.qr(X)
+        R = Z - Q @ (Q.T @ Z)
+        return np.log(np.sum(R**2, axis=0))

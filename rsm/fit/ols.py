@@ -251,6 +251,10 @@ def box_cox(X: np.ndarray, y: np.ndarray, lambda_current: float = 1.0) -> BoxCox
         return BoxCox(lambdas, np.full_like(lambdas, np.nan), nan, nan, nan, lambda_current, False,
                       "not applicable: the response has values <= 0")
     ln_rss = ln_residual_ss(y, X, lambdas)
+    if not np.all(np.isfinite(ln_rss)):
+        nan = float("nan")
+        return BoxCox(lambdas, np.where(np.isfinite(ln_rss), ln_rss, np.nan), nan, nan, nan, lambda_current, False,
+                      "not applicable: the response spans too many decades for the transforms in floating point")
     df = len(y) - X.shape[1]
     limit = ln_rss.min() + np.log1p(stats.t.ppf(1 - ALPHA / 2, df) ** 2 / df)
     inside = lambdas[ln_rss <= limit]

@@ -24,6 +24,9 @@ WEIGHT_MIN, WEIGHT_MAX = 0.1, 10.0  # Design-Expert's range for the shape weight
 IMPORTANCE_MIN, IMPORTANCE_MAX = 1, 5
 
 
+MIN_GOAL_RANGE = 1e-30  # d = (y - L) / (U - L): a narrower range overflows the division
+
+
 @dataclass(frozen=True)
 class Goal:
     """One goal; limits in the units of the variable ``name``."""
@@ -47,6 +50,11 @@ class Goal:
         if not self.lower < self.upper:
             raise RsmInputError(f"goal {self.name}: lower limit ({self.lower:g}) must be below the upper limit "
                                 f"({self.upper:g})")
+        width = self.upper - self.lower
+        if not (math.isfinite(width) and width >= MIN_GOAL_RANGE
+                and width > 1e-12 * max(abs(self.lower), abs(self.upper))):
+            raise RsmInputError(f"goal {self.name}: the range {self.lower:g}:{self.upper:g} is too narrow or too wide "
+                                f"to compute a desirability in floating point")
         if self.kind == "target":
             if self.target is None or not math.isfinite(self.target):
                 raise RsmInputError(f"goal {self.name}: a target goal needs a finite target value")

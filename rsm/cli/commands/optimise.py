@@ -161,11 +161,16 @@ def run(args) -> int:
             swept_problem(problem, sw, float(v))
     plot_factors = choose_factors(problem.factor_names, args.plot_factors) if plot_path else None
 
-    for w in problem.warnings:
-        print(f"rsm optimise: {w}", file=sys.stderr)
     settings = SearchSettings(seed=args.seed, max_solutions=args.solutions)
-    result = optimise(problem, settings)
-    at = [(f"at {i + 1}" if len(points) > 1 else "at", evaluate_at(problem, pt)) for i, pt in enumerate(points)]
+    import numpy as np
+    # Models or bounds far out (a hostile fit file, --allow-extrapolation to 1e15) can overflow the
+    # predictions; that is checked below as one line instead of printing numpy's warnings.
+    with np.errstate(all="ignore"):
+        result = optimise(problem, settings)
+        _check_finite([s.overall for s in result.solutions], "the search")
+        at = [(f"at {i + 1}" if len(points) > 1 else "at", evaluate_at(problem, pt)) for i, pt in enumerate(points)]
+    for w in problem.warnings:  # after the checks, so that an error stays the only line on stderr
+        print(f"rsm optimise: {w}", file=sys.stderr)
     for label, s in at:
         if s.outside_fitted_range and not args.allow_extrapolation:
             print(f"rsm optimise: warning: point {label} lies outside the fitted range of "
@@ -179,7 +184,9 @@ def run(args) -> int:
         bar = tqdm(total=total, desc="sweep", file=sys.stderr, leave=False)
     try:
         for sw in sweeps:
-            sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update if bar else None))
+            with np.errstate(all="ignore"):
+                sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update if bar else None))
+            _check_finite([p.best.overall for p in sweep_results[-1].points], f"the sweep {sw.label}")
     finally:
         if bar is not None:
             bar.close()
@@ -217,6 +224,13 @@ def run(args) -> int:
         print("rsm optimise: warning: no point gives D > 0; the goals cannot all be met within the bounds",
               file=sys.stderr)
     return 0
+
+
+def _check_finite(values, where: str) -> None:
+    import math
+    if not all(math.isfinite(v) for v in values):
+        raise RsmInputError(f"{where} met predictions that overflow floating point (D is not a number); check the "
+                            f"fit file's coefficients and the bounds")
 
 
 def _clean(obj):
