@@ -46,7 +46,7 @@ def _settings(n: int):
                                            HealthCheck.filter_too_much])
 
 
-class _Hang(Exception):
+class _Hang(BaseException):  # not an Exception: the solver turns those into status failed
     pass
 
 

@@ -375,3 +375,12 @@ def test_a_fit_json_whose_covariance_has_a_negative_variance_is_refused(tmp_path
     data["responses"]["force_N"]["model"]["cov_coded"][1][1] = -1.0
     fit.write_text(json.dumps(data))
     _check(tmp_path, _optimise(fit), "cov_coded[1][1] = -1 is a negative variance")
+
+
+def test_an_error_quoting_a_carriage_return_from_a_file_stays_one_line(tmp_path):
+    fit = _fit_json(tmp_path)
+    data = json.loads(fit.read_text())
+    data["responses"]["\r\nforce"] = None
+    fit.write_text(json.dumps(data))
+    line = _check(tmp_path, _optimise(fit), "responses.\\r\\nforce must be an object, not null")
+    assert "\r" not in line

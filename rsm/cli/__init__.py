@@ -48,6 +48,21 @@ def _input_error_types():
     return tuple(types)
 
 
+def one_line(text: str) -> str:
+    """``text`` with every character that could start a new line or move the cursor (a newline or
+    carriage return quoted from a file, a form feed, U+2028, ...) written as an escape, so that an
+    error stays one line whatever the input contained."""
+    import unicodedata
+
+    out = []
+    for ch in text:
+        if unicodedata.category(ch) in ("Cc", "Zl", "Zp"):
+            out.append(ch.encode("unicode_escape").decode("ascii"))
+        else:
+            out.append(ch)
+    return "".join(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -56,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args._run(args) or 0)
     except _input_error_types() as exc:
-        print(f"rsm {args.command}: error: {exc}", file=sys.stderr)
+        print(f"rsm {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"rsm {args.command}: interrupted", file=sys.stderr)
