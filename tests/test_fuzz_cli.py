@@ -132,9 +132,9 @@ def csv_files(draw, base=FIT_COLUMNS):
     delimiters and line ends, truncation."""
     names = list(base)
     columns = draw(st.one_of(st.just(names), st.just(names), st.just(names), st.just(names + ["status"]),
-                             st.lists(COLUMN_NAMES, max_size=5),
+                             st.lists(COLUMN_NAMES, min_size=1, max_size=5),
                              st.lists(COLUMN_NAMES, min_size=1, max_size=2).map(lambda extra: names + extra)))
-    n_rows = draw(st.sampled_from([0, 1, 2, 4, 6, 8, 10, 12, 16]))
+    n_rows = draw(st.sampled_from([6, 10, 16, 8, 12, 0, 1, 2, 4]))
     plausible = {**{c: PLAUSIBLE for c in columns}, **base, "status": st.sampled_from(["ok"] * 6 + ["failed", ""])}
     rows = [[draw(plausible[c]) for c in columns] for _ in range(n_rows)]
     if rows and columns:
@@ -154,7 +154,7 @@ def csv_files(draw, base=FIT_COLUMNS):
                 row[j] = "5" if change == "constant" else "0"
             elif change in ("big", "tiny", "offset"):
                 row[j] = repr(value * 1e299 if change == "big" else value * 1e-310 if change == "tiny" else value + 1e16)
-    delimiter = draw(st.sampled_from([","] * 6 + [";", "\t"]))
+    delimiter = draw(st.sampled_from([","] * 10 + [";", "\t"]))
     line_end = draw(st.sampled_from(["\n", "\n", "\r\n"]))
     buf = io.StringIO()
     writer = csv.writer(buf, delimiter=delimiter, lineterminator=line_end)
@@ -184,7 +184,7 @@ def _fit_output_ok(out: Path, response: str):
     return ok
 
 
-@_settings(70)
+@_settings(100)
 @given(data=csv_files(), sidecar=SIDECARS, model=st.sampled_from(["linear", "2fi"]),
        report=st.booleans())
 def test_fuzz_fit_on_generated_csv(data, sidecar, model, report):
@@ -366,20 +366,32 @@ def points(draw):
     return draw(st.one_of(st.just(",".join(items)), st.just(",".join(items)), JUNK))
 
 
-@_settings(70)
-@given(goal=goals(), bound=st.lists(bounds(), max_size=2), constraint=st.lists(constraints(), max_size=2),
-       sweep=st.lists(sweeps(), max_size=1), at=st.lists(points(), max_size=1),
-       extrapolate=st.booleans())
-def test_fuzz_optimise_goal_bound_constraint_sweep_strings(fit_document, goal, bound, constraint, sweep, at,
-                                                           extrapolate):
-    # a sweep that parses re-optimises once per step: keep the valid ones cheap, the invalid ones any size
+@st.composite
+def option_sets(draw):
+    """Options of rsm optimise: usually one kind hostile and the rest well formed, sometimes all at once."""
+    which = draw(st.sampled_from(["goal", "bound", "constraint", "sweep", "at", "all"]))
+    fuzz = {k: which in (k, "all") for k in ("goal", "bound", "constraint", "sweep", "at")}
+    opts = [("--goal", draw(goals()) if fuzz["goal"] else "force_N=min:0:30")]
+    if fuzz["bound"]:
+        opts += [("--bound", b) for b in draw(st.lists(bounds(), min_size=1, max_size=2))]
+    if fuzz["constraint"]:
+        opts += [("--constraint", c) for c in draw(st.lists(constraints(), min_size=1, max_size=2))]
+    if fuzz["sweep"]:
+        opts.append(("--sweep", draw(sweeps())))
+    if fuzz["at"]:
+        opts.append(("--at", draw(points())))
+    return opts
+
+
+@_settings(100)
+@given(options=option_sets(), extrapolate=st.booleans())
+def test_fuzz_optimise_goal_bound_constraint_sweep_strings(fit_document, options, extrapolate):
     with workdir() as work:
         (work / "fit.json").write_text(json.dumps(fit_document))
         out = work / "out" / "opt.json"
-        argv = ["optimise", work / "fit.json", "--goal", goal, "--no-plot", "--solutions", "2", "--json", out, "-q"]
-        for flag, values in (("--bound", bound), ("--constraint", constraint), ("--sweep", sweep), ("--at", at)):
-            for v in values:
-                argv += [flag, v]
+        argv = ["optimise", work / "fit.json", "--no-plot", "--solutions", "2", "--json", out, "-q"]
+        for flag, value in options:
+            argv += [flag, value]
         if extrapolate:
             argv.append("--allow-extrapolation")
         check(argv, work, _optimise_output_ok(out))
