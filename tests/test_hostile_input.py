@@ -57,6 +57,7 @@ def _check(tmp_path, argv, expected):
 
 @pytest.mark.parametrize("pull, twist, expected", [("1e300", "0", "pull_mm_s = 1e+300 is above the limit of 1000"),
                                                    ("1e12", "0", "pull_mm_s = 1e+12 is above the limit"),
+                                                   ("1e6", "0", "pull_mm_s = 1e+06 is above the limit"),
                                                    ("5", "1e6", "twist_rad_s = 1e+06 is above the limit of 1000")])
 def test_solve_with_an_absurd_speed_is_refused_with_the_limit(tmp_path, pull, twist, expected):
     _check(tmp_path, ["solve", "--fidelity", "coarse", "--angle-deg", "60", "--pull-mm-s", pull,
