@@ -19,7 +19,7 @@ from .errors import RsmInputError
 # a model's actual-unit coefficients would overflow long before any real factor needed such values.
 MAX_FACTOR_MAGNITUDE = 1e15
 # A range narrower than this fraction of its values leaves too few floating-point steps to code.
-MIN_RELATIVE_RANGE = 1e-9
+MIN_RELATIVE_RANGE = 1e-12  # about 4,500 floating-point steps across the range
 # A range narrower than this (in any unit) makes 1/range**3, in a cubic model's actual-unit
 # coefficients, approach overflow.
 MIN_RANGE = 1e-30
