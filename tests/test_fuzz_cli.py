@@ -205,7 +205,7 @@ def test_fuzz_diagnose_on_generated_csv(data):
         (work / "data.csv").write_bytes(data)
         out = work / "out" / "diagnose.json"
         check(["diagnose", work / "data.csv", "--factors", "a,b", "--response", "y", "--base", "linear",
-               "--cv-folds", "2", "--cv-repeats", "1", "--max-effects", "1", "--json", out], work,
+               "--cv-folds", "4", "--cv-repeats", "1", "--max-effects", "1", "--json", out], work,
               lambda res: _strict_json(out))
 
 

@@ -385,3 +385,21 @@ def test_an_error_quoting_a_carriage_return_from_a_file_stays_one_line(tmp_path)
     fit.write_text(json.dumps(data))
     line = _check(tmp_path, _optimise(fit), "responses.\\r\\nforce must be an object, not null")
     assert "\r" not in line
+
+
+def test_a_bound_too_narrow_to_resolve_in_coded_units_is_one_line(tmp_path):
+    fit = _fit_json(tmp_path)
+    _check(tmp_path, _optimise(fit, "--bound", "angle_deg=0:2.22e-16"), "narrower than 1e-09 of the fitted range")
+
+
+def test_diagnose_with_training_folds_too_small_for_the_base_model_is_one_line(tmp_path):
+    data = _csv(tmp_path, "a,b,y\n0,0,0\n0,0,0\n0,0,0\n1,0,0\n0,1,0\n1,1,1\n")
+    _check(tmp_path, ["diagnose", data, "--factors", "a,b", "--response", "y", "--base", "linear", "--cv-folds", "2"],
+           "a training fold keeps 3 of the 6 runs; testing a candidate needs 6")
+
+
+def test_diagnose_with_a_candidate_column_too_large_to_square_is_one_line(tmp_path):
+    rows = "".join(f"{i % 3},{i // 3 % 3},{i * 0.7 + (i % 2)},{1e299 if i == 5 else 0}\n" for i in range(12))
+    data = _csv(tmp_path, "a,b,y,z\n" + rows)
+    _check(tmp_path, ["diagnose", data, "--factors", "a,b", "--response", "y", "--base", "linear", "--cv-folds", "4"],
+           "column 'z' reaches 1e+299, too large to square")

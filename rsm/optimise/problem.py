@@ -19,6 +19,9 @@ if TYPE_CHECKING:  # importing rsm.fit at run time would pull in statsmodels for
 # A bound may exceed the fitted range by this fraction of the range before it counts as
 # extrapolation: ranges typed with fewer digits (3.14 vs pi) must not trip the check.
 RANGE_SLACK = 1e-9
+# A bound narrower than this fraction of the fitted range collapses to a point in coded units (the
+# search's own bounds would be equal).
+MIN_CODED_WIDTH = 1e-9
 
 
 @dataclass(frozen=True)
@@ -111,6 +114,9 @@ def check_problem(problem: Problem) -> None:
     without permission; a changed bound is re-checked the same way."""
     for f, b in zip(problem.factors, problem.bounds):
         tol = RANGE_SLACK * (f.high - f.low)
+        if not (b.high - b.low) > MIN_CODED_WIDTH * (f.high - f.low):
+            raise RsmInputError(f"bound {b.name}={b.low:g}:{b.high:g} is narrower than {MIN_CODED_WIDTH:g} of the "
+                                f"fitted range {f.low:g}:{f.high:g}; the search cannot resolve it")
         if (b.low < f.low - tol or b.high > f.high + tol) and not problem.allow_extrapolation:
             raise RsmInputError(f"bound {b.name}={b.low:g}:{b.high:g} reaches outside the fitted range "
                                 f"{f.low:g}:{f.high:g}; the models would extrapolate (pass --allow-extrapolation "

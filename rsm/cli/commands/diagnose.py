@@ -53,6 +53,8 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
+    import numpy as np
+
     from ...diagnose.core import build_problem, run as run_diagnosis
     from ...diagnose.report import json_document, markdown
     from ...diagnose.select import SelectConfig
@@ -96,7 +98,9 @@ def run(args) -> int:
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")
         factors = list(next(iter(models.values())).factors)
-    _check_data(df, factors, responses, args.cv_folds, None if models else args.base)
+    skip = set(names) | set(responses) | set(exclude) | ({args.order_column} if args.order_column else set())
+    _check_data(df, factors, responses, args.cv_folds, None if models else args.base,
+                [c for c in df.columns if c not in skip])
     cfg = SelectConfig(alpha=args.alpha, max_effects=args.max_effects, cv_folds=args.cv_folds,
                        cv_repeats=args.cv_repeats, seed=args.seed)
     goals, bounds = _goals(args, responses, names)
@@ -105,7 +109,11 @@ def run(args) -> int:
         others = [o for o in responses if o != r]
         prob = build_problem(df, factors, r, base=args.base, model=models[r] if models else None,
                              order_column=args.order_column, exclude=exclude + others)
-        d, c = run_diagnosis(prob, cfg)
+        try:
+            d, c = run_diagnosis(prob, cfg)
+        except np.linalg.LinAlgError as exc:  # a last fence: the checks above should leave none
+            raise RsmInputError(f"{r}: the diagnosis met a singular least-squares problem on this data ({exc}); "
+                                f"try fewer --cv-folds or more runs") from None
         diags.append(d)
         corrected[r] = c
         problems[r] = prob
@@ -134,11 +142,15 @@ def run(args) -> int:
     return 0
 
 
-def _check_data(df, factors, responses, cv_folds, base) -> None:
+def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:
     """The input checks rsm fit makes, before any diagnosis: finite factor values near their coding
     range, a design that can estimate the base model (refit mode), responses that vary and can be
-    squared, and no more folds than runs."""
+    squared, numeric candidate columns that can be squared, no more folds than runs, and training
+    folds large enough to fit the base model and test a candidate."""
     import numpy as np
+    import pandas as pd
+
+    from ...fit.data import MAX_RESPONSE_MAGNITUDE
 
     from ...diagnose.core import MIN_TEST_DF
     from ...fit.data import check_coded, check_response, numeric_column
@@ -160,6 +172,20 @@ def _check_data(df, factors, responses, cv_folds, base) -> None:
     if cv_folds > len(df):
         raise RsmInputError(f"--cv-folds {cv_folds} is more than the {len(df)} runs; use at most {len(df)} "
                             f"(leave-one-out)")
+    n = len(df)
+    needed = (len(model_terms(len(factors), base)) + 1 if base is not None else 0) + MIN_TEST_DF
+    smallest_training = n - -(-n // cv_folds)  # a fold holds at most ceil(n / folds) runs out
+    if n >= needed and smallest_training < needed:  # (n < needed: build_problem's "too few runs" says it)
+        raise RsmInputError(f"with --cv-folds {cv_folds} a training fold keeps {smallest_training} of the {n} runs; "
+                            f"testing a candidate needs {needed} (use more folds or more runs)")
+    for col in candidates:
+        values = df[col]
+        if pd.api.types.is_numeric_dtype(values):
+            with np.errstate(all="ignore"):
+                big = float(np.nanmax(np.abs(values.to_numpy(dtype=float)))) if values.notna().any() else 0.0
+            if not big <= MAX_RESPONSE_MAGNITUDE:
+                raise RsmInputError(f"column {col!r} reaches {big:.3g}, too large to square in floating point as a "
+                                    f"candidate covariate; rescale it or --exclude it")
 
 
 def _write(writer, path, payload):
