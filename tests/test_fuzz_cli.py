@@ -131,14 +131,21 @@ def csv_files(draw, base=FIT_COLUMNS):
     missing), cells of any kind, whole columns constant or scaled to extremes, several encodings,
     delimiters and line ends, truncation."""
     names = list(base)
-    columns = draw(st.one_of(st.just(names), st.just(names), st.just(names), st.just(names + ["status"]),
-                             st.lists(COLUMN_NAMES, min_size=1, max_size=5),
-                             st.lists(COLUMN_NAMES, min_size=1, max_size=2).map(lambda extra: names + extra)))
-    n_rows = draw(st.sampled_from([6, 10, 16, 8, 12, 0, 1, 2, 4]))
+    # half the files are a clean table with at most a few hostile edits, so that many examples get
+    # past the reader into the fit, the diagnosis or the campaign; the others are hostile throughout
+    clean = draw(st.booleans())
+    if clean:
+        columns = names
+        n_rows = draw(st.sampled_from([8, 10, 12, 16]))
+    else:
+        columns = draw(st.one_of(st.just(names), st.just(names + ["status"]),
+                                 st.lists(COLUMN_NAMES, min_size=1, max_size=5),
+                                 st.lists(COLUMN_NAMES, min_size=1, max_size=2).map(lambda extra: names + extra)))
+        n_rows = draw(st.sampled_from([6, 10, 16, 8, 12, 0, 1, 2, 4]))
     plausible = {**{c: PLAUSIBLE for c in columns}, **base, "status": st.sampled_from(["ok"] * 6 + ["failed", ""])}
     rows = [[draw(plausible[c]) for c in columns] for _ in range(n_rows)]
     if rows and columns:
-        for _ in range(draw(st.sampled_from([0, 0, 0, 1, 1, 2, 4]))):  # hostile cells
+        for _ in range(draw(st.sampled_from([0, 0, 1] if clean else [0, 0, 0, 1, 1, 2, 4]))):  # hostile cells
             rows[draw(st.integers(0, n_rows - 1))][draw(st.integers(0, len(columns) - 1))] = draw(CELL)
         j = draw(st.integers(0, len(columns) - 1))
         change = draw(st.sampled_from([None] * 5 + ["constant", "zero", "big", "tiny", "offset", "ragged"]))
@@ -154,21 +161,22 @@ def csv_files(draw, base=FIT_COLUMNS):
                 row[j] = "5" if change == "constant" else "0"
             elif change in ("big", "tiny", "offset"):
                 row[j] = repr(value * 1e299 if change == "big" else value * 1e-310 if change == "tiny" else value + 1e16)
-    delimiter = draw(st.sampled_from([","] * 10 + [";", "\t"]))
+    delimiter = "," if clean else draw(st.sampled_from([","] * 10 + [";", "\t"]))
     line_end = draw(st.sampled_from(["\n", "\n", "\r\n"]))
     buf = io.StringIO()
     writer = csv.writer(buf, delimiter=delimiter, lineterminator=line_end)
     writer.writerow(columns)
     writer.writerows(rows)
     text = buf.getvalue()
-    encoding = draw(st.sampled_from(["utf-8"] * 8 + ["utf-8-sig", "utf-16", "latin-1", "cp1252"]))
+    encoding = "utf-8" if clean else draw(st.sampled_from(["utf-8"] * 4 + ["utf-8-sig", "utf-16", "latin-1",
+                                                                          "cp1252"]))
     data = text.encode(encoding, errors="replace")
-    if draw(st.integers(0, 14)) == 0:
+    if not clean and draw(st.integers(0, 7)) == 0:
         data = data[: draw(st.integers(0, len(data)))]  # truncated mid-way
     return data
 
 
-SIDECARS = st.one_of(st.none(), st.just(b'{"factors": [{"name": "a", "low": -50, "high": 50}, '
+SIDECARS = st.one_of(st.none(), st.none(), st.none(), st.just(b'{"factors": [{"name": "a", "low": -50, "high": 50}, '
                                         b'{"name": "b", "low": -50, "high": 50}]}'),
                      st.sampled_from([b"", b"{", b"[]", b'{"factors": 3}', b'{"factors": [{"name": 1}]}',
                                       b'{"factors": [{"name": "a", "low": 1, "high": 1}]}',
@@ -327,9 +335,10 @@ def goals(draw):
         return draw(JUNK)
     if form == "good":
         name, kind = draw(st.sampled_from(RESPONSES)), draw(st.sampled_from(["min", "max", "in_range", "target"]))
-        lo, mid, hi = sorted(draw(st.floats(min_value=0, max_value=40, allow_nan=False)) for _ in range(3))
-        parts = [lo, mid, hi] if kind == "target" else [lo, hi]
-        return f"{name}={kind}:{':'.join(f'{v:.3g}' for v in parts)}"
+        lo = draw(st.integers(0, 20))
+        hi = lo + draw(st.integers(2, 20))
+        parts = [lo, (lo + hi) / 2, hi] if kind == "target" else [lo, hi]
+        return f"{name}={kind}:{':'.join(f'{v:g}' for v in parts)}"
     parts = [draw(NUMBERS) for _ in range(draw(st.integers(1, 4)))]
     return f"{draw(NAMES)}={draw(KINDS)}:{':'.join(parts)}"
 
@@ -338,8 +347,9 @@ def goals(draw):
 def bounds(draw):
     name = draw(NAMES)
     if draw(st.booleans()):
-        lo, hi = sorted(float(draw(_in_range(name))) for _ in range(2))
-        return f"{name}={lo:g}:{hi:g}"
+        low, high = FACTOR_RANGES.get(name, (0, 30))
+        lo = low + (high - low) * draw(st.integers(0, 5)) / 10
+        return f"{name}={lo:g}:{lo + (high - low) * draw(st.integers(1, 5)) / 10:g}"
     return draw(st.one_of(st.just(f"{name}={draw(NUMBERS)}:{draw(NUMBERS)}"), JUNK))
 
 
@@ -525,11 +535,17 @@ def test_fuzz_run_with_store_files_of_other_shapes(store):
 # ---------------------------------------------------------------- rsm design: options and factor files
 
 FACTOR_SPECS = st.one_of(st.sampled_from(["a:0:1", "b:-5:5", "c:10:20", "d:0:90"]),
-                         st.sampled_from(["a:0:1", "b:-5:5", "c:10:20", "d:0:90"]),
+                         st.sampled_from(["b:-5:5", "c:10:20", "d:0:90", "a:0:1"]),
+                         st.sampled_from(["c:10:20", "d:0:90", "a:0:1", "b:-5:5"]),
                          st.builds(lambda n, lo, hi: f"{n}:{lo}:{hi}", st.sampled_from(["a", "b", "c", "a", "1x", ""]),
                                    NUMBERS, NUMBERS), JUNK)
 TOML_VALUES = st.sampled_from(['0', '1', '"zero"', 'true', '[1]', '{a = 1}', '1e999', 'nan', 'inf', '1e300', '-1e300',
                                '"1"', '1979-05-27', '0x10'])
+
+
+DESIGN_OPTION_VALUES = {"--levels": "3", "--generator": "a b ab", "--resolution": "3", "--center": "2",
+                        "--replicates": "2", "--samples": "12", "--seed": "7", "--alpha": "orthogonal",
+                        "--face": "inscribed", "--criterion": "maximin"}
 
 
 @st.composite
@@ -545,12 +561,13 @@ def factor_tomls(draw):
 
 @_settings(60)
 @given(kind=st.sampled_from(["full-factorial", "fractional-factorial", "ccd", "box-behnken", "lhs"]),
-       factors=st.lists(FACTOR_SPECS, min_size=1, max_size=4), toml=st.one_of(st.none(), factor_tomls()),
-       options=st.lists(st.tuples(st.sampled_from(["--levels", "--generator", "--resolution", "--center",
-                                                   "--replicates", "--samples", "--seed", "--alpha", "--face"]),
-                                  st.one_of(st.sampled_from(["2", "3", "0", "-1", "100000", "1e9", "a b ab", "a b z",
-                                                             "a a", "x", "", "rotatable", "orthogonal"]),
-                                            st.integers(-5, 10**7).map(str))), max_size=3))
+       factors=st.lists(FACTOR_SPECS, min_size=1, max_size=4, unique=True),
+       toml=st.one_of(st.none(), st.none(), factor_tomls()),
+       options=st.lists(st.sampled_from(["--levels", "--generator", "--resolution", "--center", "--replicates",
+                                         "--samples", "--seed", "--alpha", "--face", "--criterion"]).flatmap(
+           lambda flag: st.tuples(st.just(flag), st.one_of(st.just(DESIGN_OPTION_VALUES[flag]), st.sampled_from(
+               ["2", "3", "0", "-1", "100000", "1e9", "a b ab", "a b z", "a a", "x", "", "rotatable", "faced"]),
+               st.integers(-5, 10**7).map(str)))), max_size=3))
 def test_fuzz_design_options_and_factor_files(kind, factors, toml, options):
     with workdir() as work:
         out = work / "out" / "d.csv"
