@@ -160,7 +160,8 @@ def csv_files(draw, base=FIT_COLUMNS):
             if change in ("constant", "zero"):
                 row[j] = "5" if change == "constant" else "0"
             elif change in ("big", "tiny", "offset"):
-                row[j] = repr(value * 1e299 if change == "big" else value * 1e-310 if change == "tiny" else value + 1e16)
+                scaled = {"big": value * 1e299, "tiny": value * 1e-310, "offset": value + 1e16}[change]
+                row[j] = repr(scaled)
     delimiter = "," if clean else draw(st.sampled_from([","] * 10 + [";", "\t"]))
     line_end = draw(st.sampled_from(["\n", "\n", "\r\n"]))
     buf = io.StringIO()
