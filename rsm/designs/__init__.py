@@ -51,7 +51,7 @@ class Design:
 
     def write(self, path: str | Path) -> Path:
         """Write the CSV and its factor sidecar (``NAME.factors.json``)."""
-        from ..cli.io import write_text_atomic
+        from ..io import write_text_atomic
 
         path = write_text_atomic(path, self.table.to_csv(index=False, float_format="%.10g"))
         write_sidecar(path, list(self.factors))
@@ -90,9 +90,15 @@ def make_design(kind: str, factors: list[Factor], args=None, **options) -> Desig
         raise RsmInputError(f"factor names repeat: {', '.join(names)}")
     if opts.center < 0 or opts.replicates < 1:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
+    if opts.seed is not None and opts.seed < 0:
+        raise RsmInputError(f"--seed {opts.seed} must be a whole number >= 0")
+    from .pydoe_backend import check_design_runs
+    check_design_runs(opts.center * opts.replicates, f"--center {opts.center} with --replicates {opts.replicates}")
+    check_design_runs(opts.replicates, f"--replicates {opts.replicates}")
     out = module.generate(list(factors), opts) if hasattr(module, "generate") else module.coded(len(factors), opts)
     gen = out if isinstance(out, Generated) else Generated(np.asarray(out, dtype=float))
     coded, blocks = gen.coded, gen.blocks
+    check_design_runs((len(coded) + opts.center) * opts.replicates, f"this {kind} design")
     n_fixed = 0 if gen.fixed_actual is None else len(gen.fixed_actual)
     if n_fixed and (opts.center or opts.replicates > 1):
         raise RsmInputError("--center and --replicates do not apply to --augment (add the runs you need with --runs)")

@@ -3,6 +3,7 @@ of squares), fit statistics, coefficients in coded and actual units, per-run dia
 a Box-Cox check. Everything is computed from arrays; statsmodels does the regression."""
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from math import comb
 
@@ -10,6 +11,7 @@ import numpy as np
 import statsmodels.api as sm
 from scipy import stats
 from statsmodels.stats.outliers_influence import OLSInfluence, variance_inflation_factor
+from statsmodels.tools.sm_exceptions import SingularMatrixWarning
 
 from ..errors import RsmInputError
 from ..factors import Factor
@@ -158,7 +160,14 @@ class ResponseFit:
 
 
 def _type3_sum_sq(results, j: int) -> float:
-    """Partial SS of coefficient j: F of dropping it alone, times the residual mean square."""
+    """Partial SS of coefficient j: F of dropping it alone, times the residual mean square. For an
+    exact fit (no residual) the F test is undefined; the partial SS is then the residual SS of the
+    model refitted without column j."""
+    if not results.mse_resid > 0:
+        X, y = results.model.exog, results.model.endog
+        reduced = np.delete(X, j, axis=1)
+        beta = np.linalg.lstsq(reduced, y, rcond=None)[0]
+        return float(np.sum((y - reduced @ beta) ** 2))
     r = np.zeros(len(results.params))
     r[j] = 1.0
     return float(results.f_test(r).fvalue) * float(results.mse_resid)
@@ -224,25 +233,35 @@ def fit_statistics(results, X: np.ndarray, y: np.ndarray, ss_block: float = 0.0,
     taken over the total after the blocks (Cor Total minus the Block SS), as Design-Expert does."""
     n, p = X.shape
     h = OLSInfluence(results).hat_matrix_diag
-    press = float(np.sum((results.resid / (1.0 - h)) ** 2))
     ss_tot = float(np.sum((y - y.mean()) ** 2)) - ss_block
     ss_res = float(results.ssr)
     df_res = n - p
     sd = float(np.sqrt(results.mse_resid))
     fitted = results.fittedvalues
-    r2 = 1.0 - ss_res / ss_tot
-    adj = 1.0 - (ss_res / df_res) / (ss_tot / (n - 1 - df_block))
+    nan = float("nan")
+    # A run with leverage 1 has no leave-one-out prediction (PRESS undefined); an exact fit has no
+    # noise to compare the signal with (Adeq Precision undefined); a zero mean has no C.V.%.
+    # Each is then NaN (null in the JSON), not a division by zero.
+    press = float(np.sum((results.resid / (1.0 - h)) ** 2)) if np.all(h < 1.0 - 1e-10) else nan
+    mse = float(results.mse_resid)
+    r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else nan
+    adj = 1.0 - (ss_res / df_res) / (ss_tot / (n - 1 - df_block)) if ss_tot > 0 and df_res > 0 else nan
     # Design-Expert: signal range over the average prediction variance, V(yhat) averaged = p * sigma^2 / n
-    adeq = float((fitted.max() - fitted.min()) / np.sqrt(p * results.mse_resid / n))
-    return FitStatistics(sd, float(y.mean()), 100.0 * sd / float(y.mean()), float(r2), float(adj),
-                         1.0 - press / ss_tot, press, adeq)
+    adeq = float((fitted.max() - fitted.min()) / np.sqrt(p * mse / n)) if mse > 0 else nan
+    mean = float(y.mean())
+    cv = 100.0 * sd / mean if mean != 0 else nan
+    pred_r2 = 1.0 - press / ss_tot if ss_tot > 0 else nan
+    return FitStatistics(sd, mean, cv, float(r2), float(adj), pred_r2, press, adeq)
 
 
 def _vifs(X: np.ndarray) -> list[float | None]:
     """VIF of every non-intercept column (X includes the intercept column first)."""
     out: list[float | None] = [None]
-    for j in range(1, X.shape[1]):
-        with np.errstate(divide="ignore", invalid="ignore"):
+    # In actual units the columns can be badly scaled; statsmodels then warns that the VIFs may be
+    # inaccurate. The VIFs that matter are the coded ones (Design-Expert reports those).
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for j in range(1, X.shape[1]):
             out.append(float(variance_inflation_factor(X, j)))
     return out
 
@@ -291,6 +310,10 @@ def box_cox(X: np.ndarray, y: np.ndarray, lambda_current: float = 1.0) -> BoxCox
         return BoxCox(lambdas, np.full_like(lambdas, np.nan), nan, nan, nan, lambda_current, False,
                       "not applicable: the response has values <= 0")
     ln_rss = ln_residual_ss(y, X, lambdas)
+    if not np.all(np.isfinite(ln_rss)):
+        nan = float("nan")
+        return BoxCox(lambdas, np.where(np.isfinite(ln_rss), ln_rss, np.nan), nan, nan, nan, lambda_current, False,
+                      "not applicable: the response spans too many decades for the transforms in floating point")
     df = len(y) - X.shape[1]
     limit = ln_rss.min() + np.log1p(stats.t.ppf(1 - ALPHA / 2, df) ** 2 / df)
     inside = lambdas[ln_rss <= limit]
@@ -352,11 +375,15 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
     vifs = _vifs(Xb)[:p]
     coded_coefs = _coefficients(terms_all, params, cov, vifs, df_res)
     T = coded_to_actual_matrix(terms_all, factors)
-    beta_actual = T @ params
-    actual_vifs = _vifs(np.hstack([model_matrix(x_actual, terms), Xb[:, p:]]))[:p]
-    actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T, actual_vifs, df_res)
+    with np.errstate(all="ignore"):  # far from the origin the actual-unit coefficients can overflow (null in JSON)
+        beta_actual = T @ params
+        actual_vifs = _vifs(np.hstack([model_matrix(x_actual, terms), Xb[:, p:]]))[:p]
+        actual_coefs = _coefficients(terms_all, beta_actual, T @ cov @ T.T, actual_vifs, df_res)
     infl = OLSInfluence(results)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    # A run with leverage 1 leaves a rank-deficient design when it is left out: its leave-one-out
+    # measures are then undefined (NaN, null in the JSON), and statsmodels' warning says nothing more.
+    with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", SingularMatrixWarning)
         diag = RunDiagnostics(y, results.fittedvalues, results.resid, infl.hat_matrix_diag,
                               infl.resid_studentized_internal, infl.resid_studentized_external,
                               infl.cooks_distance[0], infl.dffits[0])

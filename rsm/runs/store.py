@@ -13,6 +13,10 @@
 - ``PRAGMA user_version`` holds the schema version. Version 2 added ``runs.outcome`` (what became
   of the pick: detached, stalk_broken, no_separation, or '' when unknown); a version-1 store is
   upgraded in place on opening (the column is added, its old rows read outcome '').
+- An existing file is first inspected read-only (``check_store_file``): only an empty database or
+  a store of a schema version this code can write (the current one, or version 1, which it upgrades) is opened for writing, so a file that is refused (another
+  program's database, a newer store, not SQLite at all) is left exactly as it was, journal mode
+  and user_version included (a -wal/-shm pair the read-only look created is removed again).
 """
 from __future__ import annotations
 
@@ -23,13 +27,15 @@ import sqlite3
 import time
 import uuid
 import zlib
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import RsmInputError
 
 SCHEMA_VERSION = 2
+UPGRADABLE_VERSIONS = (1, SCHEMA_VERSION)  # versions opened for writing (1 is upgraded in place)
+_ADDED_SINCE = {(1, "runs"): {"outcome"}}   # (old version, table) -> columns the upgrade adds
 REUSABLE = ("ok", "no_separation", "no_load")  # deterministic outcomes: never solved again
 RETRYABLE = ("failed", "timeout")               # attempted again by --retries and by a rerun
 LEASE_S = 60.0
@@ -107,6 +113,91 @@ def decode_history(blob: bytes | None) -> dict:
     return json.loads(zlib.decompress(blob))
 
 
+SQLITE_MAGIC = b"SQLite format 3\x00"
+_OPEN_HERE: dict[str, int] = {}  # real path -> stores this process has open on it (any thread)
+
+
+def _expected_columns() -> dict[str, set[str]]:
+    """Table -> columns of this schema version, from the schema itself (never out of step)."""
+    db = sqlite3.connect(":memory:")
+    try:
+        db.executescript(_SCHEMA)
+        tables = [r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                           "AND name NOT LIKE 'sqlite_%'")]
+        return {t: {r[1] for r in db.execute(f"PRAGMA table_info({t})")} for t in tables}
+    finally:
+        db.close()
+
+
+def check_store_file(path: str | Path) -> None:
+    """Raise a one-line RsmInputError unless ``path`` is absent, empty, an empty SQLite database or
+    a run store of a version in UPGRADABLE_VERSIONS. Reads only: nothing of a refused file is changed."""
+    path = Path(path)
+    if path.is_dir():
+        raise RsmInputError(f"store {path} is a folder, not a file")
+    if not path.exists():
+        return
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(len(SQLITE_MAGIC))
+    except OSError as exc:
+        raise RsmInputError(f"cannot read store {path}: {exc.strerror or exc}") from None
+    if not head:
+        return
+    if head != SQLITE_MAGIC:
+        raise RsmInputError(f"cannot open store {path}: it is not an SQLite file, so not an rsm run "
+                            f"store; give --store another path")
+    # Read-only, not immutable: an immutable connection takes no locks, and closing it would drop the
+    # POSIX locks this process's other connections hold on the file. A read-only connection to a WAL
+    # database creates its -wal and -shm files; those we created are removed again if we refuse it.
+    sidecars = [path.with_name(path.name + suffix) for suffix in ("-wal", "-shm")]
+    existed = {p: p.exists() for p in sidecars}
+    try:
+        _refuse_unless_ours(path)
+    except RsmInputError:
+        for p, was in existed.items():
+            if not was and p.exists():
+                with suppress(OSError):
+                    p.unlink()
+        raise
+
+
+def _refuse_unless_ours(path: Path) -> None:
+    from urllib.parse import quote
+    try:
+        db = sqlite3.connect(f"file:{quote(str(path.resolve()))}?mode=ro", uri=True, timeout=60)
+        try:
+            version = db.execute("PRAGMA user_version").fetchone()[0]
+            tables = {r[0] for r in db.execute("SELECT name FROM sqlite_master WHERE type = 'table' "
+                                                "AND name NOT LIKE 'sqlite_%'")}
+            objects = db.execute("SELECT count(*) FROM sqlite_master").fetchone()[0]
+            columns = {t: {r[1] for r in db.execute(f"PRAGMA table_info({_quote_name(t)})")} for t in tables}
+        finally:
+            db.close()
+    except sqlite3.DatabaseError as exc:
+        raise RsmInputError(f"cannot open store {path}: {str(exc).splitlines()[0]}") from None
+    if version > SCHEMA_VERSION:
+        raise RsmInputError(f"store {path} has schema version {version}; this rsm knows {SCHEMA_VERSION} "
+                            f"(upgrade rsm)")
+    if version == 0 and objects == 0:
+        return  # an empty database: ours to set up
+    if version not in UPGRADABLE_VERSIONS:
+        shown = ", ".join(sorted(tables)[:5]) or "no tables"
+        raise RsmInputError(f"store {path} is not an rsm run store (SQLite schema version {version}, "
+                            f"tables: {shown}); give --store another path")
+    for table, wanted in _expected_columns().items():
+        if table not in columns:
+            raise RsmInputError(f"store {path} is not an rsm run store: it has no table {table}")
+        missing = sorted(wanted - columns[table] - _ADDED_SINCE.get((version, table), set()))
+        if missing:
+            raise RsmInputError(f"store {path} is not an rsm run store: table {table} lacks "
+                                f"column{'s' if len(missing) > 1 else ''} {', '.join(missing)}")
+
+
+def _quote_name(name: str) -> str:
+    return '"' + name.replace('"', '""') + '"'
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -122,6 +213,12 @@ class RunStore:
 
     def __init__(self, path: str | Path, timeout_s: float = 60.0):
         self.path = Path(path)
+        self._key = os.path.realpath(self.path)
+        if not _OPEN_HERE.get(self._key):
+            # Read-only look first: a refused file stays exactly as it was. Not when this process has
+            # the store open already: closing that look would release this process's POSIX locks on
+            # the file (they are per process), and SQLite would then delete the WAL under the open one.
+            check_store_file(self.path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._db = sqlite3.connect(str(self.path), timeout=timeout_s, isolation_level=None)
@@ -147,10 +244,16 @@ class RunStore:
         except OSError as exc:
             raise RsmInputError(f"cannot open store {self.path}: {exc.strerror or exc}") from None
         if str(mode).lower() != "wal":
+            self._db.close()
             raise RsmInputError(f"store {self.path}: the file system does not support SQLite's WAL mode")
+        _OPEN_HERE[self._key] = _OPEN_HERE.get(self._key, 0) + 1
+        self._open = True
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:8]}"
 
     def close(self) -> None:
+        if getattr(self, "_open", False):
+            self._open = False
+            _OPEN_HERE[self._key] -= 1
         self._db.close()
 
     @contextmanager

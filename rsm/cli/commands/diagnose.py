@@ -7,9 +7,10 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...factors import parse_range
 from ...terms import MODEL_ORDERS
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
 
 NAME = "diagnose"
+MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
 HELP = "find the effect a response-surface model lacks, add it, and report the error before and after"
 DESCRIPTION = (
     "Refit mode (no --model): fit the base polynomial to DATA and diagnose its lack of fit. Model mode "
@@ -56,6 +57,8 @@ def add_arguments(p):
 def run(args) -> int:
     from pathlib import Path
 
+    import numpy as np
+
     from ...diagnose.core import build_problem, run as run_diagnosis
     from ...diagnose.report import json_document, markdown
     from ...diagnose.select import SelectConfig
@@ -67,9 +70,13 @@ def run(args) -> int:
         raise RsmInputError("--max-effects must be at least 1")
     if args.cv_folds < 2 or args.cv_repeats < 1:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
+    if args.cv_repeats > MAX_CV_REPEATS:
+        raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
     names = [s.strip() for s in args.factors.split(",") if s.strip()]
     if not names:
         raise RsmInputError("--factors needs at least one column name")
+    if len(set(names)) != len(names):
+        raise RsmInputError(f"--factors repeats a name: {args.factors}")
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]
     json_path = ensure_writable(args.json) if args.json else None
@@ -95,6 +102,9 @@ def run(args) -> int:
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")
         factors = list(next(iter(models.values())).factors)
+    skip = set(names) | set(responses) | set(exclude) | ({args.order_column} if args.order_column else set())
+    _check_data(df, factors, responses, args.cv_folds, None if models else args.base,
+                [c for c in df.columns if c not in skip])
     cfg = SelectConfig(alpha=args.alpha, max_effects=args.max_effects, cv_folds=args.cv_folds,
                        cv_repeats=args.cv_repeats, seed=args.seed)
     goals, bounds = _goals(args, responses, names)
@@ -103,7 +113,11 @@ def run(args) -> int:
         others = [o for o in responses if o != r]
         prob = build_problem(df, factors, r, base=args.base, model=models[r] if models else None,
                              order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
-        d, c = run_diagnosis(prob, cfg)
+        try:
+            d, c = run_diagnosis(prob, cfg)
+        except np.linalg.LinAlgError as exc:  # a last fence: the checks above should leave none
+            raise RsmInputError(f"{r}: the diagnosis met a singular least-squares problem on this data ({exc}); "
+                                f"try fewer --cv-folds or more runs") from None
         diags.append(d)
         corrected[r] = c
         problems[r] = prob
@@ -135,10 +149,56 @@ def run(args) -> int:
     return 0
 
 
+def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:
+    """The input checks rsm fit makes, before any diagnosis: finite factor values near their coding
+    range, a design that can estimate the base model (refit mode), responses that vary and can be
+    squared, numeric candidate columns that can be squared, no more folds than runs, and training
+    folds large enough to fit the base model and test a candidate."""
+    import numpy as np
+    import pandas as pd
+
+    from ...fit.data import MAX_RESPONSE_MAGNITUDE
+
+    from ...diagnose.core import MIN_TEST_DF
+    from ...fit.data import check_coded, check_response, numeric_column
+    from ...terms import model_matrix, model_terms
+
+    columns = []
+    for f in factors:
+        x = numeric_column(df, f.name)
+        check_coded(f, x)
+        columns.append(f.code(x))
+    if base is not None:
+        X = model_matrix(np.column_stack(columns), model_terms(len(factors), base))
+        # (too few runs for the base model is build_problem's message, so that one comes first)
+        if X.shape[0] - X.shape[1] >= MIN_TEST_DF and np.linalg.matrix_rank(X) < X.shape[1]:
+            raise RsmInputError(f"the design cannot estimate every term of the {base} base model (aliased "
+                                f"terms); choose a smaller --base")
+    for r in responses:
+        check_response(numeric_column(df, r), r)
+    if cv_folds > len(df):
+        raise RsmInputError(f"--cv-folds {cv_folds} is more than the {len(df)} runs; use at most {len(df)} "
+                            f"(leave-one-out)")
+    n = len(df)
+    needed = (len(model_terms(len(factors), base)) + 1 if base is not None else 0) + MIN_TEST_DF
+    smallest_training = n - -(-n // cv_folds)  # a fold holds at most ceil(n / folds) runs out
+    if n >= needed and smallest_training < needed:  # (n < needed: build_problem's "too few runs" says it)
+        raise RsmInputError(f"with --cv-folds {cv_folds} a training fold keeps {smallest_training} of the {n} runs; "
+                            f"testing a candidate needs {needed} (use more folds or more runs)")
+    for col in candidates:
+        values = df[col]
+        if pd.api.types.is_numeric_dtype(values):
+            with np.errstate(all="ignore"):
+                big = float(np.nanmax(np.abs(values.to_numpy(dtype=float)))) if values.notna().any() else 0.0
+            if not big <= MAX_RESPONSE_MAGNITUDE:
+                raise RsmInputError(f"column {col!r} reaches {big:.3g}, too large to square in floating point as a "
+                                    f"candidate covariate; rescale it or --exclude it")
+
+
 def _write(writer, path, payload):
     """Write through ``writer``; an OS failure is one line, not a traceback."""
     try:
-        return writer(path, payload)
+        return writer(make_parent(path), payload)
     except OSError as exc:
         raise RsmInputError(f"cannot write {path}: {exc.strerror or exc}") from None
 

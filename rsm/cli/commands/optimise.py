@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
 
 NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
@@ -77,24 +77,22 @@ def _design_points(args, factor_names):
     """(points or None, source or None)."""
     import numpy as np
     import pandas as pd
+
+    from ..io import read_csv_table, read_json
     path = args.design
     if path is None:
-        try:
-            path = json.loads(Path(args.fit_json).read_text()).get("data_path")
-        except (OSError, ValueError, AttributeError):
-            path = None
-        if not path or not Path(path).is_file():
+        data = read_json(args.fit_json, "fit file")  # already checked by load_models
+        path = data.get("data_path") if isinstance(data, dict) else None
+        if not isinstance(path, str) or not path or not Path(path).is_file():
             return None, None
         explicit = False
     else:
         explicit = True
-        if not Path(path).is_file():
-            raise RsmInputError(f"design file {path} does not exist")
     try:
-        df = pd.read_csv(path)
-    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        df = read_csv_table(path, "design file")
+    except RsmInputError:
         if explicit:
-            raise RsmInputError(f"design file {path} is not a readable CSV: {exc}") from None
+            raise
         return None, None
     missing = [n for n in factor_names if n not in df.columns]
     if missing:
@@ -163,11 +161,16 @@ def run(args) -> int:
             swept_problem(problem, sw, float(v))
     plot_factors = choose_factors(problem.factor_names, args.plot_factors) if plot_path else None
 
-    for w in problem.warnings:
-        print(f"rsm optimise: {w}", file=sys.stderr)
     settings = SearchSettings(seed=args.seed, max_solutions=args.solutions)
-    result = optimise(problem, settings)
-    at = [(f"at {i + 1}" if len(points) > 1 else "at", evaluate_at(problem, pt)) for i, pt in enumerate(points)]
+    import numpy as np
+    # Models or bounds far out (a hostile fit file, --allow-extrapolation to 1e15) can overflow the
+    # predictions; that is checked below as one line instead of printing numpy's warnings.
+    with np.errstate(all="ignore"):
+        result = optimise(problem, settings)
+        _check_finite([s.overall for s in result.solutions], "the search")
+        at = [(f"at {i + 1}" if len(points) > 1 else "at", evaluate_at(problem, pt)) for i, pt in enumerate(points)]
+    for w in problem.warnings:  # after the checks, so that an error stays the only line on stderr
+        print(f"rsm optimise: {w}", file=sys.stderr)
     for label, s in at:
         if s.outside_fitted_range and not args.allow_extrapolation:
             print(f"rsm optimise: warning: point {label} lies outside the fitted range of "
@@ -181,7 +184,9 @@ def run(args) -> int:
         bar = tqdm(total=total, desc="sweep", file=sys.stderr, leave=False)
     try:
         for sw in sweeps:
-            sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update if bar else None))
+            with np.errstate(all="ignore"):
+                sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update if bar else None))
+            _check_finite([p.best.overall for p in sweep_results[-1].points], f"the sweep {sw.label}")
     finally:
         if bar is not None:
             bar.close()
@@ -189,7 +194,7 @@ def run(args) -> int:
     command = command_line(args)
     written_plot = None
     if plot_path:
-        written_plot = plot_desirability(result, plot_path, plot_factors)
+        written_plot = plot_desirability(result, make_parent(plot_path), plot_factors)
     if md_path:
         rel = None
         if written_plot:
@@ -219,6 +224,13 @@ def run(args) -> int:
         print("rsm optimise: warning: no point gives D > 0; the goals cannot all be met within the bounds",
               file=sys.stderr)
     return 0
+
+
+def _check_finite(values, where: str) -> None:
+    import math
+    if not all(math.isfinite(v) for v in values):
+        raise RsmInputError(f"{where} met predictions that overflow floating point (D is not a number); check the "
+                            f"fit file's coefficients and the bounds")
 
 
 def _clean(obj):
