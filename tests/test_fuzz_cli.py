@@ -455,7 +455,7 @@ NO_LOAD_DESIGN = DESIGN_HEADER + "1,30,0,0\n2,60,0,0\n"
 def _run_output_ok(out: Path):
     def ok(res):
         lines = out.read_text().splitlines()
-        assert lines[0].endswith("force_N,time_s,status,reason,run_key") and len(lines) > 1
+        assert lines[0].endswith("force_N,time_s,status,reason,run_key,outcome") and len(lines) > 1
     return ok
 
 
