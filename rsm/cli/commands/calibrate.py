@@ -22,10 +22,12 @@ squares exceeds the chi-square quantile at alpha over the number of candidates a
 error improves; repeated from the new model. Every solve goes through rsm.runs (--store), so a
 rerun, or a calibration resumed after an interruption, reuses every finished solve.
 
-The candidates registered today are maps onto parameters the solver already has; the mechanisms
-that need solver changes (grip compliance, eccentricity, fruit weight, rate-dependent strength)
-are not available yet, and a full calibration at default fidelity solves many runs: start with
---fidelity coarse and a few effects.
+The candidates are the parameter maps of solver/candidates and the physics effects of
+solver/effects (grip compliance, stalk eccentricity, fruit weight, layer area and rate, branch
+clamp, ...). Each candidate costs about 2,000 coarse solves per step on the paper's data (a
+two-parameter one more), so --effects auto solves tens of thousands of runs: start with
+--fidelity coarse and a few effects. A setup wins over an effect: a candidate cannot change
+what a row's setup names (--setups chooses the rigs' reading).
 Exit status: 0 when the loop finished, 1 when solves failed, 2 for bad input (before any solve)."""
 
 
