@@ -142,7 +142,13 @@ def main() -> int:
     finally:
         store.close()
 
-    w = np.array([x[0] for x in walls]) if walls else np.zeros(1)
+    def wall_line(kind, ws):
+        if not ws:
+            return f"no {kind} loops"
+        w = np.array([x[0] for x in ws])
+        return (f"{kind} loops: median {np.median(w):.0f} s (min {np.min(w):.0f}, max {np.max(w):.0f}) over {len(ws)}, "
+                f"{sum(x[1] for x in ws)} solves run, {sum(x[2] for x in ws)} reused")
+    n_planted = len(effects) * n_seeds
     lines = ["# Calibration loop on the solver: recovery and false-add rates (issue 13, acceptance 1)", "",
              "Made by `make bench BENCH=calibrate` (benchmarks/bench_calibrate.py). The model is the solver "
              f"({fidelity} fidelity), not a double; {len(conds)} conditions (the 36 design points and pure pulls at 0 "
@@ -154,9 +160,10 @@ def main() -> int:
              f"Seeds: {n_seeds} per planted effect, {n_null} null (the issue's target is 10 x >= 5 effects). "
              "Rates with Clopper-Pearson 95% intervals.", "", *table, "",
              f"- Null data (no effect planted): any effect added in {rate(null_adds, n_null)} of the data sets.",
-             f"- Wall time of one loop: median {np.median(w):.0f} s (min {np.min(w):.0f}, max {np.max(w):.0f}) over "
-             f"{len(walls)} loops, {workers} workers; solves {solves['solved']} run, {solves['reused']} reused from the "
-             "store (seed-independent solves are shared)."]
+             f"- Wall time of one loop ({workers} workers, shared machine): {wall_line('planted', walls[:n_planted])}; "
+             f"{wall_line('null', walls[n_planted:])}. In all (with making the data): {solves['solved']} solves run, "
+             f"{solves['reused']} reused from the store (seed-independent solves, and a rerun's, are shared; a "
+             "loop whose solves are all in the store takes seconds)."]
     text = "\n".join(lines) + "\n"
     out = ROOT / "reports" / "calibrate_rates.md"
     out.parent.mkdir(exist_ok=True)
