@@ -27,9 +27,9 @@ one). At its ``off`` value an effect returns ``sysm`` unchanged. ``apply`` may
 Importing this package (as ``solver.params`` does) imports every effect module, so an effect
 module imports only numpy and this package at its top; the solver's modules inside ``apply``.
 
-The metadata has the fields of the calibration's candidate specs (``solver/candidates`` on the
-calibrate-data branch: ``ParameterSpec(field, low, high, off, unit, source, choices)`` and
-``EffectSpec(name, models, parameters)``), plus ``declared``, so the loop can treat both alike.
+The calibration's candidates (``solver/candidates``: parameter maps onto existing fields, with no
+mechanism of their own) use the same ``ParameterSpec`` and ``EffectSpec``, so the loop treats
+both alike.
 """
 from __future__ import annotations
 
@@ -104,23 +104,31 @@ def with_values(name: str, values, params=None):
     per parameter, in EffectSpec order), through load_params' checks -- the same call as the
     calibration candidates' ``apply(name, values, params)``. Raises SolverInputError in one line
     for an unknown effect, a wrong count, or a value outside its bounds."""
+    from ..interface import SolverInputError
+
+    effects = registry()
+    if name not in effects:
+        raise SolverInputError(f"unknown effect {name!r} (known: {', '.join(effects)})")
+    return set_values(effects[name], values, params)
+
+
+def set_values(spec: EffectSpec, values, params=None):
+    """``params`` (default: the defaults) with ``spec``'s parameters set to ``values``, each checked
+    against its bounds, then through load_params' checks, so an effect never builds parameters the
+    solver refuses."""
     import dataclasses
 
     from ..interface import SolverInputError
     from ..params import load_params
 
-    effects = registry()
-    if name not in effects:
-        raise SolverInputError(f"unknown effect {name!r} (known: {', '.join(effects)})")
-    spec = effects[name]
     values = tuple(values)
     if len(values) != len(spec.parameters):
-        raise SolverInputError(f"effect {name} takes {len(spec.parameters)} value(s), got {len(values)}")
+        raise SolverInputError(f"effect {spec.name} takes {len(spec.parameters)} value(s), got {len(values)}")
     changes = {}
     for q, v in zip(spec.parameters, values):
         v = float(v)
         if not q.low <= v <= q.high or (q.choices and v not in q.choices):
-            raise SolverInputError(f"effect {name}: {q.field} = {v:g} is outside its bounds [{q.low:g}, {q.high:g}]")
+            raise SolverInputError(f"effect {spec.name}: {q.field} = {v:g} is outside its bounds [{q.low:g}, {q.high:g}]")
         changes[q.field] = v
     base = params if params is not None else load_params()
     return load_params({**dataclasses.asdict(base), **changes})
