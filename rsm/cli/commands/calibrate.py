@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
+from ..argtypes import number, whole
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
 
 NAME = "calibrate"
@@ -31,34 +32,9 @@ what a row's setup names (--setups chooses the rigs' reading).
 Exit status: 0 when the loop finished, 1 when solves failed, 2 for bad input (before any solve)."""
 
 
-def _probability(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0 < v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be between 0 and 1")
-    return v
-
-
-def _positive(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not (v > 0 and v != float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return v
-
-
-def _count(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return v
+_probability = number(lambda v: 0 < v < 1, "be between 0 and 1")
+_positive = number(lambda v: v > 0 and v != float("inf"), "be a positive number")
+_count = whole(1)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

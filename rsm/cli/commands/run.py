@@ -9,6 +9,7 @@ from pathlib import Path
 from ... import __version__
 from ...errors import RsmInputError
 from ...factors import read_sidecar, sidecar_path, write_sidecar
+from ..argtypes import whole
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
 
 NAME = "run"
@@ -49,18 +50,6 @@ def _timeout(text: str) -> float | None:
     return value
 
 
-def _count(minimum: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"{text!r} must be at least {minimum}")
-        return value
-    return parse
-
-
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
@@ -72,10 +61,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "(and optionally run)")
     parser.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="results CSV to write")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_count(1), metavar="N",
+    where.add_argument("--workers", type=whole(1), metavar="N",
                        help="local solver processes (default: one per core); 1 = serial, one run at a time")
     where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler to use, e.g. tcp://HOST:8786")
-    where.add_argument("--dask-local", type=_count(1), metavar="N",
+    where.add_argument("--dask-local", type=whole(1), metavar="N",
                        help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
     add_params_options(parser)
@@ -85,7 +74,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop a run after T seconds of solving and record it as timeout (all executors; "
                              f"default {DEFAULT_TIMEOUT_S:g}; none: no limit)")
-    parser.add_argument("--retries", type=_count(0), default=0, metavar="K",
+    parser.add_argument("--retries", type=whole(0), default=0, metavar="K",
                         help="attempt failed or timed-out runs up to K more times in this command (default 0); "
                              "a rerun of the command attempts them again anyway")
     parser.add_argument("--allow-failures", action="store_true", help="exit 0 even if some runs failed")

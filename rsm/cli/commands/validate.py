@@ -8,6 +8,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
+from ..argtypes import number, whole
 from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
 
 NAME = "validate"
@@ -22,24 +23,8 @@ every target passes: the table says which miss), 2 for bad input. An existing -o
 earlier validation table is replaced; any other file needs --force."""
 
 
-def _step(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0 < v <= 90:
-        raise argparse.ArgumentTypeError(f"{text!r} must be in (0, 90]")
-    return v
-
-
-def _limit(text):
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must not be negative")
-    return v
+_step = number(lambda v: 0 < v <= 90, "be in (0, 90]")
+_limit = whole(0, "not be negative")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
