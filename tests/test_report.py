@@ -401,7 +401,8 @@ def test_json_summary_file_records_the_command(tmp_path):
 
 
 def test_optimisers_png_is_embedded_as_it_is(study_dir, tmp_path):
-    from rsm.report.build import section_optimisation
+    from rsm.report.context import ReportStudy
+    from rsm.report.sections import optimisation
     study = load_study(study_dir)
     png = (study_dir / "reports" / "paper_optimise_desirability.png")
     from rsm.report.plots import contour_map
@@ -411,14 +412,15 @@ def test_optimisers_png_is_embedded_as_it_is(study_dir, tmp_path):
     doc["plot"] = str(png)
     piece = type(study.paper_optimise)(study.paper_optimise.path, doc)
     from dataclasses import replace
-    sec = section_optimisation(replace(study, paper_optimise=piece), [], figures=True)
+    sec = optimisation.build(ReportStudy(replace(study, paper_optimise=piece), figures=True))
     figs = [f for f in sec.figures if "refit" in f.key]
     assert len(figs) == 1 and figs[0].png == png.read_bytes()
 
 
 def test_d_contour_is_computed_when_the_optimiser_drew_none(study_dir):
     from dataclasses import replace
-    from rsm.report.build import section_optimisation
+    from rsm.report.context import ReportStudy
+    from rsm.report.sections import optimisation
     study = load_study(study_dir)
     doc = json.loads(study.optimise.path.read_text())
     doc.update(fit_path=str(study.fit.path), plot_factors=["angle_deg", "pull_mm_s"],
@@ -427,8 +429,9 @@ def test_d_contour_is_computed_when_the_optimiser_drew_none(study_dir):
                       {"name": "time_s", "on": "response", "goal": "minimize", "lower": 0.7, "upper": 1.3,
                        "weight": 1.0, "importance": 3}])
     piece = type(study.optimise)(study.optimise.path, doc)
-    warnings: list[str] = []
-    sec = section_optimisation(replace(study, optimise=piece), warnings, figures=True)
+    ctx = ReportStudy(replace(study, optimise=piece), figures=True)
+    sec = optimisation.build(ctx)
+    warnings = ctx.warnings
     computed = [f for f in sec.figures if f.key.endswith("-computed") and "our runs" in f.key]
     assert warnings == [] and len(computed) == 1 and computed[0].png.startswith(b"\x89PNG")
 

@@ -12,28 +12,15 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from .. import reference
 from ..terms import term_from_dict, term_label
 from . import misprints
+from .bao2024 import (FACTOR_LABELS, FACTORS, OUR_FIT_LABEL, PAPER_ANOVA, PAPER_EQUATIONS, PAPER_FIT_LABEL,
+                      RESPONSE_LABELS, RESPONSES, label, paper_table)
 from .load import JsonPiece, Study, finite
 from .table import Cell, Table, diff_cell, fmt, fmt_p, num_cell, rel_diff, text_cell
 
-FACTOR_LABELS = {"angle_deg": "angle (°)", "pull_mm_s": "pull (mm/s)", "twist_rad_s": "twist (rad/s)"}
-RESPONSE_LABELS = {"force_N": "abscission force (N)", "time_s": "fracture time (s)"}
-PAPER_ANOVA = {"force_N": ("table7_anova_force", "Table 7"), "time_s": ("table8_anova_time", "Table 8")}
 STAT_LABELS = {"std_dev": "Std. dev.", "mean": "Mean", "cv_percent": "C.V. %", "r2": "R²", "adj_r2": "Adj. R²",
                "pred_r2": "Pred. R²", "press": "PRESS", "adeq_precision": "Adeq. precision"}
-
-
-def label(name: str) -> str:
-    return FACTOR_LABELS.get(name) or RESPONSE_LABELS.get(name) or name
-
-
-def paper_table(name: str) -> pd.DataFrame | None:
-    try:
-        return reference.read_table(name)
-    except (FileNotFoundError, OSError):
-        return None
 
 
 # --------------------------------------------------------------------------- fit JSON access
@@ -61,9 +48,9 @@ class FitSource:
 def fit_sources(study: Study) -> list[FitSource]:
     out = []
     if study.paper_fit is not None:
-        out.append(FitSource("refit of Table 6", study.paper_fit))
+        out.append(FitSource(PAPER_FIT_LABEL, study.paper_fit))
     if study.fit is not None:
-        out.append(FitSource("our runs", study.fit))
+        out.append(FitSource(OUR_FIT_LABEL, study.fit))
     return out
 
 
@@ -92,7 +79,7 @@ def term_key(term, names: list[str]) -> str | None:
 
 def responses_of(study: Study) -> list[str]:
     """The paper's two responses first, then any other response a fit of the study has."""
-    out = ["force_N", "time_s"]
+    out = list(RESPONSES)
     for src in fit_sources(study):
         out += [r for r in src.responses if r not in out]
     return out
@@ -166,7 +153,7 @@ def _ours_headers(sources: list[FitSource]) -> list[str]:
 
 
 # --------------------------------------------------------------------------- Table 6
-def _match_rows(paper: pd.DataFrame, ours: pd.DataFrame, factors: list[str]) -> list[int | None]:
+def match_rows(paper: pd.DataFrame, ours: pd.DataFrame, factors: list[str]) -> list[int | None]:
     """For each paper row, the index of our row at the same factor setting (within 0.5% of the
     paper's range of each factor, so 3.14 matches π), or None."""
     span = np.array([max(float(paper[f].max() - paper[f].min()), 1e-12) for f in factors])
@@ -200,13 +187,13 @@ def design_table(study: Study) -> tuple[Table, dict]:
     """Table 6 with our solver's responses beside the paper's. Returns the table and a summary
     (matched, ok, failed counts; RMS and largest relative differences per response)."""
     paper = paper_table("table6_runs.csv")
-    factors = ["angle_deg", "pull_mm_s", "twist_rad_s"]
-    responses = ["force_N", "time_s"]
+    factors = list(FACTORS)
+    responses = list(RESPONSES)
     ours = study.results.frame if study.results is not None else None
     src = "results"
     if ours is None and study.design is not None:
         ours, src = study.design.frame, "design"
-    matches = _match_rows(paper, ours, factors) if ours is not None else [None] * len(paper)
+    matches = match_rows(paper, ours, factors) if ours is not None else [None] * len(paper)
     rows, diffs = [], {r: [] for r in responses}
     n_failed = 0
     for (_, prow), j in zip(paper.iterrows(), matches):
@@ -272,9 +259,9 @@ def extra_runs_table(study: Study) -> Table | None:
     if study.results is None:
         return None
     paper = paper_table("table6_runs.csv")
-    factors = ["angle_deg", "pull_mm_s", "twist_rad_s"]
+    factors = list(FACTORS)
     frame = study.results.frame
-    matched = {j for j in _match_rows(paper, frame, factors) if j is not None}
+    matched = {j for j in match_rows(paper, frame, factors) if j is not None}
     rest = [i for i in range(len(frame)) if i not in matched]
     if not rest:
         return None
@@ -374,7 +361,7 @@ def coefficient_table(study: Study, response: str) -> Table | None:
         ours = [rows.get(t, {}).get("estimate") for rows in ours_rows]
         out.append(tuple([Cell(t)] + _compare_cells(pv, ours, paper_cls="misprint" if note else "",
                                                     paper_title=note)))
-    eq = "Eq. (12)" if response == "force_N" else "Eq. (13)" if response == "time_s" else "paper"
+    eq = PAPER_EQUATIONS.get(response, "paper")
     return Table(f"Coefficients of {label(response)} in actual units: {eq} next to our fits",
                  ("term", eq) + tuple(_ours_headers(sources)), tuple(out), key=f"coef-{response}")
 
@@ -418,21 +405,21 @@ def equations(study: Study, response: str) -> list[tuple[str, str, str]]:
 
 
 # --------------------------------------------------------------------------- optimisation
-def _solutions(piece: JsonPiece | None) -> list[dict]:
+def solutions(piece: JsonPiece | None) -> list[dict]:
     if piece is None:
         return []
     sols = piece.data.get("solutions")
     return [s for s in sols if isinstance(s, dict)] if isinstance(sols, list) else []
 
 
-def _sol_factor(sol: dict, name: str):
+def sol_factor(sol: dict, name: str):
     f = sol.get("factors")
     if isinstance(f, dict):
         return finite(f.get(name))
     return finite(sol.get(name))
 
 
-def _sol_response(sol: dict, name: str, key: str = "mean"):
+def sol_response(sol: dict, name: str, key: str = "mean"):
     r = sol.get("responses")
     if isinstance(r, dict):
         v = r.get(name)
@@ -442,7 +429,7 @@ def _sol_response(sol: dict, name: str, key: str = "mean"):
     return finite(sol.get(name)) if key == "mean" else None
 
 
-def _sol_overall(sol: dict):
+def sol_overall(sol: dict):
     d = sol.get("desirability")
     if isinstance(d, dict):
         return finite(d.get("overall"))
@@ -474,29 +461,29 @@ def flags_text(flags) -> str:
 def optimum_table(study: Study) -> Table | None:
     """Table 10 next to the best solution each optimisation found."""
     t10 = paper_table("table10_optimum.csv")
-    pieces = [("refit of Table 6", study.paper_optimise), ("our runs", study.optimise)]
+    pieces = [(PAPER_FIT_LABEL, study.paper_optimise), (OUR_FIT_LABEL, study.optimise)]
     pieces = [(lbl, p) for lbl, p in pieces if p is not None]
     if t10 is None:
         return None
     prow = t10.iloc[0]
-    best = [(_solutions(p) or [None])[0] for _, p in pieces]
+    best = [(solutions(p) or [None])[0] for _, p in pieces]
     rows = []
     for col in t10.columns:
         kind = "factor" if col in FACTOR_LABELS or col not in RESPONSE_LABELS else "response"
-        ours = [(_sol_factor(b, col) if kind == "factor" else _sol_response(b, col)) if b else None for b in best]
+        ours = [(sol_factor(b, col) if kind == "factor" else sol_response(b, col)) if b else None for b in best]
         note = misprints.listed("table10_optimum", "", col)
         rows.append(tuple([Cell(label(col))] + _compare_cells(prow[col], ours, paper_cls="misprint" if note else "",
                                                               paper_title=note)))
     rows.append(tuple([Cell("overall desirability D"), Cell("—", "num missing")] +
-                      sum(([num_cell(_sol_overall(b)) if b else Cell("—", "num missing"), Cell("", "num")]
+                      sum(([num_cell(sol_overall(b)) if b else Cell("—", "num missing"), Cell("", "num")]
                            for b in best), [])))
     notes = ["Do not expect the optimum to land on Table 10's point: see rsm/data/bao2024/README.md "
              "(the paper's point is not the maximum of the desirability of its own fitted models)."]
-    for lbl, p in [("refit of Table 6", study.paper_optimise), ("our runs", study.optimise)]:
+    for lbl, p in [(PAPER_FIT_LABEL, study.paper_optimise), (OUR_FIT_LABEL, study.optimise)]:
         if p is None:
             notes.append(f"Missing: the optimisation of {'the ' if lbl.startswith('refit') else ''}{lbl} "
                          f"({'reports/paper_optimise.json' if lbl.startswith('refit') else 'reports/optimise.json'}).")
-        elif not _solutions(p):
+        elif not solutions(p):
             notes.append(f"The optimisation of {lbl} lists no solution.")
     for (lbl, p), b in zip(pieces, best):
         text = flags_text(b.get("flags")) if isinstance(b, dict) else ""
@@ -522,7 +509,7 @@ def table10_point_table(study: Study) -> Table | None:
             rows.append(tuple([Cell(s.label), Cell(f"model unreadable: {exc}", "missing")]))
             continue
         cells = [Cell(s.label)]
-        for r in ("force_N", "time_s"):
+        for r in RESPONSES:
             m = models.get(r)
             if m is None:
                 cells += [Cell("—", "num missing")] * 4
@@ -534,16 +521,16 @@ def table10_point_table(study: Study) -> Table | None:
                                     paper_title=note)
             cells.append(Cell(f"{fmt(pred.pi_low[0])} … {fmt(pred.pi_high[0])}", "num"))
         rows.append(tuple(cells))
-    for lbl, p in (("refit of Table 6", study.paper_optimise), ("our runs", study.optimise)):
+    for lbl, p in ((PAPER_FIT_LABEL, study.paper_optimise), (OUR_FIT_LABEL, study.optimise)):
         for at in _at_entries(p):
             cells = [Cell(f"optimiser --at ({lbl})")]
-            for r in ("force_N", "time_s"):
+            for r in RESPONSES:
                 note = misprints.listed("table10_optimum", "", r)
-                cells += _compare_cells(prow[r], [_sol_response(at, r)], paper_cls="misprint" if note else "",
+                cells += _compare_cells(prow[r], [sol_response(at, r)], paper_cls="misprint" if note else "",
                                         paper_title=note)
-                lo, hi = _sol_response(at, r, "pi_low"), _sol_response(at, r, "pi_high")
+                lo, hi = sol_response(at, r, "pi_low"), sol_response(at, r, "pi_high")
                 cells.append(Cell(f"{fmt(lo)} … {fmt(hi)}" if lo is not None else "—", "num"))
-            d = _sol_overall(at)
+            d = sol_overall(at)
             cells.append(num_cell(d))
             rows.append(tuple(cells))
     if not rows:
@@ -561,16 +548,16 @@ def table10_point_table(study: Study) -> Table | None:
 
 
 def solutions_table(piece: JsonPiece | None, lbl: str, limit: int = 5) -> Table | None:
-    sols = _solutions(piece)
+    sols = solutions(piece)
     if not sols:
         return None
     factors = [k for k in (sols[0].get("factors") or {})] if isinstance(sols[0].get("factors"), dict) else []
     responses = [k for k in (sols[0].get("responses") or {})] if isinstance(sols[0].get("responses"), dict) else []
     rows = []
     for i, s in enumerate(sols[:limit], 1):
-        cells = [Cell(str(i), "num")] + [num_cell(_sol_factor(s, f)) for f in factors]
-        cells += [num_cell(_sol_response(s, r)) for r in responses]
-        cells.append(num_cell(_sol_overall(s)))
+        cells = [Cell(str(i), "num")] + [num_cell(sol_factor(s, f)) for f in factors]
+        cells += [num_cell(sol_response(s, r)) for r in responses]
+        cells.append(num_cell(sol_overall(s)))
         cells.append(Cell(flags_text(s.get("flags"))))
         rows.append(tuple(cells))
     cols = ("#",) + tuple(label(f) for f in factors) + tuple(label(r) for r in responses) + ("D", "flags")

@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from . import compare
-from .compare import label
+from .bao2024 import label, paper_table
 from .load import JsonPiece, finite
 from .table import fmt
 
@@ -14,7 +13,7 @@ from .table import fmt
 def paper_points() -> list[dict]:
     """The paper's force–angle values (Section 2.5–2.7 ANSYS points, Section 2.6 orchard means)."""
     pts: list[dict] = []
-    sim = compare.paper_table("simulation_points.csv")
+    sim = paper_table("simulation_points.csv")
     if sim is not None:
         for _, r in sim.iterrows():
             q, unit = str(r["quantity"]), str(r["unit"])
@@ -37,7 +36,7 @@ def paper_points() -> list[dict]:
                 v0, v1 = (float(x) for x in value.split("-"))
                 pts.append({"label": case + " torque range", "quantity": "torque", "angle_lo": a0, "angle_hi": a1,
                             "lo": v0, "hi": v1})
-    meas = compare.paper_table("measurements.csv")
+    meas = paper_table("measurements.csv")
     if meas is not None:
         sel = meas[(meas["quantity"] == "max_force") & meas["angle_deg"].notna() & meas["pull_mm_s"].isna()
                    & meas["twist_rad_s"].notna()]
@@ -111,7 +110,7 @@ def our_curves(piece: JsonPiece | None) -> list[dict]:
 
 def paper_table6_points() -> list[dict]:
     """Table 6's runs with one motion only (twist 0: pull only; pull 0: twist only), by speed."""
-    t6 = compare.paper_table("table6_runs.csv")
+    t6 = paper_table("table6_runs.csv")
     pts = []
     if t6 is None:
         return pts

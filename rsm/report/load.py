@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..factors import Factor, read_sidecar
+from .bao2024 import LAYOUT
 
 
 @dataclass(frozen=True)
@@ -91,22 +92,6 @@ class Study:
 
     def missing_for(self, piece: str) -> list[Missing]:
         return [m for m in self.missing if m.piece == piece]
-
-
-# piece name -> (default path, fallback glob in the same folder, command that writes it)
-LAYOUT = {
-    "design": ("designs/bao2024.csv", "designs/*.csv", "rsm design --preset bao2024 -o designs/bao2024.csv"),
-    "results": ("results/bao2024.csv", "results/*.csv", "rsm run designs/bao2024.csv -o results/bao2024.csv"),
-    "validation": ("reports/solver_validation.json", None, "rsm validate -o reports/solver_validation.json"),
-    "run": ("reports/run.json", None, "rsm run ... --json reports/run.json"),
-    "fit": ("reports/fit.json", None, "rsm fit results/bao2024.csv ... --json reports/fit.json"),
-    "paper_fit": ("reports/paper_fit.json", None,
-                  "rsm fit rsm/data/bao2024/bao2024_table6_runs.csv ... --json reports/paper_fit.json"),
-    "optimise": ("reports/optimise.json", None, "rsm optimise reports/fit.json ... --json reports/optimise.json"),
-    "paper_optimise": ("reports/paper_optimise.json", None,
-                       "rsm optimise reports/paper_fit.json ... --json reports/paper_optimise.json"),
-    "diagnose": ("reports/diagnose.json", None, "rsm diagnose ... --json reports/diagnose.json"),
-}
 
 
 def _json_safe_load(path: Path):

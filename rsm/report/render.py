@@ -6,8 +6,8 @@ from importlib import resources
 
 import jinja2
 
-from .build import Report, data_uri
-from .table import Table
+from .blocks import Table, data_uri
+from .build import Report
 
 
 def _group_of(table: Table, index: int) -> str:

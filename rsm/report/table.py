@@ -6,46 +6,8 @@ relative difference ``(ours - paper) / |paper|`` in percent.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
 
-
-@dataclass(frozen=True)
-class Cell:
-    text: str
-    cls: str = ""          # CSS class: "misprint", "miss", "ok", "num", "missing"
-    title: str = ""        # hover text (HTML) / footnote (Markdown)
-
-
-@dataclass(frozen=True)
-class Table:
-    title: str
-    columns: tuple[str, ...]
-    rows: tuple[tuple[Cell, ...], ...]
-    groups: tuple[tuple[str, int], ...] = ()   # optional header row above the columns: (label, span)
-    notes: tuple[str, ...] = ()
-    key: str = ""                                # anchor / test handle
-
-    @property
-    def n_rows(self) -> int:
-        return len(self.rows)
-
-    @property
-    def kind(self) -> str:
-        return "table"
-
-
-@dataclass(frozen=True)
-class Figure:
-    """One PNG image of the report, as bytes, with its caption."""
-
-    key: str
-    caption: str
-    png: bytes = field(repr=False)
-    alt: str = ""
-
-    @property
-    def kind(self) -> str:
-        return "figure"
+from .blocks import Cell, Figure, Table  # noqa: F401  (the cells' types)
 
 
 def fmt(value, sig: int = 4) -> str:

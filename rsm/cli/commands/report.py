@@ -31,7 +31,7 @@ def add_arguments(p):
 def run(args) -> int:
     from ... import __version__
     from ...report import write_report
-    from ...report.build import N_SECTIONS
+    from ...report.sections import registry
     from ..io import command_line, ensure_writable, write_json_atomic
 
     study = Path(args.study)
@@ -46,7 +46,7 @@ def run(args) -> int:
     bar = None
     if args.json is None and sys.stderr.isatty():
         from tqdm import tqdm
-        bar = tqdm(total=N_SECTIONS, desc="rsm report", unit="section", file=sys.stderr, leave=False)
+        bar = tqdm(total=len(registry()), desc="rsm report", unit="section", file=sys.stderr, leave=False)
     try:
         written = write_report(study, out, figures=not args.no_figures, force=args.force,
                                progress=(lambda title: bar.update(1)) if bar is not None else None)

@@ -1,0 +1,22 @@
+"""ANOVA and fit statistics of both fits next to the paper's Tables 7 and 8."""
+from __future__ import annotations
+
+from .. import compare
+from ..blocks import Section
+from ..context import ReportStudy
+
+ORDER = 30
+
+
+def build(study: ReportStudy) -> Section:
+    files = study.files
+    blocks: list = []
+    blocks += study.missing("paper_fit", "the refit of the paper's Table 6")
+    blocks += study.missing("fit", "the fit of our runs")
+    for r in compare.responses_of(files):
+        for t in (study.safe(compare.anova_table, files, r, "ss", what=f"ANOVA {r}"),
+                  study.safe(compare.anova_table, files, r, "fp", what=f"ANOVA {r}"),
+                  study.safe(compare.fit_statistics_table, files, r, what=f"fit statistics {r}")):
+            if t is not None:
+                blocks.append(t)
+    return Section("anova", "ANOVA and fit statistics (Tables 7 and 8)", tuple(blocks))

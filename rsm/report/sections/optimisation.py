@@ -1,0 +1,87 @@
+"""The desirability optimum of both fits beside Table 10, Table 10's point under each model, the
+solutions and the D contour."""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import compare, plots
+from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
+from ..blocks import Figure, Paragraph, Section, png_figure
+from ..context import ReportStudy
+from ..load import JsonPiece
+from ..table import fmt
+
+ORDER = 70
+
+
+def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | None:
+    """D over the optimisation's two plot factors (others at the best solution), from its goals
+    and the fit it read, with the optimiser's own desirability functions."""
+    from ...fit.model import load_models
+    from ...optimise import desirability as dfun
+    from ...optimise.goals import Goal
+
+    fit_path = study.resolve(piece.data.get("fit_path"), piece)
+    sols = compare.solutions(piece)
+    if fit_path is None or not sols:
+        return None
+    models = load_models(fit_path)
+    factors = next(iter(models.values())).factors
+    names = [f.name for f in factors]
+    goals = []
+    for g in piece.data.get("goals") or []:
+        w = float(g.get("weight", 1.0))
+        goals.append(Goal(g["name"], g["goal"], float(g["lower"]), float(g["upper"]), g.get("target"),
+                          float(g.get("weight_low", w)), float(g.get("weight_high", w)), int(g.get("importance", 3)),
+                          g.get("on") == "factor"))
+    if not goals:
+        return None
+    fx, fy = (piece.data.get("plot_factors") or names[:2])[:2]
+    bounds = {b["name"]: (float(b["low"]), float(b["high"])) for b in piece.data.get("bounds") or []}
+    best = {n: compare.sol_factor(sols[0], n) for n in names}
+    (x0, x1), (y0, y1) = (bounds.get(fx, (factors[names.index(fx)].low, factors[names.index(fx)].high)),
+                          bounds.get(fy, (factors[names.index(fy)].low, factors[names.index(fy)].high)))
+    XX, YY = np.meshgrid(np.linspace(x0, x1, 101), np.linspace(y0, y1, 101))
+    X = np.column_stack([XX.ravel() if n == fx else YY.ravel() if n == fy else np.full(XX.size, best[n])
+                         for n in names])
+    ds = []
+    for g in goals:
+        y = X[:, names.index(g.name)] if g.on_factor else models[g.name].predict(X)
+        ds.append(g.desirability(y))
+    D = dfun.overall(np.stack(ds, axis=-1), [g.importance for g in goals], [g.counted for g in goals])
+    marks = [(best[fx], best[fy], "best solution")]
+    t10 = paper_table("table10_optimum.csv")
+    if t10 is not None and fx in t10.columns and fy in t10.columns:
+        marks.append((float(t10.iloc[0][fx]), float(t10.iloc[0][fy]), f"Table 10's {label(fx)} and {label(fy)}"))
+    others = ", ".join(f"{label(n)} = {fmt(best[n])}" for n in names if n not in (fx, fy))
+    return plots.contour_map(XX, YY, D.reshape(XX.shape), label(fx), label(fy), "overall desirability D (–)",
+                             f"D ({lbl}); {others}", marks)
+
+
+def build(study: ReportStudy) -> Section:
+    files = study.files
+    blocks: list = []
+    blocks += study.missing("paper_optimise", "the optimisation of the refit of Table 6")
+    blocks += study.missing("optimise", "the optimisation of our fit")
+    for fn, what in ((compare.optimum_table, "optimum"), (compare.table10_point_table, "Table 10 point")):
+        t = study.safe(fn, files, what=what)
+        if t is not None:
+            blocks.append(t)
+    for lbl, piece in ((PAPER_FIT_LABEL, files.paper_optimise), (OUR_FIT_LABEL, files.optimise)):
+        t = study.safe(compare.solutions_table, piece, lbl, what=f"solutions {lbl}")
+        if t is not None:
+            blocks.append(t)
+        pngs = study.pngs_named_by(piece)
+        for p in pngs:
+            f = png_figure(p, f"opt-{lbl}-{p.stem}", f"Desirability D ({lbl}), drawn by rsm optimise: {study.rel(p)}.")
+            if f:
+                blocks.append(f)
+        if piece is not None and not pngs and study.figures:
+            png = study.safe(d_contour_png, piece, study, lbl, what=f"D contour ({lbl})")
+            if png:
+                blocks.append(Figure(f"opt-{lbl}-computed", f"Desirability D ({lbl}) computed by the report from the "
+                                     "optimisation's goals and fitted models (rsm optimise wrote no PNG).", png))
+            else:
+                blocks.append(Paragraph(f"The optimisation ({lbl}) names no D contour PNG and none could be "
+                                        "computed.", "missing"))
+    return Section("optimisation", "Desirability optimisation (Tables 9 and 10)", tuple(blocks))

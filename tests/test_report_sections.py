@@ -1,0 +1,63 @@
+"""A report section is one module in rsm/report/sections/: a new file there, and nothing else, puts
+a new section into the HTML and Markdown report (issue 16, acceptance 2)."""
+from __future__ import annotations
+
+import sys
+import textwrap
+
+import pytest
+
+import rsm.report.sections as sections
+from rsm.report import build_report, load_study, render_html, render_markdown
+from test_report import SECTIONS, make_study
+
+THROWAWAY = textwrap.dedent('''
+    """A throwaway section written by the test: the number of runs in the results."""
+    from rsm.report.blocks import Cell, Paragraph, Section, Table
+
+    ORDER = 55
+
+
+    def build(study):
+        n = 0 if study.files.results is None else len(study.files.results.frame)
+        table = Table("Throwaway runs count", ("what", "value"), ((Cell("runs"), Cell(str(n), "num")),),
+                      key="throwaway-count")
+        return Section("throwaway", "A throwaway section", (Paragraph("Written by one new file."), table))
+''')
+
+
+@pytest.fixture()
+def extra_section_dir(tmp_path, monkeypatch):
+    """A folder appended to the sections package's search path, holding one new section file."""
+    folder = tmp_path / "more_sections"
+    folder.mkdir()
+    (folder / "throwaway.py").write_text(THROWAWAY)
+    monkeypatch.setattr(sections, "__path__", list(sections.__path__) + [str(folder)])
+    yield folder
+    sys.modules.pop("rsm.report.sections.throwaway", None)
+
+
+def test_the_registry_lists_the_shipped_sections_in_report_order():
+    assert [m.__name__.rsplit(".", 1)[-1] for m in sections.registry()] == list(SECTIONS)
+
+
+def test_a_section_in_one_new_file_is_rendered_in_html_and_markdown(tmp_path, extra_section_dir):
+    study = make_study(tmp_path / "study")
+    report = build_report(load_study(study), figures=False)
+    keys = [s.key for s in report.sections]
+    assert keys == list(SECTIONS[:5]) + ["throwaway"] + list(SECTIONS[5:])  # ORDER 55: after diagnostics
+    html, md = render_html(report), render_markdown(report)
+    assert 'data-section="throwaway"' in html and 'data-table="throwaway-count"' in html
+    assert "<td class=\"num\">36</td>" in html
+    assert "## 6. A throwaway section" in md and "### Throwaway runs count" in md
+    assert "| runs | 36 |" in md.replace("  ", " ")
+    assert report.warnings == ()
+
+
+def test_a_section_module_without_build_is_refused_by_name(extra_section_dir):
+    (extra_section_dir / "broken_section.py").write_text("ORDER = 1\n")
+    try:
+        with pytest.raises(TypeError, match="broken_section must define ORDER"):
+            sections.registry()
+    finally:
+        sys.modules.pop("rsm.report.sections.broken_section", None)
