@@ -149,12 +149,12 @@ def outlier_power(sc: Scenario, shift_sd=(5.0, 8.0), alpha=0.05) -> tuple[float,
     """Exact power of the first Holm step (Bonferroni over the family) for one run shifted by a
     uniform draw in ``shift_sd`` noise sd, averaged over the runs: the externally studentised
     residual of the shifted run is noncentral t (n - p - 1 df, ncp shift * sqrt(1 - h))."""
-    from rsm.diagnose.core import build_problem
+    from rsm.diagnose.core import build_diagnosis_problem
     from rsm.diagnose.detect import detection_family
     from rsm.diagnose.linalg import hat_diagonal
     rng = np.random.default_rng(0)
     df_ = make_dataset(sc, draw_truth(sc, rng), rng)
-    prob = build_problem(df_, list(sc.factors), "y", order_column="run")
+    prob = build_diagnosis_problem(df_, list(sc.factors), "y", order_column="run")
     m = detection_family(prob.y, prob.X0, prob.x_coded, prob.order, prob.candidates, prob.offset)[3]
     h = hat_diagonal(prob.X0)
     dof = len(prob.y) - prob.X0.shape[1] - 1

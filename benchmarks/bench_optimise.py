@@ -1,7 +1,7 @@
 """rsm optimise: time of a fit plus an optimisation of the paper's 36 runs (acceptance 5: < 2 s).
 
 Measured two ways, medians over repeats:
-- in process: ``fit_models`` on Table 6, then ``build_problem`` + ``optimise`` with Table 9's goals
+- in process: ``fit_models`` on Table 6, then ``build_optimisation_problem`` + ``optimise`` with Table 9's goals
   (twist 0-3.14), and the same with a --sweep of 5 values;
 - end to end: the ``rsm fit`` and ``rsm optimise`` commands as subprocesses (interpreter start-up,
   imports, file I/O and the contour PNG included).
@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT))
 
 from rsm.factors import Factor  # noqa: E402
 from rsm.fit import fit_models  # noqa: E402
-from rsm.optimise import Bound, GoalSpec, SearchSettings, build_problem, optimise  # noqa: E402
+from rsm.optimise import Bound, GoalSpec, SearchSettings, build_optimisation_problem, optimise  # noqa: E402
 from rsm.optimise.evaluate import Evaluator  # noqa: E402
 from rsm.optimise.sweep import parse_sweep, run_sweep  # noqa: E402
 from rsm.reference import read_table, reference_path  # noqa: E402
@@ -48,7 +48,7 @@ def _median(fn, repeats):
 
 def fit_and_optimise():
     models = fit_models(read_table("table6_runs.csv"), FACTORS, ["force_N", "time_s"]).models
-    return optimise(build_problem(models, GOALS, bounds=BOUNDS))
+    return optimise(build_optimisation_problem(models, GOALS, bounds=BOUNDS))
 
 
 def grid_baseline(problem):
@@ -78,7 +78,7 @@ def imports_only():
 
 def main() -> int:
     models = fit_models(read_table("table6_runs.csv"), FACTORS, ["force_N", "time_s"]).models
-    problem = build_problem(models, GOALS, bounds=BOUNDS)
+    problem = build_optimisation_problem(models, GOALS, bounds=BOUNDS)
     t_fit, _ = _median(lambda: fit_models(read_table("table6_runs.csv"), FACTORS, ["force_N", "time_s"]), REPEATS)
     t_opt, res = _median(lambda: optimise(problem), REPEATS)
     t_both, _ = _median(fit_and_optimise, REPEATS)

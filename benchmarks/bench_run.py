@@ -95,9 +95,9 @@ def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
 
 def _pilot(design, config, tmp: Path) -> float:
     """Serial wall time of the design's first run alone (also warms the file cache)."""
-    from rsm.runs.design import Design
+    from rsm.runs.design import DesignFile
 
-    one = Design(design.path, design.columns, design.cells[:1], design.inputs[:1])
+    one = DesignFile(design.path, design.columns, design.cells[:1], design.inputs[:1])
     wall, _, _, (failed, reason, _, _) = _campaign(one, config, {"workers": 1}, tmp, "pilot")
     if failed:
         raise RuntimeError(f"the pilot run failed: {reason}")

@@ -102,6 +102,12 @@ def test_replicates_and_seeded_run_order():
     np.testing.assert_array_equal(shuffled["run"], np.arange(1, 17))
 
 
+def test_make_design_takes_keyword_options_and_names_an_unknown_one():
+    assert make_design("full-factorial", F, levels=3, seed=None).coded.shape == (27, 3)
+    with pytest.raises(RsmInputError, match="unknown design option.*levles"):
+        make_design("full-factorial", F, levles=3)
+
+
 def test_design_values_are_actual_units():
     t = make_design("full-factorial", F).table
     assert sorted(set(t["a_deg"])) == [0.0, 90.0] and sorted(set(t["c_rad_s"])) == [0.0, 3.14]

@@ -13,7 +13,7 @@ from pydoe import bbdesign, ccdesign
 from statsmodels.stats.multitest import multipletests
 
 from rsm.cli import main
-from rsm.diagnose import SelectConfig, build_problem, run
+from rsm.diagnose import SelectConfig, build_diagnosis_problem, run
 from rsm.diagnose.attribute import CandidatePack, conditional_p, score_candidates
 from rsm.diagnose.detect import detection_family, studentised_residuals
 from rsm.diagnose.linalg import hat_diagonal
@@ -57,7 +57,7 @@ def test_conditional_p_is_the_partial_t_test_of_one_candidate_given_the_other():
     sc = Scenario(ccdesign(3), CODED, "block", 2.0, blocks=blocked_design(ccdesign(3), 2, seed=0))
     rng = np.random.default_rng(3)
     df = make_dataset(sc, draw_truth(sc, rng), rng)
-    prob = build_problem(df, list(CODED), "y", order_column="run")
+    prob = build_diagnosis_problem(df, list(CODED), "y", order_column="run")
     pack = CandidatePack.build(prob.candidates)
     scores = score_candidates(prob.y, prob.X0, pack, np.ones(len(prob.candidates), bool), None, False)
     keys = [c.key for c in prob.candidates]
@@ -74,7 +74,7 @@ def test_the_gate_is_one_holm_family_of_effect_tests_and_one_test_per_run():
     rng = np.random.default_rng(2)
     df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
     df["aux"], df["batch"], df["run"], df["y"] = rng.normal(size=n), ["a", "b"] * (n // 2), rng.permutation(n) + 1, y
-    prob = build_problem(df, list(CODED), "y", order_column="run")
+    prob = build_diagnosis_problem(df, list(CODED), "y", order_column="run")
     tests, outliers, keep, m = detection_family(prob.y, prob.X0, prob.x_coded, prob.order, prob.candidates)
     effect = [t for t in tests if t.name != "outlier"]
     names = {t.name for t in effect}
@@ -94,7 +94,7 @@ def test_a_block_shift_hidden_in_pure_error_is_seen_by_its_partial_f_test():
     sc = Scenario(x, CODED, "block", 3.0, blocks=blocks)
     rng = np.random.default_rng(5)
     df = make_dataset(sc, draw_truth(sc, rng), rng)
-    diag, _ = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
     tests = {t.name: t for t in diag.tests}
     assert tests["lack_of_fit"].p_adjusted > 0.05
     assert tests["partial_f[block:block]"].p_adjusted < 0.05 and diag.detected
@@ -122,9 +122,9 @@ def test_a_column_that_numbers_the_rows_is_skipped_unless_listed_as_a_covariate(
     X0, y = _quadratic_data(x, 4)
     df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
     df["row"], df["y"] = np.arange(1, len(x) + 1), y
-    skipped = {s.label: s.reason for s in run(build_problem(df, list(CODED), "y"), SelectConfig())[0].skipped}
+    skipped = {s.label: s.reason for s in run(build_diagnosis_problem(df, list(CODED), "y"), SelectConfig())[0].skipped}
     assert "numbers the rows" in skipped["row"] and "--covariate" in skipped["row"]
-    keys = {c.key: c.skip_reason for c in build_problem(df, list(CODED), "y", covariates=["row"]).candidates}
+    keys = {c.key: c.skip_reason for c in build_diagnosis_problem(df, list(CODED), "y", covariates=["row"]).candidates}
     assert keys["covariate:row"] is None
     path = tmp_path / "d.csv"
     df.to_csv(path, index=False)
@@ -239,7 +239,7 @@ def test_null_control_with_harmless_extra_columns_with_and_without_the_new_tests
 def _outlier_power(sc):
     rng = np.random.default_rng(0)
     df = make_dataset(sc, draw_truth(sc, rng), rng)
-    prob = build_problem(df, list(sc.factors), "y", order_column="run")
+    prob = build_diagnosis_problem(df, list(sc.factors), "y", order_column="run")
     m = detection_family(prob.y, prob.X0, prob.x_coded, prob.order, prob.candidates)[3]
     from scipy import stats
     h, dof = hat_diagonal(prob.X0), len(prob.y) - prob.X0.shape[1] - 1

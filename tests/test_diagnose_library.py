@@ -5,7 +5,7 @@ import pytest
 from pydoe import ccdesign
 from statsmodels.stats.multitest import multipletests
 
-from rsm.diagnose import build_problem, run
+from rsm.diagnose import build_diagnosis_problem, run
 from rsm.diagnose.attribute import holm
 from rsm.diagnose.select import SelectConfig
 from rsm.diagnose.simulate import Scenario, draw_truth, make_dataset
@@ -31,8 +31,8 @@ def test_holm_matches_statsmodels_holm():
 def test_library_does_not_depend_on_the_response():
     x = ccdesign(3)
     rng = np.random.default_rng(0)
-    a = build_problem(_frame(x, rng.normal(50, 1, len(x)), aux=rng.normal(size=len(x))), list(CODED), "y")
-    b = build_problem(_frame(x, rng.normal(50, 9, len(x)), aux=a.extra["aux"]), list(CODED), "y")
+    a = build_diagnosis_problem(_frame(x, rng.normal(50, 1, len(x)), aux=rng.normal(size=len(x))), list(CODED), "y")
+    b = build_diagnosis_problem(_frame(x, rng.normal(50, 9, len(x)), aux=a.extra["aux"]), list(CODED), "y")
     assert [c.key for c in a.candidates] == [c.key for c in b.candidates]
 
 
@@ -40,7 +40,7 @@ def test_library_holds_every_kind_the_issue_lists():
     x = ccdesign(3)
     n = len(x)
     df = _frame(x, np.linspace(10, 20, n), aux=np.arange(n) % 5, batch=["p", "q"] * (n // 2), run=np.arange(1, n + 1))
-    prob = build_problem(df, list(CODED), "y", order_column="run")
+    prob = build_diagnosis_problem(df, list(CODED), "y", order_column="run")
     kinds = {c.kind for c in prob.candidates}
     assert kinds == {"term", "covariate", "block", "run_order", "transform"}
     keys = {c.key for c in prob.candidates}
@@ -53,7 +53,7 @@ def test_library_holds_every_kind_the_issue_lists():
 def test_excluded_columns_are_not_candidates():
     x = ccdesign(3)
     df = _frame(x, np.linspace(10, 20, len(x)), other_response=np.arange(len(x)))
-    prob = build_problem(df, list(CODED), "y", exclude=["other_response"])
+    prob = build_diagnosis_problem(df, list(CODED), "y", exclude=["other_response"])
     assert not any(c.column == "other_response" for c in prob.candidates)
 
 
@@ -61,7 +61,7 @@ def test_identifier_and_constant_columns_are_skipped_with_a_reason():
     x = ccdesign(3)
     n = len(x)
     df = _frame(x, np.linspace(10, 20, n), run_key=[f"k{i}" for i in range(n)], status=["ok"] * n)
-    prob = build_problem(df, list(CODED), "y")
+    prob = build_diagnosis_problem(df, list(CODED), "y")
     reasons = {c.key: c.skip_reason for c in prob.candidates}
     assert "identifier" in reasons["block:run_key"]
     assert "single level" in reasons["block:status"]
@@ -72,7 +72,7 @@ def test_identifier_and_constant_columns_are_skipped_with_a_reason():
 
 def test_cube_is_not_estimable_in_a_face_centred_ccd():
     x = ccdesign(3, face="ccf")
-    prob = build_problem(_frame(x, np.random.default_rng(1).normal(50, 1, len(x))), list(CODED), "y")
+    prob = build_diagnosis_problem(_frame(x, np.random.default_rng(1).normal(50, 1, len(x))), list(CODED), "y")
     diag, _ = run(prob, SelectConfig())
     skipped = {s.label: s.reason for s in diag.skipped}
     assert "not estimable" in skipped["x1^3"]
@@ -81,7 +81,7 @@ def test_cube_is_not_estimable_in_a_face_centred_ccd():
 def test_transforms_are_skipped_when_the_response_is_not_positive():
     x = ccdesign(3)
     y = np.random.default_rng(2).normal(0, 1, len(x))
-    diag, _ = run(build_problem(_frame(x, y), list(CODED), "y"), SelectConfig())
+    diag, _ = run(build_diagnosis_problem(_frame(x, y), list(CODED), "y"), SelectConfig())
     skipped = {s.label: s.reason for s in diag.skipped}
     assert "<= 0" in skipped["log (Box-Cox lambda 0)"]
 
@@ -92,7 +92,7 @@ def test_a2b_planted_in_a_face_centred_ccd_is_reported_ambiguous_not_as_the_wron
     sc = Scenario(ccdesign(3, face="ccf"), CODED, "a2b", 6.0)
     rng = np.random.default_rng(seed)
     df = make_dataset(sc, draw_truth(sc, rng), rng)
-    diag, _ = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
     assert diag.effects == ()
     group = {e.label for e in diag.ambiguous[0]}
     assert {"x1^2:x2", "x2:x3^2"} <= group
@@ -105,7 +105,7 @@ def test_a_strong_planted_covariate_is_added_with_a_confidence_interval_covering
     rng = np.random.default_rng(11)
     aux = rng.normal(size=n)
     y = 40 + 2 * x[:, 0] - x[:, 1] ** 2 + 3.0 * aux + rng.normal(0, 0.5, n)
-    diag, _ = run(build_problem(_frame(x, y, aux=aux), list(CODED), "y"), SelectConfig())
+    diag, _ = run(build_diagnosis_problem(_frame(x, y, aux=aux), list(CODED), "y"), SelectConfig())
     assert [e.key for e in diag.effects] == ["covariate:aux"]
     c = diag.effects[0].coefficients[0]
     assert c.ci_low < 3.0 < c.ci_high
@@ -116,8 +116,8 @@ def test_same_seed_gives_the_same_diagnosis():
     sc = Scenario(ccdesign(3), CODED, "block", 2.0)
     rng = np.random.default_rng(5)
     df = make_dataset(sc, draw_truth(sc, rng), rng)
-    a = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
-    b = run(build_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
+    a = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
+    b = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig(seed=4))[0].to_dict()
     assert a == b
 
 

@@ -55,14 +55,14 @@ def test_retention_is_fitted_on_the_logit_scale_and_recovers_a_known_logit_surfa
 
 def test_the_optimiser_sees_the_rate_and_its_gradient(tmp_path):
     from rsm.optimise.evaluate import Evaluator
-    from rsm.optimise.problem import GoalSpec, build_problem
+    from rsm.optimise.problem import GoalSpec, build_optimisation_problem
 
     data = _summary(tmp_path)
     fit = tmp_path / "fit.json"
     main(["fit", str(data), "--factors", "angle_deg,pull_mm_s", "--response", "retention_rate", "--model", "linear",
           "--json", str(fit), "-q"])
     models = load_models(fit)
-    problem = build_problem(models, [GoalSpec("retention_rate", "maximize", 0.5, 1.0)])
+    problem = build_optimisation_problem(models, [GoalSpec("retention_rate", "maximize", 0.5, 1.0)])
     ev = Evaluator(problem)
     z = np.array([0.3, -0.4])
     assert ev.responses(z[None, :])[0, 0] == pytest.approx(models["retention_rate"].predict(ev.decode(z))[0])

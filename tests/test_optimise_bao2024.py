@@ -11,7 +11,7 @@ import pytest
 from rsm.cli import main
 from rsm.factors import Factor
 from rsm.fit import fit_models
-from rsm.optimise import Bound, GoalSpec, build_problem, optimise
+from rsm.optimise import Bound, GoalSpec, build_optimisation_problem, optimise
 from rsm.optimise import desirability as dfun
 from rsm.optimise.evaluate import Evaluator
 from rsm.reference import read_table, reference_path
@@ -39,7 +39,7 @@ def paper_problem(models, twist_high):
     goals = [GoalSpec(n, *goals9[n]) for n in ("force_N", "time_s")]
     bounds = [Bound(n, goals9[n][1], goals9[n][2]) for n in ("angle_deg", "pull_mm_s")]
     bounds.append(Bound("twist_rad_s", 0.0, twist_high))
-    return build_problem(models, goals, bounds=bounds)
+    return build_optimisation_problem(models, goals, bounds=bounds)
 
 
 def grid_best(problem):

@@ -5,7 +5,7 @@ import pytest
 
 from rsm.factors import Factor
 from rsm.fit.model import FittedModel
-from rsm.optimise import GoalSpec, build_problem
+from rsm.optimise import GoalSpec, build_optimisation_problem
 from rsm.optimise import desirability as dfun
 from rsm.optimise.evaluate import Evaluator
 from rsm.optimise.goals import Goal
@@ -83,7 +83,7 @@ def _problem_with(goals, weights=None, importances=None):
     terms = ((1, 0), (0, 1))
     models = {n: FittedModel(n, tuple(f), terms, np.array(c), 0.01 * np.eye(3), 0.1, 5)
               for n, c in (("y1", [1.0, 2.0, -1.0]), ("y2", [0.0, 0.5, 3.0]))}
-    return build_problem(models, goals, weights=weights, importances=importances)
+    return build_optimisation_problem(models, goals, weights=weights, importances=importances)
 
 
 def test_the_search_evaluator_agrees_with_the_reference_functions():
@@ -141,7 +141,7 @@ def test_the_evaluator_predicts_like_the_models_for_cubic_and_reduced_term_sets(
     reduced = cubic[:4] + cubic[9:11]
     models = {n: FittedModel(n, f, t, rng.normal(size=len(t) + 1), 0.01 * np.eye(len(t) + 1), 0.1, 5)
               for n, t in (("y1", cubic), ("y2", reduced))}
-    problem = build_problem(models, [GoalSpec("y1", "maximize", -1.0, 1.0)])
+    problem = build_optimisation_problem(models, [GoalSpec("y1", "maximize", -1.0, 1.0)])
     ev = Evaluator(problem)
     z = rng.uniform(-1, 1, (50, 3))
     x = ev.decode(z)

@@ -5,7 +5,7 @@ import pytest
 from rsm.errors import RsmInputError
 from rsm.factors import Factor
 from rsm.fit.model import FittedModel
-from rsm.optimise import Bound, GoalSpec, build_problem, parse_bound, parse_goal, parse_point, parse_weight
+from rsm.optimise import Bound, GoalSpec, build_optimisation_problem, parse_bound, parse_goal, parse_point, parse_weight
 
 FACTORS = (Factor("angle_deg", 0, 90), Factor("pull_mm_s", 0, 10))
 
@@ -47,7 +47,7 @@ def test_points_need_every_factor_once():
 
 
 def test_bounds_default_to_the_fitted_range_and_imply_in_range_goals():
-    p = build_problem(models(), [GoalSpec("force_N", "minimize", 5, 15)])
+    p = build_optimisation_problem(models(), [GoalSpec("force_N", "minimize", 5, 15)])
     assert [(b.low, b.high) for b in p.bounds] == [(0, 90), (0, 10)]
     factor_goals = [g for g in p.goals if g.on_factor]
     assert [(g.name, g.kind, g.counted) for g in factor_goals] == [("angle_deg", "in_range", False),
@@ -56,28 +56,28 @@ def test_bounds_default_to_the_fitted_range_and_imply_in_range_goals():
 
 
 def test_a_factor_goal_sets_the_bound_when_none_is_given():
-    p = build_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "maximize", 10, 80)])
+    p = build_optimisation_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "maximize", 10, 80)])
     assert (p.bounds[0].low, p.bounds[0].high) == (10, 80)
     assert p.default_goals == ("pull_mm_s",)
 
 
 def test_factor_goal_limits_beyond_the_fitted_range_do_not_widen_the_search():
-    p = build_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "minimize", 0, 200)])
+    p = build_optimisation_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "minimize", 0, 200)])
     assert (p.bounds[0].low, p.bounds[0].high) == (0, 90)
     assert [g.upper for g in p.goals if g.name == "angle_deg"] == [200]
     with pytest.raises(RsmInputError, match="lie outside its fitted range"):
-        build_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "maximize", 100, 200)])
+        build_optimisation_problem(models(), [GoalSpec("force_N", "minimize", 5, 15), GoalSpec("angle_deg", "maximize", 100, 200)])
 
 
 def test_a_bound_typed_with_fewer_digits_than_the_range_is_not_extrapolation():
     f = (Factor("angle_deg", 0, 90), Factor("pull_mm_s", 0, 10.000000001))
     m = {"force_N": FittedModel("force_N", f, ((1, 0), (0, 1)), np.array([1.0, 1, 1]), np.eye(3), 1.0, 5)}
-    build_problem(m, [GoalSpec("force_N", "minimize", 0, 1)], bounds=[Bound("pull_mm_s", 0, 10.0)])
+    build_optimisation_problem(m, [GoalSpec("force_N", "minimize", 0, 1)], bounds=[Bound("pull_mm_s", 0, 10.0)])
     with pytest.raises(RsmInputError, match="outside the fitted range"):
-        build_problem(m, [GoalSpec("force_N", "minimize", 0, 1)], bounds=[Bound("pull_mm_s", 0, 10.1)])
+        build_optimisation_problem(m, [GoalSpec("force_N", "minimize", 0, 1)], bounds=[Bound("pull_mm_s", 0, 10.1)])
 
 
 def test_two_bounds_for_one_factor_are_refused():
     with pytest.raises(RsmInputError, match="two bounds for angle_deg"):
-        build_problem(models(), [GoalSpec("force_N", "minimize", 5, 15)],
+        build_optimisation_problem(models(), [GoalSpec("force_N", "minimize", 5, 15)],
                       bounds=[parse_bound("angle_deg=0:10"), parse_bound("angle_deg=0:20")])

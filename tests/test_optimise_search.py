@@ -6,7 +6,7 @@ import pytest
 
 from rsm.factors import Factor
 from rsm.fit.model import FittedModel
-from rsm.optimise import GoalSpec, SearchSettings, build_problem, optimise
+from rsm.optimise import GoalSpec, SearchSettings, build_optimisation_problem, optimise
 from rsm.optimise.evaluate import Evaluator
 from rsm.optimise.goals import Bound
 from rsm.terms import model_terms
@@ -56,7 +56,7 @@ def random_problem(seed):
         a = rng.normal(size=k)
         rhs = float(a @ centre)
         constraints.append(" + ".join(f"({c:.6f})*{f.name}" for c, f in zip(a, factors)) + f" <= {rhs:.6f}")
-    return build_problem(models, goals, bounds=bounds, weights=weights, importances=importances,
+    return build_optimisation_problem(models, goals, bounds=bounds, weights=weights, importances=importances,
                          constraints=constraints)
 
 
@@ -141,7 +141,7 @@ def _one_factor_problem(goal, bound=(0.0, 1.0)):
     f = Factor("x_mm", 0.0, 1.0)
     # coded z = 2x - 1, so y = 10 x = 5 + 5 z
     m = FittedModel("y_N", (f,), ((1,),), np.array([5.0, 5.0]), 0.01 * np.eye(2), 0.1, 5)
-    return build_problem({"y_N": m}, [goal], bounds=[Bound("x_mm", *bound)])
+    return build_optimisation_problem({"y_N": m}, [goal], bounds=[Bound("x_mm", *bound)])
 
 
 def test_a_maximum_on_the_upper_bound_is_flagged():
@@ -184,7 +184,7 @@ def test_goals_that_cannot_be_met_give_d_zero_and_say_so():
 def test_a_linear_constraint_moves_the_optimum_onto_it():
     f = Factor("x_mm", 0.0, 1.0)
     m = FittedModel("y_N", (f,), ((1,),), np.array([5.0, 5.0]), 0.01 * np.eye(2), 0.1, 5)
-    problem = build_problem({"y_N": m}, [GoalSpec("y_N", "maximize", 0.0, 10.0)], constraints=["2*x_mm <= 1.2"])
+    problem = build_optimisation_problem({"y_N": m}, [GoalSpec("y_N", "maximize", 0.0, 10.0)], constraints=["2*x_mm <= 1.2"])
     best = optimise(problem).best
     assert best.factors["x_mm"] == pytest.approx(0.6, abs=1e-7)
     assert best.on_constraint == ("2*x_mm <= 1.2",)

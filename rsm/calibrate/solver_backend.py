@@ -21,7 +21,7 @@ from typing import Callable
 from solver.interface import INPUT_NAMES
 
 from ..runs import CampaignConfig, RunStore, run_campaign
-from ..runs.design import Design
+from ..runs.design import DesignFile
 from ..runs.executors import make_executor
 from ..runs.solvers import DEFAULT_SOLVER, build_params, resolve_solver
 
@@ -69,7 +69,7 @@ class SolverPredictor:
         for pkey, idx in groups.items():
             overrides, full = build_params(self.ref, [], base=dict(pkey))
             inputs = tuple(dict(zip(INPUT_NAMES, map(float, requests[i][1]))) for i in idx)
-            design = Design(Path("<calibrate>"), INPUT_NAMES, tuple(tuple(repr(v) for v in d.values()) for d in inputs),
+            design = DesignFile(Path("<calibrate>"), INPUT_NAMES, tuple(tuple(repr(v) for v in d.values()) for d in inputs),
                             inputs)
             config = CampaignConfig(solver=self.ref, params=full, overrides=overrides, fidelity=self.fidelity,
                                     timeout_s=self.timeout_s)

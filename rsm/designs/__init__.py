@@ -1,6 +1,6 @@
 """Experimental designs: standard types through pydoe, and presets from publications.
 
-``make_design(type, factors, args)`` and ``preset_design(name)`` return a :class:`Design`
+``make_design(kind, factors, **options)`` and ``preset_design(name)`` return a :class:`Design`
 holding the runs in actual (uncoded) units together with the factors that define the coding.
 New design types are new modules in ``rsm.designs.types``; presets in ``rsm.designs.presets``.
 """
@@ -58,28 +58,32 @@ class Design:
         return path
 
 
-def _options(args=None, **kw):
-    base = {"levels": 2, "generator": None, "resolution": None, "face": "circumscribed", "alpha": "rotatable",
-            "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1, "blocks": None,
-            "runs": None, "model": "quadratic", "constraint": [], "candidate_levels": None, "augment": None,
-            "starts": 10}
-    if args is not None:
-        base.update({k: v for k, v in vars(args).items() if k in base and v is not None})
-    base.update(kw)
-    return SimpleNamespace(**base)
+# every option make_design takes, with its default (None: the type's own default or "not used")
+DESIGN_OPTIONS = {"levels": 2, "generator": None, "resolution": None, "face": "circumscribed", "alpha": "rotatable",
+                  "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1, "blocks": None,
+                  "runs": None, "model": "quadratic", "constraint": [], "candidate_levels": None, "augment": None,
+                  "starts": 10}
 
 
-def make_design(kind: str, factors: list[Factor], args=None, **options) -> Design:
+def _options(options: dict) -> SimpleNamespace:
+    unknown = sorted(set(options) - set(DESIGN_OPTIONS))
+    if unknown:
+        raise RsmInputError(f"unknown design option(s) {', '.join(unknown)}; choose from {', '.join(DESIGN_OPTIONS)}")
+    return SimpleNamespace(**{**DESIGN_OPTIONS, **{k: v for k, v in options.items() if v is not None}})
+
+
+def make_design(kind: str, factors: list[Factor], **options) -> Design:
     """A design of type ``kind`` (see DESIGN_TYPES) over ``factors``.
 
-    Options (from ``args`` or keywords): ``center`` centre points added once (per block for a
-    blocked design), ``replicates`` copies of the whole design, ``seed`` to randomise the run
-    order (within blocks; it also seeds LHS and the optimal-design starts), plus the type's own
-    options (``levels``, ``generator``, ``resolution``, ``face``, ``alpha``, ``samples``,
-    ``criterion``, ``blocks``, ``runs``, ``model``, ``constraint``, ``augment``)."""
+    Options (keywords; None or absent means the default in ``DESIGN_OPTIONS``): ``center`` centre
+    points added once (per block for a blocked design), ``replicates`` copies of the whole design,
+    ``seed`` to randomise the run order (within blocks; it also seeds LHS and the optimal-design
+    starts), plus the type's own options (``levels``, ``generator``, ``resolution``, ``face``,
+    ``alpha``, ``samples``, ``criterion``, ``blocks``, ``runs``, ``model``, ``constraint``,
+    ``candidate_levels``, ``augment``, ``starts``)."""
     if kind not in DESIGN_TYPES:
         raise RsmInputError(f"unknown design type {kind!r}; choose from {', '.join(DESIGN_TYPES)}")
-    opts = _options(args, **options)
+    opts = _options(options)
     module = DESIGN_TYPES[kind]
     if not factors and hasattr(module, "default_factors"):
         factors = module.default_factors(opts)

@@ -15,7 +15,7 @@ from ..factors import Factor
 from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to_dict
 from .candidates import Candidate, LibraryContext, build_library
 from .detect import detection_family
-from .result import (Coefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
+from .result import (EffectCoefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
 from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
                      structure_of)
 
@@ -23,7 +23,7 @@ MIN_TEST_DF = 3  # residual df the base model must leave so a candidate can be t
 
 
 @dataclass(frozen=True)
-class Problem:
+class DiagnosisProblem:
     """One response's data, coded and checked, with the candidate library built for it."""
 
     response: str
@@ -38,7 +38,7 @@ class Problem:
     extra: dict = field(repr=False)
     model_mode: bool
 
-    def subset(self, keep: np.ndarray) -> "Problem":
+    def subset(self, keep: np.ndarray) -> "DiagnosisProblem":
         """The same problem on the runs where ``keep`` is True (candidates' columns sliced alike)."""
         cands = [c if c.columns is None else replace(c, columns=c.columns[keep]) for c in self.candidates]
         return replace(self, y=self.y[keep], offset=self.offset[keep], x_coded=self.x_coded[keep], X0=self.X0[keep],
@@ -50,12 +50,12 @@ class Problem:
 class Corrected:
     """The base and final structures with their full-data fits, for predicting new runs."""
 
-    problem: Problem
+    problem: DiagnosisProblem
     base: Structure
     final: Structure
 
-    def predict(self, which: str, new: "Problem") -> np.ndarray:
-        """Predict the runs of ``new`` (a Problem built the same way on other data), in response units."""
+    def predict(self, which: str, new: "DiagnosisProblem") -> np.ndarray:
+        """Predict the runs of ``new`` (a DiagnosisProblem built the same way on other data), in response units."""
         st = self.base if which == "base" else self.final
         X = design(self.problem.X0, self.problem.candidates, st)
         z = self.problem.y - self.problem.offset if st.lam is None else _fwd(self.problem.y, st.lam)
@@ -74,8 +74,8 @@ def _fwd(y, lam):
     return forward(y, lam)
 
 
-def build_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, base: str = "quadratic",
-                  model=None, order_column: str | None = None, exclude=(), covariates=()) -> Problem:
+def build_diagnosis_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, base: str = "quadratic",
+                  model=None, order_column: str | None = None, exclude=(), covariates=()) -> DiagnosisProblem:
     """Check the data and build the base model matrix and the candidate library for ``response``.
 
     ``model`` is a FittedModel (model mode: the discrepancy from its predictions is explained).
@@ -135,7 +135,7 @@ def build_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, b
         extra[col] = s.to_numpy(dtype=float) if pd.api.types.is_numeric_dtype(s) else s.to_numpy(dtype=object)
     ctx = LibraryContext(tuple(names), x_coded, terms, model is not None, extra, order_column, order,
                          bool(np.all(y > 0)), tuple(covariates))
-    return Problem(response, y, offset, x_coded, X0, base_label, tuple(names), build_library(ctx), order, extra,
+    return DiagnosisProblem(response, y, offset, x_coded, X0, base_label, tuple(names), build_library(ctx), order, extra,
                    model is not None)
 
 
@@ -147,7 +147,7 @@ def _numeric(s: pd.Series, what: str) -> np.ndarray:
     return v.to_numpy(dtype=float)
 
 
-def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: bool = True,
+def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_tests: bool = True,
         column_tests: bool = True, outlier_tests: bool = True):
     """Detection, attribution and cross-validated addition. Returns (Diagnosis, Corrected).
 
@@ -227,7 +227,7 @@ def run(problem: Problem, cfg: SelectConfig = SelectConfig(), *, with_tests: boo
     return diag, Corrected(p, base, final)
 
 
-def _first_candidate(p: Problem, cfg: SelectConfig):
+def _first_candidate(p: DiagnosisProblem, cfg: SelectConfig):
     """The candidate the selection would add first on ``p`` (or the first of the group it stops on),
     the first step's scores, and the candidate indices of that effect (the group, if it stopped on one)."""
     from .attribute import CandidatePack
@@ -238,7 +238,7 @@ def _first_candidate(p: Problem, cfg: SelectConfig):
     return (p.candidates[group[0]] if group else None), path.first_scores, group
 
 
-def _studentised_with(p: Problem, c: Candidate):
+def _studentised_with(p: DiagnosisProblem, c: Candidate):
     from .candidates.transforms import forward
     from .detect import studentised_residuals
     if c.kind == "transform":
@@ -246,7 +246,7 @@ def _studentised_with(p: Problem, c: Candidate):
     return studentised_residuals(p.y, np.hstack([p.X0, c.columns]), p.offset)
 
 
-def _hidden_outliers(problem: Problem, keep: np.ndarray, family_size: int, cfg: SelectConfig):
+def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: int, cfg: SelectConfig):
     """A real effect's lack of fit inflates the base model's residual sd and can hide a bad run from
     the outlier tests. So, once, with the candidate the selection would add first on the runs kept
     in the model, the kept runs' externally studentised residuals are tested again (Bonferroni over
@@ -267,7 +267,7 @@ def _hidden_outliers(problem: Problem, keep: np.ndarray, family_size: int, cfg: 
                                note=f"{c.kind} {c.label}") for j in hit)
 
 
-def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):
+def _explained_outliers(p: DiagnosisProblem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):
     """Which outlying runs an effect explains. Take the candidate E the selection would add first on
     all runs (or the first of the group it stops on). If with E in the model none of the flagged
     runs is outlying any more (Bonferroni over the family), then either they are E's symptoms or E
@@ -297,19 +297,19 @@ def _explained_outliers(p: Problem, outliers, keep: np.ndarray, family_size: int
     return rows, f"{c.kind} {c.label}", ()
 
 
-def _predict(fitted_on: Problem, st: Structure, at: Problem) -> np.ndarray:
+def _predict(fitted_on: DiagnosisProblem, st: Structure, at: DiagnosisProblem) -> np.ndarray:
     """Predictions at the runs of ``at`` of structure ``st`` fitted to ``fitted_on``."""
     return Corrected(fitted_on, st, st).predict("final", at)
 
 
-def _errors(p: Problem, st: Structure, splits, cv: float):
+def _errors(p: DiagnosisProblem, st: Structure, splits, cv: float):
     X = design(p.X0, p.candidates, st)
     fitted, press, *_ = in_sample(p.y, p.offset, X, st.lam)
     rmse = float(np.sqrt(np.mean((p.y - fitted) ** 2)))
     return ErrorSummary(rmse, cv, press)
 
 
-def _identity(p: Problem, c: Candidate) -> dict:
+def _identity(p: DiagnosisProblem, c: Candidate) -> dict:
     return {"kind": c.kind, "label": c.label, "key": c.key,
             "term": term_to_dict(c.term, list(p.factor_names)) if c.term is not None else None,
             "column": c.column, "transform": c.transform}
@@ -330,7 +330,7 @@ def _record(p, cands, i, step, freq, final: Structure | None, cfg, note=""):
         for j, name in enumerate(c.column_names):
             b = float(beta[start + j])
             se = float(np.sqrt(s2 * xtx_inv[start + j, start + j]))
-            rows.append(Coefficient(name, b, se, b - t * se, b + t * se))
+            rows.append(EffectCoefficient(name, b, se, b - t * se, b + t * se))
         coefs = tuple(rows)
     kw = _identity(p, c)
     if step is not None:

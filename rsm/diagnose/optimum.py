@@ -100,7 +100,7 @@ def compare_optimum(corrected: dict, factors, goals, bounds=(), seed: int = 0, a
 
     ``corrected`` maps response -> Corrected; ``goals`` are ``rsm.optimise.GoalSpec``; ``bounds``
     are ``rsm.optimise.Bound``."""
-    from ..optimise import build_problem, optimise
+    from ..optimise import build_optimisation_problem, optimise
     from ..optimise.search import SearchSettings
     out, notes = {}, []
     points = [{"factors": dict(p), "predicted_base": {}, "predicted_corrected": {}} for p in at]
@@ -115,7 +115,7 @@ def compare_optimum(corrected: dict, factors, goals, bounds=(), seed: int = 0, a
                     notes.append(f"{name}: modelled on the Box-Cox lambda {lam:g} scale; its goal limits were "
                                  "mapped through the transform (desirability linear on that scale)")
         gs = [_map_goal(g, lams.get(g.name)) if g.name in lams else g for g in goals]
-        res = optimise(build_problem(models, gs, bounds=list(bounds)), SearchSettings(seed=seed))
+        res = optimise(build_optimisation_problem(models, gs, bounds=list(bounds)), SearchSettings(seed=seed))
         best = res.best
         x = np.array([[best.factors[f.name] for f in factors]])
         preds = {}

@@ -6,11 +6,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .core import Problem
+from .core import DiagnosisProblem
 from .result import Diagnosis
 
 
-def residual_panels(problem: Problem, factor_values: np.ndarray) -> list[tuple[str, np.ndarray]]:
+def residual_panels(problem: DiagnosisProblem, factor_values: np.ndarray) -> list[tuple[str, np.ndarray]]:
     """(axis label, values) for every panel but the fitted-value one."""
     panels = [(name, factor_values[:, j]) for j, name in enumerate(problem.factor_names)]
     if problem.order is not None:
@@ -20,7 +20,7 @@ def residual_panels(problem: Problem, factor_values: np.ndarray) -> list[tuple[s
     return panels
 
 
-def plot_residuals(problem: Problem, diag: Diagnosis, factor_values: np.ndarray, path: str | Path) -> Path:
+def plot_residuals(problem: DiagnosisProblem, diag: Diagnosis, factor_values: np.ndarray, path: str | Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

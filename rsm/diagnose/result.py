@@ -21,7 +21,7 @@ class TestResult:
 
 
 @dataclass(frozen=True)
-class Coefficient:
+class EffectCoefficient:
     """One fitted coefficient of an added effect (units: response per unit of the effect's column)."""
 
     name: str
@@ -90,7 +90,7 @@ class EffectRecord:
     p_adjusted: float = float("nan")
     vif: float = float("nan")
     selection_frequency: float = float("nan")
-    coefficients: tuple[Coefficient, ...] = ()
+    coefficients: tuple[EffectCoefficient, ...] = ()
     note: str = ""
     correlated: tuple[CorrelatedRecord, ...] = ()
 

@@ -294,7 +294,7 @@ class TrialOutcome:
 def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outlier_tests: bool = True,
           order_column: str | None = "run") -> TrialOutcome:
     """Generate, diagnose (refit mode, order column ``run`` unless told otherwise) and score on fresh data."""
-    from .core import build_problem, run
+    from .core import build_diagnosis_problem, run
     from .select import SelectConfig
     cfg = cfg or SelectConfig()
     rng = np.random.default_rng(seed)
@@ -302,10 +302,10 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
     details: dict = {}
     df = make_dataset(sc, truth, rng, details=details)
     factors = list(sc.factors)
-    prob = build_problem(df, factors, "y", order_column=order_column)
+    prob = build_diagnosis_problem(df, factors, "y", order_column=order_column)
     diag, corr = run(prob, cfg, column_tests=column_tests, outlier_tests=outlier_tests)
     fresh_df, fresh_mean = make_dataset(sc, truth, rng, with_mean=True, corrupt=False)
-    fresh = build_problem(fresh_df, factors, "y", order_column=order_column)
+    fresh = build_diagnosis_problem(fresh_df, factors, "y", order_column=order_column)
     before = float(np.sqrt(np.mean((fresh.y - corr.predict("base", fresh)) ** 2)))
     after = float(np.sqrt(np.mean((fresh.y - corr.predict("final", fresh)) ** 2))) if diag.effects else before
     amb = tuple(e.key for g in diag.ambiguous for e in g)

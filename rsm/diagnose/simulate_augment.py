@@ -41,7 +41,7 @@ def augment_trial(sc: Scenario, seed: int, arm: str, n_new: int = 4, starts: int
     """One data set: diagnose, augment by ``arm`` (``t_optimal``: rsm augment's runs for the ambiguous
     group, if the diagnosis has one holding the planted term, else no augmentation; ``random``: uniform
     runs in the box whatever the diagnosis), simulate the new responses, diagnose again."""
-    from .core import build_problem, run
+    from .core import build_diagnosis_problem, run
     from .next_runs import ambiguity_problem, choose_runs
     from .report import json_document
     from .select import SelectConfig
@@ -55,7 +55,7 @@ def augment_trial(sc: Scenario, seed: int, arm: str, n_new: int = 4, starts: int
     rng = np.random.default_rng(seed)  # the same stream as simulate.trial, so the data sets are the same
     truth = draw_truth(sc, rng)
     df = make_dataset(sc, truth, rng)
-    diag, _ = run(build_problem(df, factors, "y", order_column="run"), cfg, with_tests=False)
+    diag, _ = run(build_diagnosis_problem(df, factors, "y", order_column="run"), cfg, with_tests=False)
     group = [e.key for e in diag.ambiguous[0]] if diag.ambiguous else []
     ambiguous = key in group
     lam = float("nan")
@@ -85,6 +85,6 @@ def augment_trial(sc: Scenario, seed: int, arm: str, n_new: int = 4, starts: int
     new["run"] = np.arange(len(df) + 1, len(df) + n_new + 1)
     new["y"] = y_new
     augmented = pd.concat([df, new], ignore_index=True)
-    after, _ = run(build_problem(augmented, factors, "y", order_column="run"), cfg, with_tests=False)
+    after, _ = run(build_diagnosis_problem(augmented, factors, "y", order_column="run"), cfg, with_tests=False)
     first = after.effects[0].key if after.effects else ""
     return AugmentOutcome(ambiguous, first, first == key, lam)

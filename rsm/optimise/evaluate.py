@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import Problem
+from .problem import OptimisationProblem
 
 CHUNK = 100_000  # points per block when evaluating large grids (bounds memory)
 
@@ -20,7 +20,7 @@ class Evaluator:
     """Evaluates every model at once: the union of the models' terms gives one model matrix and
     a coefficient matrix with one column per response (zeros where a model lacks a term)."""
 
-    def __init__(self, problem: Problem):
+    def __init__(self, problem: OptimisationProblem):
         self.problem = problem
         k = len(problem.factors)
         terms: list[tuple[int, ...]] = []

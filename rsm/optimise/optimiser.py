@@ -5,12 +5,12 @@ import numpy as np
 
 from ..errors import RsmInputError
 from .evaluate import Evaluator
-from .problem import Problem
+from .problem import OptimisationProblem
 from .result import HullTest, OptimisationResult, Solution, describe
 from .search import SearchSettings, search
 
 
-def optimise(problem: Problem, settings: SearchSettings = SearchSettings()) -> OptimisationResult:
+def optimise(problem: OptimisationProblem, settings: SearchSettings = SearchSettings()) -> OptimisationResult:
     """Search for the largest D; distinct solutions best first."""
     ev = Evaluator(problem)
     candidates, info = search(problem, settings, ev)
@@ -19,7 +19,7 @@ def optimise(problem: Problem, settings: SearchSettings = SearchSettings()) -> O
     return OptimisationResult(problem, sols, info["sample_points"], info["sample_fraction_at_best"], settings.seed)
 
 
-def evaluate_at(problem: Problem, point: dict[str, float]) -> Solution:
+def evaluate_at(problem: OptimisationProblem, point: dict[str, float]) -> Solution:
     """Describe a point given in actual units (e.g. a published optimum). Points outside the
     bounds are evaluated too: their factors' in_range desirability is then 0, and the flags say so."""
     names = problem.factor_names

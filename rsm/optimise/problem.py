@@ -39,7 +39,7 @@ class GoalSpec:
 
 
 @dataclass(frozen=True, eq=False)
-class Problem:
+class OptimisationProblem:
     """Everything the search needs. Bounds are aligned with ``factors``; goals are ordered
     responses first (in model order), then factor goals."""
 
@@ -76,11 +76,11 @@ class Problem:
         b = np.array([c.rhs for c in self.constraints], dtype=float)
         return A * half, b - A @ centre
 
-    def replace_goal(self, goal: Goal) -> "Problem":
+    def replace_goal(self, goal: Goal) -> "OptimisationProblem":
         goals = tuple(goal if g.name == goal.name else g for g in self.goals)
         return _replace(self, goals=goals)
 
-    def replace_bound(self, bound: Bound) -> "Problem":
+    def replace_bound(self, bound: Bound) -> "OptimisationProblem":
         """A copy with one factor's bound changed (and its implied in_range goal with it)."""
         bounds = tuple(bound if b.name == bound.name else b for b in self.bounds)
         goals = self.goals
@@ -102,14 +102,14 @@ class Problem:
         }
 
 
-def _replace(problem: Problem, **changes) -> Problem:
+def _replace(problem: OptimisationProblem, **changes) -> OptimisationProblem:
     from dataclasses import replace
     new = replace(problem, **changes)
     check_problem(new)
     return new
 
 
-def check_problem(problem: Problem) -> None:
+def check_problem(problem: OptimisationProblem) -> None:
     """Raise RsmInputError when the problem contradicts itself or leaves the fitted region
     without permission; a changed bound is re-checked the same way."""
     for f, b in zip(problem.factors, problem.bounds):
@@ -130,10 +130,10 @@ def check_problem(problem: Problem) -> None:
             raise RsmInputError(f"no point within the bounds satisfies the constraint(s): {texts}")
 
 
-def build_problem(models: dict[str, FittedModel], goals: list[GoalSpec], *,
+def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalSpec], *,
                   bounds: list[Bound] = (), weights: dict[str, tuple[float, float]] | None = None,
                   importances: dict[str, int] | None = None, constraints: list[str] = (),
-                  allow_extrapolation: bool = False, design_points=None) -> Problem:
+                  allow_extrapolation: bool = False, design_points=None) -> OptimisationProblem:
     """Assemble and check a problem. ``weights`` maps a goal's name to (r1, r2); one weight for
     min/max goals is given as (r, r). Factor bounds default to a factor goal's limits (within the
     fitted range unless extrapolation is allowed), else to the fitted range; every factor without
@@ -232,7 +232,7 @@ def build_problem(models: dict[str, FittedModel], goals: list[GoalSpec], *,
         if pts.ndim != 2 or pts.shape[1] != len(names):
             raise RsmInputError(f"design points must have one column per factor ({', '.join(names)})")
     defaults = tuple(n for n in names if n not in by_name)
-    problem = Problem(factors, tuple(model_list), tuple(full_bounds), tuple(built), tuple(cons),
+    problem = OptimisationProblem(factors, tuple(model_list), tuple(full_bounds), tuple(built), tuple(cons),
                       allow_extrapolation, pts, tuple(warnings), defaults)
     check_problem(problem)
     return problem

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .evaluate import Evaluator
-from .problem import Problem
+from .problem import OptimisationProblem
 
 BOUND_TOL_CODED = 1e-5  # a coordinate this close (coded units) to a bound is "on" it
 CONSTRAINT_TOL_CODED = 1e-6
@@ -63,7 +63,7 @@ class Solution:
 
 @dataclass(frozen=True)
 class OptimisationResult:
-    problem: Problem
+    problem: OptimisationProblem
     solutions: tuple[Solution, ...]       # best first
     sample_points: int
     sample_fraction_at_best: float
@@ -117,7 +117,7 @@ class HullTest:
         return bool(self.tri.find_simplex(np.atleast_2d(z), tol=1e-9)[0] >= 0)
 
 
-def describe(problem: Problem, ev: Evaluator, z_coded, source: str = "", hull: HullTest | None = None,
+def describe(problem: OptimisationProblem, ev: Evaluator, z_coded, source: str = "", hull: HullTest | None = None,
              alpha: float = 0.05) -> Solution:
     z = np.asarray(z_coded, dtype=float).reshape(1, -1)
     box = problem.bounds_coded()

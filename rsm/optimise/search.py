@@ -21,7 +21,7 @@ from scipy.optimize import Bounds, LinearConstraint, differential_evolution, min
 from scipy.stats import qmc
 
 from .evaluate import Evaluator
-from .problem import Problem
+from .problem import OptimisationProblem
 
 FEAS_TOL = 1e-9  # constraint slack (coded units) that still counts as satisfied
 
@@ -42,7 +42,7 @@ class SearchSettings:
 
 
 @dataclass(frozen=True)
-class Candidate:
+class CandidateOptimum:
     z_coded: np.ndarray
     overall: float
     margin: float
@@ -192,8 +192,8 @@ def _de(ev: Evaluator, box, A, b, settings: SearchSettings):
     return res.x
 
 
-def search(problem: Problem, settings: SearchSettings = SearchSettings(),
-           evaluator: Evaluator | None = None) -> tuple[list[Candidate], dict]:
+def search(problem: OptimisationProblem, settings: SearchSettings = SearchSettings(),
+           evaluator: Evaluator | None = None) -> tuple[list[CandidateOptimum], dict]:
     """Distinct local optima of D, best first, and facts about the sample (for plateau reports)."""
     ev = evaluator or Evaluator(problem)
     box = problem.bounds_coded()
@@ -225,10 +225,10 @@ def search(problem: Problem, settings: SearchSettings = SearchSettings(),
     m = ev.margin(zs)
     # best first: by the objective (-D where D > 0, else the violation of the limits), then by margin
     order = np.lexsort((-m, np.round(ev.objective(zs), 12)))
-    merged: list[Candidate] = []
+    merged: list[CandidateOptimum] = []
     for i in order:
         if all(np.linalg.norm(zs[i] - c.z_coded) > settings.merge_distance_coded for c in merged):
-            merged.append(Candidate(zs[i].copy(), float(D[i]), float(m[i]), str(sources[i])))
+            merged.append(CandidateOptimum(zs[i].copy(), float(D[i]), float(m[i]), str(sources[i])))
     best = merged[0].overall if merged else 0.0
     Ds = ev.overall(z)
     info = {

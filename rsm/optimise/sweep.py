@@ -11,7 +11,7 @@ from ..errors import RsmInputError
 from ..factors import parse_number
 from .goals import Bound
 from .optimiser import optimise
-from .problem import Problem
+from .problem import OptimisationProblem
 from .result import Solution
 from .search import SearchSettings
 
@@ -78,7 +78,7 @@ def parse_sweep(spec: str) -> SweepSpec:
     return SweepSpec(name.strip(), param, start, stop, int(steps_f))
 
 
-def swept_problem(problem: Problem, spec: SweepSpec, value: float) -> Problem:
+def swept_problem(problem: OptimisationProblem, spec: SweepSpec, value: float) -> OptimisationProblem:
     """The problem with the swept parameter set to ``value`` (checked like any problem)."""
     goal = next((g for g in problem.goals if g.name == spec.name), None)
     if goal is None:
@@ -105,7 +105,7 @@ def swept_problem(problem: Problem, spec: SweepSpec, value: float) -> Problem:
     return problem.replace_goal(new_goal)
 
 
-def run_sweep(problem: Problem, spec: SweepSpec, settings: SearchSettings = SearchSettings(),
+def run_sweep(problem: OptimisationProblem, spec: SweepSpec, settings: SearchSettings = SearchSettings(),
               progress=None) -> SweepResult:
     """Re-optimise at every value. Every swept problem is built (and checked) before the first
     search, so a contradictory value fails at once rather than after minutes."""

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 from ..errors import RsmInputError
 from ..runs.campaign import CampaignSummary, run_campaign
-from ..runs.design import Design
+from ..runs.design import DesignFile
 from ..runs.solvers import params_to_dict
 from .population import Population, sample_apples
 from .summary import SUMMARY_COLUMNS, summarise_point
@@ -19,13 +19,13 @@ SAMPLE_COLUMN = "sample"
 
 @dataclass(frozen=True)
 class PopulationRuns:
-    design: Design                 # the user's design
+    design: DesignFile                 # the user's design
     apples: tuple                  # per design row: tuple of {parameter: value}, in sample order
     campaign: CampaignSummary      # over the expanded design (row-major: design row, then sample)
     summaries: tuple               # per design row: summarise_point(...)
 
 
-def apple_params(population: Population, design: Design, samples: int, seed: int, overrides: dict, loader):
+def apple_params(population: Population, design: DesignFile, samples: int, seed: int, overrides: dict, loader):
     """Per design row, its apples; and per apple (row-major) the campaign's (overrides, params).
 
     Every apple's parameters go through the solver's own loader here, so an impossible draw
@@ -48,17 +48,17 @@ def apple_params(population: Population, design: Design, samples: int, seed: int
     return tuple(apples), row_params
 
 
-def expanded_design(design: Design, samples: int) -> Design:
+def expanded_design(design: DesignFile, samples: int) -> DesignFile:
     """One row per apple: each design row repeated ``samples`` times, in row-major order."""
     cells, inputs = [], []
     for c, x in zip(design.cells, design.inputs):
         for j in range(samples):
             cells.append(c + (str(j + 1),))
             inputs.append(x)
-    return Design(design.path, design.columns + (SAMPLE_COLUMN,), tuple(cells), tuple(inputs))
+    return DesignFile(design.path, design.columns + (SAMPLE_COLUMN,), tuple(cells), tuple(inputs))
 
 
-def run_population(design: Design, population: Population, samples: int, seed: int, config, store, executor,
+def run_population(design: DesignFile, population: Population, samples: int, seed: int, config, store, executor,
                    loader, progress=None, drawn=None) -> PopulationRuns:
     """Solve and summarise; ``drawn`` is apple_params' answer when the caller has it already."""
     apples, row_params = drawn or apple_params(population, design, samples, seed, config.overrides, loader)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 from solver.interface import STATUSES
 
-from .design import Design
+from .design import DesignFile
 from .keys import canonical_inputs, canonical_json, run_key, sha256_text
 from .solvers import SolverRef
 from .store import LEASE_S, REUSABLE, RETRYABLE, RunMeta, RunStore
@@ -96,7 +96,7 @@ class _Heartbeat(threading.Thread):
         self.join(timeout=5)
 
 
-def run_campaign(design: Design, config: CampaignConfig, store: RunStore, executor,
+def run_campaign(design: DesignFile, config: CampaignConfig, store: RunStore, executor,
                  progress=None, row_params=None) -> CampaignSummary:
     """Solve every row of ``design``. ``row_params`` (optional, one per design row): that row's
     ``(overrides, params)``, e.g. a sampled apple's, used instead of the config's (its key, the

@@ -26,7 +26,7 @@ RESULT_COLUMNS = ("force_N", "time_s", "status", "reason", "run_key", "outcome")
 
 
 @dataclass(frozen=True)
-class Design:
+class DesignFile:
     path: Path
     columns: tuple[str, ...]              # as in the file
     cells: tuple[tuple[str, ...], ...]    # cell text per row, in file order
@@ -38,7 +38,7 @@ class Design:
         return f"row {i + 1}"
 
 
-def read_design(path: str | Path) -> Design:
+def read_design(path: str | Path) -> DesignFile:
     path = Path(path)
     text = read_text(path, "design")  # UTF-8; a spreadsheet may start the file with a BOM
     try:
@@ -72,14 +72,14 @@ def read_design(path: str | Path) -> Design:
             raise RsmInputError(f"{where}: {exc}") from None
         cells.append(row)
         inputs.append(values)
-    return Design(path, header, tuple(cells), tuple(inputs))
+    return DesignFile(path, header, tuple(cells), tuple(inputs))
 
 
 def _number(value) -> str:
     return "" if value is None else repr(float(value))
 
 
-def results_csv(design: Design, rows: list[dict]) -> str:
+def results_csv(design: DesignFile, rows: list[dict]) -> str:
     """The results table: design columns as written, then the responses, status, reason, key and
     outcome.
 

@@ -5,7 +5,7 @@ import json
 from pathlib import Path
 
 from ... import __version__
-from ...designs import DESIGN_TYPES, PRESETS, make_design, preset_design
+from ...designs import DESIGN_OPTIONS, DESIGN_TYPES, PRESETS, make_design, preset_design
 from ...errors import RsmInputError
 from ...factors import load_factors_toml, parse_factor
 from ..io import command_line, ensure_writable, write_json_atomic
@@ -55,7 +55,7 @@ def run(args) -> int:
             raise RsmInputError("--augment works with --type optimal (D-optimal runs added to the existing design)")
         if args.augment and Path(args.augment).resolve() == out.resolve():
             raise RsmInputError("-o must differ from --augment: the existing design is never overwritten")
-        design = make_design(args.type, factors, args)
+        design = make_design(args.type, factors, **{k: getattr(args, k) for k in DESIGN_OPTIONS if hasattr(args, k)})
     design.write(out)
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),
                "factors": [f.to_dict() for f in design.factors], **design.info, "command": command_line(args),

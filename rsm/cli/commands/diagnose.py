@@ -59,7 +59,7 @@ def run(args) -> int:
 
     import numpy as np
 
-    from ...diagnose.core import build_problem, run as run_diagnosis
+    from ...diagnose.core import build_diagnosis_problem, run as run_diagnosis
     from ...diagnose.report import json_document, markdown
     from ...diagnose.select import SelectConfig
     from ...fit.data import read_csv, require_columns, resolve_factors
@@ -111,7 +111,7 @@ def run(args) -> int:
     diags, corrected, problems = [], {}, {}
     for r in responses:
         others = [o for o in responses if o != r]
-        prob = build_problem(df, factors, r, base=args.base, model=models[r] if models else None,
+        prob = build_diagnosis_problem(df, factors, r, base=args.base, model=models[r] if models else None,
                              order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
         try:
             d, c = run_diagnosis(prob, cfg)
@@ -170,7 +170,7 @@ def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:
         columns.append(f.code(x))
     if base is not None:
         X = model_matrix(np.column_stack(columns), model_terms(len(factors), base))
-        # (too few runs for the base model is build_problem's message, so that one comes first)
+        # (too few runs for the base model is build_diagnosis_problem's message, so that one comes first)
         if X.shape[0] - X.shape[1] >= MIN_TEST_DF and np.linalg.matrix_rank(X) < X.shape[1]:
             raise RsmInputError(f"the design cannot estimate every term of the {base} base model (aliased "
                                 f"terms); choose a smaller --base")
@@ -182,7 +182,7 @@ def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:
     n = len(df)
     needed = (len(model_terms(len(factors), base)) + 1 if base is not None else 0) + MIN_TEST_DF
     smallest_training = n - -(-n // cv_folds)  # a fold holds at most ceil(n / folds) runs out
-    if n >= needed and smallest_training < needed:  # (n < needed: build_problem's "too few runs" says it)
+    if n >= needed and smallest_training < needed:  # (n < needed: build_diagnosis_problem's "too few runs" says it)
         raise RsmInputError(f"with --cv-folds {cv_folds} a training fold keeps {smallest_training} of the {n} runs; "
                             f"testing a candidate needs {needed} (use more folds or more runs)")
     for col in candidates:

@@ -126,7 +126,7 @@ def _plot_path(args) -> Path | None:
 def run(args) -> int:
     # heavy imports stay out of `rsm --help`
     from ...fit.model import load_models
-    from ...optimise import (GoalSpec, SearchSettings, build_problem, evaluate_at, optimise, parse_bound,
+    from ...optimise import (GoalSpec, SearchSettings, build_optimisation_problem, evaluate_at, optimise, parse_bound,
                              parse_goal, parse_point)
     from ...optimise.markdown import markdown_report, terminal_text
     from ...optimise.plot import choose_factors, plot_desirability
@@ -151,7 +151,7 @@ def run(args) -> int:
     bounds = [parse_bound(s) for s in args.bound]
     factor_names = list(next(iter(models.values())).factor_names) if models else []
     design, design_source = _design_points(args, factor_names)
-    problem = build_problem(models, goals, bounds=bounds, weights=_weights(args.weight),
+    problem = build_optimisation_problem(models, goals, bounds=bounds, weights=_weights(args.weight),
                             importances=_importances(args.importance), constraints=args.constraint,
                             allow_extrapolation=args.allow_extrapolation, design_points=design)
     points = [parse_point(s, problem.factor_names) for s in args.at]
