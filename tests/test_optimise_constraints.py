@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rsm.errors import RsmInputError
-from rsm.optimise.constraints import parse_constraint
+from rsm.constraints import parse_constraint
 
 NAMES = ["angle_deg", "pull_mm_s", "twist_rad_s"]
 

@@ -1,30 +1,7 @@
-"""The solver package is physics only: nothing under solver/ imports rsm (the style guide's
-`solver/` must not import `rsm`), and the CLI's light commands never load the compiled kernels."""
-import ast
+"""The CLI's light commands never load the solver's compiled kernels (that nothing under solver/
+imports rsm is checked with the rest of the layering in test_import_layering.py)."""
 import subprocess
 import sys
-from pathlib import Path
-
-import solver
-
-SOLVER_DIR = Path(solver.__file__).parent
-
-
-def _imports(path: Path):
-    tree = ast.parse(path.read_text(), filename=str(path))
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            yield from (alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            yield node.module
-
-
-def test_nothing_under_solver_imports_rsm():
-    files = sorted(SOLVER_DIR.rglob("*.py"))
-    assert len(files) > 10
-    offenders = {str(f.relative_to(SOLVER_DIR)): name for f in files for name in _imports(f)
-                 if name == "rsm" or name.startswith("rsm.")}
-    assert offenders == {}
 
 
 def test_help_and_fit_do_not_import_numba_or_compile(tmp_path):

@@ -7,7 +7,7 @@
                                      GoalSpec("time_s", "minimize", 0.7, 1.3)])
     result = optimise(problem)          # result.best.factors, result.best.overall, ...
 """
-from .constraints import LinearConstraint, parse_constraint  # noqa: F401
+from ..constraints import LinearConstraint, parse_constraint  # noqa: F401
 from .goals import Bound, Goal, parse_bound, parse_goal, parse_importance, parse_point, parse_weight  # noqa: F401
 from .optimiser import evaluate_at, optimise  # noqa: F401
 from .problem import GoalSpec, OptimisationProblem, build_optimisation_problem  # noqa: F401

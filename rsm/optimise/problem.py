@@ -10,7 +10,7 @@ from scipy.optimize import linprog
 
 from ..errors import RsmInputError
 from ..factors import Factor
-from .constraints import LinearConstraint, parse_constraint
+from ..constraints import LinearConstraint, parse_constraint
 from .goals import Bound, Goal
 
 if TYPE_CHECKING:  # importing rsm.fit at run time would pull in statsmodels for nothing

@@ -64,7 +64,7 @@ def run(args) -> int:
     problem = ambiguity_problem(doc, read_csv(data_path), str(data_path), args.response, args.group)
     constraints = []
     if args.constraint:
-        from ...optimise.constraints import parse_constraint
+        from ...constraints import parse_constraint
         for text in args.constraint:
             constraints += parse_constraint(text, [f.name for f in problem.factors])
     result = choose_runs(problem, args.runs, constraints, args.candidate_levels, args.starts, args.seed)

@@ -80,7 +80,7 @@ def generate(factors, args):
     constraints = []
     if args.constraint:
         # the same parser as rsm optimise, so a region is written the same way everywhere
-        from ...optimise.constraints import parse_constraint
+        from ...constraints import parse_constraint
         for text in args.constraint:
             constraints += parse_constraint(text, [f.name for f in factors])
     levels = args.candidate_levels or (5 if k <= 4 else 3)
