@@ -3,8 +3,8 @@
 tests/data/demo_baseline/expected/ holds the Markdown and CSV tables that main at db2f33f wrote for
 the demo's study (made by ``python tests/demo_tables.py OUT`` on that code; the solver's outputs it
 started from are in ../inputs/, as `make demo` made them). Here the same steps run with this code,
-and every table is compared: the same tables under the same headings, and the same numbers, in the
-same order, as written.
+and every table is compared: the same tables under the same headings, the same numbers, in the same
+order, as written, and the same cells marked † (the paper's misprints).
 """
 from __future__ import annotations
 
@@ -35,6 +35,8 @@ def _same_tables(expected_text: str, actual_text: str, skip=()) -> None:
     for heading, rows in want.items():
         assert len(got[heading]) == len(rows), f"{heading}: row count"
         assert numbers(got[heading]) == numbers(rows), f"{heading}: numbers differ"
+        assert [sum("†" in c for c in r) for r in got[heading]] == [sum("†" in c for c in r) for r in rows], \
+            f"{heading}: the misprint marks moved"
 
 
 def test_the_baseline_has_every_markdown_file_of_the_demo():

@@ -193,7 +193,7 @@ def test_changing_one_result_changes_the_report(tmp_path):
     frame.to_csv(results, index=False)
     after = render_markdown(build_report(load_study(root), figures=False))
     assert before != after
-    line = next(l for l in after.splitlines() if l.startswith("| 10 |"))
+    line = next(l for l in after.splitlines() if re.match(r"\|\s*10\s*\|", l))
     paper_f = reference.read_table("table6_runs.csv").loc[9, "force_N"]
     assert "31.25" in line
     assert f"{100 * (31.25 - paper_f) / paper_f:+.1f}%" in line
@@ -362,7 +362,8 @@ def test_markdown_twin_has_the_same_tables(report):
     md = render_markdown(report)
     n_tables = sum(len(s.tables) for s in report.sections)
     assert md.count("\n### ") >= n_tables
-    assert md.count("|---|") >= n_tables
+    separators = [l for l in md.splitlines() if re.fullmatch(r"\|(\s*:?-{3,}:?\s*\|)+", l)]
+    assert len(separators) >= n_tables
 
 
 def test_cli_rejects_a_study_folder_that_does_not_exist(tmp_path, capsys):

@@ -2,6 +2,7 @@
 a new section into the HTML and Markdown report (issue 16, acceptance 2)."""
 from __future__ import annotations
 
+import re
 import sys
 import textwrap
 
@@ -50,7 +51,7 @@ def test_a_section_in_one_new_file_is_rendered_in_html_and_markdown(tmp_path, ex
     assert 'data-section="throwaway"' in html and 'data-table="throwaway-count"' in html
     assert "<td class=\"num\">36</td>" in html
     assert "## 6. A throwaway section" in md and "### Throwaway runs count" in md
-    assert "| runs | 36 |" in md.replace("  ", " ")
+    assert re.search(r"\|\s*runs\s*\|\s*36\s*\|", md)
     assert report.warnings == ()
 
 

@@ -1,5 +1,6 @@
 """The validation table is produced (coarse fidelity and a subset, to stay fast)."""
 import json
+import re
 
 import pandas as pd
 import pytest
@@ -39,7 +40,7 @@ def test_every_target_has_a_pass_or_miss_against_the_lab_means(report):
     assert t0["pass"] == (abs(t0["ours"] / lab0 - 1) <= 0.10)
     assert all(isinstance(t["pass"], bool) for t in targets.values())
     md = report.with_suffix(".md").read_text()
-    assert md.count("| pass |") + md.count("| **miss** |") == 5
+    assert len(re.findall(r"\|\s*(?:pass|\*\*miss\*\*)\s*\|$", md, re.M)) == 5
     for t in targets.values():
         if not t["pass"]:
             assert f"MISS: {t['target']}" in md

@@ -1,19 +1,13 @@
 """Markdown report and JSON document of a diagnosis (one or more responses)."""
 from __future__ import annotations
 
+from ..format import general as _f
+from ..format import markdown_table
 from .result import Diagnosis
 
 
-def _f(x, nd=4) -> str:
-    if x is None:
-        return "-"
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return str(x)
-    if x != x:
-        return "-"
-    return f"{x:.{nd}g}"
+def _table(columns, rows) -> list[str]:
+    return markdown_table(rows, columns).splitlines()
 
 
 def json_document(diags: list[Diagnosis], command: list[str], version: str, optimum=None, plots=None,
@@ -50,34 +44,33 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
         lines += ["### Detection tests on the base model (one Holm family)", "",
                   "Omnibus tests on the residuals, a partial F test of each candidate outside the factor space "
                   "added to the base model, and one test per run of its externally studentised residual "
-                  "(the `outlier` row shows the largest), all Holm-adjusted together.", "",
-                  "| test | statistic | df | p | p (Holm) | note |", "|---|---|---|---|---|---|"]
-        for t in d.tests:
-            lines.append(f"| {t.name} | {_f(t.statistic)} | {t.df} | {_f(t.p, 3)} | {_f(t.p_adjusted, 3)} | {t.note} |")
+                  "(the `outlier` row shows the largest), all Holm-adjusted together.", ""]
+        lines += _table(["test", "statistic", "df", "p", "p (Holm)", "note"],
+                        [[t.name, _f(t.statistic), t.df, _f(t.p, 3), _f(t.p_adjusted, 3), t.note] for t in d.tests])
         lines += ["", "### Outlying runs", ""]
         if d.outliers:
             lines += [f"Left out of the search ({d.n_runs - len(d.outliers)} of {d.n_runs} runs used); "
-                      "their residuals below are predictions of the fit without them.", "",
-                      "| run (row in the data) | externally studentised residual | p (adjusted, family) | tested with |",
-                      "|---|---|---|---|"]
-            for o in d.outliers:
-                lines.append(f"| {o.run} | {_f(o.studentized_residual)} | {_f(o.p_adjusted, 3)} | "
-                             f"{('base + ' + o.note + ' (Bonferroni)') if o.note else 'base model (Holm)'} |")
+                      "their residuals below are predictions of the fit without them.", ""]
+            lines += _table(["run (row in the data)", "externally studentised residual", "p (adjusted, family)",
+                             "tested with"],
+                            [[o.run, _f(o.studentized_residual), _f(o.p_adjusted, 3),
+                              ("base + " + o.note + " (Bonferroni)") if o.note else "base model (Holm)"]
+                             for o in d.outliers])
             lines.append("")
         else:
             lines += ["None.", ""]
         lines += ["### Effects added (in order)", ""]
         if d.effects:
-            lines += ["| kind | effect | p (Holm) | selected in folds | estimate | 95% CI (post-selection) |",
-                      "|---|---|---|---|---|---|"]
+            rows = []
             for e in d.effects:
                 if e.coefficients:
                     est = "; ".join(_f(c.estimate) for c in e.coefficients)
                     ci = "; ".join(f"[{_f(c.ci_low)}, {_f(c.ci_high)}]" for c in e.coefficients)
                 else:
                     est, ci = "(transform)", "-"
-                lines.append(f"| {e.kind} | {e.label} | {_f(e.p_adjusted, 3)} | {_f(e.selection_frequency, 2)} "
-                             f"| {est} | {ci} |")
+                rows.append([e.kind, e.label, _f(e.p_adjusted, 3), _f(e.selection_frequency, 2), est, ci])
+            lines += _table(["kind", "effect", "p (Holm)", "selected in folds", "estimate", "95% CI (post-selection)"],
+                            rows)
             if any(e.correlated for e in d.effects):
                 lines.append("")
             for e in d.effects:
@@ -109,19 +102,18 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
                       "model's columns, so drift cannot be told apart from factor effects on this run order "
                       "(was the run order randomised?).", ""]
         eb, ea = d.error_before, d.error_after
-        lines += ["### Error before and after (response units)", "",
-                  "| model | RMSE | cross-validated RMSE | PRESS |", "|---|---|---|---|",
-                  f"| base | {_f(eb.rmse)} | {_f(eb.cv_rmse)} | {_f(eb.press)} |",
-                  f"| final | {_f(ea.rmse)} | {_f(ea.cv_rmse)} | {_f(ea.press)} |", ""]
+        errors = [("base", eb), ("final", ea)]
         if d.error_before_all_runs is not None:
-            e0 = d.error_before_all_runs
-            lines[-1:-1] = [f"| base, every run (outlying ones included) | {_f(e0.rmse)} | {_f(e0.cv_rmse)} | "
-                            f"{_f(e0.press)} |"]
+            errors.append(("base, every run (outlying ones included)", d.error_before_all_runs))
+        lines += ["### Error before and after (response units)", ""]
+        lines += _table(["model", "RMSE", "cross-validated RMSE", "PRESS"],
+                        [[name, _f(e.rmse), _f(e.cv_rmse), _f(e.press)] for name, e in errors]) + [""]
+        if d.error_before_all_runs is not None:
             lines += [f"Base and final rows are on the {d.n_runs - len(d.outliers)} runs used.", ""]
-        lines += ["### First-step scores of the candidates", "",
-                  "| kind | candidate | statistic | p | p (Holm) | VIF |", "|---|---|---|---|---|---|"]
-        for e in sorted(d.scores, key=lambda e: e.p):
-            lines.append(f"| {e.kind} | {e.label} | {_f(e.statistic)} | {_f(e.p, 3)} | {_f(e.p_adjusted, 3)} | {_f(e.vif, 3)} |")
+        lines += ["### First-step scores of the candidates", ""]
+        lines += _table(["kind", "candidate", "statistic", "p", "p (Holm)", "VIF"],
+                        [[e.kind, e.label, _f(e.statistic), _f(e.p, 3), _f(e.p_adjusted, 3), _f(e.vif, 3)]
+                         for e in sorted(d.scores, key=lambda e: e.p)])
         if d.skipped:
             lines += ["", "Skipped candidates:", ""]
             for s in d.skipped:
@@ -130,19 +122,16 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
             lines += ["", f"![residuals]({plots[d.response].name})"]
         lines.append("")
     if optimum is not None:
-        lines += ["## Optimum: base models vs corrected models", "",
-                  "| models | " + " | ".join(optimum.base["factors"]) + " | " +
-                  " | ".join(f"predicted {r}" for r in optimum.base["predicted"]) + " | D |",
-                  "|---" * (2 + len(optimum.base["factors"]) + len(optimum.base["predicted"])) + "|"]
+        lines += ["## Optimum: base models vs corrected models", ""]
         rows = [("optimum, base models", optimum.base), ("optimum, corrected models", optimum.corrected)]
         for pt in optimum.points:
             rows.append(("given point (--at), base models", {"factors": pt["factors"], "predicted": pt["predicted_base"]}))
             rows.append(("given point (--at), corrected models",
                          {"factors": pt["factors"], "predicted": pt["predicted_corrected"]}))
-        for label, o in rows:
-            fac = " | ".join(_f(v, 5) for v in o["factors"].values())
-            pr = " | ".join(_f(o.get("predicted", {}).get(r), 4) for r in optimum.base["predicted"])
-            lines.append(f"| {label} | {fac} | {pr} | {_f(o.get('desirability'), 3)} |")
+        lines += _table(["models", *optimum.base["factors"], *(f"predicted {r}" for r in optimum.base["predicted"]), "D"],
+                        [[label, *(_f(v, 5) for v in o["factors"].values()),
+                          *(_f(o.get("predicted", {}).get(r), 4) for r in optimum.base["predicted"]),
+                          _f(o.get("desirability"), 3)] for label, o in rows])
         lines.append("")
         for n in optimum.notes:
             lines.append(f"- {n}")

@@ -3,6 +3,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ..format import finite
+
 
 @dataclass(frozen=True)
 class TestResult:
@@ -16,8 +18,8 @@ class TestResult:
     note: str = ""
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "statistic": _num(self.statistic), "df": self.df, "p": _num(self.p),
-                "p_adjusted": _num(self.p_adjusted), "note": self.note}
+        return {"name": self.name, "statistic": finite(self.statistic), "df": self.df, "p": finite(self.p),
+                "p_adjusted": finite(self.p_adjusted), "note": self.note}
 
 
 @dataclass(frozen=True)
@@ -31,8 +33,8 @@ class EffectCoefficient:
     ci_high: float
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "estimate": _num(self.estimate), "se": _num(self.se),
-                "ci_low": _num(self.ci_low), "ci_high": _num(self.ci_high)}
+        return {"name": self.name, "estimate": finite(self.estimate), "se": finite(self.se),
+                "ci_low": finite(self.ci_low), "ci_high": finite(self.ci_high)}
 
 
 @dataclass(frozen=True)
@@ -47,8 +49,8 @@ class OutlierRecord:
     note: str = ""      # set when found only with this effect in the model (the second look)
 
     def to_dict(self) -> dict:
-        d = {"run": self.run, "studentized_residual": _num(self.studentized_residual),
-             "p_adjusted": _num(self.p_adjusted)}
+        d = {"run": self.run, "studentized_residual": finite(self.studentized_residual),
+             "p_adjusted": finite(self.p_adjusted)}
         if self.note:
             d["with_effect"] = self.note
         return d
@@ -70,8 +72,8 @@ class CorrelatedRecord:
         d = {"kind": self.kind, "label": self.label}
         if self.column is not None:
             d["column"] = self.column
-        d.update({"correlation": _num(self.correlation), "p_effect_given_other": _num(self.p_effect_given_other),
-                  "p_other_given_effect": _num(self.p_other_given_effect)})
+        d.update({"correlation": finite(self.correlation), "p_effect_given_other": finite(self.p_effect_given_other),
+                  "p_other_given_effect": finite(self.p_other_given_effect)})
         return d
 
 
@@ -106,13 +108,13 @@ class EffectRecord:
 
     def to_dict(self) -> dict:
         d = self.identity()
-        d.update({"statistic": _num(self.statistic), "p": _num(self.p), "p_adjusted": _num(self.p_adjusted),
-                  "vif": _num(self.vif), "selection_frequency": _num(self.selection_frequency)})
+        d.update({"statistic": finite(self.statistic), "p": finite(self.p), "p_adjusted": finite(self.p_adjusted),
+                  "vif": finite(self.vif), "selection_frequency": finite(self.selection_frequency)})
         if self.coefficients:
             d["coefficients"] = [c.to_dict() for c in self.coefficients]
             if len(self.coefficients) == 1:
                 c = self.coefficients[0]
-                d.update({"estimate": _num(c.estimate), "ci_low": _num(c.ci_low), "ci_high": _num(c.ci_high)})
+                d.update({"estimate": finite(c.estimate), "ci_low": finite(c.ci_low), "ci_high": finite(c.ci_high)})
         if self.correlated:
             d["correlated"] = [c.to_dict() for c in self.correlated]
         if self.note:
@@ -130,7 +132,7 @@ class ErrorSummary:
     press: float
 
     def to_dict(self) -> dict:
-        return {"rmse": _num(self.rmse), "cv_rmse": _num(self.cv_rmse), "press": _num(self.press)}
+        return {"rmse": finite(self.rmse), "cv_rmse": finite(self.cv_rmse), "press": finite(self.press)}
 
 
 @dataclass(frozen=True)
@@ -193,12 +195,3 @@ class Diagnosis:
             "cv": {"folds": self.cv_folds, "repeats": self.cv_repeats},
             "alpha": self.alpha,
         }
-
-
-def _num(x):
-    """JSON-safe float: NaN and infinities become None."""
-    try:
-        x = float(x)
-    except (TypeError, ValueError):
-        return None
-    return x if x == x and abs(x) != float("inf") else None

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..io import write_text_atomic
-from ..reference import read_table, reference_path
+from ..reference import find_misprint, read_table, reference_path
 from ..terms import term_label
 
 ANOVA_TABLES = {"bao2024": {"force_N": ("table7", "table7_anova_force.csv"),
@@ -49,8 +49,6 @@ def _rel(printed: str, ours: float) -> float | None:
 
 
 def comparison_rows(result, paper: str = "bao2024") -> list[dict]:
-    misprints = read_table("misprints.csv", paper)
-    known = {(r.table, r.response, r.source, r.quantity): r for r in misprints.itertuples()}
     rows = []
 
     def add(table, response, source, quantity, printed, ours):
@@ -58,7 +56,7 @@ def comparison_rows(result, paper: str = "bao2024") -> list[dict]:
             return
         printed = str(printed)
         ok = reproduces(printed, ours)
-        m = known.get((table, response, source, quantity))
+        m = find_misprint(table, source, quantity, response, paper)
         status = "reproduces" if ok else ("misprint" if m is not None else "differs")
         rows.append({"table": table, "response": response, "source": source, "quantity": quantity,
                      "printed": printed, "ours": ours, "relative_difference": _rel(printed, ours), "status": status,

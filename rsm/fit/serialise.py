@@ -1,23 +1,14 @@
 """FitResult -> the JSON form ``rsm fit --json`` writes (see README for the schema)."""
 from __future__ import annotations
 
-import math
-
-
 from .. import __version__
+from ..format import finite
 from ..terms import term_to_dict
 
 
-def _num(v):
-    if v is None:
-        return None
-    v = float(v)
-    return v if math.isfinite(v) else None
-
-
 def _coef_rows(coefs, names):
-    return [{"term": term_to_dict(c.term, names), "estimate": _num(c.estimate), "se": _num(c.se),
-             "ci_low": _num(c.ci_low), "ci_high": _num(c.ci_high), "vif": _num(c.vif)} for c in coefs]
+    return [{"term": term_to_dict(c.term, names), "estimate": finite(c.estimate), "se": finite(c.se),
+             "ci_low": finite(c.ci_low), "ci_high": finite(c.ci_high), "vif": finite(c.vif)} for c in coefs]
 
 
 def response_to_dict(r) -> dict:
@@ -26,22 +17,22 @@ def response_to_dict(r) -> dict:
     bc = r.box_cox
     return {
         "anova": [{"source": row.source, "term": None if row.term is None else term_to_dict(row.term, names),
-                   "sum_sq": _num(row.sum_sq), "df": int(row.df), "mean_sq": _num(row.mean_sq), "F": _num(row.F),
-                   "p": _num(row.p), "significant": row.significant} for row in r.anova],
-        "fit": {k: _num(v) for k, v in vars(r.fit).items()},
+                   "sum_sq": finite(row.sum_sq), "df": int(row.df), "mean_sq": finite(row.mean_sq), "F": finite(row.F),
+                   "p": finite(row.p), "significant": row.significant} for row in r.anova],
+        "fit": {k: finite(v) for k, v in vars(r.fit).items()},
         "coefficients": {"coded": _coef_rows(r.coded, names), "actual": _coef_rows(r.actual, names)},
         "equation": {"coded": r.equation("coded"), "actual": r.equation("actual")},
         "diagnostics": [
-            {"run": i + 1, "actual": _num(d.actual[i]), "predicted": _num(d.predicted[i]),
-             "residual": _num(d.residual[i]), "leverage": _num(d.leverage[i]), "studentized": _num(d.studentized[i]),
-             "externally_studentized": _num(d.externally_studentized[i]),
-             "cooks_distance": _num(d.cooks_distance[i]), "dffits": _num(d.dffits[i])}
+            {"run": i + 1, "actual": finite(d.actual[i]), "predicted": finite(d.predicted[i]),
+             "residual": finite(d.residual[i]), "leverage": finite(d.leverage[i]), "studentized": finite(d.studentized[i]),
+             "externally_studentized": finite(d.externally_studentized[i]),
+             "cooks_distance": finite(d.cooks_distance[i]), "dffits": finite(d.dffits[i])}
             for i in range(len(d.actual))],
-        "box_cox": {"lambda_best": _num(bc.lambda_best), "ci_low": _num(bc.ci_low), "ci_high": _num(bc.ci_high),
-                    "lambda_current": _num(bc.lambda_current), "recommended": bool(bc.recommended),
+        "box_cox": {"lambda_best": finite(bc.lambda_best), "ci_low": finite(bc.ci_low), "ci_high": finite(bc.ci_high),
+                    "lambda_current": finite(bc.lambda_current), "recommended": bool(bc.recommended),
                     "recommendation": bc.recommendation,
                     "profile": {"lambda": [float(v) for v in bc.lambdas[::10]],
-                                "ln_residual_ss": [_num(v) for v in bc.ln_rss[::10]]}},
+                                "ln_residual_ss": [finite(v) for v in bc.ln_rss[::10]]}},
         "model": r.model.to_dict(),
         "scale": r.model.scale,   # "logit": anova, coefficients and diagnostics are on the logit scale
         **({"blocks": blocks_to_dict(r.blocks)} if r.blocks is not None else {}),
@@ -51,26 +42,26 @@ def response_to_dict(r) -> dict:
 
 def blocks_to_dict(b) -> dict:
     return {"column": b.column, "coding": "sum-to-zero (coefficients and the stored model are the average block's)",
-            "sum_sq": _num(b.sum_sq), "df": int(b.df),
-            "effects": [{"level": lev, "effect": _num(e), "se": _num(s)}
+            "sum_sq": finite(b.sum_sq), "df": int(b.df),
+            "effects": [{"level": lev, "effect": finite(e), "se": finite(s)}
                         for lev, e, s in zip(b.levels, b.effects, b.se)]}
 
 
 def canonical_to_dict(c, names) -> dict:
-    return {"stationary_point": {"coded": dict(zip(names, map(_num, c.stationary_coded))),
-                                 "actual": dict(zip(names, map(_num, c.stationary_actual)))},
-            "predicted": _num(c.predicted),
-            "eigenvalues": [_num(v) for v in c.eigenvalues],
-            "eigenvectors": [dict(zip(names, map(_num, c.eigenvectors[:, j]))) for j in range(c.eigenvectors.shape[1])],
+    return {"stationary_point": {"coded": dict(zip(names, map(finite, c.stationary_coded))),
+                                 "actual": dict(zip(names, map(finite, c.stationary_actual)))},
+            "predicted": finite(c.predicted),
+            "eigenvalues": [finite(v) for v in c.eigenvalues],
+            "eigenvectors": [dict(zip(names, map(finite, c.eigenvectors[:, j]))) for j in range(c.eigenvectors.shape[1])],
             "nature": c.nature, "ridge_tol": c.ridge_tol,
-            "inside_design_region": c.inside_region, "distance_coded": _num(c.distance_coded),
+            "inside_design_region": c.inside_region, "distance_coded": finite(c.distance_coded),
             "units": "coded factors (-1 to +1 over each factor's range) unless 'actual'; eigenvalues per coded unit^2"}
 
 
 def path_to_dict(points, names, direction) -> dict:
     return {"direction": direction, "points": [
-        {"distance_coded": _num(p.distance_coded), "coded": dict(zip(names, map(_num, p.coded))),
-         "actual": dict(zip(names, map(_num, p.actual))), "predicted": _num(p.predicted)} for p in points]}
+        {"distance_coded": finite(p.distance_coded), "coded": dict(zip(names, map(finite, p.coded))),
+         "actual": dict(zip(names, map(finite, p.actual))), "predicted": finite(p.predicted)} for p in points]}
 
 
 def fit_result_to_dict(result) -> dict:

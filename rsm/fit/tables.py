@@ -5,13 +5,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from ..format import STAT_LABELS, frame_markdown, p_value
 from ..io import write_text_atomic
-
-
-def _p_text(p):
-    if p is None:
-        return ""
-    return "< 0.0001" if p < 1e-4 else f"{p:.4f}"
 
 
 def _mark(row):
@@ -24,13 +19,11 @@ def _mark(row):
 
 def anova_frame(r) -> pd.DataFrame:
     return pd.DataFrame([{"source": row.source, "sum_sq": row.sum_sq, "df": row.df, "mean_sq": row.mean_sq,
-                          "F": row.F, "p": row.p, "p_text": _p_text(row.p), "mark": _mark(row)} for row in r.anova])
+                          "F": row.F, "p": row.p, "p_text": p_value(row.p, missing=""), "mark": _mark(row)} for row in r.anova])
 
 
 def fit_stats_frame(r) -> pd.DataFrame:
-    labels = {"std_dev": "Std. Dev.", "mean": "Mean", "cv_percent": "C.V. %", "r2": "R²", "adj_r2": "Adjusted R²",
-              "pred_r2": "Predicted R²", "press": "PRESS", "adeq_precision": "Adeq Precision"}
-    return pd.DataFrame([{"statistic": labels[k], "key": k, "value": v} for k, v in vars(r.fit).items()])
+    return pd.DataFrame([{"statistic": STAT_LABELS[k], "key": k, "value": v} for k, v in vars(r.fit).items()])
 
 
 def coefficients_frame(r, units: str) -> pd.DataFrame:
@@ -91,8 +84,7 @@ def path_lines(points, names, direction) -> list[str]:
 
 
 def _md(df: pd.DataFrame, floatfmt: str = ".6g") -> str:
-    df = df.astype(object).where(pd.notna(df), None)  # blank cells, not "nan"
-    return df.to_markdown(index=False, floatfmt=floatfmt, missingval="")
+    return frame_markdown(df, floatfmt)
 
 
 def markdown_report(result, title: str) -> str:

@@ -1,12 +1,9 @@
 """Text renderings of an optimisation: the terminal table and the Markdown report."""
 from __future__ import annotations
 
+from ..format import general, markdown_table
 from .result import OptimisationResult, Solution
 from .sweep import SweepResult
-
-
-def _fmt(v: float) -> str:
-    return f"{v:.4g}"
 
 
 def _flags(s: Solution) -> str:
@@ -28,38 +25,38 @@ def solution_rows(result: OptimisationResult, solutions, first_col: str = "#") -
     p = result.problem
     head = ([first_col] + p.factor_names + [f"{r} (95% PI)" for r in p.response_names]
             + [f"d({g.name})" for g in p.goals if g.counted] + ["D", "flags"])
-    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for label, s in solutions:
-        cells = [label] + [_fmt(s.factors[n]) for n in p.factor_names]
-        cells += [f"{_fmt(s.responses[r].mean)} ({_fmt(s.responses[r].pi_low)}, {_fmt(s.responses[r].pi_high)})"
-                  for r in p.response_names]
+        cells = [label] + [general(s.factors[n]) for n in p.factor_names]
+        cells += [f"{general(s.responses[r].mean)} ({general(s.responses[r].pi_low)}, "
+                  f"{general(s.responses[r].pi_high)})" for r in p.response_names]
         cells += [f"{s.desirability[g.name]:.4f}" for g in p.goals if g.counted]
         cells += [f"{s.overall:.6f}", _flags(s)]
-        rows.append("| " + " | ".join(cells) + " |")
-    return rows
+        rows.append(cells)
+    return markdown_table(rows, head).splitlines()
 
 
 def goal_rows(result: OptimisationResult) -> list[str]:
-    rows = ["| name | on | goal | lower | target | upper | weight | importance |", "|---|---|---|---|---|---|---|---|"]
+    rows = []
     for g in result.problem.goals:
         weight = "-" if g.kind == "in_range" else (
             f"{g.weight_low:g}:{g.weight_high:g}" if g.kind == "target" else f"{g.weight_low:g}")
         imp = str(g.importance) if g.counted else "- (not counted)"
-        rows.append(f"| {g.name} | {'factor' if g.on_factor else 'response'} | {g.kind} | {g.lower:g} | "
-                    f"{'-' if g.target is None else f'{g.target:g}'} | {g.upper:g} | {weight} | {imp} |")
-    return rows
+        rows.append([g.name, "factor" if g.on_factor else "response", g.kind, f"{g.lower:g}",
+                     "-" if g.target is None else f"{g.target:g}", f"{g.upper:g}", weight, imp])
+    return markdown_table(rows, ["name", "on", "goal", "lower", "target", "upper", "weight", "importance"]).splitlines()
 
 
 def sweep_rows(sw: SweepResult, result: OptimisationResult) -> list[str]:
     p = result.problem
     head = [sw.spec.label, "D"] + p.factor_names + p.response_names + ["flags"]
-    rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
     for pt in sw.points:
         s = pt.best
-        cells = [f"{pt.value:g}", f"{s.overall:.6f}"] + [_fmt(s.factors[n]) for n in p.factor_names]
-        cells += [_fmt(s.responses[r].mean) for r in p.response_names] + [_flags(s)]
-        rows.append("| " + " | ".join(cells) + " |")
-    return rows
+        cells = [f"{pt.value:g}", f"{s.overall:.6f}"] + [general(s.factors[n]) for n in p.factor_names]
+        cells += [general(s.responses[r].mean) for r in p.response_names] + [_flags(s)]
+        rows.append(cells)
+    return markdown_table(rows, head).splitlines()
 
 
 def summary_lines(result: OptimisationResult) -> list[str]:

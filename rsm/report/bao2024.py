@@ -11,6 +11,7 @@ from __future__ import annotations
 import pandas as pd
 
 from .. import reference
+from ..fit.paper import ANOVA_TABLES, EQUATIONS
 
 TITLE = "Apple fruit-stalk abscission: response-surface study report"
 
@@ -24,6 +25,9 @@ RESPONSE_LABELS = {"force_N": "abscission force (N)", "time_s": "fracture time (
 PAPER_ANOVA = {"force_N": ("table7_anova_force", "Table 7"), "time_s": ("table8_anova_time", "Table 8")}
 # response -> the paper's name of its fitted equation in actual units
 PAPER_EQUATIONS = {"force_N": "Eq. (12)", "time_s": "Eq. (13)"}
+# response -> the names the misprints file gives the response's ANOVA table and equation (rsm.fit.paper's)
+ANOVA_TABLE_IDS = {response: table for response, (table, _) in ANOVA_TABLES["bao2024"].items()}
+EQUATION_IDS = dict(EQUATIONS["bao2024"])
 
 # (response, x factor, y factor) -> the paper's figure of that surface, the third factor at its centre
 PAPER_FIGURES = {("force_N", "angle_deg", "pull_mm_s"): "Fig. 29", ("force_N", "angle_deg", "twist_rad_s"): "Fig. 30",

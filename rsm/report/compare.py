@@ -14,13 +14,13 @@ import pandas as pd
 
 from ..terms import term_from_dict, term_label
 from . import misprints
-from .bao2024 import (FACTOR_LABELS, FACTORS, OUR_FIT_LABEL, PAPER_ANOVA, PAPER_EQUATIONS, PAPER_FIT_LABEL,
-                      RESPONSE_LABELS, RESPONSES, label, paper_table)
-from .load import JsonPiece, Study, finite
-from .table import Cell, Table, diff_cell, fmt, fmt_p, num_cell, rel_diff, text_cell
+from ..format import STAT_LABELS, finite, number, p_value, rel_diff
+from .bao2024 import (ANOVA_TABLE_IDS, EQUATION_IDS, FACTOR_LABELS, FACTORS, OUR_FIT_LABEL, PAPER_ANOVA,
+                      PAPER_EQUATIONS, PAPER_FIT_LABEL, RESPONSE_LABELS, RESPONSES, label, paper_table)
+from .blocks import Cell, Table
+from .load import JsonPiece, Study
+from .table import diff_cell, num_cell, text_cell
 
-STAT_LABELS = {"std_dev": "Std. dev.", "mean": "Mean", "cv_percent": "C.V. %", "r2": "R²", "adj_r2": "Adj. R²",
-               "pred_r2": "Pred. R²", "press": "PRESS", "adeq_precision": "Adeq. precision"}
 
 
 # --------------------------------------------------------------------------- fit JSON access
@@ -110,21 +110,21 @@ def coefficient_rows(source: FitSource, response: str, units: str) -> dict[str, 
 
 # --------------------------------------------------------------------------- comparison helpers
 def _compare_cells(paper_value, ours_values: list, tol: float | None = None, sig: int = 4,
-                   paper_cls: str = "", paper_title: str = "", p_value: bool = False) -> list[Cell]:
+                   paper_cls: str = "", paper_title: str = "", is_p: bool = False) -> list[Cell]:
     """[paper, ours1, Δ1, ours2, Δ2, ...]; p-values printed as bounds ('<0.0001') are compared as bounds."""
     bound = misprints._bound(paper_value) if isinstance(paper_value, str) else None
-    if p_value:
-        pc = Cell(str(paper_value).replace("<", "< ") if bound else fmt_p(finite(paper_value)),
+    if is_p:
+        pc = Cell(str(paper_value).replace("<", "< ") if bound else p_value(finite(paper_value)),
                   ("num " + paper_cls).strip(), paper_title)
     else:
         pv = finite(paper_value)
-        pc = Cell(fmt(pv, sig) if pv is not None else (str(paper_value) if paper_value not in (None, "")
+        pc = Cell(number(pv, sig) if pv is not None else (str(paper_value) if paper_value not in (None, "")
                                                         and not _is_nan(paper_value) else "—"),
                   ("num " + paper_cls).strip(), paper_title)
     cells = [pc]
     for ours in ours_values:
         o = finite(ours)
-        cells.append(Cell(fmt_p(o) if p_value else fmt(o, sig), "num" if o is not None else "num missing"))
+        cells.append(Cell(p_value(o) if is_p else number(o, sig), "num" if o is not None else "num missing"))
         if bound is not None:
             op, b = bound
             if o is None:
@@ -299,9 +299,9 @@ def anova_table(study: Study, response: str, part: str = "ss") -> Table | None:
         for col, _, is_p in ANOVA_PARTS[part]:
             note = ""
             if prow is not None:
-                note = misprints.listed(name, key, col) or flagged.get((key, col), "")
+                note = misprints.listed(ANOVA_TABLE_IDS.get(response, ""), key, col, response) or flagged.get((key, col), "")
             pv = prow[col] if prow is not None else None
-            cells += _compare_cells(pv, [rows.get(key, {}).get(col) for rows in ours_rows], p_value=is_p,
+            cells += _compare_cells(pv, [rows.get(key, {}).get(col) for rows in ours_rows], is_p=is_p,
                                     paper_cls="misprint" if note else "", paper_title=note)
         out.append(tuple(cells))
     ours_h = _ours_headers(sources)
@@ -331,7 +331,7 @@ def fit_statistics_table(study: Study, response: str) -> Table | None:
         return None
     rows = []
     for stat, text in STAT_LABELS.items():
-        note = misprints.listed("fit_statistics", response, stat)
+        note = misprints.listed(ANOVA_TABLE_IDS.get(response, ""), "fit", stat, response)
         pv = prow[stat] if prow is not None and stat in prow.index else None
         ours = [(s.response(response).get("fit") or {}).get(stat) for s in sources]
         rows.append(tuple([Cell(text)] + _compare_cells(pv, ours, paper_cls="misprint" if note else "",
@@ -356,7 +356,7 @@ def coefficient_table(study: Study, response: str) -> Table | None:
         terms += [k for k in rows if k not in terms]
     out = []
     for t in terms:
-        note = misprints.listed("equations_actual", response, t)
+        note = misprints.listed(EQUATION_IDS.get(response, ""), t, "estimate", response)
         pv = prow[t] if prow is not None and t in prow.index else None
         ours = [rows.get(t, {}).get("estimate") for rows in ours_rows]
         out.append(tuple([Cell(t)] + _compare_cells(pv, ours, paper_cls="misprint" if note else "",
@@ -471,7 +471,7 @@ def optimum_table(study: Study) -> Table | None:
     for col in t10.columns:
         kind = "factor" if col in FACTOR_LABELS or col not in RESPONSE_LABELS else "response"
         ours = [(sol_factor(b, col) if kind == "factor" else sol_response(b, col)) if b else None for b in best]
-        note = misprints.listed("table10_optimum", "", col)
+        note = misprints.listed("table10", "optimum", col)
         rows.append(tuple([Cell(label(col))] + _compare_cells(prow[col], ours, paper_cls="misprint" if note else "",
                                                               paper_title=note)))
     rows.append(tuple([Cell("overall desirability D"), Cell("—", "num missing")] +
@@ -516,20 +516,20 @@ def table10_point_table(study: Study) -> Table | None:
                 continue
             x = np.array([[float(prow[f.name]) for f in m.factors]])
             pred = m.predict_intervals(x)
-            note = misprints.listed("table10_optimum", "", r)
+            note = misprints.listed("table10", "optimum", r)
             cells += _compare_cells(prow[r], [float(pred.mean[0])], paper_cls="misprint" if note else "",
                                     paper_title=note)
-            cells.append(Cell(f"{fmt(pred.pi_low[0])} … {fmt(pred.pi_high[0])}", "num"))
+            cells.append(Cell(f"{number(pred.pi_low[0])} … {number(pred.pi_high[0])}", "num"))
         rows.append(tuple(cells))
     for lbl, p in ((PAPER_FIT_LABEL, study.paper_optimise), (OUR_FIT_LABEL, study.optimise)):
         for at in _at_entries(p):
             cells = [Cell(f"optimiser --at ({lbl})")]
             for r in RESPONSES:
-                note = misprints.listed("table10_optimum", "", r)
+                note = misprints.listed("table10", "optimum", r)
                 cells += _compare_cells(prow[r], [sol_response(at, r)], paper_cls="misprint" if note else "",
                                         paper_title=note)
                 lo, hi = sol_response(at, r, "pi_low"), sol_response(at, r, "pi_high")
-                cells.append(Cell(f"{fmt(lo)} … {fmt(hi)}" if lo is not None else "—", "num"))
+                cells.append(Cell(f"{number(lo)} … {number(hi)}" if lo is not None else "—", "num"))
             d = sol_overall(at)
             cells.append(num_cell(d))
             rows.append(tuple(cells))
@@ -537,7 +537,7 @@ def table10_point_table(study: Study) -> Table | None:
         return None
     width = max(len(r) for r in rows)
     rows = [r + (Cell("", "num"),) * (width - len(r)) for r in rows]
-    point = ", ".join(f"{label(f)} = {fmt(prow[f])}" for f in ("angle_deg", "pull_mm_s", "twist_rad_s"))
+    point = ", ".join(f"{label(f)} = {number(prow[f])}" for f in ("angle_deg", "pull_mm_s", "twist_rad_s"))
     cols = ("model", "Table 10", "predicted", "Δ", "95% PI", "Table 10", "predicted", "Δ", "95% PI")
     groups = [("", 1), (label("force_N"), 4), (label("time_s"), 4)]
     if width > len(cols):
@@ -666,10 +666,10 @@ def diagnosis_effects_table(blocks: list[tuple[str, dict]]) -> Table | None:
                 continue
             est = e.get("estimate")
             ci = e.get("ci") or [e.get("ci_low"), e.get("ci_high")]
-            ci_text = (f"{fmt(finite(ci[0]))} … {fmt(finite(ci[1]))}"
+            ci_text = (f"{number(finite(ci[0]))} … {number(finite(ci[1]))}"
                        if isinstance(ci, (list, tuple)) and len(ci) == 2 and finite(ci[0]) is not None else "—")
             rows.append((Cell(lbl or "response"), Cell(str(e.get("kind", ""))), Cell(str(e.get("label", ""))),
-                         num_cell(finite(est)), Cell(ci_text, "num"), Cell(fmt_p(finite(e.get("p_adjusted"))), "num"),
+                         num_cell(finite(est)), Cell(ci_text, "num"), Cell(p_value(finite(e.get("p_adjusted"))), "num"),
                          num_cell(finite(e.get("selection_frequency")), 3)))
         if not (b.get("effects") or []):
             rows.append((Cell(lbl or "response"), Cell("—"), Cell("no effect added"), Cell("", "num"),
@@ -696,7 +696,7 @@ def diagnosis_optimum_table(piece: JsonPiece | None) -> Table | None:
     for n in names + responses:
         kind = "factors" if n in names else "predicted"
         pv = prow[n] if prow is not None and n in prow.index else None
-        note = misprints.listed("table10_optimum", "", n)
+        note = misprints.listed("table10", "optimum", n)
         rows.append(tuple([Cell(label(n))] + _compare_cells(pv, [finite((base.get(kind) or {}).get(n)),
                                                                    finite((corr.get(kind) or {}).get(n))],
                                                             paper_cls="misprint" if note else "", paper_title=note)))
@@ -750,7 +750,7 @@ def validation_pure_pull_table(piece: JsonPiece | None) -> Table | None:
         for ours_key, qty, refs in _PURE_PULL_REFS:
             for ref_key, what in refs:
                 if ref_key in r:
-                    rows.append(tuple([Cell(fmt(finite(r.get("angle_deg"))), "num"), Cell(qty), Cell(what)] +
+                    rows.append(tuple([Cell(number(finite(r.get("angle_deg"))), "num"), Cell(qty), Cell(what)] +
                                       _compare_cells(r.get(ref_key), [r.get(ours_key)])))
     if not rows:
         return None

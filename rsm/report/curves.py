@@ -6,8 +6,8 @@ from __future__ import annotations
 import pandas as pd
 
 from .bao2024 import label, paper_table
-from .load import JsonPiece, finite
-from .table import fmt
+from ..format import finite, number
+from .load import JsonPiece
 
 
 def paper_points() -> list[dict]:
@@ -99,7 +99,7 @@ def our_curves(piece: JsonPiece | None) -> list[dict]:
         # rsm validate's form: force_angle.{pull_only,twist_only}.ours = [{angle_deg, force_N, peak_torque_Nmm}]
         for key, cur in fa.items():
             if isinstance(cur, dict) and isinstance(cur.get("ours"), list):
-                speed = next((f"{label(k)} {fmt(finite(cur[k]))}" for k in ("pull_mm_s", "twist_rad_s")
+                speed = next((f"{label(k)} {number(finite(cur[k]))}" for k in ("pull_mm_s", "twist_rad_s")
                               if finite(cur.get(k)) is not None), "")
                 add(key.replace("_", " ") + (f" at {speed}" if speed else ""),
                     [r for r in cur["ours"] if isinstance(r, dict)])
@@ -118,6 +118,6 @@ def paper_table6_points() -> list[dict]:
         sel = t6[(t6[zero] == 0) & (t6[speed] > 0)]
         for v, g in sel.groupby(speed):
             for _, r in g.iterrows():
-                pts.append({"label": f"Table 6, {motion}, {label(speed)} {fmt(float(v))}", "quantity": "force",
+                pts.append({"label": f"Table 6, {motion}, {label(speed)} {number(float(v))}", "quantity": "force",
                             "angle_deg": float(r["angle_deg"]), "value": float(r["force_N"]), "open": True})
     return pts

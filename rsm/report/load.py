@@ -17,7 +17,6 @@ When a default name is absent a single other candidate in the same folder is use
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -184,14 +183,3 @@ def load_study(root: str | Path) -> Study:
         missing=tuple(missing),
     )
     return study
-
-
-def finite(value) -> float | None:
-    """``value`` as a float when it is a finite number, else None (strings like '<0.0001' -> None)."""
-    if value is None or isinstance(value, bool):
-        return None
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None

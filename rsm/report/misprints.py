@@ -9,40 +9,17 @@ report come from the reference files and the fits.
 """
 from __future__ import annotations
 
-import math
-from functools import lru_cache
-
 import pandas as pd
 from scipy import stats
 
-from ..reference import read_table
+from ..format import finite
+from ..reference import find_misprint
 
-# the misprints file names tables as the paper does; the report names them by reference file
-_FILES = {"table7": "table7_anova_force", "table8": "table8_anova_time", "eq12": "equations_actual",
-          "eq13": "equations_actual", "table10": "table10_optimum"}
-
-
-@lru_cache(maxsize=None)
-def _listed() -> dict[tuple[str, str, str], str]:
-    """(reference file, row key, column) -> note, from rsm/data/bao2024/bao2024_misprints.csv.
-    Row keys: the response for fit statistics and equations, the source for ANOVA tables,
-    "" for one-row tables."""
-    out = {}
-    for m in read_table("misprints.csv", dtype=str, keep_default_na=False).itertuples():
-        if m.source == "fit":
-            key = ("fit_statistics", m.response, m.quantity)
-        elif m.table.startswith("eq"):
-            key = ("equations_actual", m.response, m.source)
-        elif m.table == "table10":
-            key = ("table10_optimum", "", m.quantity)
-        else:
-            key = (_FILES[m.table], m.source, m.quantity)
-        out[key] = f"misprint: {m.explanation}"
-    return out
-
-
-def listed(table: str, row: str, column: str) -> str:
-    return _listed().get((table, row, column), "")
+def listed(table: str, source: str, quantity: str, response: str | None = None) -> str:
+    """The note of the misprint listed for the paper's ``table`` ('table7', 'eq12', 'table10') at
+    row ``source`` and column ``quantity`` (see rsm.reference.find_misprint), or ''."""
+    m = find_misprint(table, source, quantity, response)
+    return f"misprint: {m.explanation}" if m is not None else ""
 
 
 def _bound(text) -> tuple[str, float] | None:
@@ -58,24 +35,16 @@ def _bound(text) -> tuple[str, float] | None:
     return None
 
 
-def _num(value) -> float | None:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
-
-
 def anova_inconsistencies(table: pd.DataFrame, rel_tol: float = 0.05) -> dict[tuple[str, str], str]:
     """Cells of a printed ANOVA table (columns source,sum_sq,df,mean_sq,F,p) that contradict
     the table's own numbers. ``rel_tol`` allows for rounding of the printed values."""
     out: dict[tuple[str, str], str] = {}
     rows = {str(r["source"]): r for _, r in table.iterrows()}
     resid = rows.get("residual")
-    ms_res = _num(resid["mean_sq"]) if resid is not None else None
-    df_res = _num(resid["df"]) if resid is not None else None
+    ms_res = finite(resid["mean_sq"]) if resid is not None else None
+    df_res = finite(resid["df"]) if resid is not None else None
     for source, r in rows.items():
-        ss, df, ms, f_val = _num(r.get("sum_sq")), _num(r.get("df")), _num(r.get("mean_sq")), _num(r.get("F"))
+        ss, df, ms, f_val = finite(r.get("sum_sq")), finite(r.get("df")), finite(r.get("mean_sq")), finite(r.get("F"))
         if ss is not None and df and ms is not None and abs(ms - ss / df) > rel_tol * abs(ss / df):
             out[(source, "mean_sq")] = "inconsistent: mean square is not SS/df in the printed table"
         if source in ("residual", "cor_total") or ms_res is None or not df_res or ms is None or not df:
@@ -93,13 +62,13 @@ def anova_inconsistencies(table: pd.DataFrame, rel_tol: float = 0.05) -> dict[tu
                 out[(source, "p")] = (f"inconsistent: p does not follow from the printed MS ratio "
                                       f"(which gives p = {p_expected:.2g})")
         else:
-            p_val = _num(p_text)
+            p_val = finite(p_text)
             if p_val is not None and abs(p_val - p_expected) > max(0.01, 0.1 * p_expected):
                 out[(source, "p")] = (f"inconsistent: p does not follow from the printed MS ratio "
                                       f"(which gives p = {p_expected:.2g})")
     model, total = rows.get("model"), rows.get("cor_total")
     if model is not None and resid is not None and total is not None:
-        ss_m, ss_r, ss_t = _num(model["sum_sq"]), _num(resid["sum_sq"]), _num(total["sum_sq"])
+        ss_m, ss_r, ss_t = finite(model["sum_sq"]), finite(resid["sum_sq"]), finite(total["sum_sq"])
         if None not in (ss_m, ss_r, ss_t) and abs(ss_t - (ss_m + ss_r)) > rel_tol * (ss_m + ss_r):
             out[("cor_total", "sum_sq")] = "inconsistent: Cor Total is not Model + Residual in the printed table"
     return out

@@ -6,6 +6,7 @@ from importlib import resources
 
 import jinja2
 
+from ..format import markdown_table
 from .blocks import Table, data_uri
 from .build import Report
 
@@ -26,18 +27,16 @@ def _md(text) -> str:
 
 def _md_table(table: Table) -> str:
     """A GitHub-flavoured Markdown table; group labels are folded into the column names."""
-    heads = [_md((_group_of(table, i) + " " + c).strip()) for i, c in enumerate(table.columns)]
-    lines = ["| " + " | ".join(heads) + " |", "|" + "---|" * len(heads)]
-    for row in table.rows:
-        # Markdown has no hover text: a failed run's reason goes into its cell.
-        cells = [_md(c.text + (" †" if "misprint" in c.cls else f" ({c.title})" if c.title else "")) for c in row]
-        lines.append("| " + " | ".join(cells) + " |")
+    heads = [(_group_of(table, i) + " " + c).strip() for i, c in enumerate(table.columns)]
+    # Markdown has no hover text: a failed run's reason goes into its cell.
+    rows = [[c.text + (" †" if "misprint" in c.cls else f" ({c.title})" if c.title else "") for c in row]
+            for row in table.rows]
+    out = markdown_table(rows, heads)
     marks = []
     for row in table.rows:
         for c in row:
             if "misprint" in c.cls and c.title and (c.text, c.title) not in marks:
                 marks.append((c.text, c.title))
-    out = "\n".join(lines)
     if table.notes:
         out += "\n\n" + "\n\n".join(table.notes)
     if marks:

@@ -1,59 +1,13 @@
-"""The report's table form (rendered both to HTML and Markdown) and number formatting.
+"""The report's table cells: a number, a text, the relative difference to the paper (numbers
+written by rsm.format).
 
 A comparison with the paper always carries three cells: the paper's value, ours, and the
 relative difference ``(ours - paper) / |paper|`` in percent.
 """
 from __future__ import annotations
 
-import math
-
-from .blocks import Cell, Figure, Table  # noqa: F401  (the cells' types)
-
-
-def fmt(value, sig: int = 4) -> str:
-    """A number with ``sig`` significant digits; '—' for None/NaN; strings pass through."""
-    if value is None:
-        return "—"
-    if isinstance(value, str):
-        return value
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return str(value)
-    if not math.isfinite(v):
-        return "—"
-    if v == int(v) and abs(v) < 1e6 and isinstance(value, int):
-        return str(int(v))
-    if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e6):
-        return f"{v:.{sig - 1}e}"
-    return f"{v:.{sig}g}"
-
-
-def fmt_p(value) -> str:
-    """p-values the way ANOVA tables print them: '< 0.0001' below 1e-4."""
-    if isinstance(value, str):
-        return value
-    if value is None:
-        return "—"
-    v = float(value)
-    if not math.isfinite(v):
-        return "—"
-    return "< 0.0001" if v < 1e-4 else f"{v:.4f}"
-
-
-def rel_diff(ours, paper) -> float | None:
-    """(ours - paper) / |paper|, or None when either is missing or the paper's value is 0."""
-    if ours is None or paper is None:
-        return None
-    try:
-        o, p = float(ours), float(paper)
-    except (TypeError, ValueError):
-        return None
-    if not (math.isfinite(o) and math.isfinite(p)) or p == 0:
-        return None
-    return (o - p) / abs(p)
+from ..format import number, rel_diff
+from .blocks import Cell
 
 
 def diff_cell(ours, paper, tolerance: float | None = None) -> Cell:
@@ -74,7 +28,7 @@ def diff_cell(ours, paper, tolerance: float | None = None) -> Cell:
 
 
 def num_cell(value, sig: int = 4, cls: str = "", title: str = "") -> Cell:
-    return Cell(fmt(value, sig), ("num " + cls).strip() if value is not None else ("num missing " + cls).strip(),
+    return Cell(number(value, sig), ("num " + cls).strip() if value is not None else ("num missing " + cls).strip(),
                 title)
 
 

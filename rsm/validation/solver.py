@@ -9,12 +9,13 @@ from __future__ import annotations
 import csv
 import dataclasses
 import io
-import math
 from pathlib import Path
 
 import numpy as np
 
 from solver import SOLVER_VERSION, LoadCase, load_params, simulate
+
+from ..format import finite, general, markdown_table
 
 PULL_MM_S = 5.0          # the paper's pull speed for Sections 2.5 and 2.7.2
 TWIST_ONLY_RAD_S = 1.57  # our twist-only curve: the centre level of the paper's design (Table 6)
@@ -161,8 +162,8 @@ def run_validation(fidelity="default", angle_step_deg=10, table6_limit=None, run
         if lookup is not None:
             got = lookup.get(key)
             ours = {"status": getattr(got, "status", "missing") if got is not None else "missing",
-                    "force_N": _num(getattr(got, "force_N", None)) if got is not None else None,
-                    "time_s": _num(getattr(got, "time_s", None)) if got is not None else None}
+                    "force_N": finite(getattr(got, "force_N", None)) if got is not None else None,
+                    "time_s": finite(getattr(got, "time_s", None)) if got is not None else None}
         else:
             ours = _summary(solve(LoadCase(*key)))
         rows.append({"order": int(r.order), "angle_deg": key[0], "pull_mm_s": key[1], "twist_rad_s": key[2],
@@ -192,14 +193,6 @@ def run_validation(fidelity="default", angle_step_deg=10, table6_limit=None, run
     return {"solver_version": SOLVER_VERSION, "fidelity": fidelity, "params": dataclasses.asdict(p),
             "targets": targets, "pure_pull": pure, "force_angle": curves, "table6": table6,
             "sensitivity": sens, "notes": _notes(targets, pure, curves, table6, p)}
-
-
-def _num(v):
-    try:
-        v = float(v)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
 
 
 def _diff_summary(rows, ref, ours):
@@ -247,41 +240,44 @@ def _notes(targets, pure, curves, table6, params):
 
 
 def _fmt(v):
-    if v is None:
-        return "none"
-    return f"{v:.4g}" if isinstance(v, float) else str(v)
+    return general(v, missing="none")
 
 
 # ----------------------------------------------------------------------------- output
+
+def _table(columns, rows) -> str:
+    return markdown_table(rows, columns) + "\n"
+
 
 def markdown(report: dict) -> str:
     out = io.StringIO()
     w = out.write
     w(f"# Solver validation (fidelity `{report['fidelity']}`, solver {report['solver_version']})\n\n")
-    w("## Targets\n\n| target | ours | reference | difference | result |\n|---|---|---|---|---|\n")
-    for t in report["targets"]:
-        rel = "" if t["relative_difference"] is None else f"{t['relative_difference']:+.1%}"
-        w(f"| {t['target']} | {_fmt(t['ours'])} {t['unit']} | {_fmt(t['reference'])} {t['unit']} | {rel} | "
-          f"{'pass' if t['pass'] else '**miss**'} |\n")
-    w("\n## Pure pull at 5 mm/s\n\n| angle | ours force (N) | lab (N) | orchard mean (N) | paper FE (N) | "
-      "ours stalk-end travel at peak (mm) | lab (mm) | paper FE (mm) | ours fruit travel at peak / at separation (mm) | "
-      "ours time (s) |\n|---|---|---|---|---|---|---|---|---|---|\n")
-    for r in report["pure_pull"]:
-        w(f"| {r['angle_deg']} | {_fmt(r['force_N'])} | {_fmt(r['lab_force_N'])} | {_fmt(r['orchard_mean_force_N'])} | "
-          f"{_fmt(r['paper_sim_force_N'])} | {_fmt(r['specimen_displacement_at_peak_mm'])} | "
-          f"{_fmt(r['lab_failure_displacement_mm'])} | {_fmt(r['paper_sim_failure_displacement_mm'])} | "
-          f"{_fmt(r['displacement_at_peak_mm'])} / {_fmt(r['failure_displacement_mm'])} | {_fmt(r['time_s'])} |\n")
+    w("## Targets\n\n")
+    w(_table(["target", "ours", "reference", "difference", "result"],
+             [[t["target"], f"{_fmt(t['ours'])} {t['unit']}", f"{_fmt(t['reference'])} {t['unit']}",
+               "" if t["relative_difference"] is None else f"{t['relative_difference']:+.1%}",
+               "pass" if t["pass"] else "**miss**"] for t in report["targets"]]))
+    w("\n## Pure pull at 5 mm/s\n\n")
+    w(_table(["angle", "ours force (N)", "lab (N)", "orchard mean (N)", "paper FE (N)",
+              "ours stalk-end travel at peak (mm)", "lab (mm)", "paper FE (mm)",
+              "ours fruit travel at peak / at separation (mm)", "ours time (s)"],
+             [[r["angle_deg"], _fmt(r["force_N"]), _fmt(r["lab_force_N"]), _fmt(r["orchard_mean_force_N"]),
+               _fmt(r["paper_sim_force_N"]), _fmt(r["specimen_displacement_at_peak_mm"]),
+               _fmt(r["lab_failure_displacement_mm"]), _fmt(r["paper_sim_failure_displacement_mm"]),
+               f"{_fmt(r['displacement_at_peak_mm'])} / {_fmt(r['failure_displacement_mm'])}", _fmt(r["time_s"])]
+              for r in report["pure_pull"]]))
     fa = report["force_angle"]
     w(f"\n## Force-angle curves\n\nPull only at {fa['pull_only']['pull_mm_s']:g} mm/s (paper: minimum near "
       f"{_fmt(fa['pull_only']['paper_minimum_angle_deg'])} deg, torque 47.29-52.74 N mm for 20-90 deg; ours "
       f"{_fmt_range(fa['pull_only']['ours_torque_range_20_90_Nmm'])} N mm); twist only at "
       f"{fa['twist_only']['twist_rad_s']:g} rad/s (paper: peak {_fmt(fa['twist_only']['paper_peak']['force_N'])} N "
-      f"and {_fmt(fa['twist_only']['paper_peak']['torque_Nmm'])} N mm at 60 deg).\n\n"
-      "| angle | pull: force (N) | pull: time (s) | pull: peak torque (N mm) | twist: force (N) | twist: time (s) | "
-      "twist: peak torque (N mm) |\n|---|---|---|---|---|---|---|\n")
-    for a, b in zip(fa["pull_only"]["ours"], fa["twist_only"]["ours"]):
-        w(f"| {a['angle_deg']:g} | {_fmt(a['force_N'])} | {_fmt(a['time_s'])} | {_fmt(a['peak_torque_Nmm'])} | "
-          f"{_fmt(b['force_N'])} | {_fmt(b['time_s'])} | {_fmt(b['peak_torque_Nmm'])} |\n")
+      f"and {_fmt(fa['twist_only']['paper_peak']['torque_Nmm'])} N mm at 60 deg).\n\n")
+    w(_table(["angle", "pull: force (N)", "pull: time (s)", "pull: peak torque (N mm)", "twist: force (N)",
+              "twist: time (s)", "twist: peak torque (N mm)"],
+             [[f"{a['angle_deg']:g}", _fmt(a["force_N"]), _fmt(a["time_s"]), _fmt(a["peak_torque_Nmm"]),
+               _fmt(b["force_N"]), _fmt(b["time_s"]), _fmt(b["peak_torque_Nmm"])]
+              for a, b in zip(fa["pull_only"]["ours"], fa["twist_only"]["ours"])]))
     t6 = report["table6"]
     w(f"\n## Table 6 (36 runs), ours ({t6['source']}) beside the paper's\n\n")
     for name in ("force_N", "time_s"):
@@ -290,17 +286,16 @@ def markdown(report: dict) -> str:
             w(f"- {name}: RMS difference {s['rms']:.3g} (relative {s['rms_relative']:.1%}), mean difference "
               f"{s['mean_difference']:+.3g}, largest {s['signed_at_max']:+.3g} at run {s['max_at_order']} "
               f"({s['n']} runs compared, {s['n_missing']} without a result)\n")
-    w("\n| run | angle | pull | twist | paper force | ours force | paper time | ours time | status |\n"
-      "|---|---|---|---|---|---|---|---|---|\n")
-    for r in t6["rows"]:
-        w(f"| {r['order']} | {r['angle_deg']:g} | {r['pull_mm_s']:g} | {r['twist_rad_s']:g} | {r['paper_force_N']:g} | "
-          f"{_fmt(r['ours_force_N'])} | {r['paper_time_s']:g} | {_fmt(r['ours_time_s'])} | {r['status']} |\n")
+    w("\n")
+    w(_table(["run", "angle", "pull", "twist", "paper force", "ours force", "paper time", "ours time", "status"],
+             [[r["order"], f"{r['angle_deg']:g}", f"{r['pull_mm_s']:g}", f"{r['twist_rad_s']:g}",
+               f"{r['paper_force_N']:g}", _fmt(r["ours_force_N"]), f"{r['paper_time_s']:g}", _fmt(r["ours_time_s"]),
+               r["status"]] for r in t6["rows"]]))
     if report["sensitivity"]:
-        w("\n## Uncertain parameters (pure pull, 5 mm/s)\n\n| parameter | value | angle | force (N) | time (s) | "
-          "status |\n|---|---|---|---|---|---|\n")
-        for r in report["sensitivity"]:
-            w(f"| {r['parameter']} | {r['value']:g} | {r['angle_deg']} | {_fmt(r['force_N'])} | {_fmt(r['time_s'])} | "
-              f"{r['status']} |\n")
+        w("\n## Uncertain parameters (pure pull, 5 mm/s)\n\n")
+        w(_table(["parameter", "value", "angle", "force (N)", "time (s)", "status"],
+                 [[r["parameter"], f"{r['value']:g}", r["angle_deg"], _fmt(r["force_N"]), _fmt(r["time_s"]),
+                   r["status"]] for r in report["sensitivity"]]))
     w("\n## Notes\n\n")
     for n in report["notes"]:
         w(f"- {n}\n")

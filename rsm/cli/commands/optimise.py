@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
+from ...format import json_clean
 from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
 
 NAME = "optimise"
@@ -217,7 +218,7 @@ def run(args) -> int:
             "plot_factors": list(plot_factors) if plot_factors else None,
             "report": str(md_path) if md_path else None,
         }
-        write_json_atomic(args.json, _clean(data))
+        write_json_atomic(args.json, json_clean(data))
     if not args.quiet:
         sys.stdout.write(terminal_text(result, at, sweep_results))
     if result.no_desirable_point:
@@ -231,20 +232,3 @@ def _check_finite(values, where: str) -> None:
     if not all(math.isfinite(v) for v in values):
         raise RsmInputError(f"{where} met predictions that overflow floating point (D is not a number); check the "
                             f"fit file's coefficients and the bounds")
-
-
-def _clean(obj):
-    """JSON-safe: numpy scalars to floats, non-finite numbers to None."""
-    import numpy as np
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        v = float(obj)
-        return v if np.isfinite(v) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj

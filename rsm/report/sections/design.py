@@ -8,8 +8,8 @@ from .. import compare, plots
 from ..bao2024 import FACTORS, RESPONSES, label, paper_table
 from ..blocks import Cell, Figure, Section, Table
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt, text_cell
+from ...format import finite, number
+from ..table import text_cell
 
 ORDER = 20
 
@@ -55,11 +55,11 @@ def build(study: ReportStudy) -> Section:
             if k in ("rsm_version", "command", "paths_written"):
                 continue
             if isinstance(v, dict) and all(not isinstance(x, (dict, list)) for x in v.values()):
-                v = ", ".join(f"{a}: {fmt(b) if not isinstance(b, str) else b}" for a, b in v.items())
+                v = ", ".join(f"{a}: {number(b) if not isinstance(b, str) else b}" for a, b in v.items())
             if not isinstance(v, (dict, list)):
                 flat[k] = v
         if flat:
             blocks.append(Table("Campaign summary (reports/run.json)", ("field", "value"),
-                                tuple((Cell(k), text_cell(fmt(v) if not isinstance(v, str) else v))
+                                tuple((Cell(k), text_cell(number(v) if not isinstance(v, str) else v))
                                       for k, v in flat.items()), key="run-summary"))
     return Section("design", "Design and responses (Table 6)", tuple(blocks))

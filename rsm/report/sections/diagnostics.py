@@ -9,8 +9,7 @@ from ..bao2024 import label
 from ..blocks import Figure, Paragraph, Section
 from ..compare import FitSource, fit_sources
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt
+from ...format import finite, number
 
 ORDER = 50
 
@@ -85,7 +84,7 @@ def build(study: ReportStudy) -> Section:
                                      png, alt=f"residual diagnostics {r} {src.label}"))
             bc = resp.get("box_cox")
             if isinstance(bc, dict) and isinstance(bc.get("recommendation"), str):
-                blocks.append(Paragraph(f"Box–Cox, {label(r)}, {src.label}: λ best {fmt(finite(bc.get('lambda_best')))}"
-                                        f" (95% CI {fmt(finite(bc.get('ci_low')))} … {fmt(finite(bc.get('ci_high')))}),"
-                                        f" current {fmt(finite(bc.get('lambda_current')))}: {bc['recommendation']}"))
+                blocks.append(Paragraph(f"Box–Cox, {label(r)}, {src.label}: λ best {number(finite(bc.get('lambda_best')))}"
+                                        f" (95% CI {number(finite(bc.get('ci_low')))} … {number(finite(bc.get('ci_high')))}),"
+                                        f" current {number(finite(bc.get('lambda_current')))}: {bc['recommendation']}"))
     return Section("diagnostics", "Residual diagnostics", tuple(blocks))

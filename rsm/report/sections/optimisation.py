@@ -9,7 +9,7 @@ from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
 from ..blocks import Figure, Paragraph, Section, png_figure
 from ..context import ReportStudy
 from ..load import JsonPiece
-from ..table import fmt
+from ...format import number
 
 ORDER = 70
 
@@ -53,7 +53,7 @@ def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | Non
     t10 = paper_table("table10_optimum.csv")
     if t10 is not None and fx in t10.columns and fy in t10.columns:
         marks.append((float(t10.iloc[0][fx]), float(t10.iloc[0][fy]), f"Table 10's {label(fx)} and {label(fy)}"))
-    others = ", ".join(f"{label(n)} = {fmt(best[n])}" for n in names if n not in (fx, fy))
+    others = ", ".join(f"{label(n)} = {number(best[n])}" for n in names if n not in (fx, fy))
     return plots.contour_map(XX, YY, D.reshape(XX.shape), label(fx), label(fy), "overall desirability D (–)",
                              f"D ({lbl}); {others}", marks)
 

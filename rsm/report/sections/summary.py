@@ -7,8 +7,7 @@ from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
 from ..blocks import Cell, Paragraph, Section, Table
 from ..compare import fit_sources
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt, rel_diff
+from ...format import STAT_LABELS, finite, number, rel_diff
 
 ORDER = 10
 
@@ -32,7 +31,7 @@ def build(study: ReportStudy) -> Section:
                 if paper_stats is not None and r in set(paper_stats["response"]):
                     paper = finite(paper_stats[paper_stats["response"] == r].iloc[0][stat])
                 d = rel_diff(ours, paper)
-                parts.append(f"{compare.STAT_LABELS[stat]} {fmt(ours)} (paper {fmt(paper)}"
+                parts.append(f"{STAT_LABELS[stat]} {number(ours)} (paper {number(paper)}"
                              + (f", {100 * d:+.1f}%)" if d is not None else ")"))
             items.append(f"{src.label}, {label(r)}: " + "; ".join(parts) + ".")
     for r in ("force_N", "time_s"):
@@ -48,9 +47,9 @@ def build(study: ReportStudy) -> Section:
         sols = compare.solutions(piece)
         if sols:
             b = sols[0]
-            pt = ", ".join(f"{label(k)} {fmt(v)}" for k, v in (b.get("factors") or {}).items())
-            rs = ", ".join(f"{label(k)} {fmt(compare.sol_response(b, k))}" for k in (b.get("responses") or {}))
-            items.append(f"Best desirability ({lbl}): D = {fmt(compare.sol_overall(b))} at {pt}; {rs}"
+            pt = ", ".join(f"{label(k)} {number(v)}" for k, v in (b.get("factors") or {}).items())
+            rs = ", ".join(f"{label(k)} {number(compare.sol_response(b, k))}" for k in (b.get("responses") or {}))
+            items.append(f"Best desirability ({lbl}): D = {number(compare.sol_overall(b))} at {pt}; {rs}"
                          + (" (beside Table 10 in section 7)." if t10 is not None else "."))
     for lbl, b in compare.diagnosis_blocks(files.diagnose):
         before, after = b.get("error_before") or {}, b.get("error_after") or {}
@@ -58,7 +57,7 @@ def build(study: ReportStudy) -> Section:
         rb, ra = finite(before.get("cv_rmse")), finite(after.get("cv_rmse"))
         d = rel_diff(ra, rb)
         items.append(f"Diagnosis of {lbl}: " + (f"added {', '.join(added)}" if added else "nothing added")
-                     + f"; cross-validated RMSE {fmt(rb)} → {fmt(ra)}" + (f" ({100 * d:+.1f}%)." if d is not None else "."))
+                     + f"; cross-validated RMSE {number(rb)} → {number(ra)}" + (f" ({100 * d:+.1f}%)." if d is not None else "."))
     blocks += [Paragraph(t) for t in items]
     if files.missing:
         rows = tuple((Cell(m.piece), Cell(m.path), Cell(m.reason, "missing"), Cell(m.hint)) for m in files.missing)

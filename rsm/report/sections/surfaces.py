@@ -11,7 +11,7 @@ from ..blocks import Figure, Section
 from ..compare import fit_sources
 from ..context import ReportStudy
 from ..load import JsonPiece
-from ..table import fmt
+from ...format import number
 
 ORDER = 60
 
@@ -22,7 +22,7 @@ def _surface_png(model, pairs, fixed: dict[str, float], figure_names: dict, supt
     for a, b in pairs:
         fa, fb = model.factors[names.index(a)], model.factors[names.index(b)]
         grid_axes.append((label(a), label(b), np.linspace(fa.low, fa.high, 25), np.linspace(fb.low, fb.high, 25)))
-        others = ", ".join(f"{label(n)} = {fmt(fixed[n])}" for n in names if n not in (a, b))
+        others = ", ".join(f"{label(n)} = {number(fixed[n])}" for n in names if n not in (a, b))
         fig = figure_names.get((model.response, a, b))
         titles.append((f"like the paper's {fig}\n" if fig else "") + others)
 

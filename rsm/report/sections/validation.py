@@ -6,7 +6,8 @@ from .. import compare, plots
 from .. import curves as curves_mod
 from ..blocks import Cell, Figure, Paragraph, Section, Table, png_figure
 from ..context import ReportStudy
-from ..table import fmt, text_cell
+from ...format import number
+from ..table import text_cell
 
 ORDER = 80
 
@@ -29,7 +30,7 @@ def build(study: ReportStudy) -> Section:
             params = v.data.get("params")
             if isinstance(params, dict):
                 blocks.append(Table("Solver parameters used", ("parameter", "value"),
-                                    tuple((Cell(k), text_cell(fmt(x) if not isinstance(x, str) else x))
+                                    tuple((Cell(k), text_cell(number(x) if not isinstance(x, str) else x))
                                           for k, x in params.items()), key="validation-params"))
         else:  # a validation file of another form: show its record lists as they are
             for t in study.safe(compare.generic_tables, v.data, "Solver validation", "validation",
