@@ -5,6 +5,7 @@ Pure computation on arrays and a DataFrame; the CLI reads files and writes repor
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -147,9 +148,23 @@ def _numeric(s: pd.Series, what: str) -> np.ndarray:
     return v.to_numpy(dtype=float)
 
 
+class DiagnoseResult(NamedTuple):
+    """What :func:`run` returns: the ``diagnosis`` (its findings, JSON form and tables) and the
+    ``corrected`` structures that predict new runs. Unpacks as ``diagnosis, corrected``."""
+
+    diagnosis: Diagnosis
+    corrected: Corrected
+
+    def to_dict(self) -> dict:
+        return self.diagnosis.to_dict()
+
+    def to_frame(self, table: str = "effects"):
+        return self.diagnosis.to_frame(table)
+
+
 def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_tests: bool = True,
-        column_tests: bool = True, outlier_tests: bool = True):
-    """Detection, attribution and cross-validated addition. Returns (Diagnosis, Corrected).
+        column_tests: bool = True, outlier_tests: bool = True) -> DiagnoseResult:
+    """Detection, attribution and cross-validated addition: a :class:`DiagnoseResult`.
 
     ``with_tests`` runs the detection family; within it ``column_tests`` (partial F of candidates
     outside the factor space) and ``outlier_tests`` (externally studentised residuals; outlying runs
@@ -224,7 +239,7 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
                      detected, effects, ambiguous, rejected, tuple(scores), tuple(skipped), err_before, err_after,
                      conclusion, cfg.cv_folds, cfg.cv_repeats, cfg.alpha,
                      tuple(problem.y - fit_b), tuple(problem.y - fit_a), tuple(fit_b), tuple(fit_a), outliers, before_all)
-    return diag, Corrected(p, base, final)
+    return DiagnoseResult(diag, Corrected(p, base, final))
 
 
 def _first_candidate(p: DiagnosisProblem, cfg: SelectConfig):

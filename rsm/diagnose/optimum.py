@@ -34,6 +34,24 @@ class OptimumComparison:
     def to_dict(self) -> dict:
         return {"base": self.base, "corrected": self.corrected, "at": list(self.points), "notes": list(self.notes)}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "OptimumComparison":
+        return cls(dict(d["base"]), dict(d["corrected"]), tuple(str(n) for n in d.get("notes") or ()),
+                   tuple(dict(a) for a in d.get("at") or ()))
+
+    def to_frame(self):
+        """The factors, predicted responses and D of each optimum and given point, one row each."""
+        import pandas as pd
+
+        rows = [("optimum, base models", self.base), ("optimum, corrected models", self.corrected)]
+        for pt in self.points:
+            rows.append(("given point (--at), base models", {"factors": pt["factors"], "predicted": pt["predicted_base"]}))
+            rows.append(("given point (--at), corrected models",
+                         {"factors": pt["factors"], "predicted": pt["predicted_corrected"]}))
+        return pd.DataFrame([{"models": label, **o.get("factors", {}),
+                              **{f"predicted {r}": v for r, v in (o.get("predicted") or {}).items()},
+                              "D": o.get("desirability")} for label, o in rows])
+
 
 def polynomial_model(c: Corrected, which: str, factors) -> tuple[FittedModel, float | None, list[str]]:
     """(FittedModel in coded units, lambda or None, notes) for the base or the final structure."""

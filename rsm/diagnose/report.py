@@ -1,8 +1,11 @@
 """Markdown report and JSON document of a diagnosis (one or more responses)."""
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from ..format import general as _f
 from ..format import markdown_table
+from .optimum import OptimumComparison
 from .result import Diagnosis
 
 
@@ -33,6 +36,36 @@ def json_document(diags: list[Diagnosis], command: list[str], version: str, opti
     if optimum is not None:
         doc["optimum"] = optimum.to_dict()
     return doc
+
+
+@dataclass(frozen=True)
+class DiagnoseDocument:
+    """The ``rsm diagnose --json`` document read back: one :class:`Diagnosis` per response, the
+    optimum comparison when goals were given, the residual plots (response -> path), the inputs
+    and the provenance."""
+
+    diagnoses: tuple[Diagnosis, ...]
+    optimum: OptimumComparison | None = None
+    plots: dict = field(default_factory=dict)
+    inputs: dict | None = None
+    command: tuple[str, ...] = ()
+    rsm_version: str = ""
+
+    @classmethod
+    def from_dict(cls, doc: dict) -> "DiagnoseDocument":
+        bodies = list(doc["responses"].values()) if isinstance(doc.get("responses"), dict) else [doc]
+        opt = doc.get("optimum")
+        return cls(tuple(Diagnosis.from_dict(b) for b in bodies),
+                   OptimumComparison.from_dict(opt) if isinstance(opt, dict) else None,
+                   {b["response"]: b["plot"] for b in bodies if isinstance(b.get("plot"), str)},
+                   doc.get("inputs"), tuple(str(c) for c in doc.get("command") or ()), str(doc.get("rsm_version", "")))
+
+    def to_dict(self) -> dict:
+        return json_document(list(self.diagnoses), list(self.command), self.rsm_version, self.optimum, self.plots or None,
+                             self.inputs)
+
+    def diagnosis(self, response: str) -> Diagnosis:
+        return next(d for d in self.diagnoses if d.response == response)
 
 
 def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=None, optimum=None) -> str:

@@ -1,9 +1,16 @@
-"""Frozen result records of ``rsm diagnose`` and their JSON form."""
+"""Frozen result records of ``rsm diagnose``, their JSON form (``to_dict`` / ``from_dict``) and
+their tables (``Diagnosis.to_frame``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
 from ..format import finite
+
+
+def _float(value) -> float:
+    """A JSON number back to a float; null (a non-finite number written as None) is NaN."""
+    v = finite(value)
+    return float("nan") if v is None else v
 
 
 @dataclass(frozen=True)
@@ -21,6 +28,11 @@ class TestResult:
         return {"name": self.name, "statistic": finite(self.statistic), "df": self.df, "p": finite(self.p),
                 "p_adjusted": finite(self.p_adjusted), "note": self.note}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "TestResult":
+        return cls(str(d["name"]), _float(d.get("statistic")), str(d.get("df", "")), _float(d.get("p")),
+                   _float(d.get("p_adjusted")), str(d.get("note", "")))
+
 
 @dataclass(frozen=True)
 class EffectCoefficient:
@@ -35,6 +47,11 @@ class EffectCoefficient:
     def to_dict(self) -> dict:
         return {"name": self.name, "estimate": finite(self.estimate), "se": finite(self.se),
                 "ci_low": finite(self.ci_low), "ci_high": finite(self.ci_high)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EffectCoefficient":
+        return cls(str(d.get("name", "")), _float(d.get("estimate")), _float(d.get("se")), _float(d.get("ci_low")),
+                   _float(d.get("ci_high")))
 
 
 @dataclass(frozen=True)
@@ -54,6 +71,12 @@ class OutlierRecord:
         if self.note:
             d["with_effect"] = self.note
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "OutlierRecord":
+        run = int(d["run"])
+        return cls(run, _float(d.get("studentized_residual")), _float(d.get("p_adjusted")), run - 1,
+                   str(d.get("with_effect", "")))
 
 
 @dataclass(frozen=True)
@@ -75,6 +98,11 @@ class CorrelatedRecord:
         d.update({"correlation": finite(self.correlation), "p_effect_given_other": finite(self.p_effect_given_other),
                   "p_other_given_effect": finite(self.p_other_given_effect)})
         return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CorrelatedRecord":
+        return cls(str(d["kind"]), str(d["label"]), d.get("column"), _float(d.get("correlation")),
+                   _float(d.get("p_effect_given_other")), _float(d.get("p_other_given_effect")))
 
 
 @dataclass(frozen=True)
@@ -121,6 +149,15 @@ class EffectRecord:
             d["note"] = self.note
         return d
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "EffectRecord":
+        """The record of ``to_dict``; the candidate's internal key is not written, so it is its label."""
+        coefs = tuple(EffectCoefficient.from_dict(c) for c in d.get("coefficients") or ())
+        return cls(str(d["kind"]), str(d["label"]), str(d["label"]), d.get("term"), d.get("column"), d.get("transform"),
+                   _float(d.get("statistic")), _float(d.get("p")), _float(d.get("p_adjusted")), _float(d.get("vif")),
+                   _float(d.get("selection_frequency")), coefs, str(d.get("note", "")),
+                   tuple(CorrelatedRecord.from_dict(c) for c in d.get("correlated") or ()))
+
 
 @dataclass(frozen=True)
 class ErrorSummary:
@@ -134,6 +171,10 @@ class ErrorSummary:
     def to_dict(self) -> dict:
         return {"rmse": finite(self.rmse), "cv_rmse": finite(self.cv_rmse), "press": finite(self.press)}
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "ErrorSummary":
+        return cls(_float(d.get("rmse")), _float(d.get("cv_rmse")), _float(d.get("press")))
+
 
 @dataclass(frozen=True)
 class SkippedCandidate:
@@ -143,6 +184,10 @@ class SkippedCandidate:
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "label": self.label, "reason": self.reason}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SkippedCandidate":
+        return cls(str(d["kind"]), str(d["label"]), str(d.get("reason", "")))
 
 
 @dataclass(frozen=True)
@@ -195,3 +240,46 @@ class Diagnosis:
             "cv": {"folds": self.cv_folds, "repeats": self.cv_repeats},
             "alpha": self.alpha,
         }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Diagnosis":
+        """A diagnosis read back from its JSON form (``rsm diagnose --json``, one response's object).
+        The per-run residuals and fitted values are not in the JSON; they come back empty."""
+        cv = d.get("cv") or {}
+        before_all = d.get("error_before_all_runs")
+        return cls(str(d["response"]), str(d.get("mode", "refit")), str(d.get("base", "")), int(d["n_runs"]),
+                   tuple(TestResult.from_dict(t) for t in d.get("tests") or ()), bool(d.get("detected")),
+                   tuple(EffectRecord.from_dict(e) for e in d.get("effects") or ()),
+                   tuple(tuple(EffectRecord.from_dict(e) for e in g) for g in d.get("ambiguous") or ()),
+                   tuple(EffectRecord.from_dict(e) for e in d.get("rejected") or ()),
+                   tuple(EffectRecord.from_dict(e) for e in d.get("candidates") or ()),
+                   tuple(SkippedCandidate.from_dict(x) for x in d.get("skipped") or ()),
+                   ErrorSummary.from_dict(d["error_before"]), ErrorSummary.from_dict(d["error_after"]),
+                   str(d.get("conclusion", "")), int(cv.get("folds", 0)), int(cv.get("repeats", 0)),
+                   float(d.get("alpha", 0.05)), outliers=tuple(OutlierRecord.from_dict(o) for o in d.get("outliers") or ()),
+                   error_before_all_runs=ErrorSummary.from_dict(before_all) if isinstance(before_all, dict) else None)
+
+    TABLES = ("tests", "outliers", "effects", "candidates", "errors")
+
+    def to_frame(self, table: str = "effects"):
+        """One of the diagnosis's tables as a DataFrame: ``tests`` (the detection family),
+        ``outliers``, ``effects`` (added, in order), ``candidates`` (first-step scores) or ``errors``
+        (RMSE, cross-validated RMSE and PRESS before and after, in response units)."""
+        import pandas as pd
+
+        if table == "tests":
+            rows = [t.to_dict() for t in self.tests]
+        elif table == "outliers":
+            rows = [o.to_dict() for o in self.outliers]
+        elif table in ("effects", "candidates"):
+            records = self.effects if table == "effects" else self.scores
+            rows = [{k: v for k, v in e.to_dict().items() if k not in ("coefficients", "correlated", "term")}
+                    for e in records]
+        elif table == "errors":
+            errors = [("base", self.error_before), ("final", self.error_after)]
+            if self.error_before_all_runs is not None:
+                errors.append(("base, every run", self.error_before_all_runs))
+            rows = [{"model": name, **e.to_dict()} for name, e in errors]
+        else:
+            raise ValueError(f"table must be one of {', '.join(self.TABLES)}, not {table!r}")
+        return pd.DataFrame(rows)

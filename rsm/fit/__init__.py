@@ -2,7 +2,10 @@
 
 ``fit_models(df, factors, responses, order)`` is the API behind ``rsm fit``; it returns a
 :class:`FitResult` whose ``responses[name]`` are :class:`~rsm.fit.ols.ResponseFit` objects and
-whose ``models[name]`` are :class:`~rsm.fit.model.FittedModel` predictors.
+whose ``models[name]`` are :class:`~rsm.fit.model.FittedModel` predictors. Every table is a
+DataFrame: ``fit.responses[name].to_frame("anova")`` (or "fit", "coefficients_coded",
+"coefficients_actual", "diagnostics", "blocks", "canonical"), ``fit.to_frame()`` the fit
+statistics side by side; ``FitResult.from_dict`` reads back what ``to_dict`` (the JSON) holds.
 """
 from __future__ import annotations
 
@@ -55,10 +58,24 @@ class FitResult:
                 raise RsmInputError(f"{name}: {exc}") from None
             self.paths[name] = (direction, points)
 
-    def to_json_dict(self) -> dict:
+    def to_dict(self) -> dict:
+        """The JSON form ``rsm fit --json`` writes."""
         from .serialise import fit_result_to_dict
 
         return fit_result_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "FitResult":
+        """A fit read back from its JSON form (statsmodels' results are not stored: ``results`` is None)."""
+        from .serialise import fit_result_from_dict
+
+        return fit_result_from_dict(data)
+
+    def to_frame(self) -> "pd.DataFrame":
+        """The fit statistics of every response: one row per statistic, one column per response."""
+        import pandas as pd
+
+        return pd.DataFrame({name: r.to_frame("fit").set_index("key")["value"] for name, r in self.responses.items()})
 
 
 def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], order: str = "quadratic",

@@ -87,6 +87,7 @@ class BoxCox:
     lambda_current: float
     recommended: bool
     recommendation: str
+    profile_step: int = 10   # the fit JSON stores every profile_step-th point of the profile
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,6 +153,25 @@ class ResponseFit:
             if row.source == source:
                 return row
         raise KeyError(source)
+
+    TABLES = ("anova", "fit", "coefficients_coded", "coefficients_actual", "diagnostics", "blocks", "canonical")
+
+    def to_frame(self, table: str = "anova"):
+        """One of this fit's tables as a DataFrame (the rows ``rsm fit`` writes as NAME_RESPONSE_TABLE.csv):
+        ``anova``, ``fit`` (statistics), ``coefficients_coded``, ``coefficients_actual``,
+        ``diagnostics`` (per run), ``blocks`` (a blocked fit) or ``canonical`` (a second-order model)."""
+        from . import tables
+
+        makers = {"anova": tables.anova_frame, "fit": tables.fit_stats_frame,
+                  "coefficients_coded": lambda r: tables.coefficients_frame(r, "coded"),
+                  "coefficients_actual": lambda r: tables.coefficients_frame(r, "actual"),
+                  "diagnostics": tables.diagnostics_frame, "blocks": tables.blocks_frame,
+                  "canonical": tables.canonical_frame}
+        if table not in makers:
+            raise ValueError(f"table must be one of {', '.join(self.TABLES)}, not {table!r}")
+        if (table == "blocks" and self.blocks is None) or (table == "canonical" and self.canonical is None):
+            raise ValueError(f"this fit has no {table} (no blocks / not a second-order model)")
+        return makers[table](self)
 
     def equation(self, units: str = "coded") -> str:
         coefs = self.coded if units == "coded" else self.actual

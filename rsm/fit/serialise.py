@@ -1,9 +1,12 @@
-"""FitResult -> the JSON form ``rsm fit --json`` writes (see README for the schema)."""
+"""FitResult <-> the JSON form ``rsm fit --json`` writes (see README for the schema)."""
 from __future__ import annotations
 
+import numpy as np
+
 from .. import __version__
+from ..factors import factors_from_dicts
 from ..format import finite
-from ..terms import term_to_dict
+from ..terms import term_from_dict, term_to_dict
 
 
 def _coef_rows(coefs, names):
@@ -31,8 +34,8 @@ def response_to_dict(r) -> dict:
         "box_cox": {"lambda_best": finite(bc.lambda_best), "ci_low": finite(bc.ci_low), "ci_high": finite(bc.ci_high),
                     "lambda_current": finite(bc.lambda_current), "recommended": bool(bc.recommended),
                     "recommendation": bc.recommendation,
-                    "profile": {"lambda": [float(v) for v in bc.lambdas[::10]],
-                                "ln_residual_ss": [finite(v) for v in bc.ln_rss[::10]]}},
+                    "profile": {"lambda": [float(v) for v in bc.lambdas[::bc.profile_step]],
+                                "ln_residual_ss": [finite(v) for v in bc.ln_rss[::bc.profile_step]]}},
         "model": r.model.to_dict(),
         "scale": r.model.scale,   # "logit": anova, coefficients and diagnostics are on the logit scale
         **({"blocks": blocks_to_dict(r.blocks)} if r.blocks is not None else {}),
@@ -80,4 +83,89 @@ def fit_result_to_dict(result) -> dict:
     }
 
 
-__all__ = ["fit_result_to_dict", "response_to_dict", "canonical_to_dict", "path_to_dict"]
+def _float(value) -> float:
+    v = finite(value)
+    return float("nan") if v is None else v
+
+
+def _array(values) -> np.ndarray:
+    return np.array([_float(v) for v in values], dtype=float)
+
+
+def _coefficients_from(rows, names):
+    from .ols import Coefficient
+    return tuple(Coefficient(term_from_dict(c["term"], names), _float(c["estimate"]), _float(c["se"]),
+                             _float(c["ci_low"]), _float(c["ci_high"]), finite(c.get("vif"))) for c in rows)
+
+
+def response_from_dict(name: str, factors, d: dict):
+    """One response's fit read back from its JSON form. The statsmodels results are not stored:
+    ``results`` is None; the Box-Cox profile is the stored one (every 10th lambda)."""
+    from .canonical import Canonical
+    from .model import FittedModel
+    from .ols import AnovaRow, BlockEffects, BoxCox, FitStatistics, ResponseFit, RunDiagnostics
+
+    names = [f.name for f in factors]
+    model = FittedModel.from_dict(name, list(factors), d["model"])
+    anova = tuple(AnovaRow(str(r["source"]), None if r.get("term") is None else term_from_dict(r["term"], names),
+                           _float(r["sum_sq"]), int(r["df"]), finite(r.get("mean_sq")), finite(r.get("F")),
+                           finite(r.get("p"))) for r in d["anova"])
+    fields = ("std_dev", "mean", "cv_percent", "r2", "adj_r2", "pred_r2", "press", "adeq_precision")
+    stats = FitStatistics(**{k: _float(d["fit"].get(k)) for k in fields})
+    runs = d["diagnostics"]
+    diag = RunDiagnostics(*(_array(r[k] for r in runs) for k in ("actual", "predicted", "residual", "leverage",
+                                                                    "studentized", "externally_studentized",
+                                                                    "cooks_distance", "dffits")))
+    bc = d["box_cox"]
+    prof = bc.get("profile") or {}
+    box = BoxCox(_array(prof.get("lambda") or ()), _array(prof.get("ln_residual_ss") or ()), _float(bc["lambda_best"]),
+                 _float(bc["ci_low"]), _float(bc["ci_high"]), _float(bc["lambda_current"]), bool(bc["recommended"]),
+                 str(bc["recommendation"]), profile_step=1)
+    blocks = None
+    if isinstance(d.get("blocks"), dict):
+        b = d["blocks"]
+        blocks = BlockEffects(str(b["column"]), tuple(str(e["level"]) for e in b["effects"]),
+                              _array(e["effect"] for e in b["effects"]), _array(e["se"] for e in b["effects"]),
+                              _float(b["sum_sq"]), int(b["df"]))
+    canonical = None
+    if isinstance(d.get("canonical"), dict):
+        c = d["canonical"]
+        sp = c["stationary_point"]
+        canonical = Canonical(_array(sp["coded"][n] for n in names), _array(sp["actual"][n] for n in names),
+                              _float(c["predicted"]), _array(c["eigenvalues"]),
+                              np.column_stack([_array(v[n] for n in names) for v in c["eigenvectors"]]),
+                              str(c["nature"]), bool(c["inside_design_region"]), _float(c["distance_coded"]),
+                              float(c["ridge_tol"]))
+    return ResponseFit(name, tuple(factors), model.terms, model, anova, stats,
+                       _coefficients_from(d["coefficients"]["coded"], names),
+                       _coefficients_from(d["coefficients"]["actual"], names), diag, box, None, blocks, canonical)
+
+
+def path_from_dict(d: dict, names) -> tuple[str, list]:
+    from .canonical import PathPoint
+    return str(d["direction"]), [PathPoint(_float(p["distance_coded"]), _array(p["coded"][n] for n in names),
+                                           _array(p["actual"][n] for n in names), _float(p["predicted"]))
+                                 for p in d["points"]]
+
+
+FIT_KEYS = ("rsm_version", "data_path", "model_order", "reduced", "factors", "block_column", "responses")
+
+
+def fit_result_from_dict(d: dict):
+    """A :class:`~rsm.fit.FitResult` from the JSON form (``rsm fit --json``); the keys the CLI adds
+    (command, ...) go to ``extra``. A missing key or a value of the wrong type raises
+    KeyError, TypeError or ValueError."""
+    from . import FitResult
+
+    factors = tuple(factors_from_dicts(d["factors"]))
+    names = [f.name for f in factors]
+    responses = {name: response_from_dict(name, factors, body) for name, body in d["responses"].items()}
+    paths = {name: path_from_dict(body["path"], names) for name, body in d["responses"].items()
+             if isinstance(body.get("path"), dict)}
+    extra = {k: v for k, v in d.items() if k not in FIT_KEYS}
+    return FitResult(factors, str(d["model_order"]), bool(d["reduced"]), responses, d.get("data_path"),
+                     d.get("block_column"), extra, paths)
+
+
+__all__ = ["fit_result_to_dict", "fit_result_from_dict", "response_to_dict", "response_from_dict",
+           "canonical_to_dict", "path_to_dict"]

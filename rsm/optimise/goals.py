@@ -104,6 +104,13 @@ class Goal:
         out["counted_in_D"] = self.counted
         return out
 
+    @classmethod
+    def from_dict(cls, d: dict) -> "Goal":
+        weight = float(d.get("weight", 1.0))
+        return cls(str(d["name"]), str(d["goal"]), float(d["lower"]), float(d["upper"]),
+                   None if d.get("target") is None else float(d["target"]), float(d.get("weight_low", weight)),
+                   float(d.get("weight_high", weight)), int(d.get("importance", 3)), d.get("on") == "factor")
+
     def with_param(self, param: str, value: float) -> "Goal":
         """A copy with one parameter changed (for sweeps); validated like any goal."""
         if param in ("lower", "upper", "target"):
@@ -135,6 +142,10 @@ class Bound:
 
     def to_dict(self) -> dict:
         return {"name": self.name, "low": self.low, "high": self.high}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Bound":
+        return cls(str(d["name"]), float(d["low"]), float(d["high"]))
 
 
 def _split_assignment(spec: str, what: str, example: str) -> tuple[str, str]:

@@ -6,8 +6,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..format import finite
+
 from .evaluate import Evaluator
 from .problem import OptimisationProblem
+
+def _float(value) -> float:
+    v = finite(value)
+    return float("nan") if v is None else v
+
 
 BOUND_TOL_CODED = 1e-5  # a coordinate this close (coded units) to a bound is "on" it
 CONSTRAINT_TOL_CODED = 1e-6
@@ -26,6 +33,10 @@ class ResponsePrediction:
     def to_dict(self) -> dict:
         return {"mean": self.mean, "ci_low": self.ci_low, "ci_high": self.ci_high,
                 "pi_low": self.pi_low, "pi_high": self.pi_high}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ResponsePrediction":
+        return cls(*(_float(d.get(k)) for k in ("mean", "ci_low", "ci_high", "pi_low", "pi_high")))
 
 
 @dataclass(frozen=True)
@@ -59,6 +70,26 @@ class Solution:
                       "outside_design": self.outside_design},
             "source": self.source,
         }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Solution":
+        flags = d.get("flags") or {}
+        des = d.get("desirability") or {}
+        return cls({k: _float(v) for k, v in d["factors"].items()},
+                   {k: ResponsePrediction.from_dict(v) for k, v in (d.get("responses") or {}).items()},
+                   {k: _float(v) for k, v in (des.get("individual") or {}).items()}, _float(des.get("overall")),
+                   tuple(flags.get("on_bound") or ()), tuple(flags.get("on_constraint") or ()),
+                   tuple(flags.get("outside_bounds") or ()), tuple(flags.get("outside_fitted_range") or ()),
+                   flags.get("outside_design_hull"), str(d.get("source", "")))
+
+    def to_row(self) -> dict:
+        """One flat row: factors, each response's mean and 95% PI, each d, D and the flags."""
+        row = dict(self.factors)
+        for r, p in self.responses.items():
+            row.update({r: p.mean, f"{r}_pi_low": p.pi_low, f"{r}_pi_high": p.pi_high})
+        row.update({f"d({g})": v for g, v in self.desirability.items()})
+        row.update(D=self.overall, on_bound=", ".join(self.on_bound), outside_design=self.outside_design)
+        return row
 
 
 @dataclass(frozen=True)
@@ -97,6 +128,12 @@ class OptimisationResult:
             "search": {"seed": self.seed, "sample_points": self.sample_points},
             "warnings": list(self.problem.warnings),
         }
+
+    def to_frame(self):
+        """The solutions, best first, one row each (Solution.to_row)."""
+        import pandas as pd
+
+        return pd.DataFrame([s.to_row() for s in self.solutions])
 
 
 class HullTest:

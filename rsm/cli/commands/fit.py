@@ -97,7 +97,7 @@ def run(args) -> int:
             from ...fit.paper import write_comparison
             write_comparison(comparison, args.report_dir, f"{args.name}_vs_{args.compare}")
     if args.json:
-        data = result.to_json_dict()
+        data = result.to_dict()
         if comparison is not None:
             data["paper_comparison"] = comparison.to_dict(orient="records")
         write_json_atomic(args.json, data)
