@@ -20,7 +20,10 @@ import pytest
 
 from rsm import reference
 from rsm.cli import main as rsm_main
+from rsm.diagnose.result import Diagnosis, EffectCoefficient, EffectRecord, ErrorSummary
+from rsm.diagnose.result import TestResult as DiagnosisTest
 from rsm.fit.model import load_models
+from rsm.optimise.record import OptimisationRecord
 from rsm.report import build_report, load_study, render_html, render_markdown, write_report
 from rsm.report import misprints
 from rsm.report.compare import design_table, fit_statistics_table
@@ -101,11 +104,12 @@ def make_study(root: Path, n_failed: int = 0, with_diagnosis: bool = True, real_
                          "--order-column", "order", "--range", "twist_rad_s=0:3.14", "--seed", "1",
                          "--json", str(reports / "diagnose.json"), "--report-dir", str(reports)]) == 0
     elif with_diagnosis:
-        block = {"tests": [{"name": "ramsey_reset", "statistic": 3.2, "p": 0.04, "p_adjusted": 0.08}],
-                 "effects": [{"kind": "term", "label": "angle_deg^2:pull_mm_s", "term": {"angle_deg": 2, "pull_mm_s": 1},
-                              "estimate": 1.25, "ci": [0.4, 2.1], "p_adjusted": 0.012, "selection_frequency": 0.9}],
-                 "ambiguous": [], "error_before": {"rmse": 1.60, "cv_rmse": 2.20, "press": 150.0},
-                 "error_after": {"rmse": 1.20, "cv_rmse": 1.70, "press": 110.0}}
+        effect = EffectRecord("term", "angle_deg^2:pull_mm_s", "angle_deg^2:pull_mm_s",
+                              term={"angle_deg": 2, "pull_mm_s": 1}, p_adjusted=0.012, selection_frequency=0.9,
+                              coefficients=(EffectCoefficient("angle_deg^2:pull_mm_s", 1.25, 0.43, 0.4, 2.1),))
+        block = Diagnosis("force_N", "refit", "quadratic", 36, (DiagnosisTest("ramsey_reset", 3.2, "1, 25", 0.04, 0.08),),
+                          True, (effect,), (), (), (), (), ErrorSummary(1.60, 2.20, 150.0), ErrorSummary(1.20, 1.70, 110.0),
+                          "added angle_deg^2:pull_mm_s", 5, 20, 0.05).to_dict()
         optimum = {"base": {"factors": {"angle_deg": 70.0, "pull_mm_s": 10.0, "twist_rad_s": 0.5},
                             "predicted": {"force_N": 9.7, "time_s": 0.7}, "desirability": 0.73, "on_bound": []},
                    "corrected": {"factors": {"angle_deg": 61.0, "pull_mm_s": 10.0, "twist_rad_s": 1.4},
@@ -291,7 +295,9 @@ def test_fit_file_of_an_unexpected_form_loses_only_its_own_parts(tmp_path):
                                                                                      "diagnostics": [1, 2]}}}))
     rep = build_report(load_study(root))
     assert [s.key for s in rep.sections] == list(SECTIONS)
-    assert rep.warnings, "what could not be built is named in the report"
+    fit = next(m for m in rep.missing if m.piece == "fit")
+    assert fit.reason.startswith("not a fit rsm wrote"), "the file is named as unreadable, with why"
+    assert any("not a fit rsm wrote" in b.text for b in rep.section("anova").blocks if b.kind == "paragraph")
 
 
 def test_misprints_listed_in_the_readme_are_marked(report):
@@ -411,7 +417,7 @@ def test_optimisers_png_is_embedded_as_it_is(study_dir, tmp_path):
     png.write_bytes(contour_map(xx, yy, xx + yy, "x", "y", "z", "t"))
     doc = json.loads(study.paper_optimise.path.read_text())
     doc["plot"] = str(png)
-    piece = type(study.paper_optimise)(study.paper_optimise.path, doc)
+    piece = type(study.paper_optimise)(study.paper_optimise.path, doc, OptimisationRecord.from_dict(doc))
     from dataclasses import replace
     sec = optimisation.build(ReportStudy(replace(study, paper_optimise=piece), figures=True))
     figs = [f for f in sec.figures if "refit" in f.key]
@@ -429,7 +435,7 @@ def test_d_contour_is_computed_when_the_optimiser_drew_none(study_dir):
                        "weight": 1.0, "importance": 3},
                       {"name": "time_s", "on": "response", "goal": "minimize", "lower": 0.7, "upper": 1.3,
                        "weight": 1.0, "importance": 3}])
-    piece = type(study.optimise)(study.optimise.path, doc)
+    piece = type(study.optimise)(study.optimise.path, doc, OptimisationRecord.from_dict(doc))
     ctx = ReportStudy(replace(study, optimise=piece), figures=True)
     sec = optimisation.build(ctx)
     warnings = ctx.warnings

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from ..terms import term_from_dict, term_label
+from ..terms import term_label
 from . import misprints
 from ..format import STAT_LABELS, finite, number, p_value, rel_diff
 from .bao2024 import (ANOVA_TABLE_IDS, EQUATION_IDS, FACTOR_LABELS, FACTORS, OUR_FIT_LABEL, PAPER_ANOVA,
@@ -23,26 +23,30 @@ from .table import diff_cell, num_cell, text_cell
 
 
 
-# --------------------------------------------------------------------------- fit JSON access
+# --------------------------------------------------------------------------- fits
 @dataclass(frozen=True)
 class FitSource:
-    """One fit JSON under the name the report gives it ("refit of Table 6", "our runs")."""
+    """One fit of the study under the name the report gives it ("refit of Table 6", "our runs"):
+    ``fit`` is the typed :class:`~rsm.fit.FitResult`, ``piece`` the file it was read from."""
 
     label: str
     piece: JsonPiece
 
     @property
-    def factor_names(self) -> list[str]:
-        return [str(f.get("name")) for f in self.piece.data.get("factors", []) if isinstance(f, dict)]
+    def fit(self):
+        return self.piece.result
 
-    def response(self, name: str) -> dict:
-        r = (self.piece.data.get("responses") or {}).get(name)
-        return r if isinstance(r, dict) else {}
+    @property
+    def factor_names(self) -> list[str]:
+        return [f.name for f in self.fit.factors]
+
+    def response(self, name: str):
+        """The :class:`~rsm.fit.ols.ResponseFit` of ``name``, or None when this fit has no such response."""
+        return self.fit.responses.get(name)
 
     @property
     def responses(self) -> list[str]:
-        r = self.piece.data.get("responses")
-        return list(r) if isinstance(r, dict) else []
+        return list(self.fit.responses)
 
 
 def fit_sources(study: Study) -> list[FitSource]:
@@ -63,20 +67,6 @@ def norm_source(text) -> str:
     return aliases.get(s, s)
 
 
-def term_key(term, names: list[str]) -> str | None:
-    """A model term from a fit JSON (mapping, label string or None) as the reference files name it."""
-    if term is None:
-        return None
-    if isinstance(term, dict):
-        if not term:
-            return "intercept"
-        try:
-            return term_label(term_from_dict(term, names), names)
-        except ValueError:
-            return None
-    return norm_source(term)
-
-
 def responses_of(study: Study) -> list[str]:
     """The paper's two responses first, then any other response a fit of the study has."""
     out = list(RESPONSES)
@@ -85,26 +75,22 @@ def responses_of(study: Study) -> list[str]:
     return out
 
 
-def anova_rows(source: FitSource, response: str) -> dict[str, dict]:
+def anova_rows(source: FitSource, response: str) -> dict:
+    """The ANOVA rows of one fit's response by the reference files' names ('model', 'angle_deg^2')."""
+    r = source.response(response)
     out = {}
-    for row in source.response(response).get("anova") or []:
-        if not isinstance(row, dict):
-            continue
-        key = term_key(row.get("term"), source.factor_names) or norm_source(row.get("source", ""))
+    for row in r.anova if r is not None else ():
+        key = term_label(row.term, source.factor_names) if row.term is not None else norm_source(row.source)
         out.setdefault(key, row)
     return out
 
 
-def coefficient_rows(source: FitSource, response: str, units: str) -> dict[str, dict]:
-    coefs = source.response(response).get("coefficients") or {}
-    rows = coefs.get(units) if isinstance(coefs, dict) else None
+def coefficient_rows(source: FitSource, response: str, units: str) -> dict:
+    """The coefficients (``units`` "coded" or "actual") by term label ('intercept', 'angle_deg:pull_mm_s')."""
+    r = source.response(response)
     out = {}
-    for row in rows or []:
-        if isinstance(row, dict):
-            key = term_key(row.get("term"), source.factor_names)
-            if key is None:
-                key = "intercept"
-            out.setdefault(key, row)
+    for c in (r.coded if units == "coded" else r.actual) if r is not None else ():
+        out.setdefault(term_label(c.term, source.factor_names), c)
     return out
 
 
@@ -301,7 +287,7 @@ def anova_table(study: Study, response: str, part: str = "ss") -> Table | None:
             if prow is not None:
                 note = misprints.listed(ANOVA_TABLE_IDS.get(response, ""), key, col, response) or flagged.get((key, col), "")
             pv = prow[col] if prow is not None else None
-            cells += _compare_cells(pv, [rows.get(key, {}).get(col) for rows in ours_rows], is_p=is_p,
+            cells += _compare_cells(pv, [getattr(rows.get(key), col, None) for rows in ours_rows], is_p=is_p,
                                     paper_cls="misprint" if note else "", paper_title=note)
         out.append(tuple(cells))
     ours_h = _ours_headers(sources)
@@ -333,7 +319,8 @@ def fit_statistics_table(study: Study, response: str) -> Table | None:
     for stat, text in STAT_LABELS.items():
         note = misprints.listed(ANOVA_TABLE_IDS.get(response, ""), "fit", stat, response)
         pv = prow[stat] if prow is not None and stat in prow.index else None
-        ours = [(s.response(response).get("fit") or {}).get(stat) for s in sources]
+        ours = [getattr(s.response(response).fit, stat) if s.response(response) is not None else None
+                for s in sources]
         rows.append(tuple([Cell(text)] + _compare_cells(pv, ours, paper_cls="misprint" if note else "",
                                                         paper_title=note)))
     _, printed = PAPER_ANOVA.get(response, ("", "paper"))
@@ -358,7 +345,7 @@ def coefficient_table(study: Study, response: str) -> Table | None:
     for t in terms:
         note = misprints.listed(EQUATION_IDS.get(response, ""), t, "estimate", response)
         pv = prow[t] if prow is not None and t in prow.index else None
-        ours = [rows.get(t, {}).get("estimate") for rows in ours_rows]
+        ours = [getattr(rows.get(t), "estimate", None) for rows in ours_rows]
         out.append(tuple([Cell(t)] + _compare_cells(pv, ours, paper_cls="misprint" if note else "",
                                                     paper_title=note)))
     eq = PAPER_EQUATIONS.get(response, "paper")
@@ -379,9 +366,9 @@ def coded_coefficient_table(study: Study, response: str) -> Table | None:
     for t in terms:
         cells = [Cell(t)]
         for rows in per:
-            r = rows.get(t, {})
-            cells += [num_cell(finite(r.get("estimate"))), num_cell(finite(r.get("se"))),
-                      num_cell(finite(r.get("vif")), 3)]
+            c = rows.get(t)
+            cells += [num_cell(finite(getattr(c, "estimate", None))), num_cell(finite(getattr(c, "se", None))),
+                      num_cell(finite(getattr(c, "vif", None)), 3)]
         out.append(tuple(cells))
     cols = ("term",)
     groups = [("", 1)]
@@ -396,61 +383,39 @@ def equations(study: Study, response: str) -> list[tuple[str, str, str]]:
     """(fit label, units, equation text) for every fit that has one."""
     out = []
     for s in fit_sources(study):
-        eq = s.response(response).get("equation") or {}
-        if isinstance(eq, dict):
-            for units in ("coded", "actual"):
-                if isinstance(eq.get(units), str):
-                    out.append((s.label, units, eq[units]))
+        r = s.response(response)
+        if r is not None:
+            out += [(s.label, units, r.equation(units)) for units in ("coded", "actual")]
     return out
 
 
 # --------------------------------------------------------------------------- optimisation
-def solutions(piece: JsonPiece | None) -> list[dict]:
-    if piece is None:
-        return []
-    sols = piece.data.get("solutions")
-    return [s for s in sols if isinstance(s, dict)] if isinstance(sols, list) else []
+def solutions(piece: JsonPiece | None) -> list:
+    """The optimisation's solutions (typed :class:`~rsm.optimise.result.Solution`), best first."""
+    return list(piece.result.solutions) if piece is not None else []
 
 
-def sol_factor(sol: dict, name: str):
-    f = sol.get("factors")
-    if isinstance(f, dict):
-        return finite(f.get(name))
-    return finite(sol.get(name))
+def sol_factor(sol, name: str) -> float | None:
+    return finite(sol.factors.get(name))
 
 
-def sol_response(sol: dict, name: str, key: str = "mean"):
-    r = sol.get("responses")
-    if isinstance(r, dict):
-        v = r.get(name)
-        if isinstance(v, dict):
-            return finite(v.get(key))
-        return finite(v) if key == "mean" else None
-    return finite(sol.get(name)) if key == "mean" else None
+def sol_response(sol, name: str, key: str = "mean") -> float | None:
+    """A solution's predicted ``name``: its ``key`` ("mean", "pi_low", "pi_high", ...)."""
+    return finite(getattr(sol.responses.get(name), key, None))
 
 
-def sol_overall(sol: dict):
-    d = sol.get("desirability")
-    if isinstance(d, dict):
-        return finite(d.get("overall"))
-    return finite(d)
+def sol_overall(sol) -> float | None:
+    return finite(sol.overall)
 
 
-def _at_entries(piece: JsonPiece | None) -> list[dict]:
-    if piece is None:
-        return []
-    at = piece.data.get("at")
-    if isinstance(at, dict):
-        at = [at]
-    return [a for a in at if isinstance(a, dict)] if isinstance(at, list) else []
+def _at_entries(piece: JsonPiece | None) -> list:
+    return [a.solution for a in piece.result.at] if piece is not None else []
 
 
-def flags_text(flags) -> str:
-    """'on_bound: twist_rad_s=high; outside_design' from an optimiser's flags mapping."""
-    if not isinstance(flags, dict):
-        return ""
+def flags_text(sol) -> str:
+    """'on_bound: twist_rad_s=high; outside_design' from a solution's flags."""
     parts = []
-    for k, v in flags.items():
+    for k, v in sol.to_dict()["flags"].items():
         if isinstance(v, list) and v:
             parts.append(f"{k}: {', '.join(map(str, v))}")
         elif v is True:
@@ -486,7 +451,7 @@ def optimum_table(study: Study) -> Table | None:
         elif not solutions(p):
             notes.append(f"The optimisation of {lbl} lists no solution.")
     for (lbl, p), b in zip(pieces, best):
-        text = flags_text(b.get("flags")) if isinstance(b, dict) else ""
+        text = flags_text(b) if b is not None else ""
         if text:
             notes.append(f"Best solution ({lbl}): {text}.")
     return Table("Optimum: Table 10 next to the best desirability solutions",
@@ -500,14 +465,9 @@ def table10_point_table(study: Study) -> Table | None:
     if t10 is None:
         return None
     prow = t10.iloc[0]
-    from ..fit.model import load_models
     rows = []
     for s in fit_sources(study):
-        try:
-            models = load_models(s.piece.path)
-        except Exception as exc:  # a fit without a readable model still reports its tables
-            rows.append(tuple([Cell(s.label), Cell(f"model unreadable: {exc}", "missing")]))
-            continue
+        models = s.fit.models
         cells = [Cell(s.label)]
         for r in RESPONSES:
             m = models.get(r)
@@ -551,14 +511,13 @@ def solutions_table(piece: JsonPiece | None, lbl: str, limit: int = 5) -> Table 
     sols = solutions(piece)
     if not sols:
         return None
-    factors = [k for k in (sols[0].get("factors") or {})] if isinstance(sols[0].get("factors"), dict) else []
-    responses = [k for k in (sols[0].get("responses") or {})] if isinstance(sols[0].get("responses"), dict) else []
+    factors, responses = list(sols[0].factors), list(sols[0].responses)
     rows = []
     for i, s in enumerate(sols[:limit], 1):
         cells = [Cell(str(i), "num")] + [num_cell(sol_factor(s, f)) for f in factors]
         cells += [num_cell(sol_response(s, r)) for r in responses]
         cells.append(num_cell(sol_overall(s)))
-        cells.append(Cell(flags_text(s.get("flags"))))
+        cells.append(Cell(flags_text(s)))
         rows.append(tuple(cells))
     cols = ("#",) + tuple(label(f) for f in factors) + tuple(label(r) for r in responses) + ("D", "flags")
     return Table(f"Desirability solutions ({lbl}), best first", cols, tuple(rows), key=f"solutions-{lbl}")
@@ -591,87 +550,76 @@ def generic_tables(data, title: str, key: str) -> list[Table]:
                     walk(v, f"{path}[{i}]")
 
     walk(data, "")
-    tables = []
-    for path, records in found:
-        cols: list[str] = []
-        for r in records:
-            cols += [k for k in r if k not in cols]
-        pk = next((k for k in _PAPER_KEYS if k in cols), None)
-        ok = next((k for k in _OURS_KEYS if k in cols and k != pk), None)
-        out_cols = list(cols)
-        if pk and ok:
-            out_cols.insert(max(out_cols.index(pk), out_cols.index(ok)) + 1, "Δ")
-        rows = []
-        for r in records:
-            cells = []
-            for c in out_cols:
-                if c == "Δ":
-                    cells.append(diff_cell(finite(r.get(ok)), finite(r.get(pk))))
-                    continue
-                v = r.get(c)
-                if isinstance(v, bool):
-                    cells.append(Cell("yes" if v else "no", "ok" if v else "miss"))
-                elif finite(v) is not None and not isinstance(v, str):
-                    cells.append(num_cell(v))
-                else:
-                    cells.append(text_cell(v))
-            rows.append(tuple(cells))
-        tables.append(Table(f"{title}: {path}" if path else title, tuple(out_cols), tuple(rows),
-                            key=f"{key}-{path or 'table'}"))
-    return tables
+    return [records_table(records, f"{title}: {path}" if path else title, f"{key}-{path or 'table'}")
+            for path, records in found]
 
 
-def diagnosis_blocks(piece: JsonPiece | None) -> list[tuple[str, dict]]:
-    """(label, block) for each part of a diagnose JSON that has error_before/error_after
-    (the top level for one response, or one per response)."""
+def records_table(records: list[dict], title: str, key: str) -> Table:
+    """Flat records as a table, one column per key; where a record has a paper value and ours, the
+    relative difference is added next to them."""
+    cols: list[str] = []
+    for r in records:
+        cols += [k for k in r if k not in cols]
+    pk = next((k for k in _PAPER_KEYS if k in cols), None)
+    ok = next((k for k in _OURS_KEYS if k in cols and k != pk), None)
+    out_cols = list(cols)
+    if pk and ok:
+        out_cols.insert(max(out_cols.index(pk), out_cols.index(ok)) + 1, "Δ")
+    rows = []
+    for r in records:
+        cells = []
+        for c in out_cols:
+            if c == "Δ":
+                cells.append(diff_cell(finite(r.get(ok)), finite(r.get(pk))))
+                continue
+            v = r.get(c)
+            if isinstance(v, bool):
+                cells.append(Cell("yes" if v else "no", "ok" if v else "miss"))
+            elif finite(v) is not None and not isinstance(v, str):
+                cells.append(num_cell(v))
+            else:
+                cells.append(text_cell(v))
+        rows.append(tuple(cells))
+    return Table(title, tuple(out_cols), tuple(rows), key=key)
+
+
+def frame_table(frame: pd.DataFrame, title: str, key: str) -> Table:
+    """A result's table (its ``to_frame()``) as a report table; missing values show as '—'."""
+    records = [{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()}
+               for row in frame.to_dict("records")]
+    return records_table(records, title, key)
+
+
+def diagnosis_blocks(piece: JsonPiece | None) -> list[tuple[str, object]]:
+    """(response, :class:`~rsm.diagnose.result.Diagnosis`) for each response of a diagnosis file."""
     if piece is None:
         return []
-    out = []
-
-    def walk(node, path):
-        if isinstance(node, dict):
-            if "error_before" in node or "error_after" in node:
-                name = node.get("response")
-                out.append((name if isinstance(name, str) and name else path, node))
-                return
-            for k, v in node.items():
-                walk(v, f"{path}.{k}" if path else k)
-        elif isinstance(node, list):
-            for i, v in enumerate(node):
-                lbl = v.get("response") if isinstance(v, dict) and isinstance(v.get("response"), str) else f"{path}[{i}]"
-                walk(v, lbl)
-
-    walk(piece.data, "")
-    return out
+    return [(d.response, d) for d in piece.result.diagnoses]
 
 
-def diagnosis_error_table(blocks: list[tuple[str, dict]]) -> Table | None:
+def diagnosis_error_table(blocks: list[tuple[str, object]]) -> Table | None:
     if not blocks:
         return None
     rows = []
-    for lbl, b in blocks:
-        before, after = b.get("error_before") or {}, b.get("error_after") or {}
+    for lbl, d in blocks:
         for metric in ("rmse", "cv_rmse", "press"):
-            bv, av = finite(before.get(metric)), finite(after.get(metric))
+            bv, av = finite(getattr(d.error_before, metric)), finite(getattr(d.error_after, metric))
             rows.append((Cell(lbl or "response"), Cell(metric), num_cell(bv), num_cell(av), diff_cell(av, bv)))
     return Table("Closed-loop diagnosis: error before and after adding the effects found",
                  ("response", "error", "before", "after", "change"), tuple(rows), key="diagnose-error")
 
 
-def diagnosis_effects_table(blocks: list[tuple[str, dict]]) -> Table | None:
+def diagnosis_effects_table(blocks: list[tuple[str, object]]) -> Table | None:
     rows = []
-    for lbl, b in blocks:
-        for e in b.get("effects") or []:
-            if not isinstance(e, dict):
-                continue
-            est = e.get("estimate")
-            ci = e.get("ci") or [e.get("ci_low"), e.get("ci_high")]
-            ci_text = (f"{number(finite(ci[0]))} … {number(finite(ci[1]))}"
-                       if isinstance(ci, (list, tuple)) and len(ci) == 2 and finite(ci[0]) is not None else "—")
-            rows.append((Cell(lbl or "response"), Cell(str(e.get("kind", ""))), Cell(str(e.get("label", ""))),
-                         num_cell(finite(est)), Cell(ci_text, "num"), Cell(p_value(finite(e.get("p_adjusted"))), "num"),
-                         num_cell(finite(e.get("selection_frequency")), 3)))
-        if not (b.get("effects") or []):
+    for lbl, d in blocks:
+        for e in d.effects:
+            one = e.coefficients[0] if len(e.coefficients) == 1 else None   # a term, covariate or drift
+            ci = (finite(one.ci_low), finite(one.ci_high)) if one is not None else (None, None)
+            ci_text = f"{number(ci[0])} … {number(ci[1])}" if ci[0] is not None else "—"
+            rows.append((Cell(lbl or "response"), Cell(e.kind), Cell(e.label),
+                         num_cell(finite(one.estimate) if one is not None else None), Cell(ci_text, "num"),
+                         Cell(p_value(finite(e.p_adjusted)), "num"), num_cell(finite(e.selection_frequency), 3)))
+        if not d.effects:
             rows.append((Cell(lbl or "response"), Cell("—"), Cell("no effect added"), Cell("", "num"),
                          Cell("", "num"), Cell("", "num"), Cell("", "num")))
     if not rows:
@@ -684,12 +632,12 @@ def diagnosis_effects_table(blocks: list[tuple[str, dict]]) -> Table | None:
 def diagnosis_optimum_table(piece: JsonPiece | None) -> Table | None:
     """The optimum under the base and the corrected models (``rsm diagnose --goal``), next to
     Table 10."""
-    opt = piece.data.get("optimum") if piece is not None else None
-    if not isinstance(opt, dict) or not isinstance(opt.get("base"), dict) or not isinstance(opt.get("corrected"), dict):
+    opt = piece.result.optimum if piece is not None else None
+    if opt is None:
         return None
     t10 = paper_table("table10_optimum.csv")
     prow = t10.iloc[0] if t10 is not None else None
-    base, corr = opt["base"], opt["corrected"]
+    base, corr = opt.base, opt.corrected
     names = list(base.get("factors") or {})
     responses = list(base.get("predicted") or {})
     rows = []
@@ -702,9 +650,8 @@ def diagnosis_optimum_table(piece: JsonPiece | None) -> Table | None:
                                                             paper_cls="misprint" if note else "", paper_title=note)))
     rows.append((Cell("overall desirability D"), Cell("—", "num missing"), num_cell(finite(base.get("desirability"))),
                  Cell("", "num"), num_cell(finite(corr.get("desirability"))), Cell("", "num")))
-    notes = tuple(str(n) for n in opt.get("notes") or [])
     return Table("Optimum with the base models and with the corrected models (rsm diagnose)",
-                 ("", "Table 10", "base models", "Δ", "corrected models", "Δ"), tuple(rows), notes=notes,
+                 ("", "Table 10", "base models", "Δ", "corrected models", "Δ"), tuple(rows), notes=opt.notes,
                  key="diagnose-optimum")
 
 

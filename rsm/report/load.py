@@ -38,10 +38,13 @@ class Missing:
 
 @dataclass(frozen=True)
 class JsonPiece:
-    """A JSON file written by one of the commands, kept as parsed."""
+    """A JSON file written by one of the commands: ``result`` is it read as the command's typed
+    result (:data:`READERS`: a FitResult, OptimisationRecord or DiagnoseDocument; None for the
+    pieces without a type), ``data`` the JSON as parsed (for its provenance)."""
 
     path: Path
     data: dict
+    result: object = None
 
     @property
     def command(self) -> list[str] | None:
@@ -93,6 +96,27 @@ class Study:
         return [m for m in self.missing if m.piece == piece]
 
 
+def _fit(data):
+    from ..fit import FitResult
+    return FitResult.from_dict(data)
+
+
+def _optimisation(data):
+    from ..optimise.record import OptimisationRecord
+    return OptimisationRecord.from_dict(data)
+
+
+def _diagnosis(data):
+    from ..diagnose.report import DiagnoseDocument
+    return DiagnoseDocument.from_dict(data)
+
+
+# piece -> (what it is, the reader of its typed result)
+READERS = {"fit": ("fit", _fit), "paper_fit": ("fit", _fit),
+           "optimise": ("optimisation", _optimisation), "paper_optimise": ("optimisation", _optimisation),
+           "diagnose": ("diagnosis", _diagnosis)}
+
+
 def _json_safe_load(path: Path):
     # Python's json accepts NaN/Infinity, which some writers emit; keep them as floats. rsm.io bounds
     # the nesting (a RecursionError is no ValueError) and turns bad encoding into a ValueError.
@@ -127,7 +151,17 @@ def _load_json(root: Path, piece: str, missing: list[Missing]) -> JsonPiece | No
     if not isinstance(data, dict):
         missing.append(Missing(piece, str(path.relative_to(root)), "not a JSON object", LAYOUT[piece][2]))
         return None
-    return JsonPiece(path, data)
+    result = None
+    if piece in READERS:
+        what, reader = READERS[piece]
+        try:
+            result = reader(data)
+        except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+            detail = f"{type(exc).__name__}: {exc}".splitlines()[0]
+            missing.append(Missing(piece, str(path.relative_to(root)), f"not a {what} rsm wrote ({detail})",
+                                   LAYOUT[piece][2]))
+            return None
+    return JsonPiece(path, data, result)
 
 
 def _load_csv(root: Path, piece: str, missing: list[Missing], preferred: Path | None = None) -> TablePiece | None:

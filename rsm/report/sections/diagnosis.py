@@ -3,6 +3,7 @@ base and corrected models, the omnibus tests and what the design cannot tell apa
 from __future__ import annotations
 
 from .. import compare
+from ..compare import frame_table
 from ..blocks import Paragraph, Section, png_figure
 from ..context import ReportStudy
 
@@ -16,7 +17,7 @@ def build(study: ReportStudy) -> Section:
     if d is not None:
         parts = compare.diagnosis_blocks(d)
         if not parts:
-            blocks.append(Paragraph("The diagnosis file has no error_before/error_after.", "missing"))
+            blocks.append(Paragraph("The diagnosis file has no response.", "missing"))
         for fn in (compare.diagnosis_error_table, compare.diagnosis_effects_table):
             t = study.safe(fn, parts, what="diagnosis")
             if t is not None:
@@ -24,21 +25,19 @@ def build(study: ReportStudy) -> Section:
         t = study.safe(compare.diagnosis_optimum_table, d, what="diagnosis optimum")
         if t is not None:
             blocks.append(t)
-        for lbl, b in parts:
-            if isinstance(b.get("conclusion"), str):
-                base = f" (base: {b['base']})" if isinstance(b.get("base"), str) else ""
-                blocks.append(Paragraph(f"{lbl}: {b['conclusion']}{base}."))
-        for lbl, b in parts:
-            tests = [x for x in b.get("tests") or [] if isinstance(x, dict)]
-            if tests:
-                blocks += compare.generic_tables(tests, f"Omnibus tests on the base model's residuals ({lbl})",
-                                                f"diag-tests-{lbl}")
-            amb = b.get("ambiguous") or []
-            if amb:
-                groups = ["; ".join(str(e.get("label", e)) if isinstance(e, dict) else str(e) for e in g)
-                          if isinstance(g, list) else str(g) for g in amb]
+        for lbl, diag in parts:
+            if diag.conclusion:
+                base = f" (base: {diag.base_label})" if diag.base_label else ""
+                blocks.append(Paragraph(f"{lbl}: {diag.conclusion}{base}."))
+        for lbl, diag in parts:
+            if diag.tests:
+                blocks.append(frame_table(diag.to_frame("tests"), f"Omnibus tests on the base model's residuals ({lbl})",
+                                          f"diag-tests-{lbl}"))
+            if diag.ambiguous:
+                groups = ["; ".join(e.label for e in g) for g in diag.ambiguous]
                 blocks.append(Paragraph(f"{lbl}: effects the design cannot tell apart: " + " | ".join(groups)))
-        for p in study.pngs_named_by(d):
+        plots = [study.resolve(path, d) for path in d.result.plots.values()]
+        for p in [p for p in plots if p is not None]:
             f = png_figure(p, f"diagnose-{p.stem}", f"Drawn by rsm diagnose: {study.rel(p)}.")
             if f:
                 blocks.append(f)

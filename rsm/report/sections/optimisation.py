@@ -19,25 +19,20 @@ def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | Non
     and the fit it read, with the optimiser's own desirability functions."""
     from ...fit.model import load_models
     from ...optimise import desirability as dfun
-    from ...optimise.goals import Goal
 
-    fit_path = study.resolve(piece.data.get("fit_path"), piece)
+    record = piece.result
+    fit_path = study.resolve(record.fit_path, piece)
     sols = compare.solutions(piece)
     if fit_path is None or not sols:
         return None
     models = load_models(fit_path)
     factors = next(iter(models.values())).factors
     names = [f.name for f in factors]
-    goals = []
-    for g in piece.data.get("goals") or []:
-        w = float(g.get("weight", 1.0))
-        goals.append(Goal(g["name"], g["goal"], float(g["lower"]), float(g["upper"]), g.get("target"),
-                          float(g.get("weight_low", w)), float(g.get("weight_high", w)), int(g.get("importance", 3)),
-                          g.get("on") == "factor"))
+    goals = list(record.goals)
     if not goals:
         return None
-    fx, fy = (piece.data.get("plot_factors") or names[:2])[:2]
-    bounds = {b["name"]: (float(b["low"]), float(b["high"])) for b in piece.data.get("bounds") or []}
+    fx, fy = (record.plot_factors or names[:2])[:2]
+    bounds = {b.name: (b.low, b.high) for b in record.bounds}
     best = {n: compare.sol_factor(sols[0], n) for n in names}
     (x0, x1), (y0, y1) = (bounds.get(fx, (factors[names.index(fx)].low, factors[names.index(fx)].high)),
                           bounds.get(fy, (factors[names.index(fy)].low, factors[names.index(fy)].high)))
@@ -71,7 +66,7 @@ def build(study: ReportStudy) -> Section:
         t = study.safe(compare.solutions_table, piece, lbl, what=f"solutions {lbl}")
         if t is not None:
             blocks.append(t)
-        pngs = study.pngs_named_by(piece)
+        pngs = [p for p in ([study.resolve(piece.result.plot, piece)] if piece is not None else []) if p is not None]
         for p in pngs:
             f = png_figure(p, f"opt-{lbl}-{p.stem}", f"Desirability D ({lbl}), drawn by rsm optimise: {study.rel(p)}.")
             if f:

@@ -23,10 +23,10 @@ def build(study: ReportStudy) -> Section:
     paper_stats = paper_table("fit_statistics.csv")
     for src in fit_sources(files):
         for r in src.responses:
-            fit = src.response(r).get("fit") or {}
+            fit = src.response(r).fit
             parts = []
             for stat in ("r2", "adj_r2", "pred_r2"):
-                ours = finite(fit.get(stat))
+                ours = finite(getattr(fit, stat))
                 paper = None
                 if paper_stats is not None and r in set(paper_stats["response"]):
                     paper = finite(paper_stats[paper_stats["response"] == r].iloc[0][stat])
@@ -47,14 +47,13 @@ def build(study: ReportStudy) -> Section:
         sols = compare.solutions(piece)
         if sols:
             b = sols[0]
-            pt = ", ".join(f"{label(k)} {number(v)}" for k, v in (b.get("factors") or {}).items())
-            rs = ", ".join(f"{label(k)} {number(compare.sol_response(b, k))}" for k in (b.get("responses") or {}))
+            pt = ", ".join(f"{label(k)} {number(v)}" for k, v in b.factors.items())
+            rs = ", ".join(f"{label(k)} {number(compare.sol_response(b, k))}" for k in b.responses)
             items.append(f"Best desirability ({lbl}): D = {number(compare.sol_overall(b))} at {pt}; {rs}"
                          + (" (beside Table 10 in section 7)." if t10 is not None else "."))
-    for lbl, b in compare.diagnosis_blocks(files.diagnose):
-        before, after = b.get("error_before") or {}, b.get("error_after") or {}
-        added = [str(e.get("label")) for e in b.get("effects") or [] if isinstance(e, dict)]
-        rb, ra = finite(before.get("cv_rmse")), finite(after.get("cv_rmse"))
+    for lbl, d in compare.diagnosis_blocks(files.diagnose):
+        added = [e.label for e in d.effects]
+        rb, ra = finite(d.error_before.cv_rmse), finite(d.error_after.cv_rmse)
         d = rel_diff(ra, rb)
         items.append(f"Diagnosis of {lbl}: " + (f"added {', '.join(added)}" if added else "nothing added")
                      + f"; cross-validated RMSE {number(rb)} → {number(ra)}" + (f" ({100 * d:+.1f}%)." if d is not None else "."))

@@ -45,7 +45,6 @@ def _best_point(piece: JsonPiece | None, names: list[str]) -> dict[str, float] |
 
 
 def build(study: ReportStudy) -> Section:
-    from ...fit.model import load_models
     files = study.files
     blocks: list = []
     sources = fit_sources(files)
@@ -54,7 +53,7 @@ def build(study: ReportStudy) -> Section:
         blocks += study.missing("paper_fit", "the refit of Table 6")
     t10 = paper_table("table10_optimum.csv")
     for src in sources if study.figures else []:
-        models = study.safe(load_models, src.piece.path, what=f"models of {src.label}") or {}
+        models = src.fit.models
         opt_piece = files.paper_optimise if src.piece is files.paper_fit else files.optimise
         for r, model in models.items():
             names = model.factor_names
