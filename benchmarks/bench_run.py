@@ -90,7 +90,7 @@ def _campaign(design, config, executor_options: dict, tmp: Path, tag: str):
     bad = [r for r in summary.rows if r["status"] in ("failed", "timeout")]
     reason = bad[0]["reason"] if bad else ""
     solve_s = [r["wall_s"] or 0.0 for r in summary.rows]
-    return t2 - t1, t1 - t0, results_csv(design, list(summary.rows)), (summary.failed, reason, solve_s, steal)
+    return t2 - t1, t1 - t0, results_csv(design, list(summary.rows), ("force_N", "time_s")), (summary.failed, reason, solve_s, steal)
 
 
 def _pilot(design, config, tmp: Path) -> float:

@@ -1,9 +1,11 @@
 """FE surrogate of the apple fruit-stalk-branch system with a cohesive abscission layer.
 
 Public API: ``simulate(inputs, params=None, fidelity="default") -> RunResult``,
-``load_params(overrides=None) -> SolverParams``, ``SOLVER_VERSION``.
+``load_params(overrides=None) -> SolverParams``, ``SOLVER_VERSION``, and the names ``rsm.runs``
+reads: ``INPUT_NAMES``, ``OUTPUT_NAMES``, ``INPUT_TYPE``.
 """
-from .interface import FIDELITIES, INPUT_NAMES, OUTCOMES, STATUSES, LoadCase, RunResult, SolverInputError
+from .interface import (FIDELITIES, INPUT_NAMES, INPUT_TYPE, OUTCOMES, OUTPUT_NAMES, STATUSES, LoadCase, RunResult,
+                        SolverInputError)
 
 SOLVER_VERSION = "0.1.0"
 
@@ -19,5 +21,5 @@ def __getattr__(name):
         return getattr(model, name)
     raise AttributeError(f"module 'solver' has no attribute {name!r}")
 
-__all__ = ["FIDELITIES", "INPUT_NAMES", "OUTCOMES", "STATUSES", "LoadCase", "RunResult", "SolverInputError",
+__all__ = ["FIDELITIES", "INPUT_NAMES", "INPUT_TYPE", "OUTPUT_NAMES", "OUTCOMES", "STATUSES", "LoadCase", "RunResult", "SolverInputError",
            "SOLVER_VERSION", "SolverParams", "load_params", "simulate"]

@@ -8,8 +8,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-# Names of the load-case inputs, which are also the design's factor names.
+# Names of the load-case inputs, which are also the design's factor names, and of the responses
+# (RunResult's fields) that rsm.runs records: how rsm.runs learns this solver's names.
 INPUT_NAMES = ("angle_deg", "pull_mm_s", "twist_rad_s")
+OUTPUT_NAMES = ("force_N", "time_s")
 FIDELITIES = ("coarse", "default", "fine")
 STATUSES = ("ok", "no_separation", "no_load", "failed")
 # What became of the pick (solver/README.md, "Outcome of a pick"): the layer separated with the
@@ -56,6 +58,9 @@ class LoadCase:
         if self.twist_rad_s > MAX_TWIST_RAD_S:
             raise SolverInputError(f"twist_rad_s = {self.twist_rad_s:g} is above the limit of "
                                    f"{MAX_TWIST_RAD_S:g} rad/s")
+
+
+INPUT_TYPE = LoadCase  # what simulate's first argument is made with (checks the inputs)
 
 
 @dataclass(frozen=True)

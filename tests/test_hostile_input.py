@@ -135,7 +135,7 @@ def test_a_store_of_a_newer_schema_is_refused_without_touching_its_header(tmp_pa
     db.close()
     design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0)])
     _check(tmp_path, ["run", design, "-o", tmp_path / "r.csv", "--store", store, "--solver", FAKE, "--workers", "1"],
-           "schema version 99; this rsm knows 2")
+           "schema version 99; this rsm knows 3")
 
 
 def test_a_store_that_is_not_sqlite_is_refused(tmp_path):

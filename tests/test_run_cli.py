@@ -257,3 +257,58 @@ def test_a_design_saved_with_a_byte_order_mark_is_read(tmp_path):
     design.write_text("\ufeffrun,angle_deg,pull_mm_s,twist_rad_s\n1,45,5,1.57\n", encoding="utf-8")
     assert rsm_run(design, tmp_path / "r.csv") == 0
     assert (tmp_path / "r.csv").read_text().startswith("run,angle_deg,")
+
+
+# ---------------------------------------------------------------- another solver's names
+
+OTHER = "doubles.other_solver:solve"
+
+
+def test_another_solver_runs_end_to_end_with_its_own_input_and_output_names(tmp_path):
+    from doubles.other_solver import ReactorParams, yield_pct
+
+    design = tmp_path / "reactor.csv"
+    rows = [(1, 60, 150), (2, 80, 200), (3, 100, 0), (4, 95, 260)]
+    design.write_text("run,temperature_C,pressure_kPa\n" + "".join(f"{r},{t},{p}\n" for r, t, p in rows))
+    out = tmp_path / "r.csv"
+    args = ["run", str(design), "-o", str(out), "--solver", OTHER, "--workers", "1", "--json", str(tmp_path / "s.json")]
+    assert main(args) == 0
+    lines = [line.split(",") for line in out.read_text().splitlines()]
+    assert lines[0] == ["run", "temperature_C", "pressure_kPa", "yield_pct", "status", "reason", "run_key", "outcome"]
+    for (run, t, p), cells in zip(rows, lines[1:]):
+        assert cells[:3] == [str(run), str(t), str(p)]
+        if p == 0:
+            assert cells[3:6] == ["", "no_load", "no pressure: no reaction"]
+        else:
+            assert cells[4] == "ok" and float(cells[3]) == yield_pct(t, p, ReactorParams())
+    assert read_json(tmp_path / "s.json")["solved"] == 4
+    assert main(args) == 0 and read_json(tmp_path / "s.json")["reused"] == 4   # the store keeps its runs too
+
+
+def test_another_solvers_parameters_are_its_own(tmp_path):
+    from doubles.other_solver import ReactorParams, yield_pct
+
+    design = tmp_path / "reactor.csv"
+    design.write_text("temperature_C,pressure_kPa\n70,180\n")
+    out = tmp_path / "r.csv"
+    assert main(["run", str(design), "-o", str(out), "--solver", OTHER, "--workers", "1",
+                 "--param", "best_temperature_C=70"]) == 0
+    assert float(out.read_text().splitlines()[1].split(",")[2]) == yield_pct(70, 180, ReactorParams(70.0))
+
+
+def test_a_design_with_this_projects_columns_is_refused_for_another_solver(tmp_path, capsys):
+    design = write_design(tmp_path / "d.csv", ROWS)
+    assert main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", OTHER, "--workers", "1"]) == 2
+    assert "column 'angle_deg' is not a solver input (expected temperature_C, pressure_kPa" in capsys.readouterr().err
+
+
+def test_a_solver_that_declares_no_names_is_refused_in_one_line(tmp_path, monkeypatch, capsys):
+    pkg = tmp_path / "nameless_solver"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("SOLVER_VERSION = '1'\ndef simulate(x, p, fidelity='default'):\n    pass\n"
+                                     "def load_params(o=None):\n    return {}\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    design = write_design(tmp_path / "d.csv", ROWS)
+    assert main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", "nameless_solver:simulate"]) == 2
+    err = capsys.readouterr().err
+    assert "declares INPUT_NAMES and OUTPUT_NAMES" in err and len(err.strip().splitlines()) == 1

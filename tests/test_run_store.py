@@ -24,7 +24,7 @@ def _meta(key="k1"):
 
 
 def _ok(force=12.5, time_s=0.8):
-    return {"status": "ok", "reason": "", "force_N": force, "time_s": time_s, "wall_s": 0.1,
+    return {"status": "ok", "reason": "", "outputs": {"force_N": force, "time_s": time_s}, "wall_s": 0.1,
             "t_s": [0.0, 0.5], "force_history_N": [0.0, force], "torque_history_Nmm": [0.0, 1.0]}
 
 
@@ -120,14 +120,16 @@ def test_a_version_1_store_without_outcomes_is_upgraded_and_its_runs_stay_readab
     store = RunStore(path)
     store.record(_meta("k1"), _ok())
     store.close()
-    db = sqlite3.connect(path)   # make it what a version-1 rsm wrote: no outcome column
+    db = sqlite3.connect(path)   # make it what a version-1 rsm wrote: no outcome or outputs columns
     db.execute("ALTER TABLE runs DROP COLUMN outcome")
+    db.execute("ALTER TABLE runs DROP COLUMN outputs_json")
     db.execute("PRAGMA user_version = 1")
     db.commit()
     db.close()
     store = RunStore(path)
     row = store.get("k1")
     assert (row["status"], row["force_N"], row["outcome"]) == ("ok", 12.5, "")
+    assert row["outputs"] == {"force_N": 12.5, "time_s": 0.8}   # an old row's outputs are its response columns
     store.record(_meta("k2"), {**_ok(), "outcome": "stalk_broken"})
     assert store.get("k2")["outcome"] == "stalk_broken"
     store.close()

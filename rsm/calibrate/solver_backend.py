@@ -70,7 +70,7 @@ class SolverPredictor:
             overrides, full = build_params(self.ref, [], base=dict(pkey))
             inputs = tuple(dict(zip(INPUT_NAMES, map(float, requests[i][1]))) for i in idx)
             design = DesignFile(Path("<calibrate>"), INPUT_NAMES, tuple(tuple(repr(v) for v in d.values()) for d in inputs),
-                            inputs)
+                                inputs)
             config = CampaignConfig(solver=self.ref, params=full, overrides=overrides, fidelity=self.fidelity,
                                     timeout_s=self.timeout_s)
             if self._executor is None:

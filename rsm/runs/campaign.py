@@ -60,16 +60,17 @@ class NullProgress:
     def close(self) -> None: ...
 
 
-def _normalise(result: dict) -> dict:
+def _normalise(result: dict, output_names: tuple[str, ...]) -> dict:
     """Guard the store against a solver that breaks its contract: no made-up numbers."""
     status = result.get("status")
     if status not in KNOWN_STATUSES:
         return {**result, "status": "failed", "reason": f"the solver returned an unknown status {status!r}"}
     if status == "ok":
-        for name in ("force_N", "time_s"):
-            value = result.get(name)
+        outputs = result.get("outputs") or {}
+        for name in output_names:
+            value = outputs.get(name)
             if value is None or not math.isfinite(value):
-                return {**result, "status": "failed", "force_N": None, "time_s": None,
+                return {**result, "status": "failed", "outputs": {},
                         "reason": f"the solver returned status ok with {name} = {value!r}"}
     return result
 
@@ -110,7 +111,7 @@ def run_campaign(design: DesignFile, config: CampaignConfig, store: RunStore, ex
 
     keys, metas, inputs_of, params_of = [], {}, {}, {}
     for i, values in enumerate(design.inputs):
-        inputs = canonical_inputs(values)
+        inputs = canonical_inputs(values, ref.input_names)
         if row_params is None:
             overrides, params, params_json = config.overrides, config.params, shared_json
         else:
@@ -169,7 +170,7 @@ def run_campaign(design: DesignFile, config: CampaignConfig, store: RunStore, ex
                     result = future.result()
                 except Exception as exc:  # the executor lost the task (e.g. a Dask worker died)
                     result = {"status": "failed", "reason": f"executor: {type(exc).__name__}: {exc}".splitlines()[0]}
-                result = _normalise(result)
+                result = _normalise(result, ref.output_names)
                 tries[key] += 1
                 retry = result["status"] in RETRYABLE and tries[key] <= config.retries
                 row = store.record(metas[key], result, keep_claim=retry)

@@ -101,7 +101,7 @@ def host_env() -> dict:
 
 
 def failure(status: str, reason: str, wall_s: float | None = None) -> dict:
-    return {"status": status, "reason": reason, "outcome": "", "force_N": None, "time_s": None, "wall_s": wall_s,
+    return {"status": status, "reason": reason, "outcome": "", "outputs": {}, "wall_s": wall_s,
             "t_s": [], "force_history_N": [], "torque_history_Nmm": [], "energies_Nmm": {}, "info": {},
             "worker": f"{socket.gethostname()}:{os.getpid()}"}
 
@@ -226,7 +226,20 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
 
 
-def _run_task(task: dict, simulate, loader, version: str, load_case, param_cache: dict) -> dict:
+def _field(result, name: str, default=None):
+    """``name`` of a solver's result, an object with attributes or a mapping."""
+    if isinstance(result, dict):
+        return result.get(name, default)
+    return getattr(result, name, default)
+
+
+def _number_or_none(value):
+    return None if value is None else float(value)
+
+
+def _run_task(task: dict, simulate, loader, version: str, io, param_cache: dict) -> dict:
+    """Solve one task with the solver's function ``simulate``; ``io`` (a SolverIO) names its
+    inputs and outputs and makes its input argument."""
     from .keys import canonical_json, sha256_text
     from .solvers import params_to_dict
 
@@ -245,24 +258,25 @@ def _run_task(task: dict, simulate, loader, version: str, load_case, param_cache
         return failure("failed", "the worker's solver parameters differ from the campaign's (different install?)")
     started = time.perf_counter()
     try:
-        result = simulate(load_case(**task["inputs"]), params, fidelity=task["fidelity"])
+        result = simulate(io.make_inputs(**task["inputs"]), params, fidelity=task["fidelity"])
     except Exception as exc:  # any solver error is this run's failure, recorded with its reason
         return failure("failed", _one_line(exc), time.perf_counter() - started)
     wall_s = time.perf_counter() - started
-    out = {
-        "status": str(result.status),
-        "reason": str(result.reason or ""),
-        "outcome": str(getattr(result, "outcome", "") or ""),   # a solver without outcomes reports ""
-        "force_N": None if result.force_N is None else float(result.force_N),
-        "time_s": None if result.time_s is None else float(result.time_s),
-        "wall_s": wall_s,
-        "t_s": _plain(result.t_s),
-        "force_history_N": _plain(result.force_history_N),
-        "torque_history_Nmm": _plain(result.torque_history_Nmm),
-        "energies_Nmm": _plain(result.energies_Nmm),
-        "info": _plain(result.info),
-        "worker": worker,
-    }
+    try:
+        out = {
+            "status": str(_field(result, "status")),
+            "reason": str(_field(result, "reason") or ""),
+            "outcome": str(_field(result, "outcome") or ""),   # a solver without outcomes reports ""
+            "outputs": {name: _number_or_none(_field(result, name)) for name in io.output_names},
+            "wall_s": wall_s,
+            # histories, energies and info are optional: a solver without them reports none
+            **{name: _plain(_field(result, name) or []) for name in ("t_s", "force_history_N", "torque_history_Nmm")},
+            "energies_Nmm": _plain(_field(result, "energies_Nmm") or {}),
+            "info": _plain(_field(result, "info") or {}),
+            "worker": worker,
+        }
+    except (TypeError, ValueError) as exc:  # an output that is not a number: the solver broke its contract
+        return failure("failed", f"the solver's result: {_one_line(exc)}", wall_s)
     return out
 
 
@@ -287,11 +301,11 @@ def main(argv: list[str]) -> int:
     sys.stdout = sys.stderr
     in_fd = sys.stdin.fileno()
     try:
-        from .solvers import load_callable, solver_version
+        from .solvers import load_callable, solver_io, solver_version
         simulate = load_callable(solver_spec)
         loader = load_callable(loader_spec)
         version = solver_version(solver_spec)
-        from solver.interface import LoadCase
+        io = solver_io(solver_spec)
     except Exception as exc:
         send(out_fd, ("error", f"solver host: {_one_line(exc)}"))
         return 1
@@ -302,7 +316,7 @@ def main(argv: list[str]) -> int:
             kind, task = recv(in_fd)
         except EOFError:
             return 0
-        result = _run_task(task, simulate, loader, version, LoadCase, cache)
+        result = _run_task(task, simulate, loader, version, io, cache)
         try:
             send(out_fd, ("result", result))
         except BrokenPipeError:

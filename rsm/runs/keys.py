@@ -11,8 +11,6 @@ import hashlib
 import json
 import math
 
-from solver.interface import INPUT_NAMES
-
 
 def canonical_json(obj) -> str:
     """Deterministic JSON text of plain data (dict, list, str, int, float, bool, None)."""
@@ -23,10 +21,11 @@ def sha256_text(text: str) -> str:
     return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
-def canonical_inputs(values: dict) -> dict:
-    """Solver inputs as floats in INPUT_NAMES order; ``10`` and ``10.0`` (and ``-0.0`` and ``0.0``) agree."""
+def canonical_inputs(values: dict, names=None) -> dict:
+    """Solver inputs (``names``, default all of ``values``) as floats; ``10`` and ``10.0`` (and
+    ``-0.0`` and ``0.0``) agree. The key's JSON sorts the names, so their order does not matter."""
     out = {}
-    for name in INPUT_NAMES:
+    for name in (tuple(values) if names is None else names):
         value = float(values[name])
         if not math.isfinite(value):
             raise ValueError(f"{name} = {value!r} is not finite")

@@ -1,8 +1,17 @@
 """Which solver a campaign calls: ``package.module:function``, resolved with importlib (never eval).
 
-The parameter loader of a solver is, by convention, ``load_params`` in the same module, and its
-version is the module's (or its top-level package's) ``SOLVER_VERSION`` plus a fingerprint of
-the package's source files, so that a run key changes when the solver's code does.
+A solver declares, in the module of its function or in its top-level package:
+
+- ``SOLVER_VERSION``; the run key hashes it with a fingerprint of the package's source files, so
+  that a run key changes when the solver's code does;
+- ``INPUT_NAMES``: the names of its inputs, which are a design's columns (floats);
+- ``OUTPUT_NAMES``: the names of its responses, the results' columns;
+- optionally ``INPUT_TYPE``: called with the inputs as keywords, it makes the solve function's
+  first argument and raises for an impossible value (without it the function gets a dict).
+
+The parameter loader is, by convention, ``load_params`` in the same module. The function is
+called as ``function(inputs, params, fidelity=...)`` and returns an object (or mapping) with
+``status``, ``reason``, each output by name and optionally ``outcome`` and the histories.
 """
 from __future__ import annotations
 
@@ -11,10 +20,13 @@ import importlib
 import math
 import re
 from dataclasses import dataclass
+from typing import Callable
 
 from ..errors import RsmInputError
 
 DEFAULT_SOLVER = "solver:simulate"
+# columns of a design or a results file that are not the solver's: no input or output may take them
+RESERVED_COLUMNS = ("run", "block", "sample", "status", "reason", "run_key", "outcome")
 _SPEC = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z_][A-Za-z0-9_]*)*:[A-Za-z_][A-Za-z0-9_]*$")
 
 
@@ -78,19 +90,63 @@ def solver_version(spec: str) -> str:
 
 
 @dataclass(frozen=True)
+class SolverIO:
+    """What a solver reads and returns, as it declares them (see the module docstring)."""
+
+    input_names: tuple[str, ...]
+    output_names: tuple[str, ...]
+    make_inputs: Callable = dict   # the input names as keywords -> the solve function's first argument
+
+
+def _names(spec: str, what: str, value) -> tuple[str, ...]:
+    names = tuple(value) if isinstance(value, (tuple, list)) else ()
+    if not names or not all(isinstance(n, str) and n.isidentifier() for n in names) or len(set(names)) < len(names):
+        raise RsmInputError(f"solver {spec!r}: {what} must be a non-empty tuple of distinct identifiers, not {value!r}")
+    taken = [n for n in names if n in RESERVED_COLUMNS]
+    if taken:
+        raise RsmInputError(f"solver {spec!r}: {what} uses the reserved column name {taken[0]!r}")
+    return names
+
+
+def solver_io(spec: str) -> SolverIO:
+    """The ``INPUT_NAMES``, ``OUTPUT_NAMES`` and ``INPUT_TYPE`` of the solver's module (or its package)."""
+    module_name, _ = split_spec(spec)
+    for name in (module_name, module_name.split(".")[0]):
+        module = importlib.import_module(name)
+        inputs, outputs = getattr(module, "INPUT_NAMES", None), getattr(module, "OUTPUT_NAMES", None)
+        if inputs is not None and outputs is not None:
+            io = SolverIO(_names(spec, "INPUT_NAMES", inputs), _names(spec, "OUTPUT_NAMES", outputs),
+                          getattr(module, "INPUT_TYPE", None) or dict)
+            if set(io.input_names) & set(io.output_names):
+                raise RsmInputError(f"solver {spec!r}: a name is both an input and an output")
+            return io
+    raise RsmInputError(f"solver {spec!r}: neither {module_name} nor its package declares INPUT_NAMES and "
+                        f"OUTPUT_NAMES")
+
+
+@dataclass(frozen=True)
 class SolverRef:
-    """A resolved solver: what to call in the workers and what identifies its results."""
+    """A resolved solver: what to call in the workers, what identifies its results, and its names."""
 
     spec: str            # package.module:function
     loader_spec: str     # package.module:load_params
     version: str         # SOLVER_VERSION
+    io: SolverIO
+
+    @property
+    def input_names(self) -> tuple[str, ...]:
+        return self.io.input_names
+
+    @property
+    def output_names(self) -> tuple[str, ...]:
+        return self.io.output_names
 
 
 def resolve_solver(spec: str = DEFAULT_SOLVER) -> SolverRef:
     load_callable(spec)
     loader = loader_spec_for(spec)
     load_callable(loader)
-    return SolverRef(spec=spec, loader_spec=loader, version=solver_version(spec))
+    return SolverRef(spec=spec, loader_spec=loader, version=solver_version(spec), io=solver_io(spec))
 
 
 def params_to_dict(params) -> dict:

@@ -11,8 +11,10 @@
   not solve the same run twice. A claim is stale when its lease has expired or, on the same
   host, when its process is gone (after a crash a rerun does not have to wait for the lease).
 - ``PRAGMA user_version`` holds the schema version. Version 2 added ``runs.outcome`` (what became
-  of the pick: detached, stalk_broken, no_separation, or '' when unknown); a version-1 store is
-  upgraded in place on opening (the column is added, its old rows read outcome '').
+  of the pick: detached, stalk_broken, no_separation, or '' when unknown), version 3
+  ``runs.outputs_json`` (the solver's outputs by the names it declares; ``force_N`` and ``time_s``
+  keep their own columns too); an older store is upgraded in place on opening (the columns are
+  added; its old rows read outcome '' and their outputs from ``force_N`` and ``time_s``).
 - An existing file is first inspected read-only (``check_store_file``): only an empty database or
   a store of a schema version this code can write (the current one, or version 1, which it upgrades) is opened for writing, so a file that is refused (another
   program's database, a newer store, not SQLite at all) is left exactly as it was, journal mode
@@ -33,9 +35,12 @@ from pathlib import Path
 
 from ..errors import RsmInputError
 
-SCHEMA_VERSION = 2
-UPGRADABLE_VERSIONS = (1, SCHEMA_VERSION)  # versions opened for writing (1 is upgraded in place)
-_ADDED_SINCE = {(1, "runs"): {"outcome"}}   # (old version, table) -> columns the upgrade adds
+SCHEMA_VERSION = 3
+UPGRADABLE_VERSIONS = (1, 2, SCHEMA_VERSION)  # versions opened for writing (older ones are upgraded in place)
+# columns added since version 1, with their declarations, and (old version, table) -> what its upgrade adds
+_ADDED_COLUMNS = {"outcome": "TEXT NOT NULL DEFAULT ''", "outputs_json": "TEXT"}
+_ADDED_SINCE = {(1, "runs"): {"outcome", "outputs_json"}, (2, "runs"): {"outputs_json"}}
+_LEGACY_OUTPUTS = ("force_N", "time_s")  # the outputs of a row written before outputs_json existed
 REUSABLE = ("ok", "no_separation", "no_load")  # deterministic outcomes: never solved again
 RETRYABLE = ("failed", "timeout")               # attempted again by --retries and by a rerun
 LEASE_S = 60.0
@@ -53,6 +58,7 @@ CREATE TABLE IF NOT EXISTS runs (
     outcome        TEXT NOT NULL DEFAULT '',
     force_N        REAL,
     time_s         REAL,
+    outputs_json   TEXT,
     wall_s         REAL,
     attempts       INTEGER NOT NULL DEFAULT 0,
     solves         INTEGER NOT NULL DEFAULT 0,
@@ -84,7 +90,7 @@ CREATE TABLE IF NOT EXISTS claims (
 """
 
 _COLUMNS = ("run_key", "inputs_json", "params_json", "fidelity", "solver", "solver_version", "status",
-            "reason", "outcome", "force_N", "time_s", "wall_s", "attempts", "solves", "worker", "created_at", "updated_at")
+            "reason", "outcome", "force_N", "time_s", "outputs_json", "wall_s", "attempts", "solves", "worker", "created_at", "updated_at")
 
 
 @dataclass(frozen=True)
@@ -235,8 +241,9 @@ class RunStore:
                     if statement.strip():
                         self._db.execute(statement)
                 columns = {r["name"] for r in self._db.execute("PRAGMA table_info(runs)")}
-                if "outcome" not in columns:   # a version-1 store: same rows, outcome unknown
-                    self._db.execute("ALTER TABLE runs ADD COLUMN outcome TEXT NOT NULL DEFAULT ''")
+                for name, declaration in _ADDED_COLUMNS.items():  # an older store: same rows
+                    if name not in columns:
+                        self._db.execute(f"ALTER TABLE runs ADD COLUMN {name} {declaration}")
                 if version < SCHEMA_VERSION:
                     self._db.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
         except sqlite3.DatabaseError as exc:
@@ -268,9 +275,17 @@ class RunStore:
         self._db.execute("COMMIT")
 
     # ---------------------------------------------------------------- reading
+    @staticmethod
+    def _row(row) -> dict:
+        """A runs row as a dict, with ``outputs`` (output name -> value) decoded."""
+        out = dict(row)
+        text = out.pop("outputs_json")
+        out["outputs"] = json.loads(text) if text else {n: out[n] for n in _LEGACY_OUTPUTS if out[n] is not None}
+        return out
+
     def get(self, run_key: str) -> dict | None:
         row = self._db.execute(f"SELECT {', '.join(_COLUMNS)} FROM runs WHERE run_key = ?", (run_key,)).fetchone()
-        return dict(row) if row else None
+        return self._row(row) if row else None
 
     def get_many(self, keys) -> dict:
         keys = list(dict.fromkeys(keys))
@@ -279,7 +294,7 @@ class RunStore:
             chunk = keys[i:i + 500]
             rows = self._db.execute(f"SELECT {', '.join(_COLUMNS)} FROM runs WHERE run_key IN "
                                     f"({','.join('?' * len(chunk))})", chunk).fetchall()
-            out.update({r["run_key"]: dict(r) for r in rows})
+            out.update({r["run_key"]: self._row(r) for r in rows})
         return out
 
     def history(self, run_key: str) -> dict:
@@ -298,10 +313,7 @@ class RunStore:
         return [dict(r) for r in self._db.execute(sql + " ORDER BY id", args).fetchall()]
 
     def all_runs(self) -> list[dict]:
-        return [dict(r) for r in self._db.execute(f"SELECT {', '.join(_COLUMNS)} FROM runs ORDER BY created_at")]
-
-    def integrity_ok(self) -> bool:
-        return self._db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        return [self._row(r) for r in self._db.execute(f"SELECT {', '.join(_COLUMNS)} FROM runs ORDER BY created_at")]
 
     # ---------------------------------------------------------------- claims
     def _claim_is_live(self, claim) -> bool:
@@ -360,20 +372,22 @@ class RunStore:
                 self._db.execute("UPDATE runs SET attempts = attempts + 1, solves = solves + ? WHERE run_key = ?",
                                  (int(reusable), meta.run_key))
             else:
+                outputs = dict(result.get("outputs") or {})
                 values = (meta.run_key, meta.inputs_json, meta.params_json, meta.fidelity, meta.solver,
                           meta.solver_version, status, result.get("reason", ""), result.get("outcome") or "",
-                          result.get("force_N"),
-                          result.get("time_s"), result.get("wall_s"), int(reusable), encode_history(result),
+                          outputs.get("force_N"), outputs.get("time_s"), json.dumps(outputs),
+                          result.get("wall_s"), int(reusable), encode_history(result),
                           json.dumps(result.get("energies_Nmm") or {}), json.dumps(result.get("info") or {}),
                           result.get("worker"), now, now)
                 self._db.execute(
                     "INSERT INTO runs (run_key, inputs_json, params_json, fidelity, solver, solver_version, "
-                    "status, reason, outcome, force_N, time_s, wall_s, attempts, solves, history, energies_json, "
-                    "info_json, worker, created_at, updated_at) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 1, ?, ?, ?, ?, ?, ?, ?) "
+                    "status, reason, outcome, force_N, time_s, outputs_json, wall_s, attempts, solves, history, "
+                    "energies_json, info_json, worker, created_at, updated_at) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, 1, ?, ?, ?, ?, ?, ?, ?) "
                     "ON CONFLICT(run_key) DO UPDATE SET status = excluded.status, reason = excluded.reason, "
                     "outcome = excluded.outcome, "
-                    "force_N = excluded.force_N, time_s = excluded.time_s, wall_s = excluded.wall_s, "
+                    "force_N = excluded.force_N, time_s = excluded.time_s, outputs_json = excluded.outputs_json, "
+                    "wall_s = excluded.wall_s, "
                     "attempts = runs.attempts + 1, solves = runs.solves + excluded.solves, "
                     "history = excluded.history, energies_json = excluded.energies_json, "
                     "info_json = excluded.info_json, worker = excluded.worker, updated_at = excluded.updated_at",

@@ -1,5 +1,5 @@
 """A deterministic test double with the solver's interface (``simulate``, ``load_params``,
-``SOLVER_VERSION``), whose responses come from real floating-point work (time stepping and
+``SOLVER_VERSION`` and the solver's input and output names), whose responses come from real floating-point work (time stepping and
 small dense solves), so bit-for-bit comparisons across executors mean something.
 
 Faults are injected through parameters (so they are part of the run key, like any parameter):
@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from solver.interface import LoadCase, RunResult, SolverInputError
+from solver.interface import INPUT_NAMES, INPUT_TYPE, OUTPUT_NAMES, LoadCase, RunResult, SolverInputError  # noqa: F401
 
 SOLVER_VERSION = "fake-1"
 STEPS = {"coarse": 150, "default": 600, "fine": 2400}

@@ -15,8 +15,8 @@ from ..io import command_line, ensure_writable, write_json_atomic, write_text_at
 NAME = "run"
 HELP = "solve a design with the FE solver (locally or on Dask), with a crash-safe result store"
 DESCRIPTION = """\
-Solve every row of DESIGN.csv with the solver and write the design columns plus force_N,
-time_s, status, reason and run_key to -o. Each finished run is recorded at once in the SQLite
+Solve every row of DESIGN.csv with the solver and write the design columns plus the solver's
+outputs (this project's solver: force_N, time_s), status, reason, run_key and outcome to -o. Each finished run is recorded at once in the SQLite
 store (--store), keyed by a hash of its inputs, the solver parameters, the fidelity and the
 solver version. Rerunning the same command reuses every run already solved (ok, no_separation,
 no_load) and attempts again the runs that failed or timed out; after a crash, rerun the same
@@ -57,8 +57,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..params_options import add_params_options
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("design", metavar="DESIGN.csv", help="design: columns angle_deg, pull_mm_s, twist_rad_s "
-                        "(and optionally run)")
+    parser.add_argument("design", metavar="DESIGN.csv", help="design: one column per solver input (this project's "
+                        "solver: angle_deg, pull_mm_s, twist_rad_s), and optionally run and block")
     parser.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="results CSV to write")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=whole(1), metavar="N",
@@ -87,7 +87,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=int, metavar="S", help="seed of the population's draws (default 0)")
     parser.add_argument("--solver", default=DEFAULT_SOLVER, metavar="MODULE:FUNCTION",
                         help=f"solver function (default: {DEFAULT_SOLVER}); its parameters come from "
-                             "MODULE:load_params and its version from SOLVER_VERSION")
+                             "MODULE:load_params, its version from SOLVER_VERSION and its input and output names "
+                             "from INPUT_NAMES and OUTPUT_NAMES (in MODULE or its package)")
 
 
 class _Progress:
@@ -177,7 +178,7 @@ def run(args) -> int:
     ref = resolve_solver(args.solver)
     base, provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
-    design = read_design(args.design)
+    design = read_design(args.design, ref.io)
     output = _check_output(Path(args.output), design.path, args.force)
     population = None
     if pop_args is not None:
@@ -217,7 +218,7 @@ def run(args) -> int:
         store.close()
 
     if population is None:
-        written = [str(write_text_atomic(output, results_csv(design, list(summary.rows))))]
+        written = [str(write_text_atomic(output, results_csv(design, list(summary.rows), ref.output_names)))]
     else:
         from ...population.study import apples_csv, summary_csv
         written = [str(write_text_atomic(output, summary_csv(pop_runs))),
