@@ -46,7 +46,7 @@ def test_the_diagnosis_records_what_augment_needs_and_keeps_its_fields(diagnosed
 
 def test_augment_writes_k_runs_inside_the_box_that_break_the_alias(diagnosed, rsm_cli):
     out = diagnosed / "next.csv"
-    res = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", out, "--json", "--force")
+    res = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", out, "--json", "-", "--force")
     assert res.returncode == 0, res.stderr
     summary = json.loads(res.stdout)
     new = pd.read_csv(out)

@@ -117,7 +117,7 @@ def test_factors_come_from_toml(rsm_cli, tmp_path):
     toml = tmp_path / "f.toml"
     toml.write_text("[factors.angle_deg]\nlow = 0\nhigh = 90\n[factors.pull_mm_s]\nlow = 1\nhigh = 9\n")
     res = rsm_cli("design", "--type", "ccd", "--factors-file", toml, "--center", "2", "-o", tmp_path / "d.csv",
-                  "--json")
+                  "--json", "-")
     assert res.returncode == 0, res.stderr
     assert json.loads(res.stdout)["runs"] == 4 + 4 + 2
 
@@ -207,7 +207,7 @@ def test_augmentation_keeps_every_existing_run_and_adds_d_optimal_runs_for_the_b
                    "--center", "3", "--seed", "2", "-o", base).returncode == 0
     out = tmp_path / "aug.csv"
     res = rsm_cli("design", "--type", "optimal", "--augment", base, "--runs", "6", "--model", "cubic", "-o", out,
-                  "--json")
+                  "--json", "-")
     assert res.returncode == 0, res.stderr
     old, new = pd.read_csv(base), pd.read_csv(out)
     assert len(new) == len(old) + 6

@@ -267,7 +267,7 @@ def test_missing_diagnosis_is_named_and_the_rest_still_reports(tmp_path):
 
 def test_empty_folder_gives_a_report_listing_every_piece_missing(tmp_path, capsys):
     out = tmp_path / "reports" / "index.html"
-    assert rsm_main(["report", "--study", str(tmp_path), "-o", str(out), "--json"]) == 0
+    assert rsm_main(["report", "--study", str(tmp_path), "-o", str(out), "--json", "-"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert {m["piece"] for m in summary["missing"]} == {"design", "results", "validation", "run", "fit",
                                                         "paper_fit", "optimise", "paper_optimise", "diagnose"}

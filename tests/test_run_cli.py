@@ -194,26 +194,6 @@ def test_store_is_valid_sqlite_after_a_campaign(design, tmp_path):
 
 
 
-def test_progress_bar_shows_done_failed_and_reused():
-    import io
-
-    from rsm.cli.commands.run import _Progress
-
-    progress = _Progress(enabled=True)
-    stream = io.StringIO()
-    import sys
-    old, sys.stderr = sys.stderr, stream
-    try:
-        progress.start(total=4, reused=1)
-        progress.finish("ok")
-        progress.finish("timeout")
-        progress.close()
-    finally:
-        sys.stderr = old
-    text = stream.getvalue()
-    assert "3/4" in text and "done=1" in text and "failed=1" in text and "reused=1" in text
-
-
 def test_no_progress_bar_when_stderr_is_not_a_terminal(design, tmp_path):
     from doubles.harness import run_rsm
 

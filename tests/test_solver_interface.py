@@ -103,7 +103,7 @@ def test_rsm_solve_prints_the_responses(capsys):
 def test_rsm_solve_json_and_plot(tmp_path, capsys):
     png = tmp_path / "h.png"
     code = main(["solve", "--angle-deg", "30", "--pull-mm-s", "10", "--twist-rad-s", "1", "--fidelity", "coarse",
-                 "--param", "viscosity_s=5e-5", "--json", "--plot", str(png)])
+                 "--param", "viscosity_s=5e-5", "--json", "-", "--plot", str(png)])
     data = json.loads(capsys.readouterr().out)
     assert code == 0 and data["status"] == "ok" and data["params"]["viscosity_s"] == 5e-5
     assert data["force_N"] == pytest.approx(max(data["force_history_N"]))

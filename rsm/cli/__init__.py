@@ -69,13 +69,30 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args._argv = ["rsm", *argv]  # the command line, for provenance in JSON outputs
     try:
-        return int(args._run(args) or 0)
+        code = int(args._run(args) or 0)
+        sys.stdout.flush()  # here, so that a reader that went away is seen below, not at exit
+        return code
     except _input_error_types() as exc:
         print(f"rsm {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"rsm {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        return _stdout_closed()
+
+
+def _stdout_closed() -> int:
+    """The reader of stdout went away (``rsm diagnose ... | head``): end quietly, as a command killed
+    by SIGPIPE would, with its status 128 + 13; the files already written stay."""
+    import os
+    import signal
+
+    try:  # what is still buffered for stdout goes nowhere, so the flush at exit cannot fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a file (e.g. captured in-process)
+        pass
+    return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":

@@ -2,12 +2,12 @@
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
-from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ...io import write_text_atomic
+from ..common import (add_force_option, add_json_option, add_output_option, check_overwrite, json_path, provenance,
+                      say, write_json_output)
 
 NAME = "augment"
 HELP = "choose the next runs that tell apart the candidates of an ambiguous rsm diagnose result"
@@ -23,7 +23,7 @@ DESCRIPTION = (
 def add_arguments(p):
     p.add_argument("diagnosis", help="diagnosis JSON written by rsm diagnose --json")
     p.add_argument("--runs", type=int, required=True, help="number of new runs (K >= 1)")
-    p.add_argument("-o", "--output", required=True, help="CSV of the new runs to write")
+    add_output_option(p, "CSV of the new runs to write", required=True)
     p.add_argument("--data", help="data the diagnosis was made on (default: the path it records)")
     p.add_argument("--response", help="response to augment for (needed when the diagnosis has several)")
     p.add_argument("--group", type=int, default=1, help="which ambiguous group (1-based, default 1)")
@@ -33,8 +33,8 @@ def add_arguments(p):
                    help="grid levels per factor of the candidate runs (5 up to 4 factors, else 3)")
     p.add_argument("--starts", type=int, default=5, help="seeded random starts of the exchange (5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the starts (0)")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    p.add_argument("--json", nargs="?", const="-", metavar="PATH", help="write the summary as JSON (stdout without PATH)")
+    add_force_option(p)
+    add_json_option(p)
 
 
 def run(args) -> int:
@@ -44,11 +44,8 @@ def run(args) -> int:
 
     if args.runs < 1:
         raise RsmInputError("--runs must be at least 1")
-    out = ensure_writable(args.output)
-    if out.exists() and not args.force:
-        raise RsmInputError(f"{out} exists; pass --force to overwrite it")
-    if args.json and args.json != "-":
-        ensure_writable(args.json)
+    out = check_overwrite(args.output, args.force)
+    json_path(args)
     path = Path(args.diagnosis)
     try:
         doc = json.loads(path.read_text())
@@ -89,18 +86,14 @@ def run(args) -> int:
                   for p in result.pairs],
         "max_correlation_before": _max_off(result.correlation_before),
         "max_correlation_after": _max_off(result.correlation_after),
-        "runs": table.to_dict(orient="records"), "command": command_line(args), "rsm_version": __version__}
-    if args.json == "-":
-        print(json.dumps(summary, indent=2))
-        return 0
-    if args.json:
-        write_json_atomic(args.json, summary)
-    print(f"wrote {out}: {args.runs} new run(s) for {problem.response} to tell apart {' / '.join(labels)}")
+        "runs": table.to_dict(orient="records"), **provenance(args)}
+    write_json_output(args, summary)
+    say(args, f"wrote {out}: {args.runs} new run(s) for {problem.response} to tell apart {' / '.join(labels)}")
     for p in summary["pairs"]:
-        print(f"  if {p['true']} is true, against {p['rival']}: non-centrality {p['noncentrality_before']:.3g} -> "
-              f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at 0.05)", file=sys.stdout)
-    print(f"  largest correlation between candidates after the base model: "
-          f"{summary['max_correlation_before']:.3f} -> {summary['max_correlation_after']:.3f}")
+        say(args, f"  if {p['true']} is true, against {p['rival']}: non-centrality {p['noncentrality_before']:.3g} -> "
+                  f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at 0.05)")
+    say(args, f"  largest correlation between candidates after the base model: "
+              f"{summary['max_correlation_before']:.3f} -> {summary['max_correlation_after']:.3f}")
     return 0
 
 

@@ -2,14 +2,14 @@
 from __future__ import annotations
 
 import argparse
-import json
-import sys
 from pathlib import Path
 
 from ... import __version__
 from ...errors import RsmInputError
+from ...io import ensure_writable, write_text_atomic
 from ..argtypes import number, whole
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..common import (CampaignProgress, add_force_option, add_json_option, add_report_dir_option, command_line,
+                      json_path, provenance, say, write_json_output)
 
 NAME = "calibrate"
 HELP = "calibrate the solver on measurements: add the candidate effects the data support"
@@ -61,8 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="relative sd of rows without sd (default: estimated from the data's replicates)")
     parser.add_argument("--max-effects", type=_count, metavar="K", help="add at most K effects")
     parser.add_argument("--timeout-s", type=_positive, metavar="T", help="stop a solve after T seconds")
-    parser.add_argument("--json", metavar="PATH", help="write the result as JSON to PATH ('-' for stdout)")
-    parser.add_argument("--report-dir", metavar="DIR", help="write calibrate.md and residual figures to DIR")
+    add_json_option(parser, "the result")
+    add_report_dir_option(parser, "calibrate.md and residual figures")
+    add_force_option(parser, "an existing --json file that an earlier rsm calibrate did not write")
     parser.add_argument("--params-out", metavar="FILE.toml",
                         help="write the calibrated parameters as a parameter file (for --params)")
     parser.add_argument("--design-setup", metavar="NAME",
@@ -89,41 +90,6 @@ def _candidates(spec: str):
         if len(set(names)) != len(names):
             raise RsmInputError("--effects: an effect is named twice")
     return tuple(from_solver_effect(known[n]) for n in names)
-
-
-class _Progress:
-    """One bar over every campaign of the calibration: solves done and reused."""
-
-    def __init__(self, enabled: bool):
-        self.enabled, self.bar = enabled, None
-        self.counts = {"solved": 0, "failed": 0, "reused": 0}
-
-    def start(self, total: int, reused: int) -> None:
-        self.counts["reused"] += reused
-        if self.enabled and self.bar is None:
-            from tqdm import tqdm
-            self.bar = tqdm(unit="solve", file=sys.stderr, desc="rsm calibrate", dynamic_ncols=True)
-        self._show(0)
-
-    def reuse(self, n: int) -> None:
-        self.counts["reused"] += n
-        self._show(0)
-
-    def finish(self, status: str) -> None:
-        self.counts["failed" if status in ("failed", "timeout") else "solved"] += 1
-        self._show(1)
-
-    def _show(self, n):
-        if self.bar is not None:
-            self.bar.set_postfix(self.counts, refresh=False)
-            self.bar.update(n)
-
-    def close(self) -> None:
-        pass  # one bar for the whole calibration: closed by finish_all
-
-    def finish_all(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
 
 
 def run(args) -> int:
@@ -155,7 +121,7 @@ def run(args) -> int:
     design_setup = resolve_setup(args.design_setup, args.setups, defaults) if args.design_setup else None
     if args.design_setup and args.params_out is None:
         raise RsmInputError("--design-setup needs --params-out")
-    json_path = None if args.json in (None, "-") else ensure_writable(args.json)
+    json_file = json_path(args)
     params_out = ensure_writable(args.params_out) if args.params_out else None
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:
@@ -163,21 +129,20 @@ def run(args) -> int:
     store_path = ensure_writable(args.store)
 
     settings = Settings(alpha=args.alpha, relative_noise=args.relative_noise, max_effects=args.max_effects)
-    progress = _Progress(enabled=args.json != "-" and sys.stderr.isatty())
     store = RunStore(store_path)
     workers = args.workers if (args.workers or args.scheduler or args.dask_local) else 1
     try:
-        with SolverPredictor(store, lambda: make_executor(workers=workers, scheduler=args.scheduler,
-                                                          dask_local=args.dask_local),
-                             solver=ref.spec, fidelity=args.fidelity, timeout_s=args.timeout_s,
-                             progress=progress) as predictor:
+        with CampaignProgress("rsm calibrate", "solve", done="solved") as progress, \
+                SolverPredictor(store, lambda: make_executor(workers=workers, scheduler=args.scheduler,
+                                                             dask_local=args.dask_local),
+                                solver=ref.spec, fidelity=args.fidelity, timeout_s=args.timeout_s,
+                                progress=progress) as predictor:
             result = calibrate(data, predictor, candidates, base, settings)
             solved, reused, campaigns = predictor.solved, predictor.reused, predictor.campaigns
     finally:
-        progress.finish_all()
         store.close()
 
-    out = {"command": command_line(args), "rsm_version": __version__, "solver": ref.spec,
+    out = {**provenance(args), "solver": ref.spec,
            "solver_version": ref.version, "fidelity": args.fidelity, "data": str(args.data),
            "model": f"solver parameters {'from ' + args.params if args.params else 'as in solver/params.toml'}",
            "candidates": [c.name for c in candidates], "store": str(store_path),
@@ -193,15 +158,10 @@ def run(args) -> int:
     if report_dir is not None:
         written.append(str(write_text_atomic(report_dir / "calibrate.md", markdown(out, f"rsm calibrate {args.data}"))))
         written += [str(p) for p in plot_residuals(out, report_dir)]
-    out["paths_written"] = written + ([str(json_path)] if json_path else [])
-    if json_path is not None:
-        write_json_atomic(json_path, out)
-    elif args.json == "-":
-        json.dump(out, sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
-    if args.json != "-":
-        names = ", ".join(a["effect"] for a in result.effects_added) or "none"
-        print(f"rsm calibrate: effects added: {names}; ambiguous: {result.ambiguous or 'none'}; "
+    out["paths_written"] = written + ([str(json_file)] if json_file else [])
+    write_json_output(args, out)
+    names = ", ".join(a["effect"] for a in result.effects_added) or "none"
+    say(args, f"rsm calibrate: effects added: {names}; ambiguous: {result.ambiguous or 'none'}; "
               f"held-out weighted RMSE {result.heldout_rmse['before']:.3g} -> {result.heldout_rmse['after']:.3g}; "
               f"{solved} solved, {reused} reused")
     return 1 if progress.counts["failed"] else 0

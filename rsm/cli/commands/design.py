@@ -1,14 +1,13 @@
 """rsm design: write a design CSV (actual units) and its factor-range sidecar."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from ... import __version__
 from ...designs import DESIGN_OPTIONS, DESIGN_TYPES, PRESETS, make_design, preset_design
 from ...errors import RsmInputError
 from ...factors import load_factors_toml, parse_factor
-from ..io import command_line, ensure_writable, write_json_atomic
+from ..common import (add_force_option, add_json_option, add_output_option, check_overwrite, json_path, provenance,
+                      say, write_json_output)
 
 NAME = "design"
 HELP = "make a design: a paper's preset or a standard type through pydoe"
@@ -30,15 +29,14 @@ def add_arguments(p):
                    help="optimal: D or I (default D); lhs: center|maximin|centermaximin|correlation (default none)")
     for module in DESIGN_TYPES.values():
         module.add_arguments(p.add_argument_group(module.NAME))
-    p.add_argument("-o", "--output", required=True, help="design CSV to write")
-    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
-    p.add_argument("--json", nargs="?", const="-", metavar="PATH", help="write a summary as JSON (to stdout without PATH)")
+    add_output_option(p, "design CSV to write", required=True)
+    add_force_option(p)
+    add_json_option(p)
 
 
 def run(args) -> int:
-    out = ensure_writable(args.output)
-    if out.exists() and not args.force:
-        raise RsmInputError(f"{out} exists; pass --force to overwrite it")
+    out = check_overwrite(args.output, args.force)
+    json_path(args)
     if args.preset:
         if args.factor or args.factors_file:
             raise RsmInputError("--preset defines its own factors; drop --factor/--factors-file")
@@ -58,14 +56,9 @@ def run(args) -> int:
         design = make_design(args.type, factors, **{k: getattr(args, k) for k in DESIGN_OPTIONS if hasattr(args, k)})
     design.write(out)
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),
-               "factors": [f.to_dict() for f in design.factors], **design.info, "command": command_line(args),
-               "rsm_version": __version__}
-    if args.json == "-":
-        print(json.dumps(summary, indent=2))
-    elif args.json:
-        write_json_atomic(args.json, summary)
-    else:
-        facts = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in design.info.items()
-                          if k in ("blocks", "alpha", "d_efficiency_percent", "existing_runs", "candidates"))
-        print(f"wrote {out} ({len(design.table)} runs, {design.kind}{'; ' + facts if facts else ''})")
+               "factors": [f.to_dict() for f in design.factors], **design.info, **provenance(args)}
+    write_json_output(args, summary)
+    facts = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in design.info.items()
+                      if k in ("blocks", "alpha", "d_efficiency_percent", "existing_runs", "candidates"))
+    say(args, f"wrote {out} ({len(design.table)} runs, {design.kind}{'; ' + facts if facts else ''})")
     return 0

@@ -6,8 +6,10 @@ import sys
 from ... import __version__
 from ...errors import RsmInputError
 from ...factors import parse_range
+from ...io import ensure_writable, make_parent, write_text_atomic
 from ...terms import MODEL_ORDERS
-from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
+from ..common import (add_force_option, add_json_option, add_report_dir_option, command_line, json_path,
+                      json_to_stdout, write_json_output)
 
 NAME = "diagnose"
 MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
@@ -49,8 +51,9 @@ def add_arguments(p):
                    help="search bound for the optimum comparison (as in rsm optimise)")
     p.add_argument("--at", action="append", default=[], metavar="F1=V1,F2=V2,...",
                    help="also predict at this point with the base and corrected models (with --goal; repeatable)")
-    p.add_argument("--json", metavar="PATH", help="write the machine-readable result here")
-    p.add_argument("--report-dir", metavar="DIR", help="write NAME.md and residual PNGs here")
+    add_json_option(p, "the machine-readable result")
+    add_report_dir_option(p, "NAME.md and residual PNGs")
+    add_force_option(p, "an existing --json file that an earlier rsm diagnose did not write")
     p.add_argument("--name", default="diagnose", help="base name of the report files (diagnose)")
 
 
@@ -79,7 +82,7 @@ def run(args) -> int:
         raise RsmInputError(f"--factors repeats a name: {args.factors}")
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]
-    json_path = ensure_writable(args.json) if args.json else None
+    json_path(args)
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:
         ensure_writable(report_dir / f"{args.name}.md")
@@ -143,9 +146,9 @@ def run(args) -> int:
               "factors": [f.to_dict() for f in factors], "base": None if models else args.base,
               "model": args.model, "order_column": args.order_column, "exclude": exclude, "responses": responses}
     doc = json_document(diags, command, __version__, optimum, plots, inputs)
-    if json_path is not None:
-        _write(write_json_atomic, json_path, doc)
-    _print(diags, optimum)
+    write_json_output(args, doc)
+    if not json_to_stdout(args):
+        _print(diags, optimum)
     return 0
 
 

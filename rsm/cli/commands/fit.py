@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import sys
 
-from ... import __version__
 from ...errors import RsmInputError
 from ...factors import parse_range
+from ...io import ensure_writable
 from ...terms import MODEL_ORDERS
-from ..io import command_line, ensure_writable, write_json_atomic
+from ..common import (add_force_option, add_json_option, add_report_dir_option, json_path, json_to_stdout, provenance,
+                      write_json_output)
 
 NAME = "fit"
 HELP = "fit response-surface models (OLS, coded factors) and write ANOVA reports"
@@ -34,8 +35,9 @@ def add_arguments(p):
     p.add_argument("--steps", type=int, default=10, help="points along --path after the centre (10)")
     p.add_argument("--step-size", type=float, default=0.5, help="coded distance between --path points (0.5)")
     p.add_argument("--compare", choices=["bao2024"], help="also write a comparison with a paper's printed tables")
-    p.add_argument("--json", metavar="PATH", help="write the machine-readable fit (read by rsm optimise)")
-    p.add_argument("--report-dir", metavar="DIR", help="write Markdown and CSV tables here")
+    add_json_option(p, "the machine-readable fit (read by rsm optimise)")
+    add_report_dir_option(p, "Markdown and CSV tables")
+    add_force_option(p, "an existing --json file that an earlier rsm fit did not write")
     p.add_argument("--name", default="fit", help="file-name prefix of the tables in --report-dir (default fit)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
 
@@ -47,8 +49,7 @@ def run(args) -> int:
     from ...fit.data import finished_runs, read_csv, require_columns, resolve_factors
 
     # check every output path before any work, so a bad path leaves nothing behind
-    if args.json:
-        ensure_writable(args.json)
+    json_path(args)
     if args.report_dir:
         ensure_writable(f"{args.report_dir}/{args.name}.md")
     names = [n.strip() for n in args.factors.split(",") if n.strip()]
@@ -82,7 +83,7 @@ def run(args) -> int:
     if len(left_out):
         runs = ", ".join(str(r) for r in (left_out["run"] if "run" in left_out else left_out.index + 1))
         print(f"rsm fit: leaving out {len(left_out)} run(s) whose status is not ok: {runs}", file=sys.stderr)
-    result.extra.update({"command": command_line(args), "rsm_version": __version__,
+    result.extra.update({**provenance(args),
                          "left_out_runs": [{"run": _run_label(r.get("run"), i), "status": str(r.get("status")),
                                             "reason": str(r.get("reason", "") if pd.notna(r.get("reason", "")) else "")}
                                            for i, r in left_out.iterrows()]})
@@ -100,8 +101,8 @@ def run(args) -> int:
         data = result.to_json_dict()
         if comparison is not None:
             data["paper_comparison"] = comparison.to_dict(orient="records")
-        write_json_atomic(args.json, data)
-    if not args.quiet:
+        write_json_output(args, data)
+    if not args.quiet and not json_to_stdout(args):
         from ...fit.tables import markdown_report
         print(markdown_report(result, f"Fit of {args.data}"))
     return 0

@@ -1,13 +1,13 @@
 """``rsm optimise``: Derringer–Suich desirability optimisation of the models in a fit JSON."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
-from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, make_parent, write_json_atomic, write_text_atomic
+from ...io import ensure_writable, make_parent, write_text_atomic
+from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, add_report_dir_option,
+                      command_line, json_path, json_to_stdout, provenance, write_json_output)
 
 NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
@@ -44,10 +44,11 @@ def add_arguments(p):
     p.add_argument("--plot-factors", metavar="A,B", help="factors of the D contour plot (default: the first two)")
     p.add_argument("--plot", metavar="PNG", help="path of the D contour plot")
     p.add_argument("--no-plot", action="store_true", help="write no contour plot")
-    p.add_argument("-o", "--output", metavar="MD", help="write a Markdown report here (the plot beside it)")
-    p.add_argument("--report-dir", metavar="DIR", help="write NAME.md and NAME_desirability.png into DIR")
+    add_output_option(p, "write a Markdown report here (the plot beside it)", metavar="MD")
+    add_report_dir_option(p, "NAME.md and NAME_desirability.png")
     p.add_argument("--name", default="optimise", help="base name of report files (default optimise)")
-    p.add_argument("--json", metavar="PATH", help="write the machine-readable result here")
+    add_json_option(p, "the machine-readable result")
+    add_force_option(p, "an existing --json file that an earlier rsm optimise did not write")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
 
 
@@ -78,7 +79,7 @@ def _design_points(args, factor_names):
     import numpy as np
     import pandas as pd
 
-    from ..io import read_csv_table, read_json
+    from ...io import read_csv_table, read_json
     path = args.design
     if path is None:
         data = read_json(args.fit_json, "fit file")  # already checked by load_models
@@ -117,7 +118,7 @@ def _plot_path(args) -> Path | None:
     if args.output:
         out = Path(args.output)
         return out.with_name(out.stem + "_desirability.png")
-    if args.json:
+    if args.json and not json_to_stdout(args):
         j = Path(args.json)
         return j.with_name(j.stem + "_desirability.png")
     return None
@@ -140,7 +141,8 @@ def run(args) -> int:
         Path(args.report_dir) / f"{args.name}.md" if args.report_dir else None)
     plot_path = _plot_path(args)
     # fail on unwritable outputs before any work
-    for path in (args.json, md_path, plot_path):
+    json_path(args)
+    for path in (md_path, plot_path):
         if path:
             ensure_writable(path)
 
@@ -178,18 +180,11 @@ def run(args) -> int:
 
     sweep_results = []
     total = sum(sw.steps for sw in sweeps)
-    bar = None
-    if total and sys.stderr.isatty() and not args.json:
-        from tqdm import tqdm
-        bar = tqdm(total=total, desc="sweep", file=sys.stderr, leave=False)
-    try:
+    with ProgressBar("sweep", "point", total, leave=False) as bar:
         for sw in sweeps:
             with np.errstate(all="ignore"):
-                sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update if bar else None))
+                sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update))
             _check_finite([p.best.overall for p in sweep_results[-1].points], f"the sweep {sw.label}")
-    finally:
-        if bar is not None:
-            bar.close()
 
     command = command_line(args)
     written_plot = None
@@ -205,8 +200,7 @@ def run(args) -> int:
         write_text_atomic(md_path, markdown_report(result, at, sweep_results, command, rel))
     if args.json:
         data = {
-            "command": command,
-            "rsm_version": __version__,
+            **provenance(args),
             "fit_path": str(args.fit_json),
             **result.to_dict(),
             "design_points_source": design_source,
@@ -217,8 +211,8 @@ def run(args) -> int:
             "plot_factors": list(plot_factors) if plot_factors else None,
             "report": str(md_path) if md_path else None,
         }
-        write_json_atomic(args.json, _clean(data))
-    if not args.quiet:
+        write_json_output(args, _clean(data))
+    if not args.quiet and not json_to_stdout(args):
         sys.stdout.write(terminal_text(result, at, sweep_results))
     if result.no_desirable_point:
         print("rsm optimise: warning: no point gives D > 0; the goals cannot all be met within the bounds",

@@ -2,11 +2,12 @@
 tables and figures next to ours."""
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
 from ...errors import RsmInputError
+from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, json_path, json_to_stdout,
+                      provenance, say, write_json_output)
 
 NAME = "report"
 HELP = "write the study report (HTML with embedded figures, and Markdown) comparing the study with the paper"
@@ -19,20 +20,15 @@ DESCRIPTION = (
 
 def add_arguments(p):
     p.add_argument("--study", default=".", metavar="DIR", help="study folder (default: the current folder)")
-    p.add_argument("-o", "--output", default=None, metavar="PATH",
-                   help="HTML file to write (default: DIR/reports/index.html); the Markdown goes beside it")
-    p.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
-                   help="write a machine-readable summary to PATH (stdout when PATH is omitted or '-')")
-    p.add_argument("--force", action="store_true",
-                   help="replace an existing output that an earlier rsm report did not write")
+    add_output_option(p, "HTML file to write (default: DIR/reports/index.html); the Markdown goes beside it")
+    add_json_option(p)
+    add_force_option(p, "an existing output that an earlier rsm report did not write")
     p.add_argument("--no-figures", action="store_true", help="tables only (much faster)")
 
 
 def run(args) -> int:
-    from ... import __version__
     from ...report import write_report
     from ...report.build import N_SECTIONS
-    from ..io import command_line, ensure_writable, write_json_atomic
 
     study = Path(args.study)
     if study.exists() and not study.is_dir():
@@ -42,34 +38,22 @@ def run(args) -> int:
     out = Path(args.output) if args.output else study / "reports" / "index.html"
     if out.suffix.lower() not in (".html", ".htm"):
         raise RsmInputError(f"output {out} must end in .html")
-    json_path = None if args.json in (None, "-") else ensure_writable(args.json)
-    bar = None
-    if args.json is None and sys.stderr.isatty():
-        from tqdm import tqdm
-        bar = tqdm(total=N_SECTIONS, desc="rsm report", unit="section", file=sys.stderr, leave=False)
-    try:
+    json_path(args)
+    with ProgressBar("rsm report", "section", N_SECTIONS, leave=False) as bar:
         written = write_report(study, out, figures=not args.no_figures, force=args.force,
-                               progress=(lambda title: bar.update(1)) if bar is not None else None)
-    finally:
-        if bar is not None:
-            bar.close()
+                               progress=lambda title: bar.update(1))
     rep = written.report
     summary = {
         "html": str(written.html_path), "markdown": str(written.markdown_path),
         "sections": [s.key for s in rep.sections], "figures": written.n_figures, "tables": written.n_tables,
         "missing": [{"piece": m.piece, "path": m.path, "reason": m.reason} for m in rep.missing],
         "warnings": list(rep.warnings),
-        "command": command_line(args),
-        "rsm_version": __version__,
+        **provenance(args),
     }
-    if json_path is not None:
-        write_json_atomic(json_path, summary)
-    elif args.json == "-":
-        json.dump(summary, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    if args.json != "-":
-        print(f"wrote {written.html_path} ({written.n_tables} tables, {written.n_figures} figures) and "
+    write_json_output(args, summary)
+    say(args, f"wrote {written.html_path} ({written.n_tables} tables, {written.n_figures} figures) and "
               f"{written.markdown_path}")
+    if not json_to_stdout(args):  # the notes go with the summary line
         for m in rep.missing:
             print(f"  missing {m.piece}: {m.path} ({m.reason})", file=sys.stderr)
         for w in rep.warnings:

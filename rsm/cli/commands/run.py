@@ -2,15 +2,15 @@
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
-from ... import __version__
 from ...errors import RsmInputError
 from ...factors import read_sidecar, sidecar_path, write_sidecar
+from ...io import ensure_writable, write_text_atomic
 from ..argtypes import whole
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..common import (CampaignProgress, add_force_option, add_json_option, add_output_option, check_overwrite,
+                      json_path, provenance, say, write_json_output)
 
 NAME = "run"
 HELP = "solve a design with the FE solver (locally or on Dask), with a crash-safe result store"
@@ -59,7 +59,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: one column per solver input (this project's "
                         "solver: angle_deg, pull_mm_s, twist_rad_s), and optionally run and block")
-    parser.add_argument("-o", "--output", required=True, metavar="RESULTS.csv", help="results CSV to write")
+    add_output_option(parser, "results CSV to write", required=True, metavar="RESULTS.csv")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=whole(1), metavar="N",
                        help="local solver processes (default: one per core); 1 = serial, one run at a time")
@@ -78,9 +78,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="attempt failed or timed-out runs up to K more times in this command (default 0); "
                              "a rerun of the command attempts them again anyway")
     parser.add_argument("--allow-failures", action="store_true", help="exit 0 even if some runs failed")
-    parser.add_argument("--force", action="store_true",
-                        help="allow -o to replace an existing file that is not an rsm run result")
-    parser.add_argument("--json", metavar="PATH", help="write a JSON summary to PATH ('-' for stdout)")
+    add_force_option(parser, "an existing -o that is not an rsm run result")
+    add_json_option(parser)
     parser.add_argument("--population", metavar="FILE.toml",
                         help="draw --samples apples per design row from this population file and report retention")
     parser.add_argument("--samples", type=int, metavar="N", help="apples per design row with --population (default 200)")
@@ -89,39 +88,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"solver function (default: {DEFAULT_SOLVER}); its parameters come from "
                              "MODULE:load_params, its version from SOLVER_VERSION and its input and output names "
                              "from INPUT_NAMES and OUTPUT_NAMES (in MODULE or its package)")
-
-
-class _Progress:
-    """tqdm bar on stderr: runs done / failed / reused, with ETA (from solved runs only)."""
-
-    def __init__(self, enabled: bool):
-        self.enabled = enabled
-        self.counts = {"done": 0, "failed": 0, "reused": 0}
-        self._bar = None
-
-    def start(self, total: int, reused: int) -> None:
-        self.counts["reused"] = reused
-        if self.enabled:
-            from tqdm import tqdm
-            self._bar = tqdm(total=total, initial=reused, unit="run", file=sys.stderr, dynamic_ncols=True,
-                             desc="rsm run", postfix=self.counts)
-
-    def _show(self, n: int) -> None:
-        if self._bar is not None:
-            self._bar.set_postfix(self.counts, refresh=False)
-            self._bar.update(n)
-
-    def reuse(self, n: int) -> None:
-        self.counts["reused"] += n
-        self._show(n)
-
-    def finish(self, status: str) -> None:
-        self.counts["failed" if status in ("failed", "timeout") else "done"] += 1
-        self._show(1)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
 
 
 def _is_run_result(path: Path) -> bool:
@@ -134,13 +100,9 @@ def _is_run_result(path: Path) -> bool:
 
 
 def _check_output(output: Path, design_path: Path, force: bool) -> Path:
-    output = ensure_writable(output)
-    if output.exists():
-        if output.resolve() == design_path.resolve():
-            raise RsmInputError(f"-o {output} is the design itself")
-        if not force and not _is_run_result(output):
-            raise RsmInputError(f"-o {output} exists and is not an rsm run result; use --force to replace it")
-    return output
+    if output.exists() and output.resolve() == design_path.resolve():
+        raise RsmInputError(f"-o {output} is the design itself")
+    return check_overwrite(output, force, _is_run_result, "an rsm run result")
 
 
 def _json_number(value):
@@ -176,7 +138,7 @@ def run(args) -> int:
     # Everything that can be wrong with the input is checked before any run starts.
     pop_args = _population_args(args)
     ref = resolve_solver(args.solver)
-    base, provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
+    base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
     design = read_design(args.design, ref.io)
     output = _check_output(Path(args.output), design.path, args.force)
@@ -193,7 +155,7 @@ def run(args) -> int:
     factors = read_sidecar(design.path)
     if factors is not None:
         ensure_writable(sidecar_path(output))
-    json_path = None if args.json in (None, "-") else ensure_writable(args.json)
+    json_file = json_path(args)
     store_path = Path(args.store) if args.store else output.with_name("runs.sqlite")
     ensure_writable(store_path)
     if store_path.resolve() in (output.resolve(), design.path.resolve()):
@@ -205,15 +167,14 @@ def run(args) -> int:
     try:
         executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local)
         described = executor.describe()
-        quiet = args.json is not None or not sys.stderr.isatty()
-        progress = _Progress(enabled=not quiet)
-        if population is None:
-            summary = run_campaign(design, config, store, executor, progress)
-        else:
-            from ...population.study import run_population
-            pop_runs = run_population(design, population, pop_args[1], pop_args[2], config, store, executor,
-                                      loader, progress, drawn=drawn)
-            summary = pop_runs.campaign
+        with CampaignProgress("rsm run") as progress:
+            if population is None:
+                summary = run_campaign(design, config, store, executor, progress)
+            else:
+                from ...population.study import run_population
+                pop_runs = run_population(design, population, pop_args[1], pop_args[2], config, store, executor,
+                                          loader, progress, drawn=drawn)
+                summary = pop_runs.campaign
     finally:
         store.close()
 
@@ -228,8 +189,7 @@ def run(args) -> int:
     written.append(str(store_path))
 
     report = {
-        "command": command_line(args),
-        "rsm_version": __version__,
+        **provenance(args),
         "design": str(design.path),
         "output": str(output),
         "store": str(store_path),
@@ -237,7 +197,7 @@ def run(args) -> int:
         "solver_version": ref.version,
         "fidelity": args.fidelity,
         "params_overrides": overrides,
-        **provenance,
+        **params_provenance,
         "executor": described,
         "timeout_s": args.timeout_s,
         "retries": args.retries,
@@ -258,13 +218,10 @@ def run(args) -> int:
             "points": [{**dict(zip(design.columns, cells)), **{k: _json_number(v) for k, v in s.items()}}
                        for cells, s in zip(design.cells, pop_runs.summaries)],
         }
-    if json_path is not None:
-        report["paths_written"].append(str(json_path))
-        write_json_atomic(json_path, report)
-    elif args.json == "-":
-        print(json.dumps(report, indent=2))
-    if args.json != "-":
-        print(f"rsm run: {summary.runs} runs: solved {summary.solved}, reused {summary.reused}, "
+    if json_file is not None:
+        report["paths_written"].append(str(json_file))
+    write_json_output(args, report)
+    say(args, f"rsm run: {summary.runs} runs: solved {summary.solved}, reused {summary.reused}, "
               f"failed {summary.failed} ({summary.wall_s:.1f} s) -> {output}")
     if summary.failed and not args.allow_failures:
         print(f"rsm run: error: {summary.failed} of {summary.runs} runs failed or timed out "

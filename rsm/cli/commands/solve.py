@@ -4,14 +4,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import signal
-import sys
 import threading
 
-from ... import __version__
 from ...errors import RsmInputError
-from ..io import command_line, ensure_writable, make_parent, write_json_atomic
+from ...io import ensure_writable, make_parent
+from ..common import add_force_option, add_json_option, json_path, provenance, say, write_json_output
 from .run import DEFAULT_TIMEOUT_S, _timeout
 
 NAME = "solve"
@@ -68,8 +66,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="override a solver parameter (repeatable)")
     add_params_options(parser)
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="mesh and step level")
-    parser.add_argument("--json", nargs="?", const="-", metavar="PATH",
-                        help="write the result as JSON (to PATH, or to stdout without one)")
+    add_json_option(parser, "the result")
+    add_force_option(parser, "an existing --json file that an earlier rsm solve did not write")
     parser.add_argument("--plot", metavar="PATH", help="write the force and torque histories as a PNG")
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop the run after T seconds (status timeout, exit 1; default {DEFAULT_TIMEOUT_S:g}; "
@@ -89,12 +87,12 @@ def _overrides(pairs):
     return out
 
 
-def plot_history(result, path, title: str) -> None:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def plot_history(result, title: str):
+    """The force and torque histories of one run as a matplotlib Figure (not shown, no backend chosen)."""
+    from matplotlib.figure import Figure
 
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    fig = Figure(figsize=(6, 3.6))
+    ax = fig.subplots()
     ax.plot(result.t_s, result.force_history_N, color="C0", label="force (N)")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("force through the layer (N)", color="C0")
@@ -103,8 +101,7 @@ def plot_history(result, path, title: str) -> None:
     ax2.set_ylabel("torque (N mm)", color="C1")
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def result_dict(result, inputs, params, fidelity) -> dict:
@@ -121,10 +118,9 @@ def run(args) -> int:
     from ..params_options import base_overrides
 
     inputs = LoadCase(args.angle_deg, args.pull_mm_s, args.twist_rad_s)
-    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    base, params_provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
     params = load_params({**base, **_overrides(args.param)})
-    if args.json and args.json != "-":
-        ensure_writable(args.json)
+    json_path(args)
     if args.plot:
         ensure_writable(args.plot)
     try:
@@ -135,21 +131,17 @@ def run(args) -> int:
         result = RunResult("timeout", reason=f"exceeded --timeout-s {args.timeout_s:g} s; the solver was stopped",
                            info={"fidelity": args.fidelity})
     data = result_dict(result, inputs, params, args.fidelity)
-    data.update(command=command_line(args), rsm_version=__version__, solver_version=SOLVER_VERSION)
-    data.update(provenance)  # --params file and --setup
+    data.update(**provenance(args), solver_version=SOLVER_VERSION)
+    data.update(params_provenance)  # --params file and --setup
     if args.plot and result.t_s:
-        plot_history(result, make_parent(args.plot), f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
-                                        f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")
-    if args.json == "-":
-        json.dump(data, sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
-    else:
-        if args.json:
-            write_json_atomic(args.json, data)
-        if result.status == "ok":
-            print(f"status ok, outcome {result.outcome}: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
+        fig = plot_history(result, f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
+                                   f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")
+        fig.savefig(make_parent(args.plot), dpi=120)
+    write_json_output(args, data)
+    if result.status == "ok":
+        say(args, f"status ok, outcome {result.outcome}: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
                   f"(peak at {result.info['t_peak_s']:.4g} s, {result.info['steps']} steps, "
                   f"{result.info['wall_s']:.2f} s wall)")
-        else:
-            print(f"status {result.status}: {result.reason}")
+    else:
+        say(args, f"status {result.status}: {result.reason}")
     return 1 if result.status in ("failed", "timeout") else 0

@@ -3,13 +3,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 from pathlib import Path
 
-from ... import __version__
 from ...errors import RsmInputError
+from ...io import write_json_atomic, write_text_atomic
 from ..argtypes import number, whole
-from ..io import command_line, ensure_writable, write_json_atomic, write_text_atomic
+from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, check_overwrite, json_path,
+                      provenance, say, write_json_output, written_by)
 
 NAME = "validate"
 HELP = "validate the FE solver against the paper's measurements and simulations"
@@ -31,8 +31,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
-    parser.add_argument("-o", "--output", default="reports/solver_validation.json", metavar="PATH.json",
-                        help="JSON output (default reports/solver_validation.json); .md, .csv and PNGs go beside it")
+    add_output_option(parser, "JSON output (default reports/solver_validation.json); .md, .csv and PNGs go beside it",
+                      default="reports/solver_validation.json", metavar="PATH.json")
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity")
     parser.add_argument("--runs", metavar="RESULTS.csv", help="Table 6 results from `rsm run` (not solved again)")
     parser.add_argument("--angle-step", type=_step, default=10.0, metavar="DEG", help="force-angle step (default 10)")
@@ -40,25 +40,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the viscosity/azimuth runs")
     from ..params_options import add_params_options
     add_params_options(parser)
-    parser.add_argument("--json", action="store_true", help="print the JSON to stdout as well (no progress bar)")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing -o that is not an earlier "
-                        "validation table")
+    add_json_option(parser, "the validation table (the -o document) as well")
+    add_force_option(parser, "an existing -o that is not an earlier validation table")
 
 
-def _check_replaceable(out: Path, force: bool) -> None:
-    """An earlier validation table is replaced; any other existing file needs --force."""
+def _earlier_table(path: Path) -> bool:
+    """An earlier validation table, by its provenance or (older ones) by its keys."""
     import json
 
-    if not out.exists() or force:
-        return
+    if written_by(path, "validate"):
+        return True
     try:
-        data = json.loads(out.read_text())
-        if isinstance(data, dict) and data.get("command", [None, None])[:2] == ["rsm", "validate"] or \
-                (isinstance(data, dict) and {"targets", "table6", "solver_version"} <= set(data)):
-            return
+        data = json.loads(path.read_text())
     except (OSError, ValueError):
-        pass
-    raise RsmInputError(f"-o {out}: exists and is not an earlier validation table (use --force to overwrite)")
+        return False
+    return isinstance(data, dict) and {"targets", "table6", "solver_version"} <= set(data)
 
 
 def _read_runs(path):
@@ -92,42 +88,30 @@ def _read_runs(path):
 
 
 def run(args) -> int:
-    import json
-
     from ...validation.solver import count_runs, markdown, plot_curves, run_validation, table_csv
 
     out = Path(args.output)
     if out.suffix.lower() != ".json":
         raise RsmInputError(f"-o {out}: the output must be a .json file")
-    ensure_writable(out)
-    _check_replaceable(out, args.force)
+    check_overwrite(out, args.force, _earlier_table, "an earlier validation table")
+    json_path(args)
     from solver.params import load_params
 
     from ..params_options import base_overrides
-    base, provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
+    base, params_provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
     params = load_params(base) if base else None  # --params file and --setup; None: the defaults
     runs = _read_runs(args.runs) if args.runs else None
     total = count_runs(args.angle_step, args.table6_limit, runs, not args.no_sensitivity)
-    bar = None
-    if sys.stderr.isatty() and not args.json:
-        from tqdm import tqdm
-        bar = tqdm(total=total, desc="rsm validate", unit="run")
-    try:
+    with ProgressBar("rsm validate", "run", total) as bar:
         report = run_validation(args.fidelity, args.angle_step, args.table6_limit, runs,
-                                not args.no_sensitivity, params=params, progress=(bar.update if bar else None))
-    finally:
-        if bar:
-            bar.close()
-    report = {"command": command_line(args), "rsm_version": __version__, **provenance, **report}
+                                not args.no_sensitivity, params=params, progress=bar.update)
+    report = {**provenance(args), **params_provenance, **report}
     write_json_atomic(out, report)
     write_text_atomic(out.with_suffix(".md"), markdown(report))
     write_text_atomic(out.with_suffix(".csv"), table_csv(report))
     pngs = plot_curves(report, out.parent)
-    if args.json:
-        json.dump(report, sys.stdout, indent=2, allow_nan=False)
-        sys.stdout.write("\n")
-    else:
-        passed = sum(t["pass"] for t in report["targets"])
-        print(f"wrote {out}, {out.with_suffix('.md')}, {out.with_suffix('.csv')}, "
+    write_json_output(args, report)
+    passed = sum(t["pass"] for t in report["targets"])
+    say(args, f"wrote {out}, {out.with_suffix('.md')}, {out.with_suffix('.csv')}, "
               f"{', '.join(str(p) for p in pngs)}: {passed} of {len(report['targets'])} targets pass")
     return 0

@@ -1,0 +1,187 @@
+"""The conventions every ``rsm`` command shares, written once.
+
+- ``--json PATH``: the command's machine-readable output as JSON, to PATH, or to stdout with
+  ``-`` (then nothing else is printed on stdout). Every command has it, with this one meaning.
+- ``-o/--output PATH``: the command's main output file; ``--report-dir DIR``: its Markdown
+  tables and figures; ``--force``: replace an existing output that is not one this command wrote
+  earlier (which a rerun replaces without asking; a JSON document is recognised by its
+  provenance). ``rsm design`` and ``rsm augment`` refuse any existing -o without ``--force``.
+- Provenance: every JSON document says which command line and which rsm version wrote it.
+- Progress: a bar on stderr for long work, only when stderr is a terminal.
+- Every output path is checked before any work, so a rejected command leaves nothing behind.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Callable
+
+from .. import __version__
+from ..errors import RsmInputError
+from ..io import ensure_writable, write_json_atomic
+
+STDOUT = "-"   # --json -: the JSON goes to stdout
+
+
+# ---------------------------------------------------------------- the shared options
+
+def add_json_option(parser, what: str = "a summary") -> None:
+    parser.add_argument("--json", metavar="PATH", help=f"write {what} as JSON to PATH ('-' for stdout)")
+
+
+def add_output_option(parser, help: str, *, required: bool = False, default=None, metavar: str = "PATH") -> None:
+    parser.add_argument("-o", "--output", required=required, default=default, metavar=metavar, help=help)
+
+
+def add_report_dir_option(parser, what: str) -> None:
+    parser.add_argument("--report-dir", metavar="DIR", help=f"write {what} into DIR")
+
+
+def add_force_option(parser, what: str = "an existing output file") -> None:
+    parser.add_argument("--force", action="store_true", help=f"replace {what}")
+
+
+# ---------------------------------------------------------------- --json
+
+def json_to_stdout(args) -> bool:
+    """True when ``--json -``: stdout holds the JSON and nothing else."""
+    return getattr(args, "json", None) == STDOUT
+
+
+def json_path(args) -> Path | None:
+    """The ``--json`` file, checked now (before any work): writable, and if it exists, an earlier
+    output of this command or ``--force`` given. None for no ``--json`` or stdout."""
+    value = getattr(args, "json", None)
+    if value in (None, STDOUT):
+        return None
+    command = getattr(args, "command", None)
+    return check_overwrite(value, getattr(args, "force", False), lambda p: written_by(p, command),
+                           f"an earlier rsm {command} output" if command else "")
+
+
+def write_json_output(args, data) -> Path | None:
+    """Write ``data`` where ``--json`` says: a file (atomically; returned) or stdout."""
+    if json_to_stdout(args):
+        sys.stdout.write(json.dumps(data, indent=2, allow_nan=False) + "\n")
+        return None
+    path = json_path(args)
+    if path is not None:
+        try:
+            write_json_atomic(path, data)
+        except OSError as exc:
+            raise RsmInputError(f"cannot write {path}: {exc.strerror or exc}") from None
+    return path
+
+
+def say(args, text: str) -> None:
+    """A line for the reader on stdout, unless stdout holds the JSON."""
+    if not json_to_stdout(args):
+        print(text)
+
+
+# ---------------------------------------------------------------- provenance
+
+def command_line(args) -> list[str]:
+    """The command line that produced ``args`` (``["rsm", "fit", ...]``)."""
+    return list(getattr(args, "_argv", ["rsm"]))
+
+
+def provenance(args) -> dict:
+    """What every JSON document records about who wrote it."""
+    return {"command": command_line(args), "rsm_version": __version__}
+
+
+# ---------------------------------------------------------------- overwriting
+
+def check_overwrite(path, force: bool, earlier_output: Callable[[Path], bool] | None = None,
+                    what: str = "") -> Path:
+    """``path`` checked writable; an existing file is refused unless ``force`` or it is an output
+    this command wrote earlier (``earlier_output(path)``, e.g. a rerun's). One-line RsmInputError."""
+    path = ensure_writable(path)
+    if path.exists() and not force and not (earlier_output is not None and earlier_output(path)):
+        kind = f" and is not {what}" if what else ""
+        raise RsmInputError(f"{path} exists{kind}; pass --force to replace it")
+    return path
+
+
+def written_by(path: Path, *commands: str) -> bool:
+    """True when ``path`` is a JSON document whose provenance names ``rsm COMMAND``."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return False
+    command = data.get("command") if isinstance(data, dict) else None
+    return isinstance(command, list) and command[:1] == ["rsm"] and command[1:2] in ([c] for c in commands)
+
+
+# ---------------------------------------------------------------- progress
+
+class ProgressBar:
+    """A tqdm bar on stderr when stderr is a terminal, else nothing; a context manager.
+
+    ``update(n)`` and ``grow(n)`` (more work found) do nothing without a bar, so the work's code
+    needs no test of its own."""
+
+    def __init__(self, desc: str, unit: str, total: int | None = None, **options):
+        self.bar = None
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True, **options)
+
+    def update(self, n: int = 1) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def grow(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.total = (self.bar.total or 0) + n
+            self.bar.refresh()
+
+    def postfix(self, counts: dict) -> None:
+        if self.bar is not None:
+            self.bar.set_postfix(counts, refresh=False)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+class CampaignProgress(ProgressBar):
+    """rsm.runs' progress protocol (start, reuse, finish, close) on one bar that spans every
+    campaign of a command: runs done, failed and reused. The bar ends with the ``with`` block."""
+
+    def __init__(self, desc: str, unit: str = "run", done: str = "done"):
+        super().__init__(desc, unit)
+        self._done = done
+        self.counts = {done: 0, "failed": 0, "reused": 0}
+
+    def start(self, total: int, reused: int) -> None:
+        self.counts["reused"] += reused
+        self.grow(total)
+        self._show(reused)
+
+    def reuse(self, n: int) -> None:
+        self.counts["reused"] += n
+        self._show(n)
+
+    def finish(self, status: str) -> None:
+        self.counts["failed" if status in ("failed", "timeout") else self._done] += 1
+        self._show(1)
+
+    def _show(self, n: int) -> None:
+        self.postfix(self.counts)
+        self.update(n)
+
+    def close(self) -> None:
+        """The end of one campaign: the bar goes on (it closes with the ``with`` block)."""
+
+    def __exit__(self, *exc):
+        ProgressBar.close(self)
