@@ -55,16 +55,15 @@ def markdown(result: dict, title: str = "Calibration") -> str:
 def plot_residuals(result: dict, folder: Path) -> list[Path]:
     """Per quantity: relative residual before and after against each input, and measured
     against predicted. Returns the PNG paths."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..figures import new_figure, save_figure
 
     folder = Path(folder)
     paths = []
     quantities = dict.fromkeys(r["quantity"] for r in result["residuals"])
     for q in quantities:
         rows = [r for r in result["residuals"] if r["quantity"] == q]
-        fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
+        fig = new_figure(figsize=(13, 3.2))
+        axes = fig.subplots(1, 4)
         for ax, name in zip(axes[:3], ("angle_deg", "pull_mm_s", "twist_rad_s")):
             for key, colour in (("before", "C3"), ("after", "C0")):
                 pts = [(r[name], (r[key] - r["measured"]) / abs(r["measured"])) for r in rows
@@ -87,8 +86,5 @@ def plot_residuals(result: dict, folder: Path) -> list[Path]:
         ax.set_ylabel(f"predicted {q}")
         fig.suptitle(q, fontsize=9)
         fig.tight_layout()
-        path = folder / f"calibrate_{q}_residuals.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save_figure(fig, folder / f"calibrate_{q}_residuals.png", dpi=110))
     return paths

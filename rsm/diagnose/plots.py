@@ -20,18 +20,17 @@ def residual_panels(problem: DiagnosisProblem, factor_values: np.ndarray) -> lis
     return panels
 
 
-def plot_residuals(problem: DiagnosisProblem, diag: Diagnosis, factor_values: np.ndarray, path: str | Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def residual_figure(problem: DiagnosisProblem, diag: Diagnosis, factor_values: np.ndarray):
+    """The residual panels of one response as a matplotlib Figure."""
+    from ..figures import new_figure
 
-    path = Path(path)
     rb, ra = np.asarray(diag.residuals_before), np.asarray(diag.residuals_after)
     changed = bool(diag.effects)
     panels = [("fitted value (base)", np.asarray(diag.fitted_before))] + residual_panels(problem, factor_values)
     ncol = min(3, len(panels))
     nrow = int(np.ceil(len(panels) / ncol))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.2 * nrow), squeeze=False)
+    fig = new_figure(figsize=(4.2 * ncol, 3.2 * nrow))
+    axes = fig.subplots(nrow, ncol, squeeze=False)
     for ax, (label, v) in zip(axes.flat, panels):
         v = np.asarray(v)
         if v.dtype.kind in "biuf":
@@ -54,8 +53,12 @@ def plot_residuals(problem: DiagnosisProblem, diag: Diagnosis, factor_values: np
         e.label for e in diag.effects) if changed else "")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
+    return fig
+
+
+def plot_residuals(problem: DiagnosisProblem, diag: Diagnosis, factor_values: np.ndarray, path: str | Path) -> Path:
+    """Write ``residual_figure`` as a PNG at ``path``."""
+    from ..figures import save_figure
+
+    return save_figure(residual_figure(problem, diag, factor_values), path, dpi=110)
     return path

@@ -60,16 +60,16 @@ def desirability_grid(result: OptimisationResult, fx: str, fy: str, n: int = 121
     return X[:, ix].reshape(ZX.shape), X[:, iy].reshape(ZX.shape), D.reshape(ZX.shape)
 
 
-def plot_desirability(result: OptimisationResult, path: str | Path, factors: tuple[str, str],
-                      max_marked: int = 5) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def desirability_figure(result: OptimisationResult, factors: tuple[str, str], max_marked: int = 5):
+    """Contours of the overall desirability over two factors, the best solutions marked, as a
+    matplotlib Figure (the other factors held at the best solution)."""
+    from ..figures import new_figure
 
     fx, fy = factors
     X, Y, D = desirability_grid(result, fx, fy)
     others = [n for n in result.problem.factor_names if n not in factors]
-    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
+    fig = new_figure(figsize=(6.4, 6.0), dpi=120)
+    ax = fig.subplots()
     levels = np.linspace(0.0, 1.0, 11)
     filled = ax.contourf(X, Y, D, levels=levels, cmap="Greys_r", vmin=0, vmax=1)
     lines = ax.contour(X, Y, D, levels=levels[1:-1], colors="k", linewidths=0.6)
@@ -88,13 +88,12 @@ def plot_desirability(result: OptimisationResult, path: str | Path, factors: tup
     ax.set_title("Overall desirability D" + (f"\n({held}, as at the best solution)" if held else ""), fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8, frameon=False)
     fig.tight_layout()
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    try:
-        fig.savefig(tmp)
-        tmp.replace(path)
-    finally:
-        plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    return fig
+
+
+def plot_desirability(result: OptimisationResult, path: str | Path, factors: tuple[str, str],
+                      max_marked: int = 5) -> Path:
+    """Write ``desirability_figure`` as a PNG at ``path``."""
+    from ..figures import save_figure
+
+    return save_figure(desirability_figure(result, factors, max_marked), path)

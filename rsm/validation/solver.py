@@ -329,15 +329,16 @@ def table_csv(report: dict) -> str:
     return out.getvalue()
 
 
-def plot_curves(report: dict, folder: Path) -> list[Path]:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def force_angle_figures(report: dict) -> dict:
+    """The pull-only and twist-only force-angle curves, ours against Table 6's, as matplotlib
+    Figures by curve name."""
+    from ..figures import new_figure
 
-    paths = []
+    figures = {}
     for key, title, speed_key in (("pull_only", "pull only", "pull_mm_s"), ("twist_only", "twist only", "twist_rad_s")):
         cur = report["force_angle"][key]
-        fig, ax = plt.subplots(figsize=(6, 3.8))
+        fig = new_figure(figsize=(6, 3.8))
+        ax = fig.subplots()
         a = [r["angle_deg"] for r in cur["ours"] if r["force_N"] is not None]
         f = [r["force_N"] for r in cur["ours"] if r["force_N"] is not None]
         unit = "mm/s" if speed_key == "pull_mm_s" else "rad/s"
@@ -351,8 +352,13 @@ def plot_curves(report: dict, folder: Path) -> list[Path]:
         ax.set_title(f"Force-angle curve, {title}", fontsize=10)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        path = folder / f"solver_force_angle_{key}.png"
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
-    return paths
+        figures[key] = fig
+    return figures
+
+
+def plot_curves(report: dict, folder: Path) -> list[Path]:
+    """Write ``force_angle_figures`` as PNGs in ``folder``."""
+    from ..figures import save_figure
+
+    return [save_figure(fig, Path(folder) / f"solver_force_angle_{key}.png", dpi=120)
+            for key, fig in force_angle_figures(report).items()]

@@ -8,6 +8,7 @@ import signal
 import threading
 
 from ...errors import RsmInputError
+from ...figures import save_figure
 from ...io import ensure_writable, make_parent
 from ..common import add_force_option, add_json_option, json_path, provenance, say, write_json_output
 from .run import DEFAULT_TIMEOUT_S, _timeout
@@ -89,9 +90,9 @@ def _overrides(pairs):
 
 def plot_history(result, title: str):
     """The force and torque histories of one run as a matplotlib Figure (not shown, no backend chosen)."""
-    from matplotlib.figure import Figure
+    from ...figures import new_figure
 
-    fig = Figure(figsize=(6, 3.6))
+    fig = new_figure(figsize=(6, 3.6))
     ax = fig.subplots()
     ax.plot(result.t_s, result.force_history_N, color="C0", label="force (N)")
     ax.set_xlabel("time (s)")
@@ -136,7 +137,7 @@ def run(args) -> int:
     if args.plot and result.t_s:
         fig = plot_history(result, f"angle {inputs.angle_deg:g} deg, pull {inputs.pull_mm_s:g} mm/s, "
                                    f"twist {inputs.twist_rad_s:g} rad/s: {result.status}")
-        fig.savefig(make_parent(args.plot), dpi=120)
+        save_figure(fig, make_parent(args.plot), dpi=120)
     write_json_output(args, data)
     if result.status == "ok":
         say(args, f"status ok, outcome {result.outcome}: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
