@@ -260,6 +260,12 @@ class Diagnosis:
                    error_before_all_runs=ErrorSummary.from_dict(before_all) if isinstance(before_all, dict) else None)
 
     TABLES = ("tests", "outliers", "effects", "candidates", "errors")
+    # the columns of a table that has no rows (an empty table still says what it would hold)
+    EMPTY_COLUMNS = {"tests": ("name", "statistic", "df", "p", "p_adjusted", "note"),
+                     "outliers": ("run", "studentized_residual", "p_adjusted"),
+                     "effects": ("kind", "label", "statistic", "p", "p_adjusted", "vif", "selection_frequency",
+                                 "estimate", "ci_low", "ci_high"),
+                     "candidates": ("kind", "label", "statistic", "p", "p_adjusted", "vif", "selection_frequency")}
 
     def to_frame(self, table: str = "effects"):
         """One of the diagnosis's tables as a DataFrame: ``tests`` (the detection family),
@@ -282,4 +288,4 @@ class Diagnosis:
             rows = [{"model": name, **e.to_dict()} for name, e in errors]
         else:
             raise ValueError(f"table must be one of {', '.join(self.TABLES)}, not {table!r}")
-        return pd.DataFrame(rows)
+        return pd.DataFrame(rows) if rows else pd.DataFrame(columns=list(self.EMPTY_COLUMNS[table]))
