@@ -445,6 +445,6 @@ def test_d_contour_is_computed_when_the_optimiser_drew_none(study_dir):
 
 def test_force_angle_curves_are_read_from_the_validation_file(study_dir):
     from rsm.report.curves import our_curves
-    curves = our_curves(load_study(study_dir).validation)
+    curves = our_curves(load_study(study_dir).validation.result)
     assert [c["label"] for c in curves] == ["pull only at pull (mm/s) 5", "twist only at twist (rad/s) 1.57"]
     assert curves[0]["force_N"][:2] == [20.0, 19.0] and curves[0]["torque_Nmm"][0] == 40.0

@@ -524,34 +524,9 @@ def solutions_table(piece: JsonPiece | None, lbl: str, limit: int = 5) -> Table 
 
 
 # --------------------------------------------------------------------------- validation / diagnosis
+# a record's paper value and ours, by the names a record may give them
 _PAPER_KEYS = ("paper", "measured", "reference", "paper_value", "measured_value", "reference_value", "expected")
 _OURS_KEYS = ("ours", "simulated", "model", "value", "our_value", "computed", "solver")
-
-
-def generic_tables(data, title: str, key: str) -> list[Table]:
-    """Every list of flat records in a JSON document as a table; where a record has a paper value
-    and ours, the relative difference is added next to them."""
-    found: list[tuple[str, list[dict]]] = []
-
-    def walk(node, path):
-        if isinstance(node, list) and node and all(isinstance(x, dict) for x in node):
-            flat = [x for x in node if all(not isinstance(v, (dict, list)) for v in x.values())]
-            if len(flat) == len(node):
-                found.append((path, node))
-                return
-        if isinstance(node, dict):
-            for k, v in node.items():
-                if k in ("command",):
-                    continue
-                walk(v, f"{path}.{k}" if path else k)
-        elif isinstance(node, list):
-            for i, v in enumerate(node):
-                if isinstance(v, (dict, list)):
-                    walk(v, f"{path}[{i}]")
-
-    walk(data, "")
-    return [records_table(records, f"{title}: {path}" if path else title, f"{key}-{path or 'table'}")
-            for path, records in found]
 
 
 def records_table(records: list[dict], title: str, key: str) -> Table:
@@ -656,20 +631,16 @@ def diagnosis_optimum_table(piece: JsonPiece | None) -> Table | None:
 
 
 # --------------------------------------------------------------------------- rsm validate
-def validation_targets_table(piece: JsonPiece | None) -> Table | None:
-    """The validation targets: the paper's (or measured) value, ours, Δ, the tolerance and pass."""
-    targets = piece.data.get("targets") if piece is not None else None
-    if not isinstance(targets, list) or not targets:
+def validation_targets_table(validation) -> Table | None:
+    """The validation targets (a SolverValidation's): the paper's (or measured) value, ours, Δ,
+    the tolerance and pass."""
+    if not validation.targets:
         return None
     rows = []
-    for t in targets:
-        if not isinstance(t, dict):
-            continue
-        tol = finite(t.get("tolerance"))
-        ok = t.get("pass")
-        rows.append(tuple([Cell(str(t.get("target", "")))] +
-                          _compare_cells(t.get("reference"), [t.get("ours")], tol=tol) +
-                          [Cell(str(t.get("unit") or "")), Cell(f"±{100 * tol:.0f}%" if tol is not None else "—", "num"),
+    for t in validation.targets:
+        tol, ok = t.tolerance, t.passed
+        rows.append(tuple([Cell(t.target)] + _compare_cells(t.reference, [t.ours], tol=tol) +
+                          [Cell(t.unit), Cell(f"±{100 * tol:.0f}%" if tol is not None else "—", "num"),
                            Cell("pass" if ok else "MISS" if ok is not None else "—", "ok" if ok else "miss")]))
     return Table("Solver validation targets", ("target", "paper", "ours", "Δ", "unit", "tolerance", "result"),
                  tuple(rows), notes=("paper: the measured or simulated value the target names "
@@ -685,15 +656,10 @@ _PURE_PULL_REFS = (("force_N", "peak force (N)", (("lab_force_N", "lab tensile t
                      ("paper_sim_failure_displacement_mm", "paper's ANSYS model"))))
 
 
-def validation_pure_pull_table(piece: JsonPiece | None) -> Table | None:
+def validation_pure_pull_table(validation) -> Table | None:
     """Pure pull at 0° and 90°: ours against every measured and simulated value of the paper."""
-    pure = piece.data.get("pure_pull") if piece is not None else None
-    if not isinstance(pure, list) or not pure:
-        return None
     rows = []
-    for r in pure:
-        if not isinstance(r, dict):
-            continue
+    for r in validation.pure_pull:
         for ours_key, qty, refs in _PURE_PULL_REFS:
             for ref_key, what in refs:
                 if ref_key in r:
@@ -706,20 +672,17 @@ def validation_pure_pull_table(piece: JsonPiece | None) -> Table | None:
                  key="validation-pure-pull")
 
 
-def validation_table6_summary(piece: JsonPiece | None) -> Table | None:
-    t6 = piece.data.get("table6") if piece is not None else None
-    summ = t6.get("summary") if isinstance(t6, dict) else None
-    if not isinstance(summ, dict):
+def validation_table6_summary(validation) -> Table | None:
+    if not validation.table6_summary:
         return None
     rows = []
-    for resp, sm in summ.items():
-        if isinstance(sm, dict):
-            rr = finite(sm.get("rms_relative"))
-            rows.append((Cell(label(resp)), num_cell(sm.get("n")), num_cell(finite(sm.get("rms"))),
-                         Cell(f"{100 * rr:.1f}%" if rr is not None else "—", "num"),
-                         num_cell(finite(sm.get("signed_at_max", sm.get("max_abs")))),
-                         num_cell(sm.get("max_at_order"))))
-    return Table(f"Table 6 runs, ours − paper ({t6.get('source', '')})",
+    for resp, sm in validation.table6_summary.items():
+        rr = finite(sm.get("rms_relative"))
+        rows.append((Cell(label(resp)), num_cell(sm.get("n")), num_cell(finite(sm.get("rms"))),
+                     Cell(f"{100 * rr:.1f}%" if rr is not None else "—", "num"),
+                     num_cell(finite(sm.get("signed_at_max", sm.get("max_abs")))),
+                     num_cell(sm.get("max_at_order"))))
+    return Table(f"Table 6 runs, ours − paper ({validation.table6_source})",
                  ("response", "runs compared", "RMS difference", "RMS relative difference", "largest difference",
                   "at run"), tuple(rows), key="validation-table6",
                  notes=("The run-by-run comparison is the design table of section 2.",))

@@ -57,27 +57,6 @@ class ReportStudy:
         bases = [self.root] + ([piece.path.parent] if piece is not None else []) + [Path.cwd()]
         return resolve(path_text, *bases)
 
-    def pngs_named_by(self, piece: JsonPiece | None) -> list[Path]:
-        """PNG files a command's JSON names (any string value ending in .png that exists)."""
-        if piece is None:
-            return []
-        out: list[Path] = []
-
-        def walk(node):
-            if isinstance(node, dict):
-                for v in node.values():
-                    walk(v)
-            elif isinstance(node, list):
-                for v in node:
-                    walk(v)
-            elif isinstance(node, str) and node.lower().endswith(".png"):
-                p = self.resolve(node, piece)
-                if p is not None and p.resolve() not in [q.resolve() for q in out]:
-                    out.append(p)
-
-        walk(piece.data)
-        return out
-
     @cached_property
     def design_comparison(self):
         """(Table 6 beside our runs, its summary dict), or None when it cannot be built."""

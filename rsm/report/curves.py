@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import pandas as pd
 
-from .bao2024 import label, paper_table
 from ..format import finite, number
-from .load import JsonPiece
+from .bao2024 import label, paper_table
 
 
 def paper_points() -> list[dict]:
@@ -47,64 +46,21 @@ def paper_points() -> list[dict]:
     return pts
 
 
-def our_curves(piece: JsonPiece | None) -> list[dict]:
-    """Our force–angle curves from the validation JSON: any list of records with angle_deg and
-    a force, grouped by a case/mode/curve field when there is one."""
-    if piece is None:
+def our_curves(validation) -> list[dict]:
+    """Our force–angle curves from a SolverValidation: one per motion, labelled with its speed."""
+    if validation is None:
         return []
     out: list[dict] = []
-
-    def add(lbl, recs):
-        recs = [x for x in recs if finite(x.get("angle_deg")) is not None and
-                finite(x.get("force_N", x.get("peak_force_N"))) is not None]
+    for cur in validation.curves:
+        recs = [x for x in cur.points if finite(x.get("angle_deg")) is not None and finite(x.get("force_N")) is not None]
         if len(recs) < 2:
-            return
+            continue
         recs.sort(key=lambda x: float(x["angle_deg"]))
-        torque = [finite(x.get("torque_Nmm", x.get("peak_torque_Nmm"))) for x in recs]
-        out.append({"label": lbl, "angle_deg": [float(x["angle_deg"]) for x in recs],
-                    "force_N": [float(x.get("force_N", x.get("peak_force_N"))) for x in recs],
+        torque = [finite(x.get("peak_torque_Nmm")) for x in recs]
+        speed = f" at {label(cur.speed_name)} {number(cur.speed)}" if cur.speed is not None else ""
+        out.append({"label": cur.motion.replace("_", " ") + speed, "angle_deg": [float(x["angle_deg"]) for x in recs],
+                    "force_N": [float(x["force_N"]) for x in recs],
                     "torque_Nmm": torque if all(t is not None for t in torque) else None})
-
-    def walk(node, path):
-        if isinstance(node, dict):
-            # {"angle_deg": [...], "force_N": [...]} column form
-            if isinstance(node.get("angle_deg"), list) and isinstance(node.get("force_N", node.get("peak_force_N")), list):
-                a = node["angle_deg"]
-                f = node.get("force_N", node.get("peak_force_N"))
-                t = node.get("torque_Nmm", node.get("peak_torque_Nmm"))
-                recs = [{"angle_deg": a[i], "force_N": f[i], **({"torque_Nmm": t[i]} if isinstance(t, list) and
-                                                                 len(t) == len(a) else {})}
-                        for i in range(min(len(a), len(f)))]
-                add(str(node.get("label", node.get("name", path))), recs)
-                return
-            for k, v in node.items():
-                walk(v, f"{path}.{k}" if path else k)
-        elif isinstance(node, list) and node and all(isinstance(x, dict) for x in node):
-            if any("angle_deg" in x for x in node) and any(("force_N" in x or "peak_force_N" in x) for x in node):
-                group_key = next((k for k in ("case", "mode", "curve", "motion", "load") if k in node[0]), None)
-                if group_key:
-                    groups: dict[str, list] = {}
-                    for x in node:
-                        groups.setdefault(str(x.get(group_key)), []).append(x)
-                    for g, recs in groups.items():
-                        add(g, recs)
-                else:
-                    add(path, node)
-            else:
-                for i, v in enumerate(node):
-                    walk(v, f"{path}[{i}]")
-
-    fa = piece.data.get("force_angle")
-    if isinstance(fa, dict) and any(isinstance(v, dict) and isinstance(v.get("ours"), list) for v in fa.values()):
-        # rsm validate's form: force_angle.{pull_only,twist_only}.ours = [{angle_deg, force_N, peak_torque_Nmm}]
-        for key, cur in fa.items():
-            if isinstance(cur, dict) and isinstance(cur.get("ours"), list):
-                speed = next((f"{label(k)} {number(finite(cur[k]))}" for k in ("pull_mm_s", "twist_rad_s")
-                              if finite(cur.get(k)) is not None), "")
-                add(key.replace("_", " ") + (f" at {speed}" if speed else ""),
-                    [r for r in cur["ours"] if isinstance(r, dict)])
-        return out
-    walk(piece.data, "")
     return out
 
 

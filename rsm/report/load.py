@@ -39,8 +39,8 @@ class Missing:
 @dataclass(frozen=True)
 class JsonPiece:
     """A JSON file written by one of the commands: ``result`` is it read as the command's typed
-    result (:data:`READERS`: a FitResult, OptimisationRecord or DiagnoseDocument; None for the
-    pieces without a type), ``data`` the JSON as parsed (for its provenance)."""
+    result (:data:`READERS`: a FitResult, OptimisationRecord, DiagnoseDocument, SolverValidation
+    or RunSummary), ``data`` the JSON as parsed (for its provenance: command, rsm version)."""
 
     path: Path
     data: dict
@@ -111,8 +111,19 @@ def _diagnosis(data):
     return DiagnoseDocument.from_dict(data)
 
 
+def _validation(data):
+    from ..validation.result import SolverValidation
+    return SolverValidation.from_dict(data)
+
+
+def _run_summary(data):
+    from ..runs.summary import RunSummary
+    return RunSummary.from_dict(data)
+
+
 # piece -> (what it is, the reader of its typed result)
-READERS = {"fit": ("fit", _fit), "paper_fit": ("fit", _fit),
+READERS = {"validation": ("solver validation", _validation), "run": ("campaign summary", _run_summary),
+           "fit": ("fit", _fit), "paper_fit": ("fit", _fit),
            "optimise": ("optimisation", _optimisation), "paper_optimise": ("optimisation", _optimisation),
            "diagnose": ("diagnosis", _diagnosis)}
 

@@ -50,16 +50,7 @@ def build(study: ReportStudy) -> Section:
     if extra is not None:
         blocks.append(extra)
     if files.run is not None:
-        flat = {}
-        for k, v in files.run.data.items():
-            if k in ("rsm_version", "command", "paths_written"):
-                continue
-            if isinstance(v, dict) and all(not isinstance(x, (dict, list)) for x in v.values()):
-                v = ", ".join(f"{a}: {number(b) if not isinstance(b, str) else b}" for a, b in v.items())
-            if not isinstance(v, (dict, list)):
-                flat[k] = v
-        if flat:
-            blocks.append(Table("Campaign summary (reports/run.json)", ("field", "value"),
-                                tuple((Cell(k), text_cell(number(v) if not isinstance(v, str) else v))
-                                      for k, v in flat.items()), key="run-summary"))
+        rows = files.run.result.to_frame().to_dict("records")
+        blocks.append(Table(f"Campaign summary ({study.rel(files.run.path)})", ("field", "value"),
+                            tuple((Cell(r["field"]), text_cell(number(r["value"]))) for r in rows), key="run-summary"))
     return Section("design", "Design and responses (Table 6)", tuple(blocks))

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from .. import compare, plots
 from .. import curves as curves_mod
-from ..blocks import Cell, Figure, Paragraph, Section, Table, png_figure
+from ..blocks import Cell, Figure, Paragraph, Section, Table
+from ..compare import frame_table
 from ..context import ReportStudy
 from ...format import number
 from ..table import text_cell
@@ -15,27 +16,22 @@ ORDER = 80
 def build(study: ReportStudy) -> Section:
     blocks: list = []
     blocks += study.missing("validation", "the solver validation")
-    v = study.files.validation
+    piece = study.files.validation
+    v = piece.result if piece is not None else None
     if v is not None:
-        known = [study.safe(fn, v, what="validation table") for fn in
-                 (compare.validation_targets_table, compare.validation_pure_pull_table,
-                  compare.validation_table6_summary)]
-        known = [t for t in known if t is not None]
-        if known:
-            blocks += known
-            if isinstance(v.data.get("sensitivity"), list) and v.data["sensitivity"]:
-                blocks += compare.generic_tables(v.data["sensitivity"], "Sensitivity to the uncertain parameters",
-                                                 "validation-sensitivity")
-            blocks += [Paragraph(str(n)) for n in v.data.get("notes") or []]
-            params = v.data.get("params")
-            if isinstance(params, dict):
-                blocks.append(Table("Solver parameters used", ("parameter", "value"),
-                                    tuple((Cell(k), text_cell(number(x) if not isinstance(x, str) else x))
-                                          for k, x in params.items()), key="validation-params"))
-        else:  # a validation file of another form: show its record lists as they are
-            for t in study.safe(compare.generic_tables, v.data, "Solver validation", "validation",
-                                what="validation tables") or []:
+        for fn in (compare.validation_targets_table, compare.validation_pure_pull_table,
+                   compare.validation_table6_summary):
+            t = study.safe(fn, v, what="validation table")
+            if t is not None:
                 blocks.append(t)
+        if v.sensitivity:
+            blocks.append(frame_table(v.to_frame("sensitivity"), "Sensitivity to the uncertain parameters",
+                                      "validation-sensitivity"))
+        blocks += [Paragraph(n) for n in v.notes]
+        if v.params:
+            blocks.append(Table("Solver parameters used", ("parameter", "value"),
+                                tuple((Cell(k), text_cell(number(x) if not isinstance(x, str) else x))
+                                      for k, x in v.params.items()), key="validation-params"))
     curves = study.safe(curves_mod.our_curves, v, what="force–angle curves") or []
     paper_pts = (study.safe(curves_mod.paper_points, what="paper curve points") or []) + \
         (study.safe(curves_mod.paper_table6_points, what="Table 6 curve points") or [])
@@ -48,8 +44,4 @@ def build(study: ReportStudy) -> Section:
     if v is not None and not curves:
         blocks.append(Paragraph("The validation file has no force–angle curve records "
                                 "(angle_deg with force_N); only the paper's values are drawn.", "missing"))
-    for p in study.pngs_named_by(v):
-        f = png_figure(p, f"val-{p.stem}", f"Drawn by rsm validate: {study.rel(p)}.")
-        if f:
-            blocks.append(f)
     return Section("validation", "Solver validation (Figures 25 and 27)", tuple(blocks))
