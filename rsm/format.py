@@ -1,7 +1,8 @@
 """How numbers are written, everywhere: in the report, the Markdown files of ``rsm fit``,
 ``rsm optimise``, ``rsm diagnose`` and ``rsm validate``, and the benchmarks' tables.
 
-- :func:`finite` — a value as a float when it is a finite number, else None (the one "float or None");
+- :func:`finite` — a value as a float when it is a finite number, else None (the one "float or None"),
+  and :func:`float_or_nan` its inverse for reading JSON back;
 - :func:`number` — the report's significant-digit form ('—' when missing, scientific below 1e-3);
 - :func:`general` — ``format(x, ".4g")`` with a chosen text for a missing value;
 - :func:`p_value` — p-values as ANOVA tables print them ('< 0.0001');
@@ -31,6 +32,12 @@ def finite(value) -> float | None:
     except (TypeError, ValueError):
         return None
     return v if math.isfinite(v) else None
+
+
+def float_or_nan(value) -> float:
+    """A number read back from JSON as a float; null (how a non-finite number is written) is NaN."""
+    v = finite(value)
+    return float("nan") if v is None else v
 
 
 def number(value, sig: int = 4) -> str:

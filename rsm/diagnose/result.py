@@ -4,13 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..format import finite
-
-
-def _float(value) -> float:
-    """A JSON number back to a float; null (a non-finite number written as None) is NaN."""
-    v = finite(value)
-    return float("nan") if v is None else v
+from ..format import finite, float_or_nan
 
 
 @dataclass(frozen=True)
@@ -30,8 +24,8 @@ class TestResult:
 
     @classmethod
     def from_dict(cls, d: dict) -> "TestResult":
-        return cls(str(d["name"]), _float(d.get("statistic")), str(d.get("df", "")), _float(d.get("p")),
-                   _float(d.get("p_adjusted")), str(d.get("note", "")))
+        return cls(str(d["name"]), float_or_nan(d.get("statistic")), str(d.get("df", "")), float_or_nan(d.get("p")),
+                   float_or_nan(d.get("p_adjusted")), str(d.get("note", "")))
 
 
 @dataclass(frozen=True)
@@ -50,8 +44,8 @@ class EffectCoefficient:
 
     @classmethod
     def from_dict(cls, d: dict) -> "EffectCoefficient":
-        return cls(str(d.get("name", "")), _float(d.get("estimate")), _float(d.get("se")), _float(d.get("ci_low")),
-                   _float(d.get("ci_high")))
+        return cls(str(d.get("name", "")), float_or_nan(d.get("estimate")), float_or_nan(d.get("se")), float_or_nan(d.get("ci_low")),
+                   float_or_nan(d.get("ci_high")))
 
 
 @dataclass(frozen=True)
@@ -75,7 +69,7 @@ class OutlierRecord:
     @classmethod
     def from_dict(cls, d: dict) -> "OutlierRecord":
         run = int(d["run"])
-        return cls(run, _float(d.get("studentized_residual")), _float(d.get("p_adjusted")), run - 1,
+        return cls(run, float_or_nan(d.get("studentized_residual")), float_or_nan(d.get("p_adjusted")), run - 1,
                    str(d.get("with_effect", "")))
 
 
@@ -101,8 +95,8 @@ class CorrelatedRecord:
 
     @classmethod
     def from_dict(cls, d: dict) -> "CorrelatedRecord":
-        return cls(str(d["kind"]), str(d["label"]), d.get("column"), _float(d.get("correlation")),
-                   _float(d.get("p_effect_given_other")), _float(d.get("p_other_given_effect")))
+        return cls(str(d["kind"]), str(d["label"]), d.get("column"), float_or_nan(d.get("correlation")),
+                   float_or_nan(d.get("p_effect_given_other")), float_or_nan(d.get("p_other_given_effect")))
 
 
 @dataclass(frozen=True)
@@ -154,8 +148,8 @@ class EffectRecord:
         """The record of ``to_dict``; the candidate's internal key is not written, so it is its label."""
         coefs = tuple(EffectCoefficient.from_dict(c) for c in d.get("coefficients") or ())
         return cls(str(d["kind"]), str(d["label"]), str(d["label"]), d.get("term"), d.get("column"), d.get("transform"),
-                   _float(d.get("statistic")), _float(d.get("p")), _float(d.get("p_adjusted")), _float(d.get("vif")),
-                   _float(d.get("selection_frequency")), coefs, str(d.get("note", "")),
+                   float_or_nan(d.get("statistic")), float_or_nan(d.get("p")), float_or_nan(d.get("p_adjusted")), float_or_nan(d.get("vif")),
+                   float_or_nan(d.get("selection_frequency")), coefs, str(d.get("note", "")),
                    tuple(CorrelatedRecord.from_dict(c) for c in d.get("correlated") or ()))
 
 
@@ -173,7 +167,7 @@ class ErrorSummary:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ErrorSummary":
-        return cls(_float(d.get("rmse")), _float(d.get("cv_rmse")), _float(d.get("press")))
+        return cls(float_or_nan(d.get("rmse")), float_or_nan(d.get("cv_rmse")), float_or_nan(d.get("press")))
 
 
 @dataclass(frozen=True)

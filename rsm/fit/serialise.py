@@ -5,7 +5,7 @@ import numpy as np
 
 from .. import __version__
 from ..factors import factors_from_dicts
-from ..format import finite
+from ..format import finite, float_or_nan
 from ..terms import term_from_dict, term_to_dict
 
 
@@ -83,19 +83,14 @@ def fit_result_to_dict(result) -> dict:
     }
 
 
-def _float(value) -> float:
-    v = finite(value)
-    return float("nan") if v is None else v
-
-
 def _array(values) -> np.ndarray:
-    return np.array([_float(v) for v in values], dtype=float)
+    return np.array([float_or_nan(v) for v in values], dtype=float)
 
 
 def _coefficients_from(rows, names):
     from .ols import Coefficient
-    return tuple(Coefficient(term_from_dict(c["term"], names), _float(c["estimate"]), _float(c["se"]),
-                             _float(c["ci_low"]), _float(c["ci_high"]), finite(c.get("vif"))) for c in rows)
+    return tuple(Coefficient(term_from_dict(c["term"], names), float_or_nan(c["estimate"]), float_or_nan(c["se"]),
+                             float_or_nan(c["ci_low"]), float_or_nan(c["ci_high"]), finite(c.get("vif"))) for c in rows)
 
 
 def response_from_dict(name: str, factors, d: dict):
@@ -108,33 +103,33 @@ def response_from_dict(name: str, factors, d: dict):
     names = [f.name for f in factors]
     model = FittedModel.from_dict(name, list(factors), d["model"])
     anova = tuple(AnovaRow(str(r["source"]), None if r.get("term") is None else term_from_dict(r["term"], names),
-                           _float(r["sum_sq"]), int(r["df"]), finite(r.get("mean_sq")), finite(r.get("F")),
+                           float_or_nan(r["sum_sq"]), int(r["df"]), finite(r.get("mean_sq")), finite(r.get("F")),
                            finite(r.get("p"))) for r in d["anova"])
     fields = ("std_dev", "mean", "cv_percent", "r2", "adj_r2", "pred_r2", "press", "adeq_precision")
-    stats = FitStatistics(**{k: _float(d["fit"].get(k)) for k in fields})
+    stats = FitStatistics(**{k: float_or_nan(d["fit"].get(k)) for k in fields})
     runs = d["diagnostics"]
     diag = RunDiagnostics(*(_array(r[k] for r in runs) for k in ("actual", "predicted", "residual", "leverage",
                                                                     "studentized", "externally_studentized",
                                                                     "cooks_distance", "dffits")))
     bc = d["box_cox"]
     prof = bc.get("profile") or {}
-    box = BoxCox(_array(prof.get("lambda") or ()), _array(prof.get("ln_residual_ss") or ()), _float(bc["lambda_best"]),
-                 _float(bc["ci_low"]), _float(bc["ci_high"]), _float(bc["lambda_current"]), bool(bc["recommended"]),
+    box = BoxCox(_array(prof.get("lambda") or ()), _array(prof.get("ln_residual_ss") or ()), float_or_nan(bc["lambda_best"]),
+                 float_or_nan(bc["ci_low"]), float_or_nan(bc["ci_high"]), float_or_nan(bc["lambda_current"]), bool(bc["recommended"]),
                  str(bc["recommendation"]), profile_step=1)
     blocks = None
     if isinstance(d.get("blocks"), dict):
         b = d["blocks"]
         blocks = BlockEffects(str(b["column"]), tuple(str(e["level"]) for e in b["effects"]),
                               _array(e["effect"] for e in b["effects"]), _array(e["se"] for e in b["effects"]),
-                              _float(b["sum_sq"]), int(b["df"]))
+                              float_or_nan(b["sum_sq"]), int(b["df"]))
     canonical = None
     if isinstance(d.get("canonical"), dict):
         c = d["canonical"]
         sp = c["stationary_point"]
         canonical = Canonical(_array(sp["coded"][n] for n in names), _array(sp["actual"][n] for n in names),
-                              _float(c["predicted"]), _array(c["eigenvalues"]),
+                              float_or_nan(c["predicted"]), _array(c["eigenvalues"]),
                               np.column_stack([_array(v[n] for n in names) for v in c["eigenvectors"]]),
-                              str(c["nature"]), bool(c["inside_design_region"]), _float(c["distance_coded"]),
+                              str(c["nature"]), bool(c["inside_design_region"]), float_or_nan(c["distance_coded"]),
                               float(c["ridge_tol"]))
     return ResponseFit(name, tuple(factors), model.terms, model, anova, stats,
                        _coefficients_from(d["coefficients"]["coded"], names),
@@ -143,8 +138,8 @@ def response_from_dict(name: str, factors, d: dict):
 
 def path_from_dict(d: dict, names) -> tuple[str, list]:
     from .canonical import PathPoint
-    return str(d["direction"]), [PathPoint(_float(p["distance_coded"]), _array(p["coded"][n] for n in names),
-                                           _array(p["actual"][n] for n in names), _float(p["predicted"]))
+    return str(d["direction"]), [PathPoint(float_or_nan(p["distance_coded"]), _array(p["coded"][n] for n in names),
+                                           _array(p["actual"][n] for n in names), float_or_nan(p["predicted"]))
                                  for p in d["points"]]
 
 

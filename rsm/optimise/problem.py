@@ -16,14 +16,6 @@ from .goals import Bound, Goal
 if TYPE_CHECKING:  # importing rsm.fit at run time would pull in statsmodels for nothing
     from ..fit.model import FittedModel
 
-# A bound may exceed the fitted range by this fraction of the range before it counts as
-# extrapolation: ranges typed with fewer digits (3.14 vs pi) must not trip the check.
-RANGE_SLACK = 1e-9
-# A bound narrower than this fraction of the fitted range collapses to a point in coded units (the
-# search's own bounds would be equal).
-MIN_CODED_WIDTH = 1e-9
-
-
 @dataclass(frozen=True)
 class GoalSpec:
     """A goal as the user wrote it, before weights and importances are attached."""
@@ -107,6 +99,14 @@ def _replace(problem: OptimisationProblem, **changes) -> OptimisationProblem:
     new = replace(problem, **changes)
     check_problem(new)
     return new
+
+
+# A bound may exceed the fitted range by this fraction of the range before it counts as
+# extrapolation: ranges typed with fewer digits (3.14 vs pi) must not trip the check.
+RANGE_SLACK = 1e-9
+# A bound narrower than this fraction of the fitted range collapses to a point in coded units (the
+# search's own bounds would be equal).
+MIN_CODED_WIDTH = 1e-9
 
 
 def check_problem(problem: OptimisationProblem) -> None:

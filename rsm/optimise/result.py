@@ -6,18 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..format import finite
-
+from ..format import float_or_nan
 from .evaluate import Evaluator
 from .problem import OptimisationProblem
-
-def _float(value) -> float:
-    v = finite(value)
-    return float("nan") if v is None else v
-
-
-BOUND_TOL_CODED = 1e-5  # a coordinate this close (coded units) to a bound is "on" it
-CONSTRAINT_TOL_CODED = 1e-6
 
 
 @dataclass(frozen=True)
@@ -36,7 +27,7 @@ class ResponsePrediction:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ResponsePrediction":
-        return cls(*(_float(d.get(k)) for k in ("mean", "ci_low", "ci_high", "pi_low", "pi_high")))
+        return cls(*(float_or_nan(d.get(k)) for k in ("mean", "ci_low", "ci_high", "pi_low", "pi_high")))
 
 
 @dataclass(frozen=True)
@@ -75,9 +66,9 @@ class Solution:
     def from_dict(cls, d: dict) -> "Solution":
         flags = d.get("flags") or {}
         des = d.get("desirability") or {}
-        return cls({k: _float(v) for k, v in d["factors"].items()},
+        return cls({k: float_or_nan(v) for k, v in d["factors"].items()},
                    {k: ResponsePrediction.from_dict(v) for k, v in (d.get("responses") or {}).items()},
-                   {k: _float(v) for k, v in (des.get("individual") or {}).items()}, _float(des.get("overall")),
+                   {k: float_or_nan(v) for k, v in (des.get("individual") or {}).items()}, float_or_nan(des.get("overall")),
                    tuple(flags.get("on_bound") or ()), tuple(flags.get("on_constraint") or ()),
                    tuple(flags.get("outside_bounds") or ()), tuple(flags.get("outside_fitted_range") or ()),
                    flags.get("outside_design_hull"), str(d.get("source", "")))
@@ -152,6 +143,10 @@ class HullTest:
         if self.tri is None:
             return None
         return bool(self.tri.find_simplex(np.atleast_2d(z), tol=1e-9)[0] >= 0)
+
+
+BOUND_TOL_CODED = 1e-5  # a coordinate this close (coded units) to a bound is "on" it
+CONSTRAINT_TOL_CODED = 1e-6
 
 
 def describe(problem: OptimisationProblem, ev: Evaluator, z_coded, source: str = "", hull: HullTest | None = None,

@@ -307,12 +307,17 @@ def anova_table(study: Study, response: str, part: str = "ss") -> Table | None:
                  tuple(out), tuple(groups), tuple(notes), key=f"anova-{response}" + ("" if part == "ss" else "-fp"))
 
 
-def fit_statistics_table(study: Study, response: str) -> Table | None:
-    paper = paper_table("fit_statistics.csv")
-    sources = fit_sources(study)
-    prow = None
+def _paper_row(name: str, response: str) -> tuple[pd.DataFrame | None, pd.Series | None]:
+    """(the paper's table ``name``, its row of ``response`` or None)."""
+    paper = paper_table(name)
     if paper is not None and response in set(paper["response"]):
-        prow = paper[paper["response"] == response].iloc[0]
+        return paper, paper[paper["response"] == response].iloc[0]
+    return paper, None
+
+
+def fit_statistics_table(study: Study, response: str) -> Table | None:
+    _, prow = _paper_row("fit_statistics.csv", response)
+    sources = fit_sources(study)
     if prow is None and not sources:
         return None
     rows = []
@@ -330,11 +335,8 @@ def fit_statistics_table(study: Study, response: str) -> Table | None:
 
 
 def coefficient_table(study: Study, response: str) -> Table | None:
-    paper = paper_table("equations_actual.csv")
+    paper, prow = _paper_row("equations_actual.csv", response)
     sources = fit_sources(study)
-    prow = None
-    if paper is not None and response in set(paper["response"]):
-        prow = paper[paper["response"] == response].iloc[0]
     if prow is None and not sources:
         return None
     terms = [c for c in paper.columns if c != "response"] if paper is not None else []
