@@ -29,6 +29,7 @@ from pydoe import ccdesign  # noqa: E402
 from rsm.diagnose.simulate import Scenario, clopper_pearson  # noqa: E402
 from rsm.diagnose.simulate_augment import ARMS, augment_trial  # noqa: E402
 from rsm.factors import Factor  # noqa: E402
+from rsm.format import markdown_table  # noqa: E402
 
 FACTORS = (Factor("x1", -1, 1), Factor("x2", -1, 1), Factor("x3", -1, 1))
 
@@ -71,12 +72,13 @@ def main() -> int:
     (out / "bench_augment.json").write_text(json.dumps(doc, indent=2) + "\n")
     md = ["# rsm augment: telling aliased cubic terms apart (bench_augment)", "",
           f"{n} seeded data sets on pydoe's 3-factor CCD (22 runs) with x1^2:x2 planted at SNR 2; the first "
-          f"diagnosis stopped on an ambiguous group holding it in {_fmt(doc['ambiguous_first'])}.", "",
-          "| arm | A^2 B first after 4 added runs (all data sets) | ... among those flagged ambiguous | median ms / data set |",
-          "|---|---|---|---|"]
-    for arm, label in (("t_optimal", "rsm augment (T-optimal, maximin)"), ("random", "4 uniform random runs in the box")):
-        r = rows[arm]
-        md.append(f"| {label} | {_fmt(r['all'])} | {_fmt(r['ambiguous_first'])} | {r['median_ms_per_data_set']:.0f} |")
+          f"diagnosis stopped on an ambiguous group holding it in {_fmt(doc['ambiguous_first'])}.", ""]
+    md += markdown_table([[label, _fmt(rows[arm]["all"]), _fmt(rows[arm]["ambiguous_first"]),
+                           f"{rows[arm]['median_ms_per_data_set']:.0f}"]
+                          for arm, label in (("t_optimal", "rsm augment (T-optimal, maximin)"),
+                                             ("random", "4 uniform random runs in the box"))],
+                         ["arm", "A^2 B first after 4 added runs (all data sets)", "... among those flagged ambiguous",
+                          "median ms / data set"]).splitlines()
     md += ["", "The T-optimal arm adds runs only when the first diagnosis reports an ambiguous group holding the "
            "planted term (otherwise it counts as a miss in the first column); the random arm adds its runs to every "
            "data set. Intervals: Clopper-Pearson 95%. "

@@ -27,6 +27,7 @@ from scipy import stats  # noqa: E402
 from rsm.diagnose.simulate import (LOG_AMPLITUDE, LOG_SIGMA, Scenario, blocked_design, clopper_pearson,  # noqa: E402
                                    draw_truth, expected_key, make_dataset, trial)
 from rsm.factors import Factor  # noqa: E402
+from rsm.format import markdown_table  # noqa: E402
 from rsm.reference import read_table  # noqa: E402
 from rsm.terms import model_matrix, model_terms  # noqa: E402
 
@@ -113,9 +114,9 @@ def main() -> int:
              "`held-out ratio`: median over data sets of RMSE(final)/RMSE(base) on a fresh data set from the "
              "same generator (new noise and extra columns); `true-model ratio`: the same for the noise-free "
              "truth, the best any correction can reach.", "",
-             "| design | planted | SNR | first | ambiguous | wrong | held-out ratio | true-model ratio | N |",
-             "|---|---|---|---|---|---|---|---|---|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+             ]
+    lines += _table(["design", "planted", "SNR", "first", "ambiguous", "wrong", "held-out ratio", "true-model ratio",
+                     "N"], rows)
     lines += [""] + gate_lines
     out = ROOT / "reports"
     out.mkdir(exist_ok=True)
@@ -132,9 +133,9 @@ def main() -> int:
         reps.append(1000 * (time.perf_counter() - t0) / 200)
     base_ms = float(np.median(reps))
     tl = ["# bench: diagnose", "", f"Baseline: one OLS fit of the quadratic base (36 runs): {base_ms:.4f} ms (median of 5).",
-          "", "| design | planted | SNR | ms per data set (generate + diagnose + held-out) | ratio to baseline |",
-          "|---|---|---|---|---|"]
-    tl += [f"| {d} | {k} | {s:g} | {m:.1f} | {m / base_ms:.0f} |" for d, k, s, m in timing]
+          ""]
+    tl += _table(["design", "planted", "SNR", "ms per data set (generate + diagnose + held-out)", "ratio to baseline"],
+                 [[d, k, f"{s:g}", f"{m:.1f}", f"{m / base_ms:.0f}"] for d, k, s, m in timing])
     (out / "bench_diagnose.md").write_text("\n".join(tl) + "\n")
     print(f"wrote {out / 'diagnose_rates.md'} and {out / 'bench_diagnose.md'}")
     return 0
@@ -184,8 +185,8 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
              "Nothing planted; the extra columns (text block or batch column, random covariate, run column) "
              "have no effect. `any addition`: some effect added. `detected`: some effect test of the family "
              "rejects (the gate's false alarm). `outlier flagged`: some run left out.", "",
-             "| design | any addition, with the new tests | any addition, without | detected, with | "
-             "detected, without | outlier flagged | N |", "|---|---|---|---|---|---|---|"]
+             ]
+    table = []
     null_designs = [(k, Scenario(x, f, "none", 0.0)) for k, (x, f) in plain.items()] + \
         [(k, Scenario(x, f, "none", 0.0, blocks=b)) for k, (x, f, b) in blocked.items()]
     for name, sc in null_designs:
@@ -194,8 +195,10 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
         row = (name, _rate(o.n_added > 0 for o in new), _rate(o.n_added > 0 for o in old),
                _rate(o.detected for o in new), _rate(o.detected for o in old), _rate(len(o.outliers) > 0 for o in new),
                n_null)
-        lines.append("| " + " | ".join(map(str, row)) + " |")
+        table.append(row)
         print(f"null {name}: {row[1:]}", flush=True)
+    lines += _table(["design", "any addition, with the new tests", "any addition, without", "detected, with",
+                     "detected, without", "outlier flagged", "N"], table)
     lines += ["", "### Block shift in blocked designs", "",
               "`first`: the block is the first effect added; `run listed`: of those, the share whose effect record "
               "lists the run column (run-order drift) as correlated, among data sets where the run column's "
@@ -203,8 +206,8 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
               "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median). "
               "Rows 'run column not declared': `run` is present but not given as `--order-column`, so it is "
               "skipped as a column that only numbers the rows (the default) and no drift candidate competes.",
-              "", "| design | SNR | basis | first | ambiguous | wrong | run listed | run-block corr. | N |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              ""]
+    table = []
     for name, (x, f, b) in blocked.items():
         for basis, snr in (("lacking", 1.0), ("lacking", 2.0), ("raw", 2.0)):
             sc = Scenario(x, f, "block", snr, snr_basis=basis, blocks=b)
@@ -218,7 +221,7 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
             row = (name, f"{snr:g}", basis, _rate(o.first == key for o in outs), _rate(key in o.ambiguous for o in outs),
                    _rate(o.first not in ("", key) for o in outs), _rate(listed),
                    f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
-            lines.append("| " + " | ".join(map(str, row)) + " |")
+            table.append(row)
             print(f"blocked {name} {basis} SNR {snr:g}: {row[3:]}", flush=True)
         # the default: the run column present but not declared, so skipped as a row number
         sc = Scenario(x, f, "block", 2.0, blocks=b)
@@ -226,12 +229,15 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
         outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
         row = (name, "2", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
                _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs), "-", "-", n)
-        lines.append("| " + " | ".join(map(str, row)) + " |")
+        table.append(row)
         print(f"blocked {name} undeclared run: {row[3:]}", flush=True)
+    lines += _table(["design", "SNR", "basis", "first", "ambiguous", "wrong", "run listed", "run-block corr.", "N"],
+                    table)
     lines += ["", "### A planted covariate beside a correlated harmless one", "",
               "`aux` is planted at SNR 2 (lacking basis); `aux2` has sample correlation r with it and no effect. "
               "`aux2 listed`: of the data sets where aux is first, the share whose record lists aux2 as correlated.",
-              "", "| design | r | aux first | aux2 first | ambiguous | aux2 listed | N |", "|---|---|---|---|---|---|---|"]
+              ""]
+    table = []
     for name, (x, f) in plain.items():
         for r in (0.6, 0.75, 0.9):
             sc = Scenario(x, f, "covariate", 2.0, aux_corr=r)
@@ -239,15 +245,16 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
             row = (name, f"{r:g}", _rate(o.first == "covariate:aux" for o in outs),
                    _rate(o.first == "covariate:aux2" for o in outs), _rate(bool(o.ambiguous) for o in outs),
                    _rate("covariate:aux2" in o.correlated for o in outs if o.first == "covariate:aux"), n)
-            lines.append("| " + " | ".join(map(str, row)) + " |")
+            table.append(row)
             print(f"correlated {name} r {r:g}: {row[2:]}", flush=True)
+    lines += _table(["design", "r", "aux first", "aux2 first", "ambiguous", "aux2 listed", "N"], table)
     lines += ["", "### One outlying run", "",
               "One run, chosen at random, shifted by a uniform draw in [5, 8] noise sd (random sign). `found`: the "
               "shifted run is in `outliers`; `power`: the exact power of its test at the family's first Holm "
               "step (noncentral t, averaged over runs and shifts; family size m in brackets) - the most any "
               "run-wise test in this family can find. `others flagged`: some other run left out too.", "",
-              "| design | planted (SNR 2) | nothing added | no term or transform added | planted first | found | "
-              "power | others flagged | N |", "|---|---|---|---|---|---|---|---|---|"]
+              ]
+    table = []
     for name, (x, f) in plain.items():
         kinds = ("none", "a2b", "cube", "covariate", "drift", "block") if name.startswith("bao") else \
             ("none", "covariate", "drift", "block")
@@ -260,9 +267,15 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
                    _rate(o.first == key for o in outs) if key else "-", _rate(o.shifted_row in o.outliers for o in outs),
                    f"{power:.3f} (m {m})" if kind == "none" else "-",
                    _rate(bool(set(o.outliers) - {o.shifted_row}) for o in outs), n)
-            lines.append("| " + " | ".join(map(str, row)) + " |")
+            table.append(row)
             print(f"outlier {name} {kind}: {row[2:]}", flush=True)
+    lines += _table(["design", "planted (SNR 2)", "nothing added", "no term or transform added", "planted first",
+                     "found", "power", "others flagged", "N"], table)
     return lines
+
+
+def _table(columns, rows) -> list[str]:
+    return markdown_table(rows, columns).splitlines()
 
 
 if __name__ == "__main__":
