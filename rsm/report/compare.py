@@ -1,5 +1,6 @@
 """Paper-versus-ours tables. Each comparison shows the paper's value, ours and the relative
-difference; the paper's values come from rsm/data/bao2024/, ours from the study's files.
+difference; the paper's values come from rsm/data/bao2024/, ours from the study's typed results
+(``JsonPiece.result``: FitResult, OptimisationRecord, DiagnoseDocument, SolverValidation).
 
 Two kinds of "ours": the refit of the paper's own Table 6 (tests the statistics) and the fit of
 our solver's runs (tests the solver). Both are compared with the printed tables.
@@ -12,15 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from ..format import STAT_LABELS, finite, number, p_value, rel_diff
 from ..terms import term_label
 from . import misprints
-from ..format import STAT_LABELS, finite, number, p_value, rel_diff
 from .bao2024 import (ANOVA_TABLE_IDS, EQUATION_IDS, FACTOR_LABELS, FACTORS, OUR_FIT_LABEL, PAPER_ANOVA,
                       PAPER_EQUATIONS, PAPER_FIT_LABEL, RESPONSE_LABELS, RESPONSES, label, paper_table)
 from .blocks import Cell, Table
 from .load import JsonPiece, Study
 from .table import diff_cell, num_cell, text_cell
-
 
 
 # --------------------------------------------------------------------------- fits

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...format import finite, number
 from .. import compare, plots
 from ..bao2024 import FACTORS, RESPONSES, label, paper_table
 from ..blocks import Cell, Figure, Section, Table
 from ..context import ReportStudy
-from ...format import finite, number
 from ..table import text_cell
 
 ORDER = 20

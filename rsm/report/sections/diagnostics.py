@@ -4,12 +4,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ...format import finite, number
 from .. import plots
 from ..bao2024 import label
 from ..blocks import Figure, Paragraph, Section
 from ..compare import FitSource, fit_sources
 from ..context import ReportStudy
-from ...format import finite, number
 
 ORDER = 50
 

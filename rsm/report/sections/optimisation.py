@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...format import number
 from .. import compare, plots
 from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
 from ..blocks import Figure, Paragraph, Section, png_figure
 from ..context import ReportStudy
 from ..load import JsonPiece
-from ...format import number
 
 ORDER = 70
 

@@ -2,12 +2,12 @@
 the best desirability and what the diagnosis added."""
 from __future__ import annotations
 
+from ...format import STAT_LABELS, finite, number, rel_diff
 from .. import compare
 from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
 from ..blocks import Cell, Paragraph, Section, Table
 from ..compare import fit_sources
 from ..context import ReportStudy
-from ...format import STAT_LABELS, finite, number, rel_diff
 
 ORDER = 10
 

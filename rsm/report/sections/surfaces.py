@@ -5,13 +5,13 @@ from itertools import combinations
 
 import numpy as np
 
+from ...format import number
 from .. import compare, plots
 from ..bao2024 import PAPER_FIGURES, PAPER_FIGURES_AT_OPTIMUM, label, paper_table
 from ..blocks import Figure, Section
 from ..compare import fit_sources
 from ..context import ReportStudy
 from ..load import JsonPiece
-from ...format import number
 
 ORDER = 60
 

@@ -2,12 +2,12 @@
 force–angle curves beside the paper's values."""
 from __future__ import annotations
 
+from ...format import number
 from .. import compare, plots
 from .. import curves as curves_mod
 from ..blocks import Cell, Figure, Paragraph, Section, Table
 from ..compare import frame_table
 from ..context import ReportStudy
-from ...format import number
 from ..table import text_cell
 
 ORDER = 80
