@@ -77,3 +77,17 @@ def test_an_optimisation_file_reads_back_with_typed_solutions(reports, name):
     assert frame.loc[0, "D"] == doc["solutions"][0]["desirability"]["overall"]
     assert rec.at[0].solution.factors["twist_rad_s"] == pytest.approx(2.115)
     assert [g.name for g in rec.goals][:2] == ["force_N", "time_s"]
+
+
+def test_a_calibration_reads_back_to_the_same_json_and_gives_its_tables():
+    from rsm.calibrate.result import CalibrationResult
+    from test_calibrate_loop import run as calibrate_on_the_double
+
+    result = calibrate_on_the_double({"dip_depth": 0.3}, seed=1)
+    doc = json.loads(json.dumps(result.to_json()))
+    back = CalibrationResult.from_dict({**doc, "command": ["rsm", "calibrate"], "rsm_version": "x"})
+    assert back.to_json() == doc
+    residuals = back.to_frame("residuals")
+    assert len(residuals) == len(doc["residuals"]) and {"measured", "before", "after"} <= set(residuals.columns)
+    errors = back.to_frame("errors")
+    assert set(errors["when"]) == {"before", "after"}

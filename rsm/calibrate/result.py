@@ -69,3 +69,26 @@ class CalibrationResult:
                 "unexplained": list(self.unexplained), "parameters": self.parameters, "noise": self.noise,
                 "rule": self.rule, "heldout_rmse": self.heldout_rmse, "predictions": self.predictions,
                 "not_used": list(self.not_used)}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "CalibrationResult":
+        """The result read back from its JSON (``to_json``; the CLI's provenance keys are ignored)."""
+        return cls(tuple(d["effects_added"]), tuple(tuple(a) for a in d["ambiguous"]), tuple(d["rejected"]),
+                   tuple(d["residuals"]), dict(d["error_before"]), dict(d["error_after"]), tuple(d["unexplained"]),
+                   dict(d["parameters"]), dict(d["noise"]), dict(d["rule"]), dict(d["heldout_rmse"]),
+                   int(d["predictions"]), tuple(d.get("not_used") or ()))
+
+    TABLES = ("residuals", "errors", "unexplained", "rejected")
+
+    def to_frame(self, table: str = "residuals"):
+        """``residuals`` (one row per measurement), ``errors`` (per quantity, before and after),
+        ``unexplained`` or ``rejected`` as a DataFrame."""
+        import pandas as pd
+
+        if table == "errors":
+            return pd.DataFrame([{"quantity": q, "when": when, **e} for when, errs in
+                                 (("before", self.error_before), ("after", self.error_after)) for q, e in errs.items()])
+        rows = {"residuals": self.residuals, "unexplained": self.unexplained, "rejected": self.rejected}.get(table)
+        if rows is None:
+            raise ValueError(f"table must be one of {', '.join(self.TABLES)}, not {table!r}")
+        return pd.DataFrame(list(rows))

@@ -1,7 +1,9 @@
 """The study report: read a study's files, compare them with the paper, render HTML + Markdown.
 
 ``write_report(study_dir, html_path)`` is what ``rsm report`` calls; ``load_study``,
-``build_report``, ``render_html`` and ``render_markdown`` are the steps.
+``build_report``, ``render_html`` and ``render_markdown`` are the steps. The report is the
+sections of :mod:`rsm.report.sections` (one module each, ``build(study) -> Section``, where
+``study`` is a :class:`~rsm.report.context.ReportStudy`); see rsm/report/README.md.
 """
 from __future__ import annotations
 
@@ -9,7 +11,9 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from .blocks import Section
 from .build import Report, build_report
+from .context import ReportStudy
 from .load import Study, load_study
 from .render import render_html, render_markdown
 
@@ -69,5 +73,5 @@ def write_report(study_dir: str | Path, html_path: str | Path, figures: bool = T
     return WrittenReport(html_path, md_path, report)
 
 
-__all__ = ["Report", "Study", "WrittenReport", "build_report", "load_study", "render_html", "render_markdown",
-           "write_report"]
+__all__ = ["Report", "ReportStudy", "Section", "Study", "WrittenReport", "build_report", "load_study", "render_html",
+           "render_markdown", "write_report"]
