@@ -52,10 +52,6 @@ def model_terms(n_factors: int, order: str) -> list[Term]:
     return terms
 
 
-def degree(term: Term) -> int:
-    return int(sum(term))
-
-
 def term_label(term: Term, names: list[str]) -> str:
     """``angle_deg:pull_mm_s``, ``angle_deg^2``; ``intercept`` for the constant."""
     parts = []

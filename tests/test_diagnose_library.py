@@ -25,7 +25,12 @@ def _frame(x, y, **extra):
 def test_holm_matches_statsmodels_holm():
     rng = np.random.default_rng(3)
     p = rng.uniform(0, 0.2, 17)
-    assert np.allclose(holm(p), multipletests(p, method="holm")[1])
+    assert np.array_equal(holm(p), multipletests(p, method="holm")[1])
+    tied = np.array([0.01, 0.04, 0.01, 0.3, 0.04, 0.9])   # ties, and values the adjustment caps at 1
+    assert np.array_equal(holm(tied), multipletests(tied, method="holm")[1])
+    with_nan = np.array([0.02, np.nan, 0.01, 0.5])       # NaN (an untestable candidate) is not in the family
+    expected = multipletests(with_nan[[0, 2, 3]], method="holm")[1]
+    assert np.isnan(holm(with_nan)[1]) and np.array_equal(holm(with_nan)[[0, 2, 3]], expected)
 
 
 def test_library_does_not_depend_on_the_response():

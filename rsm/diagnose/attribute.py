@@ -21,7 +21,11 @@ MIN_RESID_DF = 2  # residual degrees of freedom a candidate must leave for its F
 
 
 def holm(p: np.ndarray) -> np.ndarray:
-    """Holm step-down adjusted p values (NaN entries are left out and stay NaN)."""
+    """Holm step-down adjusted p values (NaN entries are left out and stay NaN): the numbers of
+    statsmodels' ``multipletests(p, method="holm")`` (tests/test_diagnose_library.py checks them
+    equal), computed here because statsmodels 0.15's Holm branch calls ``gc.collect()`` on every
+    call: 77 ms a call in a process holding the diagnosis, against 0.05 ms, and a diagnosis makes
+    about 26 calls (each step of the selection in every cross-validation fold)."""
     p = np.asarray(p, dtype=float)
     out = np.full_like(p, np.nan)
     ok = np.flatnonzero(np.isfinite(p))

@@ -185,15 +185,14 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
     allow_tr = not p.model_mode
     # a bad run that cannot be told from an effect concentrated on it: report both, add nothing
     out = select_with_cv(p.y, p.offset, p.X0, cands, replace(cfg, max_effects=0) if outlier_group else cfg, allow_tr)
-    splits = out.splits
     base = Structure((), None)
     final = structure_of(out.accepted, cands)
-    err_before = _errors(p, base, splits, out.cv_by_size[0])
-    err_after = err_before if not out.accepted else _errors(p, final, splits, out.cv_by_size[len(out.accepted)])
+    err_before = _errors(p, base, out.cv_by_size[0])
+    err_after = err_before if not out.accepted else _errors(p, final, out.cv_by_size[len(out.accepted)])
     before_all = None
     if outliers:  # the base model as the user had it, on every run, for reference
         full_splits = kfold_splits(len(problem.y), cfg.cv_folds, cfg.cv_repeats, cfg.seed)
-        before_all = _errors(problem, base, full_splits, cv_rmse(problem.y, problem.offset, problem.X0, None, full_splits))
+        before_all = _errors(problem, base, cv_rmse(problem.y, problem.offset, problem.X0, None, full_splits))
     fit_b = _predict(p, base, problem)           # every run, the left-out ones predicted by the fit without them
     fit_a = fit_b if not out.accepted else _predict(p, final, problem)
     effects = tuple(_record(p, cands, s.index, s, out.frequency.get(s.index), final, cfg) for s in out.accepted)
@@ -302,7 +301,8 @@ def _predict(fitted_on: DiagnosisProblem, st: Structure, at: DiagnosisProblem) -
     return Corrected(fitted_on, st, st).predict("final", at)
 
 
-def _errors(p: DiagnosisProblem, st: Structure, splits, cv: float):
+def _errors(p: DiagnosisProblem, st: Structure, cv: float):
+    """In-sample RMSE and PRESS of ``st`` on ``p``, with its cross-validated RMSE ``cv``."""
     X = design(p.X0, p.candidates, st)
     fitted, press, *_ = in_sample(p.y, p.offset, X, st.lam)
     rmse = float(np.sqrt(np.mean((p.y - fitted) ** 2)))

@@ -28,6 +28,7 @@ from scipy import stats
 from statsmodels.stats.diagnostic import het_breuschpagan
 from statsmodels.stats.stattools import durbin_watson
 
+from ..fit.lack_of_fit import lack_of_fit
 from .attribute import holm
 from .linalg import orthonormal_basis, residualise
 from .result import OutlierRecord, TestResult
@@ -48,23 +49,13 @@ def _f_test(r: np.ndarray, Q: np.ndarray, Z: np.ndarray, n: int):
     return f, k, df2, float(stats.f.sf(f, k, df2))
 
 
-def lack_of_fit(r: np.ndarray, x_coded: np.ndarray, p_model: int) -> TestResult | None:
-    """Residual sum of squares split into pure error (within replicated points) and lack of fit."""
-    keys = [tuple(np.round(row, 9)) for row in x_coded]
-    groups: dict = {}
-    for i, k in enumerate(keys):
-        groups.setdefault(k, []).append(i)
-    n = len(r)
-    sspe = sum(float(np.sum((r[g] - r[g].mean()) ** 2)) for g in groups.values())
-    df_pe = n - len(groups)
-    df_lof = len(groups) - p_model
-    if df_pe < 1 or df_lof < 1:
+def lack_of_fit_test(r: np.ndarray, x_coded: np.ndarray, p_model: int) -> TestResult | None:
+    """The lack-of-fit test (``rsm.fit.lack_of_fit``) on the residuals ``r`` of a ``p_model``-column model."""
+    lof = lack_of_fit(x_coded, r, float(r @ r), p_model, decimals=9)
+    if lof is None:
         return None
-    sslof = float(r @ r) - sspe
-    if sspe <= 0:
-        return TestResult("lack_of_fit", float("inf"), f"{df_lof},{df_pe}", 0.0, note="pure error is zero")
-    f = (sslof / df_lof) / (sspe / df_pe)
-    return TestResult("lack_of_fit", f, f"{df_lof},{df_pe}", float(stats.f.sf(f, df_lof, df_pe)))
+    return TestResult("lack_of_fit", float(lof.f), f"{lof.df_lof},{lof.df_pe}", lof.p,
+                      note="pure error is zero" if lof.ss_pe <= 0 else "")
 
 
 def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.ndarray | None,
@@ -77,7 +68,7 @@ def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.n
     r = residualise(Q, (z - off)[:, None])[:, 0]
     fitted = z - r
     out = []
-    lof = lack_of_fit(r, x_coded, Q.shape[1])
+    lof = lack_of_fit_test(r, x_coded, Q.shape[1])
     if lof is not None:
         out.append(lof)
     s = np.std(fitted)
@@ -111,14 +102,6 @@ def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.n
         return out
     adj = holm(np.array([t.p for t in out])) if out else []
     return [TestResult(t.name, t.statistic, t.df, t.p, float(a), t.note) for t, a in zip(out, adj)]
-
-
-def _holm(p: np.ndarray) -> np.ndarray:
-    """Holm-adjusted p values (NaN entries stay NaN and are not in the family): the same numbers as
-    statsmodels' ``multipletests(p, method="holm")`` (a test checks it), computed by ``attribute.holm``
-    because statsmodels' Holm branch calls ``gc.collect()`` on every call, which costs tens of
-    milliseconds in a process holding many objects (two calls per data set tripled the bench's time)."""
-    return holm(p)
 
 
 def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray | None = None) -> list[TestResult]:
@@ -185,7 +168,7 @@ def detection_family(z, X, x_coded, order, candidates, offset=None, *, alpha=0.0
     stud = studentised_residuals(z, X, off) if outlier_tests else None
     p_out = stud[1] if stud is not None else np.empty(0)
     p_eff = np.array([t.p for t in tests], dtype=float)
-    adj = _holm(np.concatenate([p_eff, p_out]))
+    adj = holm(np.concatenate([p_eff, p_out]))
     adj_out = adj[len(tests):]
     flagged = np.array([i for i in np.flatnonzero(np.nan_to_num(adj_out, nan=1.0) < alpha)
                         if i not in set(not_outlying)], dtype=int)
@@ -194,7 +177,7 @@ def detection_family(z, X, x_coded, order, candidates, offset=None, *, alpha=0.0
     if flagged.size:
         tests = effect_tests(keep)
         p_eff = np.array([t.p for t in tests], dtype=float)
-    adj_eff = _holm(np.concatenate([p_eff, p_out]))[: len(tests)]
+    adj_eff = holm(np.concatenate([p_eff, p_out]))[: len(tests)]
     out = [TestResult(t.name, t.statistic, t.df, t.p, float(a), t.note) for t, a in zip(tests, adj_eff)]
     outliers = ()
     if stud is not None and np.isfinite(p_out).any():

@@ -88,12 +88,9 @@ def structure_of(steps, cands: list[Candidate]) -> Structure:
     return Structure(tuple(i for i in idx if cands[i].kind != "transform"), lam)
 
 
-def design(X0: np.ndarray, cands: list[Candidate], st: Structure, rows=None) -> np.ndarray:
-    parts = [X0 if rows is None else X0[rows]]
-    for i in st.indices:
-        c = cands[i].columns
-        parts.append(c if rows is None else c[rows])
-    return np.hstack(parts)
+def design(X0: np.ndarray, cands: list[Candidate], st: Structure) -> np.ndarray:
+    """The model matrix of structure ``st``: the base columns, then each added candidate's."""
+    return np.hstack([X0] + [cands[i].columns for i in st.indices])
 
 
 def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: CandidatePack,
@@ -187,27 +184,35 @@ def kfold_splits(n: int, folds: int, repeats: int, seed: int) -> list[tuple[np.n
     return out
 
 
-def fit_predict(y, offset, X, lam, train, test_X, test_offset):
-    """Fit a structure on (y, offset, X) and predict at test rows, in the response's units."""
-    z = y - offset if lam is None else forward(y, lam)
-    beta, *_ = lstsq_fit(X, z)
-    eta = test_X @ beta if X.shape[1] else np.zeros(len(test_X))
-    return test_offset + eta if lam is None else inverse(eta, lam)
-
-
-def cv_rmse(y, offset, X, lam, splits) -> float:
-    with np.errstate(over="ignore", invalid="ignore"):
-        return _cv_rmse(y, offset, X, lam, splits)
-
-
-def _cv_rmse(y, offset, X, lam, splits) -> float:
+def cv_error(y, offset, X, lam, splits, error) -> float:
+    """The one cross-validation loop: for each (train, test) split, fit X to the training runs'
+    response (``y - offset``, or ``forward(y, lam)`` with a transform) and take
+    ``error(test, eta)``, the test runs' errors given their linear predictor ``eta`` on the fitted
+    scale; returns the root mean square of every split's errors."""
     sq, count = 0.0, 0
     for train, test in splits:
-        pred = fit_predict(y[train], offset[train], X[train], lam, None, X[test], offset[test])
-        e = y[test] - pred
+        z = y[train] - offset[train] if lam is None else forward(y[train], lam)
+        beta, *_ = lstsq_fit(X[train], z)
+        eta = X[test] @ beta if X.shape[1] else np.zeros(len(test))
+        e = error(test, eta)
         sq += float(e @ e)
         count += len(test)
     return float(np.sqrt(sq / count))
+
+
+def cv_rmse(y, offset, X, lam, splits) -> float:
+    """Cross-validated RMSE in the response's units (predictions transformed back)."""
+    def in_response_units(test, eta):
+        return y[test] - (offset[test] + eta if lam is None else inverse(eta, lam))
+    with np.errstate(over="ignore", invalid="ignore"):
+        return cv_error(y, offset, X, lam, splits, in_response_units)
+
+
+def _boxcox_unit(y, lam) -> float:
+    """What divides a Box-Cox residual to put it on the normalised scale (geometric mean of y)."""
+    gm = float(np.exp(np.mean(np.log(y))))
+    scale = gm if lam == 0 else abs(lam) * gm ** (lam - 1.0)
+    return scale if lam else 1.0 / scale
 
 
 def cv_normalised_rmse(y, offset, X, lam, splits) -> float:
@@ -217,15 +222,8 @@ def cv_normalised_rmse(y, offset, X, lam, splits) -> float:
     squared error would favour the untransformed fit under multiplicative noise by construction."""
     if lam is None:
         return cv_rmse(y, offset, X, lam, splits)
-    gm = float(np.exp(np.mean(np.log(y))))
-    scale = gm if lam == 0 else abs(lam) * gm ** (lam - 1.0)
-    sq, count = 0.0, 0
-    for train, test in splits:
-        beta, *_ = lstsq_fit(X[train], forward(y[train], lam))
-        e = (forward(y[test], lam) - X[test] @ beta) / (scale if lam else 1.0 / scale)
-        sq += float(e @ e)
-        count += len(test)
-    return float(np.sqrt(sq / count))
+    unit = _boxcox_unit(y, lam)
+    return cv_error(y, offset, X, lam, splits, lambda test, eta: (forward(y[test], lam) - eta) / unit)
 
 
 def in_sample(y, offset, X, lam):
@@ -253,7 +251,6 @@ class SelectionOutcome:
     rejected: tuple[tuple[Step, str], ...]
     frequency: dict                 # candidate index -> share of folds that selected it
     cv_by_size: tuple[float, ...]   # cross-validated RMSE of base, base + 1st, ... (full-data path)
-    splits: list = field(repr=False, default_factory=list)
 
 
 def select_with_cv(y, offset, X0, cands, cfg: SelectConfig, allow_transforms: bool) -> SelectionOutcome:
@@ -293,20 +290,16 @@ def select_with_cv(y, offset, X0, cands, cfg: SelectConfig, allow_transforms: bo
             rejected.append((s, "; ".join(why) if why else "follows a rejected effect"))
         else:
             accepted.append(s)
-    return SelectionOutcome(path, tuple(accepted), tuple(rejected), freq, tuple(cvs), splits)
+    return SelectionOutcome(path, tuple(accepted), tuple(rejected), freq, tuple(cvs))
 
 
 def _cv_on_scale(y, offset, X, lam, splits) -> float:
     """CV error of an untransformed fit measured on the normalised Box-Cox scale of ``lam``
     (its predictions are transformed, clipped to the positive range the transform needs)."""
-    gm = float(np.exp(np.mean(np.log(y))))
-    scale = gm if lam == 0 else abs(lam) * gm ** (lam - 1.0)
+    unit = _boxcox_unit(y, lam)
     floor = 1e-3 * float(np.min(y))
-    sq, count = 0.0, 0
-    for train, test in splits:
-        pred = fit_predict(y[train], offset[train], X[train], None, None, X[test], offset[test])
-        pred = np.maximum(pred, floor)
-        e = (forward(y[test], lam) - forward(pred, lam)) / (scale if lam else 1.0 / scale)
-        sq += float(e @ e)
-        count += len(test)
-    return float(np.sqrt(sq / count))
+
+    def on_the_scale(test, eta):
+        pred = np.maximum(offset[test] + eta, floor)
+        return (forward(y[test], lam) - forward(pred, lam)) / unit
+    return cv_error(y, offset, X, None, splits, on_the_scale)

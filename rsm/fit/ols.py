@@ -17,6 +17,7 @@ from ..errors import RsmInputError
 from ..factors import Factor
 from ..terms import Term, intercept, model_matrix, required_by, term_label
 from .boxcox import ln_residual_ss
+from .lack_of_fit import lack_of_fit
 from .model import FittedModel
 
 ALPHA = 0.05
@@ -173,16 +174,6 @@ def _type3_sum_sq(results, j: int) -> float:
     return float(results.f_test(r).fvalue) * float(results.mse_resid)
 
 
-def _lack_of_fit(x: np.ndarray, residual: np.ndarray, y: np.ndarray, n_params: int):
-    """(pure-error SS, pure-error df, n distinct points) from replicated design points."""
-    _, groups = np.unique(np.round(x, 10), axis=0, return_inverse=True)
-    groups = groups.ravel()
-    n_distinct = int(groups.max()) + 1
-    means = np.bincount(groups, weights=y) / np.bincount(groups)
-    ss_pe = float(np.sum((y - means[groups]) ** 2))
-    return ss_pe, len(y) - n_distinct, n_distinct
-
-
 def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names: list[str],
                 block_codes: np.ndarray | None = None) -> list[AnovaRow]:
     """Design-Expert's rows. With blocks (their dummies the last columns of the regression), a Block
@@ -216,14 +207,10 @@ def anova_table(results, x: np.ndarray, y: np.ndarray, terms: list[Term], names:
         rows.append(f_row(term_label(term, names), term, _type3_sum_sq(results, j), 1))
     rows.append(AnovaRow("Residual", None, ss_res, df_res, mse))
     points = x if block_codes is None else np.column_stack([x, block_codes])
-    ss_pe, df_pe, n_distinct = _lack_of_fit(points, results.resid, y, p_all)
-    df_lof = n_distinct - p_all
-    if df_pe > 0 and df_lof > 0:
-        ss_lof = ss_res - ss_pe
-        F = (ss_lof / df_lof) / (ss_pe / df_pe) if ss_pe > 0 else np.inf
-        rows.append(AnovaRow("Lack of Fit", None, ss_lof, df_lof, ss_lof / df_lof, F,
-                             float(stats.f.sf(F, df_lof, df_pe))))
-        rows.append(AnovaRow("Pure Error", None, ss_pe, df_pe, ss_pe / df_pe))
+    lof = lack_of_fit(points, y, ss_res, p_all)
+    if lof is not None:
+        rows.append(AnovaRow("Lack of Fit", None, lof.ss_lof, lof.df_lof, lof.ss_lof / lof.df_lof, lof.f, lof.p))
+        rows.append(AnovaRow("Pure Error", None, lof.ss_pe, lof.df_pe, lof.ss_pe / lof.df_pe))
     rows.append(AnovaRow("Cor Total", None, ss_tot, n - 1))
     return rows
 
