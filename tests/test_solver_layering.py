@@ -1,15 +1,8 @@
-"""The CLI's light commands never load the solver's compiled kernels (that nothing under solver/
-imports rsm is checked with the rest of the layering in test_import_layering.py)."""
+"""The solver's compiled kernels are cached in the user's cache directory (that nothing under
+solver/ imports rsm is checked with the rest of the layering in test_import_layering.py, and that
+the CLI's light commands never load the kernels in test_cli.py)."""
 import subprocess
 import sys
-
-
-def test_help_and_fit_do_not_import_numba_or_compile(tmp_path):
-    code = ("import sys, rsm.cli; rsm.cli.build_parser(); "
-            "from rsm.cli.commands import fit; import rsm.fit; "
-            "print(sorted(m for m in ('numba', 'solver.kernels', 'solver.model') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.strip() == "[]", out
 
 
 def test_the_compile_cache_goes_to_the_users_cache_directory(tmp_path):

@@ -42,6 +42,26 @@ def add_force_option(parser, what: str = "an existing output file") -> None:
     parser.add_argument("--force", action="store_true", help=f"replace {what}")
 
 
+def add_data_options(parser, data: str, response: str, range_default: str) -> None:
+    """DATA.csv, ``--factors``, ``--response`` (repeatable) and ``--range`` of the commands that
+    model a data file (fit, diagnose)."""
+    parser.add_argument("data", help=data)
+    parser.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. angle_deg,pull_mm_s")
+    parser.add_argument("--response", action="append", required=True, help=response)
+    parser.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
+                        help=f"coding range of a factor (repeatable; default {range_default})")
+
+
+def factor_names(args) -> list[str]:
+    """The ``--factors`` list: at least one name, none twice."""
+    names = [n.strip() for n in args.factors.split(",") if n.strip()]
+    if not names:
+        raise RsmInputError("--factors needs at least one column name")
+    if len(set(names)) != len(names):
+        raise RsmInputError(f"--factors repeats a name: {args.factors}")
+    return names
+
+
 # ---------------------------------------------------------------- --json
 
 def json_to_stdout(args) -> bool:

@@ -14,6 +14,12 @@ from ..errors import RsmInputError
 MAX_DESIGN_RUNS = 100_000
 
 
+def require_factors(n_factors: int, minimum: int, design: str) -> None:
+    """One-line RsmInputError when ``design`` (e.g. "a Box-Behnken design") has too few factors."""
+    if n_factors < minimum:
+        raise RsmInputError(f"{design} needs at least {minimum} factors")
+
+
 def check_design_runs(n_runs: int, what: str) -> None:
     """One-line RsmInputError when a design would have more than MAX_DESIGN_RUNS runs."""
     if n_runs > MAX_DESIGN_RUNS:

@@ -15,7 +15,7 @@ from scipy import special
 
 from .candidates import Candidate
 from .candidates.transforms import normalised
-from .linalg import RANK_TOL, orthonormal_basis, residualise
+from .linalg import RANK_TOL, orthonormal_basis, residualise, spans_constant
 
 MIN_RESID_DF = 2  # residual degrees of freedom a candidate must leave for its F test to mean anything
 
@@ -103,7 +103,7 @@ def score_candidates(z: np.ndarray, X: np.ndarray, pack: CandidatePack, active: 
     rss = float(r @ r)
     dfr = n - p_cur
     if has_const is None:
-        has_const = _has_constant(Q)
+        has_const = spans_constant(Q)
     m = len(pack.cands)
     stat = np.full(m, np.nan)
     pval = np.full(m, np.nan)
@@ -246,10 +246,3 @@ def conditional_p(scores: StepScores, a: int, b: int) -> float:
     f = (ss / k) / denom if denom > 0 else np.inf
     return float(special.fdtrc(k, df2, f))
 
-
-def _has_constant(Q: np.ndarray) -> bool:
-    if Q.shape[1] == 0:
-        return False
-    one = np.ones(Q.shape[0]) / np.sqrt(Q.shape[0])
-    left = one - Q @ (Q.T @ one)
-    return float(left @ left) < 1e-10

@@ -30,7 +30,7 @@ from statsmodels.stats.stattools import durbin_watson
 
 from ..fit.lack_of_fit import lack_of_fit
 from .attribute import holm
-from .linalg import orthonormal_basis, residualise
+from .linalg import orthonormal_basis, residualise, spans_constant
 from .result import OutlierRecord, TestResult
 
 OUTSIDE_KINDS = ("covariate", "block", "run_order")  # candidates that lie outside the factor space
@@ -114,7 +114,7 @@ def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray
     for c in candidates:
         if c.kind not in OUTSIDE_KINDS or c.skip_reason is not None or c.columns is None:
             continue
-        Z = c.columns - (c.columns.mean(axis=0) if _has_one(Q) else 0.0)
+        Z = c.columns - (c.columns.mean(axis=0) if spans_constant(Q) else 0.0)
         norm = np.linalg.norm(Z, axis=0)
         if np.any(norm == 0):
             continue
@@ -195,10 +195,3 @@ def _rows(c, rows):
     from dataclasses import replace
     return c if c.columns is None else replace(c, columns=c.columns[rows])
 
-
-def _has_one(Q: np.ndarray) -> bool:
-    if Q.shape[1] == 0:
-        return False
-    one = np.ones(Q.shape[0]) / np.sqrt(Q.shape[0])
-    left = one - Q @ (Q.T @ one)
-    return float(left @ left) < 1e-10

@@ -24,6 +24,15 @@ def orthonormal_basis(X: np.ndarray) -> np.ndarray:
     return U[:, s > RANK_TOL * s.max()]
 
 
+def spans_constant(Q: np.ndarray) -> bool:
+    """True when the columns of the orthonormal basis ``Q`` span the constant column (an intercept)."""
+    if Q.shape[1] == 0:
+        return False
+    one = np.ones(Q.shape[0]) / np.sqrt(Q.shape[0])
+    left = one - Q @ (Q.T @ one)
+    return float(left @ left) < 1e-10
+
+
 def residualise(Q: np.ndarray, Z: np.ndarray) -> np.ndarray:
     """Z minus its projection on span(Q)."""
     if Q.shape[1] == 0:

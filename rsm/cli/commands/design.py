@@ -28,7 +28,8 @@ def add_arguments(p):
     p.add_argument("--criterion", choices=["D", "I", "center", "maximin", "centermaximin", "correlation"],
                    help="optimal: D or I (default D); lhs: center|maximin|centermaximin|correlation (default none)")
     for module in DESIGN_TYPES.values():
-        module.add_arguments(p.add_argument_group(module.NAME))
+        if hasattr(module, "add_arguments"):  # a type without options of its own has none
+            module.add_arguments(p.add_argument_group(module.NAME))
     add_output_option(p, "design CSV to write", required=True)
     add_force_option(p)
     add_json_option(p)

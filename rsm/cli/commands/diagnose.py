@@ -8,8 +8,8 @@ from ...errors import RsmInputError
 from ...factors import parse_range
 from ...io import ensure_writable, make_parent, write_text_atomic
 from ...terms import MODEL_ORDERS
-from ..common import (add_force_option, add_json_option, add_report_dir_option, command_line, json_path,
-                      json_to_stdout, write_json_output)
+from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
+                      factor_names, json_path, json_to_stdout, write_json_output)
 
 NAME = "diagnose"
 MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
@@ -27,14 +27,11 @@ DESCRIPTION = (
 
 
 def add_arguments(p):
-    p.add_argument("data", help="CSV with factor, response and any other columns")
-    p.add_argument("--factors", required=True, help="comma-separated factor columns")
-    p.add_argument("--response", action="append", required=True,
-                   help="response column (repeatable; the other responses are then excluded from the candidates)")
+    add_data_options(p, "CSV with factor, response and any other columns",
+                     "response column (repeatable; the other responses are then excluded from the candidates)",
+                     "the sidecar, else the data's min and max")
     p.add_argument("--model", metavar="FIT_JSON", help="model mode: a fit JSON written by 'rsm fit --json'")
     p.add_argument("--base", default="quadratic", choices=MODEL_ORDERS, help="base model in refit mode (quadratic)")
-    p.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
-                   help="coding range of a factor (default: the sidecar, else the data's min and max)")
     p.add_argument("--order-column", metavar="COL", help="numeric run-order column (enables drift candidates)")
     p.add_argument("--covariate", action="append", default=[], metavar="COL",
                    help="test this column as a covariate even if it only numbers the rows (repeatable)")
@@ -75,11 +72,7 @@ def run(args) -> int:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
     if args.cv_repeats > MAX_CV_REPEATS:
         raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
-    names = [s.strip() for s in args.factors.split(",") if s.strip()]
-    if not names:
-        raise RsmInputError("--factors needs at least one column name")
-    if len(set(names)) != len(names):
-        raise RsmInputError(f"--factors repeats a name: {args.factors}")
+    names = factor_names(args)
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]
     json_path(args)
@@ -92,11 +85,7 @@ def run(args) -> int:
     if args.order_column:
         require_columns(df, [args.order_column], "order column")
     require_columns(df, exclude, "excluded column")
-    ranges = {}
-    for spec in args.range:
-        f = parse_range(spec)
-        ranges[f.name] = f
-    factors = resolve_factors(df, names, ranges, args.data)
+    factors = resolve_factors(df, names, {r.name: r for r in map(parse_range, args.range)}, args.data)
     models = None
     if args.model:
         from ...fit.model import load_models

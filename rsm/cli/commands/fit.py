@@ -7,8 +7,8 @@ from ...errors import RsmInputError
 from ...factors import parse_range
 from ...io import ensure_writable
 from ...terms import MODEL_ORDERS
-from ..common import (add_force_option, add_json_option, add_report_dir_option, json_path, json_to_stdout, provenance,
-                      write_json_output)
+from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, factor_names,
+                      json_path, json_to_stdout, provenance, write_json_output)
 
 NAME = "fit"
 HELP = "fit response-surface models (OLS, coded factors) and write ANOVA reports"
@@ -19,12 +19,9 @@ DESCRIPTION = ("Fit a polynomial model per response by ordinary least squares wi
 
 
 def add_arguments(p):
-    p.add_argument("data", help="CSV with factor and response columns")
-    p.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. angle_deg,pull_mm_s")
-    p.add_argument("--response", action="append", required=True, help="response column (repeatable)")
+    add_data_options(p, "CSV with factor and response columns", "response column (repeatable)",
+                     "the design's sidecar, else the data's min and max")
     p.add_argument("--model", default="quadratic", choices=MODEL_ORDERS, help="polynomial order (default quadratic)")
-    p.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
-                   help="coding range of a factor (repeatable)")
     p.add_argument("--reduce", action="store_true", help="backward elimination by p-value, keeping hierarchy")
     p.add_argument("--alpha-out", type=float, default=0.1, help="p-value above which --reduce drops a term (0.1)")
     p.add_argument("--block", metavar="COLUMN",
@@ -52,11 +49,7 @@ def run(args) -> int:
     json_path(args)
     if args.report_dir:
         ensure_writable(f"{args.report_dir}/{args.name}.md")
-    names = [n.strip() for n in args.factors.split(",") if n.strip()]
-    if not names:
-        raise RsmInputError("--factors is empty")
-    if len(set(names)) != len(names):
-        raise RsmInputError(f"--factors repeats a name: {args.factors}")
+    names = factor_names(args)
     if not 0 < args.alpha_out < 1:
         raise RsmInputError("--alpha-out must be between 0 and 1")
     df, left_out = finished_runs(read_csv(args.data))

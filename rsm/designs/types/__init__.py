@@ -1,2 +1,3 @@
-"""Design types: one module each, declaring NAME, HELP, add_arguments(parser) and
-coded(n_factors, args) -> array of coded runs. rsm.designs discovers them."""
+"""Design types: one module each, declaring NAME, HELP, optionally add_arguments(parser) for
+options of its own, and coded(n_factors, options) -> array of coded runs (or generate(factors,
+options) -> Generated). rsm.designs discovers them; ``options`` holds make_design's options."""

@@ -30,20 +30,20 @@ def add_arguments(group):
                             "--center then gives the centre points of each block; a 'block' column is written")
 
 
-def generate(factors, args):
+def generate(factors, options):
     n_factors = len(factors)
     if n_factors < 2:
         raise RsmInputError("a central composite design needs at least 2 factors")
-    if args.blocks is None or args.blocks == 1:
+    if options.blocks is None or options.blocks == 1:
         # centre points are added by rsm.designs, so none come from pydoe here
-        return pydoe_backend.central_composite(n_factors, 0, 0, args.alpha, FACES[args.face])
-    if FACES[args.face] != "ccc":
+        return pydoe_backend.central_composite(n_factors, 0, 0, options.alpha, FACES[options.face])
+    if FACES[options.face] != "ccc":
         raise RsmInputError("--blocks needs the circumscribed CCD (--face circumscribed): "
                             "orthogonal blocking sets the axial distance")
-    c = int(args.center)
-    if args.blocks == 2:
+    c = int(options.center)
+    if options.blocks == 2:
         coded, blocks = pydoe_backend.blocked_central_composite(n_factors, c, c)
-    elif args.blocks == 3:
+    elif options.blocks == 3:
         if n_factors < 3:
             raise RsmInputError("--blocks 3 needs at least 3 factors (with 2 the split confounds A:B, a model term)")
         coded, blocks = pydoe_backend.blocked_central_composite(n_factors, 2 * c, c)
@@ -58,8 +58,8 @@ def generate(factors, args):
                                  np.full(np.sum(blocks == 1), 2)])
         coded = coded[order]
     else:
-        raise RsmInputError(f"--blocks {args.blocks}: a CCD here is blocked in 2 (factorial | axial) or 3 "
+        raise RsmInputError(f"--blocks {options.blocks}: a CCD here is blocked in 2 (factorial | axial) or 3 "
                             "(two factorial halves | axial) blocks")
     alpha = float(np.max(np.abs(coded)))
-    return Generated(coded, blocks, info={"blocks": int(args.blocks), "alpha": alpha,
+    return Generated(coded, blocks, info={"blocks": int(options.blocks), "alpha": alpha,
                                           "centre_points_per_block": c}, centres_included=True)

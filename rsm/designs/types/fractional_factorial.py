@@ -11,20 +11,20 @@ def add_arguments(group):
     group.add_argument("--resolution", type=int, help="fractional-factorial resolution (used without --generator)")
 
 
-def coded(n_factors, args):
-    if args.generator:
-        words = args.generator.split()
+def coded(n_factors, options):
+    if options.generator:
+        words = options.generator.split()
         if len(words) != n_factors:
             raise RsmInputError(f"--generator has {len(words)} words for {n_factors} factors")
         if any(not w.isalpha() for w in words):
-            raise RsmInputError(f"--generator {args.generator!r} must be letters and spaces, e.g. 'a b ab'")
+            raise RsmInputError(f"--generator {options.generator!r} must be letters and spaces, e.g. 'a b ab'")
         try:
-            return pydoe_backend.fractional_factorial(args.generator)
+            return pydoe_backend.fractional_factorial(options.generator)
         except ValueError as exc:  # pydoe's own check of the words (letters, confounding, repeats)
-            raise RsmInputError(f"--generator {args.generator!r} is not valid: {exc}") from None
-    if args.resolution is None:
+            raise RsmInputError(f"--generator {options.generator!r} is not valid: {exc}") from None
+    if options.resolution is None:
         raise RsmInputError("fractional-factorial needs --generator or --resolution")
     try:
-        return pydoe_backend.fractional_factorial_by_resolution(n_factors, args.resolution)
+        return pydoe_backend.fractional_factorial_by_resolution(n_factors, options.resolution)
     except ValueError as exc:
-        raise RsmInputError(f"no fractional factorial of resolution {args.resolution} for {n_factors} factors: {exc}") from None
+        raise RsmInputError(f"no fractional factorial of resolution {options.resolution} for {n_factors} factors: {exc}") from None

@@ -10,7 +10,7 @@ def add_arguments(group):
     group.add_argument("--levels", type=int, default=2, help="levels per factor for full-factorial (default 2)")
 
 
-def coded(n_factors, args):
-    if args.levels < 2:
+def coded(n_factors, options):
+    if options.levels < 2:
         raise RsmInputError("--levels must be at least 2")
-    return pydoe_backend.full_factorial([args.levels] * n_factors)
+    return pydoe_backend.full_factorial([options.levels] * n_factors)

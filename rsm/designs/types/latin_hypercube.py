@@ -12,10 +12,10 @@ def add_arguments(group):
     # --criterion is shared with --type optimal (D|I), so rsm design declares it once
 
 
-def coded(n_factors, args):
-    if args.criterion is not None and args.criterion not in CRITERIA:
-        raise RsmInputError(f"--criterion {args.criterion} is for --type optimal; LHS takes {', '.join(CRITERIA)}")
-    samples = args.samples if args.samples is not None else 10 * n_factors
+def coded(n_factors, options):
+    if options.criterion is not None and options.criterion not in CRITERIA:
+        raise RsmInputError(f"--criterion {options.criterion} is for --type optimal; LHS takes {', '.join(CRITERIA)}")
+    samples = options.samples if options.samples is not None else 10 * n_factors
     if samples < 2:
         raise RsmInputError("--samples must be at least 2")
-    return pydoe_backend.latin_hypercube(n_factors, samples, args.criterion, args.seed or 0)
+    return pydoe_backend.latin_hypercube(n_factors, samples, options.criterion, options.seed or 0)

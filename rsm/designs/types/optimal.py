@@ -33,14 +33,14 @@ def add_arguments(group):
     group.add_argument("--starts", type=int, default=10, help="optimal: seeded random starts of the exchange (10)")
 
 
-def default_factors(args):
+def default_factors(options):
     """With --augment and no --factor, the factors (and ranges) of the existing design's sidecar."""
-    if not args.augment:
+    if not options.augment:
         return []
     from ...factors import read_sidecar
-    found = read_sidecar(args.augment)
+    found = read_sidecar(options.augment)
     if found is None:
-        raise RsmInputError(f"{args.augment} has no factor sidecar; give its factors with --factor NAME:LOW:HIGH")
+        raise RsmInputError(f"{options.augment} has no factor sidecar; give its factors with --factor NAME:LOW:HIGH")
     return found
 
 
@@ -64,43 +64,43 @@ def _existing_runs(path, factors):
     return actual, labels
 
 
-def generate(factors, args):
+def generate(factors, options):
     k = len(factors)
-    criterion = args.criterion or "D"
+    criterion = options.criterion or "D"
     if criterion not in ("D", "I"):
         raise RsmInputError(f"--criterion {criterion} is for --type lhs; an optimal design takes D or I")
-    if args.runs is None:
+    if options.runs is None:
         raise RsmInputError("--type optimal needs --runs N")
-    if args.runs < 1:
+    if options.runs < 1:
         raise RsmInputError("--runs must be at least 1")
-    if args.starts < 1:
+    if options.starts < 1:
         raise RsmInputError("--starts must be at least 1")
-    order = args.model or "quadratic"
+    order = options.model or "quadratic"
     terms = model_terms(k, order)
     constraints = []
-    if args.constraint:
+    if options.constraint:
         # the same parser as rsm optimise, so a region is written the same way everywhere
         from ...constraints import parse_constraint
-        for text in args.constraint:
+        for text in options.constraint:
             constraints += parse_constraint(text, [f.name for f in factors])
-    levels = args.candidate_levels or (5 if k <= 4 else 3)
+    levels = options.candidate_levels or (5 if k <= 4 else 3)
     cands = candidate_grid(k, levels, constraints, factors)
     fixed_actual, labels, fixed = None, (), None
-    if args.augment:
-        fixed_actual, labels = _existing_runs(args.augment, factors)
+    if options.augment:
+        fixed_actual, labels = _existing_runs(options.augment, factors)
         fixed = np.column_stack([f.code(fixed_actual[:, j]) for j, f in enumerate(factors)])
     extra = []
     if fixed is None and order in DEGREE and len(cands) <= 2000:
         try:
-            extra.append(pydoe_backend.optimal_from_candidates(cands, args.runs, DEGREE[order], criterion))
+            extra.append(pydoe_backend.optimal_from_candidates(cands, options.runs, DEGREE[order], criterion))
         except (ValueError, np.linalg.LinAlgError):
             pass  # pydoe's start is one start among several; the seeded ones remain
-    result = optimal_design(cands, terms, args.runs, criterion, fixed, starts=args.starts,
-                            seed=args.seed or 0, extra_starts=extra)
+    result = optimal_design(cands, terms, options.runs, criterion, fixed, starts=options.starts,
+                            seed=options.seed or 0, extra_starts=extra)
     info = {"criterion": criterion, "model": order, "candidates": int(len(cands)), "candidate_levels": levels,
             "d_efficiency_percent": result.d_efficiency_percent, "log_det_information": result.log_det,
             "average_prediction_variance": result.average_variance, "starts": result.starts,
-            "existing_runs": int(result.n_fixed), "new_runs": int(args.runs),
+            "existing_runs": int(result.n_fixed), "new_runs": int(options.runs),
             "constraints": [c.text for c in constraints]}
     new = result.coded[result.n_fixed:]
     if fixed is None:
