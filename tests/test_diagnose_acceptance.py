@@ -57,11 +57,18 @@ KNOWN_SHORT: dict = {}  # (design, kind) -> measured shortfall, as a strict xfai
 NOT_IDENTIFIABLE = {("ccd", "a2b"), ("ccd", "cube")}  # aliased with other cubic terms in any CCD
 
 
-@pytest.mark.parametrize("design,kind", [(d, k) for d in DESIGNS for k in PLANTED
-                                         if (d, k) not in NOT_IDENTIFIABLE])
+IDENTIFIABLE = [(d, k) for d in DESIGNS for k in PLANTED if (d, k) not in NOT_IDENTIFIABLE]
+
+
+def _expect_shortfall(request, shortfalls: dict, case) -> None:
+    """A measured shortfall is a strict xfail: it fails the day the shortfall is gone."""
+    if case in shortfalls:
+        request.applymarker(pytest.mark.xfail(strict=True, reason=shortfalls[case]))
+
+
+@pytest.mark.parametrize("design,kind", IDENTIFIABLE)
 def test_planted_effect_is_the_first_added_in_80_percent_at_snr_2(design, kind, request):
-    if (design, kind) in KNOWN_SHORT:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=KNOWN_SHORT[(design, kind)]))
+    _expect_shortfall(request, KNOWN_SHORT, (design, kind))
     sc, outs = outcomes(design, kind, N_RECOVERY)
     key = expected_key(sc, NAMES)
     r, (lo, hi) = rate([o.first == key for o in outs])
@@ -97,10 +104,8 @@ def test_held_out_error_unchanged_under_the_null(design):
 HELDOUT_SHORT: dict = {}  # (design, kind) -> measured shortfall, as a strict xfail
 
 
-@pytest.mark.parametrize("design,kind", [(d, k) for d in DESIGNS for k in PLANTED
-                                         if (d, k) not in NOT_IDENTIFIABLE])
+@pytest.mark.parametrize("design,kind", IDENTIFIABLE)
 def test_held_out_rmse_ratio_below_0_8_with_a_planted_effect(design, kind, request):
-    if (design, kind) in HELDOUT_SHORT:
-        request.applymarker(pytest.mark.xfail(strict=True, reason=HELDOUT_SHORT[(design, kind)]))
+    _expect_shortfall(request, HELDOUT_SHORT, (design, kind))
     _, outs = outcomes(design, kind, N_RECOVERY)
     assert np.median([o.heldout_ratio for o in outs]) < 0.8

@@ -19,6 +19,7 @@ import io
 import json
 import math
 import os
+import re
 import signal
 import sqlite3
 import tempfile
@@ -618,5 +619,174 @@ def test_fuzz_validate_runs_csv(data):
         event(f"exit {res.code}")
         problem = one_line_error(res, "validate")
         assert problem is None, problem
+        assert not res.warnings, [str(w.message) for w in res.warnings]
+        assert tree(work) == before
+
+
+# ---------------------------------------------------------------- rsm run --population: population files
+
+POP_PARAMS = st.sampled_from(["strength_N", "stiffness_N_mm", "viscosity_s", "stalk_strength_N", "nope", "",
+                              "strength_N"])  # never sleep_s or the fault injectors: they are not apples
+POP_KEYS = st.sampled_from(["mean", "sd", "low", "high", "value", "factor", "mu", "sigma", "edges", "weights", "of",
+                            "base", "x"])
+POP_DISTS = st.sampled_from(["normal", "truncnormal", "uniform", "lognormal", "histogram", "fixed", "scaled",
+                             "normal", "uniform", "gamma", "", "Normal"])
+TOML_NUMBERS = st.one_of(st.floats(min_value=-100, max_value=100, allow_nan=False).map(lambda v: f"{v:.3g}"),
+                         st.sampled_from(["nan", "inf", "-inf", "1e999", "0", "-0", "1e308", "5e-324"]))
+TOML_VALUES = st.one_of(TOML_NUMBERS, st.lists(TOML_NUMBERS, max_size=4).map(lambda v: "[" + ", ".join(v) + "]"),
+                        st.sampled_from(['"strength_N"', '"x"', "true", '"1"', "[]", "{}", "x"]))
+
+
+PLAUSIBLE_DISTS = {"normal": {"mean": (15, 30), "sd": (0.1, 5)}, "uniform": {"low": (10, 15), "high": (16, 30)},
+                   "fixed": {"value": (10, 30)}, "lognormal": {"mean": (15, 30), "sd": (0.1, 5)},
+                   "truncnormal": {"mean": (20, 25), "sd": (1, 3), "low": (10, 15), "high": (26, 30)}}
+
+
+@st.composite
+def population_files(draw):
+    """Text of a population file: [params.NAME] tables, mostly a plausible distribution of a parameter
+    the double has, at times hostile (unknown names, distributions and keys, any value), and at
+    times a broken edit (truncation, trailing junk)."""
+    lines = []
+    names = draw(st.permutations(["strength_N", "stiffness_N_mm", "stalk_strength_N"]))
+    for i in range(draw(st.integers(1, 3))):
+        if draw(st.integers(0, 3)):   # plausible
+            dist = draw(st.sampled_from(sorted(PLAUSIBLE_DISTS)))
+            lines += [f"[params.{names[i]}]", f'dist = "{dist}"']
+            lines += [f"{k} = {draw(st.floats(lo, hi)):.4g}" for k, (lo, hi) in PLAUSIBLE_DISTS[dist].items()]
+        else:
+            lines += [f"[params.{draw(POP_PARAMS) or 'x'}]", f'dist = "{draw(POP_DISTS)}"']
+            lines += [f"{draw(POP_KEYS)} = {draw(TOML_VALUES)}" for _ in range(draw(st.integers(0, 4)))]
+    text = "\n".join(lines) + "\n"
+    edit = draw(st.integers(0, 9))
+    if edit == 0:
+        text = text[: draw(st.integers(0, len(text)))]
+    elif edit == 1:
+        text += draw(st.text(max_size=12))
+    return text.encode()
+
+
+def _population_output_ok(out: Path):
+    def ok(res):
+        header = out.read_text().splitlines()[0]
+        assert "retention_rate" in header and out.with_name("r.apples.csv").exists()
+    return ok
+
+
+@_settings(15)
+@given(pop=population_files(), samples=st.sampled_from(["2", "2", "3", "1", "0", "x"]),
+       seed=st.sampled_from(["0"] * 4 + ["7", "-1"]))
+def test_fuzz_run_population_files(pop, samples, seed):
+    with workdir() as work:
+        (work / "d.csv").write_text(DESIGN_HEADER + "1,30,5,0\n2,60,0,0\n")
+        (work / "pop.toml").write_bytes(pop)
+        out = work / "out" / "r.csv"
+        check(["run", work / "d.csv", "-o", out, "--solver", FAKE, "--workers", "1", "--timeout-s", "10",
+               "--population", work / "pop.toml", "--samples", samples, "--seed", seed], work,
+              _population_output_ok(out), allowed=(0, 1, 2))
+
+
+# ---------------------------------------------------------------- rsm augment: mutations of a diagnosis JSON
+
+@pytest.fixture(scope="module")
+def diagnosis_document(tmp_path_factory):
+    """A real diagnosis JSON that stops on an ambiguous group (x1^2 x2, x2 x3^2, x2^3 on a CCD), the
+    seed of every mutation, with the data it names."""
+    import numpy as np
+    from pydoe import ccdesign
+
+    from rsm.diagnose.simulate import Scenario, draw_truth, make_dataset
+    from rsm.factors import Factor, write_sidecar
+
+    work = tmp_path_factory.mktemp("aug")
+    factors = [Factor("x1", -1, 1), Factor("x2", -1, 1), Factor("x3", -1, 1)]
+    sc = Scenario(ccdesign(3), tuple(factors), "a2b", 2.0)
+    rng = np.random.default_rng(5)
+    make_dataset(sc, draw_truth(sc, rng), rng).to_csv(work / "data.csv", index=False)
+    write_sidecar(work / "data.csv", factors)
+    res = run_main(["diagnose", work / "data.csv", "--factors", "x1,x2,x3", "--response", "y", "--order-column",
+                    "run", "--json", work / "diag.json"])
+    assert res.code == 0, res.err
+    return json.loads((work / "diag.json").read_text()), work / "data.csv"
+
+
+@st.composite
+def mutated_documents(draw, doc):
+    """``doc`` with up to three values anywhere replaced, deleted, wrapped in a list or scaled."""
+    doc = copy.deepcopy(doc)
+    for _ in range(draw(st.sampled_from([0, 1, 1, 2, 3]))):
+        slots = list(_slots(doc, used_only=False))
+        container, key = draw(st.sampled_from(slots))
+        action = draw(st.sampled_from(["replace", "delete", "wrap", "scale"]))
+        if action == "replace":
+            container[key] = draw(JSON_VALUES)
+        elif action == "delete":
+            del container[key]
+        elif action == "wrap":
+            container[key] = [container[key]]
+        elif isinstance(container[key], (int, float)) and not isinstance(container[key], bool):
+            container[key] = container[key] * draw(st.sampled_from([1e300, -1, 0, 1e-300, float("nan")]))
+    text = json.dumps(doc)
+    if draw(st.integers(0, 9)) == 0:
+        text = text[: draw(st.integers(0, len(text)))]
+    return text.encode()
+
+
+@_settings(30)
+@given(data=st.data(), runs=st.sampled_from(["2"] * 6 + ["1", "0", "x"]),
+       group=st.sampled_from(["1"] * 6 + ["2", "0"]),
+       constraint=st.sampled_from([None] * 6 + ["x1 + x2 <= 0.5", "x1 + x9 <= 1", "x1 >= 5"]))
+def test_fuzz_augment_on_mutated_diagnosis_json(diagnosis_document, data, runs, group, constraint):
+    doc, data_csv = diagnosis_document
+    blob = data.draw(mutated_documents(doc))
+    with workdir() as work:
+        (work / "diag.json").write_bytes(blob)
+        out = work / "out" / "next.csv"
+        argv = ["augment", work / "diag.json", "--data", data_csv, "--runs", runs, "--group", group, "-o", out,
+                "--starts", "1", "--candidate-levels", "3"] + (["--constraint", constraint] if constraint else [])
+        check(argv, work, lambda res: out.read_text().splitlines()[0] == "run,x1,x2,x3")
+
+
+# ---------------------------------------------------------------- rsm calibrate: measurement files
+
+MEASUREMENT_COLUMNS = {
+    "source": st.just("lab"), "group": st.sampled_from(["a", "b", "c"]),
+    "setup": st.sampled_from([""] * 8 + ["tensile_machine", "chuck"]),
+    "angle_deg": _plausible(0, 90), "pull_mm_s": _plausible(0, 10), "twist_rad_s": _plausible(0, 3.14),
+    "quantity": st.sampled_from(["force_N"] * 8 + ["time_s", "failure_displacement_mm"]),
+    "value": _plausible(0.1, 40), "sd": st.sampled_from([""] * 8 + ["0.5"]), "n": st.sampled_from([""] * 8 + ["3"])}
+
+
+def _accepting_loop(data, predictor, candidates, base=None, settings=None):
+    """Stands in for rsm.calibrate.loop.calibrate (which solves): checks the data handed over, then stops."""
+    for row in data.rows:
+        assert math.isfinite(row.value) and (row.sd is None or row.sd >= 0), row
+        c = row.condition
+        assert all(v is None or math.isfinite(v) for v in (c.angle_deg, c.pull_mm_s, c.twist_rad_s)), row
+    raise _Reached
+
+
+@_settings(30)
+@given(data=csv_files(base=MEASUREMENT_COLUMNS), noise=st.sampled_from(["0.05"] * 6 + [None, "0", "-1", "nan"]),
+       effects=st.sampled_from(["layer_area"] * 6 + ["layer_area,fruit_weight", "auto", "nope", ",",
+                                                      "layer_area,layer_area"]))
+def test_fuzz_calibrate_measurement_files_before_any_solve(data, noise, effects):
+    from unittest import mock
+    with workdir() as work, mock.patch("rsm.calibrate.loop.calibrate", _accepting_loop):
+        (work / "m.csv").write_bytes(data)
+        before = tree(work)
+        argv = ["calibrate", work / "m.csv", "--effects", effects, "--store", work / "out" / "s.sqlite",
+                "--json", work / "out" / "c.json"] + (["--relative-noise", noise] if noise else [])
+        with _time_limit(HANG_S):
+            res = run_main(argv)
+        if isinstance(res.exception, _Reached):
+            event("accepted")
+            return
+        event(f"exit {res.code}: " + re.sub(r"'[^']*'|\S*/\S*|[-+.\de]+", "_", (res.err_lines or [""])[-1])[:60])
+        assert res.exception is None, (type(res.exception).__name__, str(res.exception)[:300])
+        assert res.code == 2 and "Traceback" not in res.err, res.err[-500:]
+        if not res.err.startswith("usage: rsm"):
+            problem = one_line_error(res, "calibrate")
+            assert problem is None, problem
         assert not res.warnings, [str(w.message) for w in res.warnings]
         assert tree(work) == before
