@@ -258,11 +258,11 @@ def _slots(node, used_only=True):
         yield from _slots(value, used_only)
 
 
-@st.composite
-def mutated_fits(draw, doc):
+def _mutate_values(draw, doc, used_only: bool = True):
+    """A copy of ``doc`` with up to three values replaced, deleted, wrapped in a list, scaled or perturbed."""
     doc = copy.deepcopy(doc)
     for _ in range(draw(st.sampled_from([0, 1, 1, 1, 2, 3]))):
-        slots = list(_slots(doc))
+        slots = list(_slots(doc, used_only))
         if not slots:
             break
         container, key = draw(st.sampled_from(slots))
@@ -276,7 +276,12 @@ def mutated_fits(draw, doc):
         elif isinstance(container[key], (int, float)) and not isinstance(container[key], bool):
             factors = [1e300, -1e300, 1e-300, 0, float("nan")] if action == "scale" else [1.0001, 0.5, 2, -1, 10]
             container[key] = container[key] * draw(st.sampled_from(factors))
-    text = json.dumps(doc)
+    return doc
+
+
+@st.composite
+def mutated_fits(draw, doc):
+    text = json.dumps(_mutate_values(draw, doc))
     raw = draw(st.integers(min_value=0, max_value=19))
     if raw == 0:
         text = text[: draw(st.integers(0, len(text)))]
@@ -712,21 +717,8 @@ def diagnosis_document(tmp_path_factory):
 
 @st.composite
 def mutated_documents(draw, doc):
-    """``doc`` with up to three values anywhere replaced, deleted, wrapped in a list or scaled."""
-    doc = copy.deepcopy(doc)
-    for _ in range(draw(st.sampled_from([0, 1, 1, 2, 3]))):
-        slots = list(_slots(doc, used_only=False))
-        container, key = draw(st.sampled_from(slots))
-        action = draw(st.sampled_from(["replace", "delete", "wrap", "scale"]))
-        if action == "replace":
-            container[key] = draw(JSON_VALUES)
-        elif action == "delete":
-            del container[key]
-        elif action == "wrap":
-            container[key] = [container[key]]
-        elif isinstance(container[key], (int, float)) and not isinstance(container[key], bool):
-            container[key] = container[key] * draw(st.sampled_from([1e300, -1, 0, 1e-300, float("nan")]))
-    text = json.dumps(doc)
+    """``doc`` with values anywhere mutated, at times truncated."""
+    text = json.dumps(_mutate_values(draw, doc, used_only=False))
     if draw(st.integers(0, 9)) == 0:
         text = text[: draw(st.integers(0, len(text)))]
     return text.encode()
