@@ -79,7 +79,7 @@ def test_an_effect_parameter_outside_its_physical_bounds_is_refused_in_one_line(
 def test_rsm_solve_takes_an_effect_parameter_and_refuses_an_unknown_one(tmp_path):
     cmd = [sys.executable, "-m", "rsm.cli", "solve", "--angle-deg", "0", "--pull-mm-s", "5", "--twist-rad-s", "0",
            "--fidelity", "coarse"]
-    ok = subprocess.run(cmd + ["--param", "layer_area_ratio=0.7", "--json"], capture_output=True, text=True)
+    ok = subprocess.run(cmd + ["--param", "layer_area_ratio=0.7", "--json", "-"], capture_output=True, text=True)
     assert ok.returncode == 0, ok.stderr
     out = json.loads(ok.stdout)
     assert out["params"]["layer_area_ratio"] == 0.7
