@@ -15,13 +15,17 @@ from scipy import special
 
 from .candidates import Candidate
 from .candidates.transforms import normalised
-from .linalg import RANK_TOL, orthonormal_basis, residualise
+from .linalg import RANK_TOL, orthonormal_basis, residualise, spans_constant
 
 MIN_RESID_DF = 2  # residual degrees of freedom a candidate must leave for its F test to mean anything
 
 
 def holm(p: np.ndarray) -> np.ndarray:
-    """Holm step-down adjusted p values (NaN entries are left out and stay NaN)."""
+    """Holm step-down adjusted p values (NaN entries are left out and stay NaN): the numbers of
+    statsmodels' ``multipletests(p, method="holm")`` (tests/test_diagnose_library.py checks them
+    equal), computed here because statsmodels 0.15's Holm branch calls ``gc.collect()`` on every
+    call: 77 ms a call in a process holding the diagnosis, against 0.05 ms, and a diagnosis makes
+    about 26 calls (each step of the selection in every cross-validation fold)."""
     p = np.asarray(p, dtype=float)
     out = np.full_like(p, np.nan)
     ok = np.flatnonzero(np.isfinite(p))
@@ -99,7 +103,7 @@ def score_candidates(z: np.ndarray, X: np.ndarray, pack: CandidatePack, active: 
     rss = float(r @ r)
     dfr = n - p_cur
     if has_const is None:
-        has_const = _has_constant(Q)
+        has_const = spans_constant(Q)
     m = len(pack.cands)
     stat = np.full(m, np.nan)
     pval = np.full(m, np.nan)
@@ -242,10 +246,3 @@ def conditional_p(scores: StepScores, a: int, b: int) -> float:
     f = (ss / k) / denom if denom > 0 else np.inf
     return float(special.fdtrc(k, df2, f))
 
-
-def _has_constant(Q: np.ndarray) -> bool:
-    if Q.shape[1] == 0:
-        return False
-    one = np.ones(Q.shape[0]) / np.sqrt(Q.shape[0])
-    left = one - Q @ (Q.T @ one)
-    return float(left @ left) < 1e-10
