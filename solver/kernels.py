@@ -6,10 +6,14 @@ overhead on tiny arrays (issue 12: ~1.9 ms per assembly before, tens of microsec
 The numpy modules stay the readable reference; tests/test_solver_kernels.py checks these
 kernels against them (forces, strains, tractions, tangents) to round-off.
 
-Tangents are still complex-step derivatives (perturbation i*H_CS of the second node's six
-DOFs; the first node's columns from translation and rotation invariance, as
-structure._full_tangent), so they are exact to round-off including plasticity and damage:
-every function below takes complex128 input and branches on real parts only.
+Tangents are analytic (the second node's twelve columns, _beam_k2 and _layer_k2; the first
+node's from translation and rotation invariance, as structure._full_tangent): the derivative of
+the forces along the very directions the complex step of the numpy forms perturbs, so they equal
+that tangent to round-off (tested), including plasticity (the fibre section's consistent tangent)
+and damage. Complex arithmetic remains only where a scalar function is differentiated by a
+complex step: the coefficients of J_r^-1 and J_r (one scalar each) and the cohesive law at a
+point whose damage is growing (three steps). The arithmetic helpers below are generic, so the
+same code compiles for both.
 
 Compile cache: ``cache=True`` writes to NUMBA_CACHE_DIR, which this module points at the
 user's cache directory ($XDG_CACHE_HOME or ~/.cache, then rsm-apple/numba) unless the user has
@@ -275,11 +279,8 @@ def _half_rotation_q(w, v, out, k, kk):
 
 
 @jit
-def _jr_half(t2, k, kk, out):
-    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
-    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
-    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
-    t2 = 0.25 * t2
+def _jr_half_ab(t2):
+    """The coefficients (a, b) of J_r(psi) = I - a [psi]x + b [psi]x^2 at t2 = |psi|^2."""
     if t2.real < _SMALL:
         a = 0.5 - _divr(t2, 24.0) + _divr(t2 * t2, 720.0) - _divr(t2 * t2 * t2, 40320.0)
         b = 1 / 6 - _divr(t2, 120.0) + _divr(t2 * t2, 5040.0) - _divr(t2 * t2 * t2, 362880.0)
@@ -287,6 +288,15 @@ def _jr_half(t2, k, kk, out):
         t = _sqrt(t2)
         a = _div(1 - _cos(t), t2)
         b = _div(t - _sin(t), t2 * t)
+    return a, b
+
+
+@jit
+def _jr_half(t2, k, kk, out):
+    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
+    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
+    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
+    a, b = _jr_half_ab(0.25 * t2)
     for i in range(3):
         for j in range(3):
             out[i, j] = -a * (0.5 * k[i, j]) + b * (0.25 * kk[i, j])
@@ -294,13 +304,17 @@ def _jr_half(t2, k, kk, out):
 
 
 @jit
-def _jr_inv(phi, out, k, kk):
-    t2 = _dot3(phi, phi)
+def _jr_inv_c(t2):
+    """The coefficient c of J_r^-1(phi) = I + [phi]x / 2 + c [phi]x^2 at t2 = |phi|^2."""
     if t2.real < _SMALL:
-        c = 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
-    else:
-        t = _sqrt(t2)
-        c = _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+        return 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
+    t = _sqrt(t2)
+    return _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+
+
+@jit
+def _jr_inv(phi, out, k, kk):
+    c = _jr_inv_c(_dot3(phi, phi))
     _skew(phi, k)
     _mm(k, k, kk)
     for i in range(3):
@@ -349,9 +363,9 @@ def apply_increment(x, r, inc):
 def increment(xa, ra, xb, rb, out):
     """Generalised increment (n, 6) from state a to b: translations and spatial rotation vectors
     log(R_b R_a^T), as model._increment."""
-    q = np.empty((3, 3), np.complex128)
-    phi = np.empty(3, np.complex128)
-    v = np.empty(3, np.complex128)
+    q = np.empty((3, 3))
+    phi = np.empty(3)
+    v = np.empty(3)
     for n in range(xa.shape[0]):
         for i in range(3):
             out[n, i] = xb[n, i] - xa[n, i]
@@ -359,7 +373,7 @@ def increment(xa, ra, xb, rb, out):
                 q[i, j] = rb[n, i, 0] * ra[n, j, 0] + rb[n, i, 1] * ra[n, j, 1] + rb[n, i, 2] * ra[n, j, 2]
         _logm(q, phi, v)
         for i in range(3):
-            out[n, 3 + i] = phi[i].real
+            out[n, 3 + i] = phi[i]
 
 
 # --------------------------------------------------------------------------- beams
@@ -384,17 +398,14 @@ def _fibre_real(e, h, sy, su, eps, ep_old, alpha_old):
 
 
 @jit
-def _beam_rotations(r1, r2, frame, wm, wv, first=True):
+def _beam_rotations(r1, r2, frame, wm, wv):
     """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
     relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
-    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3).
-    ``first=False``: the first node's triad l1 in wm[0] is still valid (a perturbation of the
-    second node only)."""
+    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3)."""
     l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
     jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
     phi, tmp = wv[0], wv[2]
-    if first:
-        _mm(r1, frame, l1)
+    _mm(r1, frame, l1)
     _mm(r2, frame, l2)
     _mtm(l1, l2, q)
     w = _quat(q, tmp)          # one quaternion for the log and the half rotation
@@ -413,15 +424,11 @@ def _beam_rotations(r1, r2, frame, wm, wv, first=True):
 
 @jit
 def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-                 f, strain, sig, ep, alpha, wm, wv, base, dsec, sbase):
+                 f, strain, sig, ep, alpha, wm, wv, dsec):
     """The rest of one beam evaluation (after _beam_rotations): strains, resultants and the
-    forces f = L0 B^T s (12,).
-
-    ``base``: the unperturbed evaluation; a fibre section then runs its fibres (return mapping)
-    and stores the resultants sbase (6,) and their consistent tangent dsec (3, 3) with respect
-    to (extension, curvature 1, curvature 2). A perturbed evaluation takes the fibre resultants
-    as sbase + dsec (strain - strain_base): the same first-order expansion the complex step
-    makes, without re-running the fibres."""
+    forces f = L0 B^T s (12,). A fibre section runs its fibres (return mapping) and leaves the
+    consistent tangent dsec (3, 3) of its resultants (N, M1, M2) with respect to (extension,
+    curvature 1, curvature 2) for _beam_k2."""
     lm, vh, a, vl, ki, pm = wm[4], wm[7], wm[11], wm[10], wm[12], wm[13]
     phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
     for i in range(3):
@@ -431,64 +438,46 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
         strain[3 + i] = _divr(phi[i], length)
     strain[2] -= 1.0
     if plastic:
-        if base:
-            e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
-            for r in range(3):
-                for c in range(3):
-                    dsec[r, c] = 0.0
-            e_t_hard = e - e * e / (e + hh)
-            # the unperturbed evaluation has zero imaginary parts throughout, so its fibres run
-            # in real arithmetic: the same real parts, to the bit, at a third of the cost
-            nr = 0.0
-            m1r = 0.0
-            m2r = 0.0
-            s2, s3, s4 = strain[2].real, strain[3].real, strain[4].real
-            for p in range(fw.shape[0]):
-                eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
-                sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
-                sig[p] = sg
-                ep[p] = e_p
-                alpha[p] = a_p
-                nr += sg * fw[p]
-                m1r += (sg * fy[p, 1]) * fw[p]
-                m2r += -(sg * fy[p, 0]) * fw[p]
-                # the fibre's tangent modulus, as the complex step of _fibre gives it
-                s_tr = e * (eps_r - ep_old[p])
-                a_tr = abs(s_tr)
-                sy_old = min(sy + hh * alpha_old[p], su)
-                if a_tr - sy_old <= 0:
-                    et = e
-                elif (sy + hh * (alpha_old[p] + (a_tr - sy_old) / (e + hh))) > su:
-                    et = 0.0
-                else:
-                    et = e_t_hard
-                yv0, yv1, yv2 = 1.0, fy[p, 1], -fy[p, 0]
-                wt = et * fw[p]
-                dsec[0, 0] += wt * yv0 * yv0
-                dsec[0, 1] += wt * yv0 * yv1
-                dsec[0, 2] += wt * yv0 * yv2
-                dsec[1, 1] += wt * yv1 * yv1
-                dsec[1, 2] += wt * yv1 * yv2
-                dsec[2, 2] += wt * yv2 * yv2
-            dsec[1, 0] = dsec[0, 1]
-            dsec[2, 0] = dsec[0, 2]
-            dsec[2, 1] = dsec[1, 2]
-            n = _number_of(nr, 0.0, f)
-            m1 = _number_of(m1r, 0.0, f)
-            m2 = _number_of(m2r, 0.0, f)
-            sbase[0] = nr
-            sbase[1] = m1r
-            sbase[2] = m2r
-            sbase[3] = strain[2].real
-            sbase[4] = strain[3].real
-            sbase[5] = strain[4].real
-        else:
-            d0 = strain[2].imag
-            d1 = strain[3].imag
-            d2 = strain[4].imag
-            n = _number_of(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2, f)
-            m1 = _number_of(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2, f)
-            m2 = _number_of(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2, f)
+        e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
+        for r in range(3):
+            for c in range(3):
+                dsec[r, c] = 0.0
+        e_t_hard = e - e * e / (e + hh)
+        nr = 0.0
+        m1r = 0.0
+        m2r = 0.0
+        s2, s3, s4 = strain[2], strain[3], strain[4]
+        for p in range(fw.shape[0]):
+            eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
+            sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
+            sig[p] = sg
+            ep[p] = e_p
+            alpha[p] = a_p
+            nr += sg * fw[p]
+            m1r += (sg * fy[p, 1]) * fw[p]
+            m2r += -(sg * fy[p, 0]) * fw[p]
+            # the fibre's tangent modulus, as the complex step of _fibre gives it
+            s_tr = e * (eps_r - ep_old[p])
+            a_tr = abs(s_tr)
+            sy_old = min(sy + hh * alpha_old[p], su)
+            if a_tr - sy_old <= 0:
+                et = e
+            elif (sy + hh * (alpha_old[p] + (a_tr - sy_old) / (e + hh))) > su:
+                et = 0.0
+            else:
+                et = e_t_hard
+            yv0, yv1, yv2 = 1.0, fy[p, 1], -fy[p, 0]
+            wt = et * fw[p]
+            dsec[0, 0] += wt * yv0 * yv0
+            dsec[0, 1] += wt * yv0 * yv1
+            dsec[0, 2] += wt * yv0 * yv2
+            dsec[1, 1] += wt * yv1 * yv1
+            dsec[1, 2] += wt * yv1 * yv2
+            dsec[2, 2] += wt * yv2 * yv2
+        dsec[1, 0] = dsec[0, 1]
+        dsec[2, 0] = dsec[0, 2]
+        dsec[2, 1] = dsec[1, 2]
+        n, m1, m2 = nr, m1r, m2r
         s0[0] = cg[0] * strain[0]
         s0[1] = cg[1] * strain[1]
         s0[2] = n
@@ -523,33 +512,144 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
 
 
 @jit
-def _perturb(x, r, c, xp, rp, sk):
-    """Complex-step perturbation c of a node: translation c (0-2) or spin c - 3 (3-5) by i*H_CS,
-    R <- (I + [i h e]x) R as structure._element_inputs."""
+def _cross(a, b, out):
+    out[0] = a[1] * b[2] - a[2] * b[1]
+    out[1] = a[2] * b[0] - a[0] * b[2]
+    out[2] = a[0] * b[1] - a[1] * b[0]
+
+
+@jit
+def _mv(m, y, out):
+    """out = m y"""
     for i in range(3):
-        xp[i] = x[i]
-    if c < 3:
-        xp[c] += 1j * H_CS
-        for i in range(3):
-            for j in range(3):
-                rp[i, j] = r[i, j]
+        out[i] = m[i, 0] * y[0] + m[i, 1] * y[1] + m[i, 2] * y[2]
+
+
+@jit
+def _mtv(m, y, out):
+    """out = m^T y"""
+    for i in range(3):
+        out[i] = m[0, i] * y[0] + m[1, i] * y[1] + m[2, i] * y[2]
+
+
+@jit
+def _d_jtv(phi, dphi, y, c1, dc1, c2, dc2, out, t):
+    """out = dJ^T y for J = I + c1 K + c2 K^2, K = [phi]x, along dphi (dK = [dphi]x), dc1 and
+    dc2 the coefficients' derivatives: dJ^T y = -(dc1 K + c1 dK) y + dc2 K^2 y + c2 (K dK + dK K) y."""
+    _cross(dphi, y, t[0])          # dK y
+    _cross(phi, y, t[1])           # K y
+    _cross(phi, t[1], t[2])        # K K y
+    _cross(phi, t[0], t[3])        # K dK y
+    _cross(dphi, t[1], t[4])       # dK K y
+    for i in range(3):
+        out[i] = -(dc1 * t[1, i] + c1 * t[0, i]) + dc2 * t[2, i] + c2 * (t[3, i] + t[4, i])
+
+
+@jit
+def _dki_t(phi, dphi, y, c, dc2, l2, ki, j, out, t):
+    """out = dKi^T y along the spin dtheta = e_j of node 2, Ki = J_r^-1(phi) L2^T:
+    dKi^T y = L2 (dJ_r^-1^T y) + e_j x (Ki^T y) (dL2^T = -L2^T [e_j]x)."""
+    g, p = t[14], t[15]
+    _d_jtv(phi, dphi, y, 0.5, 0.0, c, dc2, g, t)
+    _mv(l2, g, out)
+    _mtv(ki, y, p)
+    # + (e_j x p)
+    if j == 0:
+        out[1] -= p[2]
+        out[2] += p[1]
+    elif j == 1:
+        out[0] += p[2]
+        out[2] -= p[0]
     else:
-        for i in range(3):
-            for j in range(3):
-                sk[i, j] = 0.0
-        h = 1j * H_CS
-        if c == 3:
-            sk[1, 2] = -h
-            sk[2, 1] = h
-        elif c == 4:
-            sk[0, 2] = h
-            sk[2, 0] = -h
+        out[0] -= p[1]
+        out[1] += p[0]
+
+
+@jit
+def _beam_k2(length, cg, ck, plastic, wm, wv, dsec, k2, t):
+    """The second node's tangent columns k2 (12, 6) of one beam, analytically from the
+    unperturbed evaluation's quantities (wm, wv of _beam_rotations and _beam_forces; dsec of a
+    fibre section): the derivative of f = L0 B^T s along the translations and the spatial spins
+    of node 2 (R2 <- (I + [dtheta]x) R2, the complex step's directions), with
+    dphi = Ki dtheta, dLm = Lm [w]x for w = pm dtheta / 2, dL2 = [dtheta]x L2 and
+    dv = Lm^T dx + v x w; the coefficients of J_r^-1(phi) and J_r(phi/2) are differentiated by
+    a scalar complex step. ``t``: work space (20, 3)."""
+    l2, lm, jh, ki, pm = wm[1], wm[4], wm[9], wm[12], wm[13]
+    phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
+    t2 = _dot3(phi, phi)
+    c = _jr_inv_c(t2)
+    dc = _jr_inv_c(complex(t2, H_CS)).imag / H_CS
+    a, b = _jr_half_ab(0.25 * t2)
+    ac, bc = _jr_half_ab(complex(0.25 * t2, H_CS))
+    da, db = ac.imag / H_CS, bc.imag / H_CS     # with respect to |phi/2|^2
+    dv, dphi, w, ds0, ds1 = t[5], t[6], t[7], t[8], t[9]
+    sv, dsv, y, u, dk, dpa, jsv = t[10], t[11], t[12], t[13], t[17], t[18], t[19]
+    _cross(s0, v, sv)                  # vl^T s0 = Lm (s0 x v), a^T s0 = pm^T (s0 x v) / 2
+    _mtv(jh, sv, jsv)
+    for col in range(6):
+        rot = col >= 3
+        j = col - 3
+        if rot:
+            for i in range(3):
+                dphi[i] = ki[i, j]
+                w[i] = 0.5 * pm[i, j]
+            _cross(v, w, dv)
         else:
-            sk[0, 1] = -h
-            sk[1, 0] = h
+            for i in range(3):
+                dphi[i] = 0.0
+                w[i] = 0.0
+                dv[i] = lm[col, i]
+        # the strains' and the resultants' derivatives
+        e0, e1, e2 = dv[0] / length, dv[1] / length, dv[2] / length
+        k0, k1, kz = dphi[0] / length, dphi[1] / length, dphi[2] / length
+        if plastic:
+            ds0[0] = cg[0] * e0
+            ds0[1] = cg[1] * e1
+            ds0[2] = dsec[0, 0] * e2 + dsec[0, 1] * k0 + dsec[0, 2] * k1
+            ds1[0] = dsec[1, 0] * e2 + dsec[1, 1] * k0 + dsec[1, 2] * k1
+            ds1[1] = dsec[2, 0] * e2 + dsec[2, 1] * k0 + dsec[2, 2] * k1
+            ds1[2] = ck[2] * kz
+        else:
+            ds0[0], ds0[1], ds0[2] = cg[0] * e0, cg[1] * e1, cg[2] * e2
+            ds1[0], ds1[1], ds1[2] = ck[0] * k0, ck[1] * k1, ck[2] * kz
+        # d(Lm s0) = Lm (w x s0 + ds0)
+        _cross(w, s0, y)
         for i in range(3):
-            sk[i, i] += 1.0
-        _mm(sk, r, rp)
+            y[i] += ds0[i]
+        _mv(lm, y, u)
+        for i in range(3):
+            k2[i, col] = -u[i]
+            k2[6 + i, col] = u[i]
+        # d(s0 x v), then d(vl^T s0) = Lm (w x (s0 x v) + d(s0 x v))
+        _cross(ds0, v, dsv)
+        _cross(s0, dv, y)
+        for i in range(3):
+            dsv[i] += y[i]
+        _cross(w, sv, y)
+        for i in range(3):
+            y[i] += dsv[i]
+        _mv(lm, y, u)
+        # d(a^T s0) = (dpm^T (s0 x v) + pm^T d(s0 x v)) / 2 and d(ki^T s1) = dki^T s1 + ki^T ds1
+        _mtv(pm, dsv, dpa)
+        _mtv(ki, ds1, dk)
+        if rot:
+            dt2 = 2.0 * _dot3(phi, dphi)
+            _dki_t(phi, dphi, s1, c, dc * dt2, l2, ki, j, y, t)
+            for i in range(3):
+                dk[i] += y[i]
+            # dpm^T sv = dki^T (jh^T sv) + ki^T (dJh^T sv), pm = jh ki, J_r(phi/2) = I - a K/2 + b K^2/4
+            _dki_t(phi, dphi, jsv, c, dc * dt2, l2, ki, j, y, t)
+            for i in range(3):
+                dpa[i] += y[i]
+            dth = 0.25 * dt2
+            _d_jtv(phi, dphi, sv, -0.5 * a, -0.5 * da * dth, 0.25 * b, 0.25 * db * dth, y, t)
+            _mtv(ki, y, w)             # (w is not needed any more)
+            for i in range(3):
+                dpa[i] += w[i]
+        for i in range(3):
+            g = 0.5 * dpa[i] + dk[i]
+            k2[3 + i, col] = u[i] - g
+            k2[9 + i, col] = g
 
 
 @jit
@@ -589,76 +689,39 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
     ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for a
     fibre section, the trial fibre stress, plastic strain and hardening (n, nf)."""
     nf = fw.shape[0]
-    x1 = np.empty(3, np.complex128)
-    x2 = np.empty(3, np.complex128)
-    r1 = np.empty((3, 3), np.complex128)
-    r2 = np.empty((3, 3), np.complex128)
-    r2p = np.empty((3, 3), np.complex128)
-    fp = np.empty(12, np.complex128)
-    junk = np.empty(6, np.complex128)
-    sig2 = np.empty(nf, np.complex128)
-    ep2 = np.empty(nf, np.complex128)
-    alpha2 = np.empty(nf, np.complex128)
     k2 = np.empty((12, 6))
     f0 = np.empty(12)
     ea = np.zeros(nf)
     aa = np.zeros(nf)
     ke = np.empty((12, 12))
-    wm = np.empty((14, 3, 3), np.complex128)
-    wv = np.empty((6, 3), np.complex128)
-    x2p = np.empty(3, np.complex128)
-    sk = np.empty((3, 3), np.complex128)
     dsec = np.zeros((3, 3))
-    sbase = np.zeros(6)
-    wm_r = np.empty((14, 3, 3))
-    wv_r = np.empty((6, 3))
-    strain_r = np.empty(6)
-    sig_r = np.empty(nf)
-    ep_r = np.empty(nf)
-    alpha_r = np.empty(nf)
+    wm = np.empty((14, 3, 3))
+    wv = np.empty((6, 3))
+    wt = np.empty((20, 3))
+    strain = np.empty(6)
+    sig = np.empty(nf)
+    ep = np.empty(nf)
+    alpha = np.empty(nf)
     for el in range(nodes.shape[0]):
         a, b = nodes[el, 0], nodes[el, 1]
-        for i in range(3):
-            x1[i] = x[a, i]
-            x2[i] = x[b, i]
-            for j in range(3):
-                r1[i, j] = r[a, i, j]
-                r2[i, j] = r[b, i, j]
         if plastic:
             ea = ep_old[el]
             aa = alpha_old[el]
-        # the unperturbed evaluation in real arithmetic (the complex form's real parts, to the bit)
-        _beam_rotations(r[a], r[b], frame[el], wm_r, wv_r)
+        _beam_rotations(r[a], r[b], frame[el], wm, wv)
         _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                     f0, strain_r, sig_r, ep_r, alpha_r, wm_r, wv_r, True, dsec, sbase)
+                     f0, strain, sig, ep, alpha, wm, wv, dsec)
         for i in range(12):
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
-            strain_out[el, i] = strain_r[i]
+            strain_out[el, i] = strain[i]
         if plastic:
             for p in range(nf):
-                sig_out[el, p] = sig_r[p]
-                ep_out[el, p] = ep_r[p]
-                alpha_out[el, p] = alpha_r[p]
+                sig_out[el, p] = sig[p]
+                ep_out[el, p] = ep[p]
+                alpha_out[el, p] = alpha[p]
         if not tangent:
             continue
-        # the perturbed evaluations start from the unperturbed rotation quantities (complex)
-        for m in range(14):
-            for i in range(3):
-                for j in range(3):
-                    wm[m, i, j] = wm_r[m, i, j]
-        for m in range(6):
-            for i in range(3):
-                wv[m, i] = wv_r[m, i]
-        # translations first: they leave the rotation quantities of the base evaluation valid
-        for c in range(6):
-            _perturb(x2, r2, c, x2p, r2p, sk)
-            if c >= 3:
-                _beam_rotations(r1, r2p, frame[el], wm, wv, False)
-            _beam_forces(x1, x2p, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                         fp, junk, sig2, ep2, alpha2, wm, wv, False, dsec, sbase)
-            for i in range(12):
-                k2[i, c] = fp[i].imag / H_CS
+        _beam_k2(length[el], cg[el], ck[el], plastic, wm, wv, dsec, k2, wt)
         _full_tangent(k2, f0, x[a], x[b], ke)
         for i in range(12):
             for j in range(12):
@@ -733,7 +796,7 @@ def _layer_face(rj, frame, offset, y, lam, ccs):
 def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
     """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
     (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face.
-    Real arrays: the unperturbed evaluation in real arithmetic; complex: a complex step."""
+    """
     rte = np.empty_like(lam)
     _mm(rt, frame, rte)
     res = np.empty_like(f[:8])
@@ -774,45 +837,118 @@ def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, 
 
 
 @jit
+def _cohesive_tangent(law, g0, g1, g2, d_old, dv_old, dt_s, pt, dmat, resc):
+    """dmat (3, 3) = d traction / d opening at one point, from its real outputs pt (see
+    _layer_eval): while the damage grows (the trial damage beyond onset lies above the
+    committed one and below 1) by three complex steps of the law, else in closed form
+    (constant damage: the secant stiffness, full stiffness in normal compression)."""
+    k = law[0]
+    delta, d0, df = pt[8], pt[9], pt[10]
+    growing = False
+    if delta > d0:
+        d_trial = df * (delta - d0) / (delta * (df - d0))
+        growing = d_trial <= 1.0 and d_trial > d_old
+    if growing:
+        h = 1j * H_CS
+        for m in range(3):
+            _cohesive_point(law, g0 + (h if m == 0 else 0.0), g1 + (h if m == 1 else 0.0),
+                            g2 + (h if m == 2 else 0.0), d_old, dv_old, dt_s, resc)
+            for i in range(3):
+                dmat[i, m] = resc[i].imag / H_CS
+        return
+    s = (1.0 - pt[7]) * k
+    for i in range(3):
+        for m in range(3):
+            dmat[i, m] = 0.0
+    dmat[0, 0] = s
+    dmat[1, 1] = s
+    dmat[2, 2] = s if g2 > 0 else k
+
+
+@jit
+def _layer_k2(lam, ccs, xj, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, pts, k2):
+    """The stalk node T's tangent columns k2 (12, 6) of the layer, analytically from the real
+    evaluation's per-point outputs pts: along a translation dx of T the opening changes by
+    da = dx, along a spin dtheta by da = db = dtheta x b (b = R_T E_L Y); the traction by
+    lam D lam^T da (D: _cohesive_tangent), and the forces as _layer_eval sums them."""
+    rte = np.empty((3, 3))
+    _mm(rt, frame, rte)
+    dmat = np.empty((3, 3))
+    g = np.empty((3, 3))
+    tmp = np.empty((3, 3))
+    resc = np.empty(8, np.complex128)
+    bb = np.empty(3)
+    ac = np.empty(3)
+    tau = np.empty(3)
+    da = np.empty(3)
+    dtau = np.empty(3)
+    for i in range(12):
+        for c in range(6):
+            k2[i, c] = 0.0
+    for p in range(w.shape[0]):
+        pt = pts[p]
+        _cohesive_tangent(law, pt[0], pt[1], pt[2], d_old[p], dv_old[p], dt_s, pt, dmat, resc)
+        # G = lam D lam^T w: d tau / d a
+        _mm(lam, dmat, tmp)
+        for i in range(3):
+            for j in range(3):
+                g[i, j] = (tmp[i, 0] * lam[j, 0] + tmp[i, 1] * lam[j, 1] + tmp[i, 2] * lam[j, 2]) * w[p]
+        for i in range(3):
+            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
+        for i in range(3):
+            ac[i] = xt[i] + bb[i] - xj[i]        # a + c
+            tau[i] = (lam[i, 0] * pt[3] + lam[i, 1] * pt[4] + lam[i, 2] * pt[5]) * w[p]
+        for c in range(6):
+            if c < 3:
+                da[0], da[1], da[2] = 0.0, 0.0, 0.0
+                da[c] = 1.0
+            else:
+                j = c - 3
+                # e_j x b
+                if j == 0:
+                    da[0], da[1], da[2] = 0.0, -bb[2], bb[1]
+                elif j == 1:
+                    da[0], da[1], da[2] = bb[2], 0.0, -bb[0]
+                else:
+                    da[0], da[1], da[2] = -bb[1], bb[0], 0.0
+            _mv(g, da, dtau)
+            k2[6, c] += dtau[0]
+            k2[7, c] += dtau[1]
+            k2[8, c] += dtau[2]
+            # d(b x tau) = db x tau + b x dtau (db = da for a spin, 0 for a translation)
+            k2[9, c] += bb[1] * dtau[2] - bb[2] * dtau[1]
+            k2[10, c] += bb[2] * dtau[0] - bb[0] * dtau[2]
+            k2[11, c] += bb[0] * dtau[1] - bb[1] * dtau[0]
+            # d((a + c) x tau) = da x tau + (a + c) x dtau
+            k2[3, c] -= (da[1] * tau[2] - da[2] * tau[1]) + (ac[1] * dtau[2] - ac[2] * dtau[1])
+            k2[4, c] -= (da[2] * tau[0] - da[0] * tau[2]) + (ac[2] * dtau[0] - ac[0] * dtau[2])
+            k2[5, c] -= (da[0] * tau[1] - da[1] * tau[0]) + (ac[0] * dtau[1] - ac[1] * dtau[0])
+            if c >= 3:
+                k2[9, c] += da[1] * tau[2] - da[2] * tau[1]
+                k2[10, c] += da[2] * tau[0] - da[0] * tau[2]
+                k2[11, c] += da[0] * tau[1] - da[1] * tau[0]
+    for i in range(3):
+        for c in range(6):
+            k2[i, c] = -k2[6 + i, c]
+
+
+@jit
 def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tangent, f_glob, k_glob, pts_out):
     """The cohesive layer between nodes nj and nt (element DOFs ``dofs`` (12,)): adds its
-    forces into f_glob and, when ``tangent``, its tangent into k_glob; writes the per-point
-    real outputs (np, 11) (see _layer_eval)."""
+    forces into f_glob and, when ``tangent``, its tangent into k_glob (analytic, _layer_k2);
+    writes the per-point outputs (np, 11) (see _layer_eval)."""
     npnt = w.shape[0]
-    xj = np.empty(3, np.complex128)
-    xt = np.empty(3, np.complex128)
-    rj = np.empty((3, 3), np.complex128)
-    rt = np.empty((3, 3), np.complex128)
-    rtp = np.empty((3, 3), np.complex128)
-    for i in range(3):
-        xj[i] = x[nj, i]
-        xt[i] = x[nt, i]
-        for j in range(3):
-            rj[i, j] = r[nj, i, j]
-            rt[i, j] = r[nt, i, j]
-    # the unperturbed evaluation in real arithmetic (the same numbers as the complex form's real parts)
-    lam_r = np.empty((3, 3))
-    ccs_r = np.empty((npnt, 3))
-    _layer_face(r[nj], frame, offset, y, lam_r, ccs_r)
+    lam = np.empty((3, 3))
+    ccs = np.empty((npnt, 3))
+    _layer_face(r[nj], frame, offset, y, lam, ccs)
     f0 = np.empty(12)
-    _layer_eval(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
+    _layer_eval(x[nj], lam, ccs, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
     for i in range(12):
         f_glob[dofs[i]] += f0[i]
     if not tangent:
         return
-    pts = np.empty((npnt, 11), np.complex128)
-    lam = np.empty((3, 3), np.complex128)
-    ccs = np.empty((npnt, 3), np.complex128)
-    _layer_face(rj, frame, offset, y, lam, ccs)
     k2 = np.empty((12, 6))
-    fp = np.empty(12, np.complex128)
-    xtp = np.empty(3, np.complex128)
-    sk = np.empty((3, 3), np.complex128)
-    for c in range(6):
-        _perturb(xt, rt, c, xtp, rtp, sk)
-        _layer_eval(xj, lam, ccs, xtp, rtp, frame, y, w, law, d_old, dv_old, dt_s, fp, pts)
-        for i in range(12):
-            k2[i, c] = fp[i].imag / H_CS
+    _layer_k2(lam, ccs, x[nj], x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, pts_out, k2)
     ke = np.empty((12, 12))
     _full_tangent(k2, f0, x[nj], x[nt], ke)
     for i in range(12):
