@@ -76,8 +76,8 @@ class BeamElements(ElementGroup):
         self._nodes = np.ascontiguousarray(g.nodes, dtype=np.int64)
         self._frame = np.ascontiguousarray(g.frame, dtype=float)
         self._length = np.ascontiguousarray(g.length_mm, dtype=float)
-        self._cg = np.ascontiguousarray(np.broadcast_to(g.c_gamma, (g.n, 3)), dtype=float)
-        self._ck = np.ascontiguousarray(np.broadcast_to(g.c_kappa, (g.n, 3)), dtype=float)
+        self._cg = np.array(np.broadcast_to(g.c_gamma, (g.n, 3)), dtype=float, order="C")   # (writable copies: one
+        self._ck = np.array(np.broadcast_to(g.c_kappa, (g.n, 3)), dtype=float, order="C")   # compiled type for all groups)
         if g.plastic:
             self._fy = np.ascontiguousarray(g.fibre_y_mm, dtype=float)
             self._fw = np.ascontiguousarray(g.fibre_w_mm2, dtype=float)
@@ -89,6 +89,9 @@ class BeamElements(ElementGroup):
                         self._fy, self._fw, self._mat)
         self._none = np.empty((g.n, 0))
         self._n, self._plastic = g.n, bool(g.plastic)
+        # the outputs kernels.newton writes (Fused)
+        self._strain = np.empty((g.n, 6))
+        self._fib = np.empty((3, g.n, self._fw.size)) if g.plastic else None
 
     def initial_history(self):
         if not self.group.plastic:
@@ -106,6 +109,23 @@ class BeamElements(ElementGroup):
             return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
         none = self._none
         kernels.beam_group(x, r, *self._static, none, none, tangent, f, k, strain, none, none, none)
+        return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
+
+    def kernel_args(self, history):
+        """kernels.beam_group's arguments but the configuration and the global arrays, as one
+        tuple (for kernels.assemble_system): the committed ``history`` and the output buffers."""
+        if self._plastic:
+            ep, alpha = np.ascontiguousarray(history["ep"]), np.ascontiguousarray(history["alpha"])
+            return self._static + (ep, alpha, self._strain, self._fib[0], self._fib[1], self._fib[2])
+        none = self._none
+        return self._static + (none, none, self._strain, none, none, none)
+
+    def buffered_output(self):
+        """The output the last kernels.assemble_system wrote (a copy)."""
+        strain = self._strain.copy()
+        if self._plastic:
+            sig, ep, alpha = self._fib.copy()
+            return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
         return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
 
     def accepted(self, out):
@@ -156,15 +176,32 @@ class LayerElement(ElementGroup):
         self._y = np.ascontiguousarray(lay.y_mm, dtype=float)
         self._w = np.ascontiguousarray(lay.w_mm2, dtype=float)
 
+        self._pts = np.empty((self._w.size, 11))     # the output kernels.newton writes (Fused)
+
     def initial_history(self):
         return {"d": np.zeros(self._w.size), "dv": np.zeros(self._w.size)}
+
+    def kernel_args(self, history):
+        """kernels.layer's arguments but the configuration, the time step and the global arrays
+        (for kernels.assemble_system): the committed ``history`` and the output buffer."""
+        lay = self.layer
+        return (int(lay.node_branch), int(lay.node_stalk), self.dofs[0], self._frame, self._offset, self._y, self._w, self._law,
+                np.ascontiguousarray(history["d"]), np.ascontiguousarray(history["dv"]), self._pts)
+
+    def buffered_output(self):
+        """The output the last kernels.assemble_system wrote (a copy)."""
+        return self._output(self._pts.copy())
+
+    @staticmethod
+    def _output(pts):
+        return LayerOutput(pts[:, 0:3], pts[:, 3:6], pts[:, 6], pts[:, 7], pts[:, 8], pts[:, 9], pts[:, 10])
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
         lay = self.layer
         pts = np.empty((self._w.size, 11))
         kernels.layer(x, r, lay.node_branch, lay.node_stalk, self.dofs[0], self._frame, self._offset, self._y,
                       self._w, self._law, history["d"], history["dv"], float(dt_s), tangent, f, k, pts)
-        return LayerOutput(pts[:, 0:3], pts[:, 3:6], pts[:, 6], pts[:, 7], pts[:, 8], pts[:, 9], pts[:, 10])
+        return self._output(pts)
 
     def accepted(self, out):
         return {"d": out.d, "dv": out.dv}
@@ -183,3 +220,44 @@ class LayerElement(ElementGroup):
         fracture = float(w @ (cohesive.fracture_potential(law, out_new.dv, out_new.d0, out_new.df)
                               - cohesive.fracture_potential(law, history_old["dv"], out_new.d0, out_new.df)))
         return {"dissipated": fracture, "viscous": total - fracture}
+
+
+class Fused:
+    """A system's element groups packed for the compiled Newton solve (kernels.newton): beam
+    groups and one cohesive layer, assembled in the system's order. ``fuse`` gives None for a
+    system with any other group (e.g. a numpy group an effect adds), which then runs the
+    Python loop over ``ElementGroup.evaluate``; both give the same numbers (tested)."""
+
+    SLOTS = 8   # beam groups per system: always this many tuples (empty ones pad), so that one
+                # compiled kernels.newton serves every system (a tuple's length is part of its type)
+
+    def __init__(self, groups):
+        self.groups = tuple(groups)
+        self.beams = tuple(g for g in self.groups if isinstance(g, BeamElements))
+        self.layer = next(g for g in self.groups if isinstance(g, LayerElement))
+        self.n_before = self.groups.index(self.layer)
+        self._pad = (_EMPTY_BEAMS,) * (self.SLOTS - len(self.beams))
+
+    def args(self, history):
+        """(beam tuples, layer tuple) for the committed ``history`` (State.history)."""
+        beams = tuple(g.kernel_args(history[g.name]) for g in self.beams) + self._pad
+        return beams, self.layer.kernel_args(history[self.layer.name])
+
+    def outputs(self):
+        """Each group's output of the last compiled assembly (name -> named tuple, copies)."""
+        return {g.name: g.buffered_output() for g in self.groups}
+
+
+_i2, _f1, _f2 = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros((0, 0))
+_EMPTY_BEAMS = (_i2, np.zeros((0, 12), np.int64), np.zeros((0, 3, 3)), _f1, np.zeros((0, 3)), np.zeros((0, 3)), False,
+                np.zeros((0, 2)), _f1, np.zeros(4), _f2, _f2, np.zeros((0, 6)), _f2, _f2, _f2)
+
+
+def fuse(groups):
+    """Fused(groups), or None unless every group is a BeamElements or the one LayerElement
+    (and there are at most Fused.SLOTS beam groups)."""
+    kinds = [type(g) for g in groups]
+    if kinds.count(LayerElement) != 1 or any(k not in (BeamElements, LayerElement) for k in kinds) \
+            or kinds.count(BeamElements) > Fused.SLOTS:
+        return None
+    return Fused(groups)

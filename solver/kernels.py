@@ -1079,6 +1079,105 @@ def max_scaled(f, index, scale):
     return m
 
 
+# --------------------------------------------------------------------------- one Newton solve of a step
+
+@jit
+def _beams(x, r, beams, lo, hi, tangent, f, k):
+    for gi in range(lo, hi):
+        g = beams[gi]
+        beam_group(x, r, g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
+                   tangent, f, k, g[12], g[13], g[14], g[15])
+
+
+@jit
+def assemble_system(x, r, beams, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt):
+    """structure.assemble and model._Drive.assemble in one call, for a system of beam groups
+    and one cohesive layer (elements.Fused): f (ndof,) and, when ``tangent``, k (ndof, ndof)
+    are overwritten, the groups are added in the system's order (the beam groups ``beams[:n_before]``,
+    the layer, the rest) into the outputs the tuples hold; with ``free_tilt`` the three rows
+    from row0 change basis (change_basis)."""
+    f[:] = 0.0
+    if tangent:
+        k[:, :] = 0.0
+    _beams(x, r, beams, 0, n_before, tangent, f, k)
+    layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,
+          tangent, f, k, lay[10])
+    _beams(x, r, beams, n_before, len(beams), tangent, f, k)
+    if free_tilt:
+        change_basis(f, k, row0, basis, tangent)
+
+
+@jit
+def _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
+    """model._apply: the free-DOF increment step * du, the fruit's rotation rows in global
+    components, translations added and spins R <- exp([w]x) R."""
+    inc[:] = 0.0
+    for i in range(free.shape[0]):
+        inc[free[i]] = step * du[i]
+    if free_tilt:
+        t0, t1, t2 = inc[row0], inc[row0 + 1], inc[row0 + 2]
+        for i in range(3):
+            inc[row0 + i] = basis[i, 0] * t0 + basis[i, 1] * t1 + basis[i, 2] * t2
+    apply_increment(x, r, inc.reshape(-1, 6))
+
+
+@jit
+def newton(x, r, beams, n_before, lay, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
+           free_tilt, f, k, index, perm, a, kl, ku, piv, inc):
+    """model._newton for a fused system (assemble_system), in place on (x, r): returns
+    (converged, iterations); f and the groups' outputs hold the last assembly. The same
+    decisions in the same order as the Python loop (tangent reuse below ``reuse_below``, up to
+    three halvings of a step that raises the residual, stagnation), so the same numbers."""
+    n = free.shape[0]
+    du = np.empty(n)
+    b = np.empty(n)
+    base_x = np.empty_like(x)
+    base_r = np.empty_like(r)
+    history = np.empty(max_newton + 1)
+    assemble_system(x, r, beams, n_before, lay, dt_s, True, f, k, row0, basis, free_tilt)
+    have_k = True
+    norm = max_scaled(f, free, scale)
+    history[0] = norm
+    for it in range(1, max_newton + 1):
+        if norm <= tol:
+            return True, it - 1
+        if not math.isfinite(norm) or norm > 1e9:
+            return False, it
+        if have_k and not band_factor(k, index, a, kl, ku, piv):
+            return False, it
+        for i in range(n):
+            b[i] = -f[free[perm[i]]]
+        band_solve(a, kl, ku, piv, b)
+        for i in range(n):
+            du[perm[i]] = b[i]
+        for i in range(n):
+            if not math.isfinite(du[i]):
+                return False, it
+        base_x[:] = x
+        base_r[:] = r
+        step = 1.0
+        cheap = norm < reuse_below
+        norm_new = norm
+        for _ in range(4):
+            _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
+            assemble_system(x, r, beams, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt)
+            have_k = not cheap
+            norm_new = max_scaled(f, free, scale)
+            if norm_new < norm or it == 1 or step < 0.2:
+                break
+            x[:] = base_x
+            r[:] = base_r
+            step *= 0.5
+        if cheap and norm_new > 0.1 * norm and norm_new > tol:
+            assemble_system(x, r, beams, n_before, lay, dt_s, True, f, k, row0, basis, free_tilt)
+            have_k = True
+        norm = norm_new
+        history[it] = norm
+        if it >= 4 and norm > 0.5 * history[it - 2]:
+            return False, it
+    return norm <= tol, max_newton
+
+
 def warm_up() -> None:
     """Compile every kernel (or load it from the cache): one coarse run. ``make setup`` calls
     this so that a fresh clone's first ``rsm solve`` only loads

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from . import kernels
+from . import elements, kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
 from .layer import resultant
 from .outcome import stalk_section_failed
@@ -41,6 +41,7 @@ __all__ = ["SolverParams", "load_params", "simulate", "pull_direction"]
 MAX_NEWTON = 12
 MAX_STEPS = 40000
 MAX_HISTORY = 4000
+USE_FUSED = True    # False: the Python Newton loop over ElementGroup.evaluate (the same numbers; tests compare)
 
 
 def pull_direction(angle_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -93,6 +94,10 @@ class _Drive:
         self.shift = None                            # the driven node's settled offset (settle())
         self._inc = np.zeros(sysm.ndof)                # _apply's buffer
         self._spin_h, self._spin_r = None, None
+        self.fused = elements.fuse(sysm.elements)   # the compiled Newton solve, when it applies
+        self._f = np.zeros(sysm.ndof)
+        self._row0 = int(self.rows[0]) if self.tg is not None else 0
+        self._basis = self.basis if self.tg is not None else np.eye(3)
 
     def start_from(self, st):
         """The gripper takes hold of the fruit where it hangs in ``st`` (after settle())."""
@@ -214,6 +219,8 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     (up to three times), and the iteration stops early when it stagnates (damage or plastic
     loading/unloading flipping between iterations), so the caller can cut the time step.
     """
+    if drive.fused is not None and USE_FUSED:
+        return _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin)
     f, k, out = drive.assemble(trial, com, dt)
     norm = _norm(f, free, scale)
     history = [norm]
@@ -245,6 +252,18 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
         if it >= 4 and norm > 0.5 * history[-3]:
             return False, it, None, None
     return (norm <= tol), MAX_NEWTON, f, out
+
+
+def _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
+    """_newton in one compiled call (kernels.newton), for a system of beam groups and the layer."""
+    fused = drive.fused
+    beams, lay = fused.args(com.history)
+    ok, its = kernels.newton(trial.x, trial.r, beams, fused.n_before, lay, float(dt), free, scale, float(tol),
+                             float(reuse_below), MAX_NEWTON, drive._row0, drive._basis, drive.tg is not None,
+                             drive._f, drive._k, lin.index, lin.perm, lin._a, lin.kl, lin.ku, lin.piv, drive._inc)
+    if not ok:
+        return False, its, None, None
+    return True, its, drive._f.copy(), fused.outputs()
 
 
 def _norm(f, free, scale):

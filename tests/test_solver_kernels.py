@@ -115,3 +115,19 @@ def test_band_lu_solves_like_a_dense_solve():
     kernels.band_solve(lu, kl, ku, piv, x)
     assert np.allclose(x, np.linalg.solve(a, b), rtol=1e-10, atol=1e-12)
     assert not kernels.band_lu(np.zeros((3, 3)), 1, 1, np.zeros(3, np.int64))   # a zero pivot is refused
+
+
+@pytest.mark.parametrize("case, tilt, fidelity", [((60.0, 5.0, 0.0), 1.0, "coarse"), ((45.0, 5.0, 1.57), 1.0, "coarse"),
+                                                  ((90.0, 5.0, 1.57), 0.0, "coarse")])
+def test_the_compiled_newton_solve_gives_the_python_loops_numbers_bit_for_bit(case, tilt, fidelity, monkeypatch):
+    from solver import LoadCase, simulate
+    from solver import model
+    p = load_params({"fruit_tilt_free": tilt})
+    fused = simulate(LoadCase(*case), p, fidelity)
+    monkeypatch.setattr(model, "USE_FUSED", False)
+    python = simulate(LoadCase(*case), p, fidelity)
+    assert fused.status == python.status == "ok"
+    assert (fused.force_N, fused.time_s, fused.energies_Nmm) == (python.force_N, python.time_s, python.energies_Nmm)
+    assert fused.force_history_N == python.force_history_N and fused.torque_history_Nmm == python.torque_history_Nmm
+    drop = ("wall_s",)
+    assert {k: v for k, v in fused.info.items() if k not in drop} == {k: v for k, v in python.info.items() if k not in drop}
