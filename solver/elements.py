@@ -197,10 +197,9 @@ class LayerElement(ElementGroup):
         return LayerOutput(pts[:, 0:3], pts[:, 3:6], pts[:, 6], pts[:, 7], pts[:, 8], pts[:, 9], pts[:, 10])
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
-        lay = self.layer
+        a = self.kernel_args(history)
         pts = np.empty((self._w.size, 11))
-        kernels.layer(x, r, lay.node_branch, lay.node_stalk, self.dofs[0], self._frame, self._offset, self._y,
-                      self._w, self._law, history["d"], history["dv"], float(dt_s), tangent, f, k, pts)
+        kernels.layer(x, r, *a[:10], float(dt_s), tangent, f, k, pts)   # (the compiled types of kernels.newton's)
         return self._output(pts)
 
     def accepted(self, out):
@@ -212,13 +211,10 @@ class LayerElement(ElementGroup):
     def dissipation(self, out_old, out_new, history_old):
         # the work of the tractions minus the change of the stored energy is what the layer
         # dissipated; the fracture part is the increment of F(d) (cohesive.fracture_potential),
-        # the rest is viscous
-        law, w = self.layer.law, self.layer.w_mm2
-        work = np.sum(0.5 * (out_old.traction + out_new.traction) * (out_new.g - out_old.g), axis=1)
-        dpsi = cohesive.free_energy(law, out_new.g, out_new.dv) - cohesive.free_energy(law, out_old.g, history_old["dv"])
-        total = float(w @ (work - dpsi))
-        fracture = float(w @ (cohesive.fracture_potential(law, out_new.dv, out_new.d0, out_new.df)
-                              - cohesive.fracture_potential(law, history_old["dv"], out_new.d0, out_new.df)))
+        # the rest is viscous (kernels.layer_dissipation: these sums, compiled)
+        total, fracture = kernels.layer_dissipation(
+            self.layer.law.penalty_N_mm3, self._w, out_old.g, out_old.traction, out_new.g, out_new.traction,
+            history_old["dv"], out_new.dv, out_new.d0, out_new.df)
         return {"dissipated": fracture, "viscous": total - fracture}
 
 

@@ -956,14 +956,47 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
             k_glob[dofs[i], dofs[j]] += ke[i, j]
 
 
+@jit
+def _free_energy(k, g0, g1, g2, dv):
+    """cohesive.free_energy at one point (N/mm)."""
+    gp = max(g2, 0.0)
+    gm = min(g2, 0.0)
+    return 0.5 * k * ((1.0 - dv) * (gp * gp + (g0 * g0 + g1 * g1)) + gm * gm)
+
+
+@jit
+def layer_dissipation(k, w, g_old, t_old, g_new, t_new, dv_old, dv_new, d0, df):
+    """What the layer dissipated over a step (N mm), as elements.LayerElement.dissipation:
+    (the work of the tractions minus the change of the stored energy, its fracture part: the
+    increment of cohesive.fracture_potential)."""
+    total = 0.0
+    fracture = 0.0
+    for p in range(w.shape[0]):
+        work = 0.0
+        for i in range(3):
+            work += 0.5 * (t_old[p, i] + t_new[p, i]) * (g_new[p, i] - g_old[p, i])
+        dpsi = _free_energy(k, g_new[p, 0], g_new[p, 1], g_new[p, 2], dv_new[p]) \
+            - _free_energy(k, g_old[p, 0], g_old[p, 1], g_old[p, 2], dv_old[p])
+        total += w[p] * (work - dpsi)
+        a, b = d0[p], df[p]
+        c = 0.5 * k * a * a * b * b / (b - a)
+        fracture += w[p] * (c / (b - dv_new[p] * (b - a)) - c / (b - dv_old[p] * (b - a)))
+    return total, fracture
+
+
 # --------------------------------------------------------------------------- the linear solve
 
 @jit
 def band_lu(a, kl, ku, piv):
     """In-place LU with partial pivoting of a dense-stored band matrix (lower bandwidth kl, upper
     ku; LAPACK's gbtrf in dense storage): fill stays within kl + ku above the diagonal. Returns
-    False for a zero pivot."""
+    False for a zero pivot. Each row's elimination stops at the last column that can be nonzero
+    there (``ext``: its own band, widened by the rows eliminated into it or swapped with it), so
+    the work follows the fill pivoting really makes; the skipped products are exact zeros."""
     n = a.shape[0]
+    ext = np.empty(n, np.int64)
+    for i in range(n):
+        ext[i] = min(n - 1, i + ku)
     for k in range(n):
         last = min(n - 1, k + kl)
         p = k
@@ -975,12 +1008,15 @@ def band_lu(a, kl, ku, piv):
         piv[k] = p
         if best == 0.0 or not math.isfinite(best):
             return False
-        jmax = min(n - 1, k + kl + ku)
         if p != k:   # swap the U part only (gbtrf): L's columns stay, so the solve interleaves the swaps
-            for j in range(k, jmax + 1):
+            for j in range(k, max(ext[k], ext[p]) + 1):
                 tmp = a[k, j]
                 a[k, j] = a[p, j]
                 a[p, j] = tmp
+            e = ext[k]
+            ext[k] = ext[p]
+            ext[p] = e
+        jmax = ext[k]
         inv = 1.0 / a[k, k]
         for i in range(k + 1, last + 1):
             lik = a[i, k] * inv
@@ -988,6 +1024,8 @@ def band_lu(a, kl, ku, piv):
             if lik != 0.0:
                 for j in range(k + 1, jmax + 1):
                     a[i, j] -= lik * a[k, j]
+                if jmax > ext[i]:
+                    ext[i] = jmax
     return True
 
 

@@ -132,6 +132,11 @@ class _Drive:
         return self._spin_r
 
     def assemble(self, trial, com, dt, tangent=True):
+        if self.fused is not None and USE_FUSED:   # (the compiled path's types and numbers)
+            beams, lay = self.fused.args(com.history)
+            kernels.assemble_system(trial.x, trial.r, beams, self.fused.n_before, lay, float(dt), tangent, self._f,
+                                    self._k, self._row0, self._basis, self.tg is not None)
+            return self._f.copy(), (self._k if tangent else None), self.fused.outputs()
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
         if self.tg is not None:   # only node C's rotation block changes basis
             kernels.change_basis(f, k if k is not None else _NO_K, int(self.rows[0]), self.basis, k is not None)
