@@ -50,6 +50,11 @@ class ElementGroup:
         return {}
 
 
+def flat(a):
+    """a as a contiguous flat float array (a view when it already is one)."""
+    return np.ascontiguousarray(a, dtype=float).reshape(-1)
+
+
 def _edofs(pairs):
     base = 6 * np.asarray(pairs)
     return np.concatenate([base[:, :1] + np.arange(6), base[:, 1:] + np.arange(6)], 1)
@@ -66,67 +71,76 @@ class BeamOutput(NamedTuple):
     alpha: np.ndarray | None
 
 
+class BeamSet:
+    """Beam groups packed for kernels.beam_set, in assembly order: ``arrays`` (see beam_set),
+    ``n`` elements, ``n_fibre`` fibre values (flat: each fibre-section element's fibres in a
+    row), and each group's element and flat fibre ranges (``ranges``: (e0, e1, h0, h1))."""
+
+    def __init__(self, groups):
+        gs = [grp.group for grp in groups]
+        nf = [g.fibre_w_mm2.size if g.plastic else 0 for g in gs]
+        self.n = sum(g.n for g in gs)
+        per_el = np.concatenate([np.full(g.n, f, np.int64) for g, f in zip(gs, nf)])
+        c = np.ascontiguousarray
+        self.arrays = (
+            c(np.concatenate([g.nodes for g in gs]), dtype=np.int64),
+            c(np.concatenate([grp.dofs for grp in groups]), dtype=np.int64),
+            c(np.concatenate([g.frame for g in gs]), dtype=float), c(np.concatenate([g.length_mm for g in gs]), dtype=float),
+            c(np.concatenate([np.broadcast_to(g.c_gamma, (g.n, 3)) for g in gs]), dtype=float),
+            c(np.concatenate([np.broadcast_to(g.c_kappa, (g.n, 3)) for g in gs]), dtype=float),
+            np.concatenate([np.full(g.n, i, np.int64) for i, g in enumerate(gs)]),      # group of each element
+            np.concatenate([[0], np.cumsum(per_el)[:-1]]).astype(np.int64),             # its fibres' offset
+            np.array([1 if g.plastic else 0 for g in gs], np.int64),
+            np.concatenate([[0], np.cumsum(nf)]).astype(np.int64),                     # fibre points per group
+            c(np.concatenate([np.reshape(g.fibre_y_mm, (-1, 2)) if g.plastic else np.zeros((0, 2)) for g in gs]), dtype=float),
+            c(np.concatenate([np.ravel(g.fibre_w_mm2) if g.plastic else np.zeros(0) for g in gs]), dtype=float),
+            c(np.array([[g.modulus_MPa, g.hardening_MPa, g.yield_MPa, g.failure_MPa] for g in gs], float)))
+        self.n_fibre = int(per_el.sum())
+        e0 = np.concatenate([[0], np.cumsum([g.n for g in gs])]).astype(int)
+        h0 = np.concatenate([[0], np.cumsum([g.n * f for g, f in zip(gs, nf)])]).astype(int)
+        self.ranges = [(e0[i], e0[i + 1], h0[i], h0[i + 1]) for i in range(len(gs))]
+
+
 class BeamElements(ElementGroup):
     """Co-rotational beams (solver.beam) of one section; fibre sections carry plasticity."""
 
     def __init__(self, name: str, group: beam.BeamGroup):
         self.name, self.group = name, group
-        g = group
-        self.dofs = _edofs(g.nodes).astype(np.int64)
-        self._nodes = np.ascontiguousarray(g.nodes, dtype=np.int64)
-        self._frame = np.ascontiguousarray(g.frame, dtype=float)
-        self._length = np.ascontiguousarray(g.length_mm, dtype=float)
-        self._cg = np.array(np.broadcast_to(g.c_gamma, (g.n, 3)), dtype=float, order="C")   # (writable copies: one
-        self._ck = np.array(np.broadcast_to(g.c_kappa, (g.n, 3)), dtype=float, order="C")   # compiled type for all groups)
-        if g.plastic:
-            self._fy = np.ascontiguousarray(g.fibre_y_mm, dtype=float)
-            self._fw = np.ascontiguousarray(g.fibre_w_mm2, dtype=float)
-        else:
-            self._fy, self._fw = np.zeros((0, 2)), np.zeros(0)
-        self._mat = np.array([g.modulus_MPa, g.hardening_MPa, g.yield_MPa, g.failure_MPa], float)
-        # kernels.beam_group's constant arguments, and the (n, 0) fibre arrays of an elastic section
-        self._static = (self._nodes, self.dofs, self._frame, self._length, self._cg, self._ck, bool(g.plastic),
-                        self._fy, self._fw, self._mat)
-        self._none = np.empty((g.n, 0))
-        self._n, self._plastic = g.n, bool(g.plastic)
-        # the outputs kernels.newton writes (Fused)
-        self._strain = np.empty((g.n, 6))
-        self._fib = np.empty((3, g.n, self._fw.size)) if g.plastic else None
+        self.dofs = _edofs(group.nodes).astype(np.int64)
+        self._n, self._plastic = group.n, bool(group.plastic)
+        self._nf = group.fibre_w_mm2.size if group.plastic else 0
+        self._set = BeamSet([self])       # (this group alone, for evaluate)
+        self._none = np.zeros(0)
 
     def initial_history(self):
-        if not self.group.plastic:
+        if not self._plastic:
             return {}
-        z = np.zeros((self.group.n, self._fw.size))
+        z = np.zeros((self._n, self._nf))
         return {"ep": z.copy(), "alpha": z.copy(), "sigma": z.copy()}
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
-        n, nf = self._n, self._fw.size
+        n = self._n
         strain = np.empty((n, 6))
         if self._plastic:
-            sig, ep, alpha = np.empty((3, n, nf))   # (one allocation: evaluate runs ~500 times a run)
-            kernels.beam_group(x, r, *self._static, history["ep"], history["alpha"], tangent, f, k,
-                               strain, sig, ep, alpha)
-            return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
-        none = self._none
-        kernels.beam_group(x, r, *self._static, none, none, tangent, f, k, strain, none, none, none)
-        return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
+            fib = np.empty((3, n * self._nf))   # (one allocation: evaluate runs ~500 times a run)
+            kernels.beam_set(x, r, self._set.arrays, 0, n, flat(history["ep"]), flat(history["alpha"]), tangent,
+                             f, k, strain, fib[0], fib[1], fib[2])
+        else:
+            none = self._none
+            kernels.beam_set(x, r, self._set.arrays, 0, n, none, none, tangent, f, k, strain, none, none, none)
+            fib = None
+        return self.output_of(strain, fib, copy=False)
 
-    def kernel_args(self, history):
-        """kernels.beam_group's arguments but the configuration and the global arrays, as one
-        tuple (for kernels.assemble_system): the committed ``history`` and the output buffers."""
-        if self._plastic:
-            ep, alpha = np.ascontiguousarray(history["ep"]), np.ascontiguousarray(history["alpha"])
-            return self._static + (ep, alpha, self._strain, self._fib[0], self._fib[1], self._fib[2])
-        none = self._none
-        return self._static + (none, none, self._strain, none, none, none)
-
-    def buffered_output(self):
-        """The output the last kernels.assemble_system wrote (a copy)."""
-        strain = self._strain.copy()
-        if self._plastic:
-            sig, ep, alpha = self._fib.copy()
-            return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
-        return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
+    def output_of(self, strain, fibres, copy=True):
+        """BeamOutput from strains (n, 6) and flat fibre stress, plastic strain and hardening
+        (3, n nf) (copies unless ``copy`` is False)."""
+        if copy:
+            strain = strain.copy()
+        if not self._plastic:
+            return BeamOutput(strain[:, :3], strain[:, 3:], None, None, None)
+        fib = fibres.reshape(3, self._n, self._nf)
+        sig, ep, alpha = fib.copy() if copy else fib
+        return BeamOutput(strain[:, :3], strain[:, 3:], sig, ep, alpha)
 
     def accepted(self, out):
         if not self.group.plastic:
@@ -219,41 +233,51 @@ class LayerElement(ElementGroup):
 
 
 class Fused:
-    """A system's element groups packed for the compiled Newton solve (kernels.newton): beam
-    groups and one cohesive layer, assembled in the system's order. ``fuse`` gives None for a
-    system with any other group (e.g. a numpy group an effect adds), which then runs the
-    Python loop over ``ElementGroup.evaluate``; both give the same numbers (tested)."""
-
-    SLOTS = 8   # beam groups per system: always this many tuples (empty ones pad), so that one
-                # compiled kernels.newton serves every system (a tuple's length is part of its type)
+    """A system's element groups packed for the compiled Newton solve (kernels.newton): the beam
+    groups as one BeamSet and the cohesive layer, assembled in the system's order. ``fuse``
+    gives None for a system with any other group (e.g. a numpy group an effect adds), which then
+    runs the Python loop over ``ElementGroup.evaluate``; both give the same numbers (tested)."""
 
     def __init__(self, groups):
         self.groups = tuple(groups)
         self.beams = tuple(g for g in self.groups if isinstance(g, BeamElements))
         self.layer = next(g for g in self.groups if isinstance(g, LayerElement))
-        self.n_before = self.groups.index(self.layer)
-        self._pad = (_EMPTY_BEAMS,) * (self.SLOTS - len(self.beams))
+        self.set = BeamSet(self.beams)
+        self.n_before = sum(g._n for g in self.groups[:self.groups.index(self.layer)])   # beam elements before the layer
+        self.strain = np.empty((self.set.n, 6))        # the outputs kernels.newton writes
+        self.fibres = np.empty((3, self.set.n_fibre))
+        self._plastic = [g for g in self.beams if g._plastic]
+        self._none = np.zeros(0)
 
     def args(self, history):
-        """(beam tuples, layer tuple) for the committed ``history`` (State.history)."""
-        beams = tuple(g.kernel_args(history[g.name]) for g in self.beams) + self._pad
-        return beams, self.layer.kernel_args(history[self.layer.name])
+        """(beam set arrays, layer tuple, flat committed ep, alpha) for ``history`` (State.history)."""
+        if self._plastic:
+            ep = np.concatenate([flat(history[g.name]["ep"]) for g in self._plastic])
+            alpha = np.concatenate([flat(history[g.name]["alpha"]) for g in self._plastic])
+        else:
+            ep = alpha = self._none
+        return self.set.arrays, self.layer.kernel_args(history[self.layer.name]), ep, alpha
+
+    def buffers(self):
+        """The output buffers kernels.assemble_system and newton write: strain, sig, ep, alpha."""
+        return self.strain, self.fibres[0], self.fibres[1], self.fibres[2]
 
     def outputs(self):
         """Each group's output of the last compiled assembly (name -> named tuple, copies)."""
-        return {g.name: g.buffered_output() for g in self.groups}
-
-
-_i2, _f1, _f2 = np.zeros((0, 2), np.int64), np.zeros(0), np.zeros((0, 0))
-_EMPTY_BEAMS = (_i2, np.zeros((0, 12), np.int64), np.zeros((0, 3, 3)), _f1, np.zeros((0, 3)), np.zeros((0, 3)), False,
-                np.zeros((0, 2)), _f1, np.zeros(4), _f2, _f2, np.zeros((0, 6)), _f2, _f2, _f2)
+        ranges = dict(zip((g.name for g in self.beams), self.set.ranges))
+        out = {}
+        for g in self.groups:
+            if g is self.layer:
+                out[g.name] = g.buffered_output()
+            else:
+                e0, e1, h0, h1 = ranges[g.name]
+                out[g.name] = g.output_of(self.strain[e0:e1], self.fibres[:, h0:h1])
+        return out
 
 
 def fuse(groups):
-    """Fused(groups), or None unless every group is a BeamElements or the one LayerElement
-    (and there are at most Fused.SLOTS beam groups)."""
+    """Fused(groups), or None unless every group is a BeamElements or the one LayerElement."""
     kinds = [type(g) for g in groups]
-    if kinds.count(LayerElement) != 1 or any(k not in (BeamElements, LayerElement) for k in kinds) \
-            or kinds.count(BeamElements) > Fused.SLOTS:
+    if kinds.count(LayerElement) != 1 or any(k not in (BeamElements, LayerElement) for k in kinds):
         return None
     return Fused(groups)

@@ -683,42 +683,43 @@ def _full_tangent(k2, f, x1, x2, ke):
 
 
 @jit
-def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-               tangent, f_glob, k_glob, strain_out, sig_out, ep_out, alpha_out):
-    """All elements of one beam group: adds their forces into f_glob (ndof,) and, when
-    ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for a
-    fibre section, the trial fibre stress, plastic strain and hardening (n, nf)."""
-    nf = fw.shape[0]
+def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strain_out, sig_out, ep_out, alpha_out):
+    """Beam elements lo..hi-1 of a beam set: adds their forces into f_glob (ndof,) and, when
+    ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for
+    fibre sections, the trial fibre stress, plastic strain and hardening (flat, as the committed
+    ep_old and alpha_old).
+
+    ``bs`` (elements.BeamSet.arrays) packs one or more beam groups in assembly order: per element
+    nodes (n, 2), dofs (n, 12), frame (n, 3, 3), length (n,), cg and ck (n, 3), its group (n,)
+    and the offset of its fibres in the flat fibre arrays (n,); per group plastic (g,), the
+    range of its fibres' points in fy (m, 2) and fw (m,) (g + 1,), and (E, H, yield, failure)
+    (g, 4)."""
+    nodes, dofs, frame, length, cg, ck, egroup, eoff, gplastic, gfib, fy, fw, gmat = bs
+    nfmax = 0
+    for g in range(gplastic.shape[0]):
+        nfmax = max(nfmax, gfib[g + 1] - gfib[g])
     k2 = np.empty((12, 6))
     f0 = np.empty(12)
-    ea = np.zeros(nf)
-    aa = np.zeros(nf)
     ke = np.empty((12, 12))
     dsec = np.zeros((3, 3))
     wm = np.empty((14, 3, 3))
     wv = np.empty((6, 3))
     wt = np.empty((20, 3))
     strain = np.empty(6)
-    sig = np.empty(nf)
-    ep = np.empty(nf)
-    alpha = np.empty(nf)
-    for el in range(nodes.shape[0]):
+    for el in range(lo, hi):
         a, b = nodes[el, 0], nodes[el, 1]
-        if plastic:
-            ea = ep_old[el]
-            aa = alpha_old[el]
+        g = egroup[el]
+        plastic = gplastic[g] != 0
+        p0, nf, o = gfib[g], gfib[g + 1] - gfib[g], eoff[el]
+        fyg, fwg = fy[p0:p0 + nf], fw[p0:p0 + nf]
         _beam_rotations(r[a], r[b], frame[el], wm, wv)
-        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                     f0, strain, sig, ep, alpha, wm, wv, dsec)
+        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fyg, fwg, gmat[g], ep_old[o:o + nf],
+                     alpha_old[o:o + nf], f0, strain, sig_out[o:o + nf], ep_out[o:o + nf], alpha_out[o:o + nf],
+                     wm, wv, dsec)
         for i in range(12):
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
             strain_out[el, i] = strain[i]
-        if plastic:
-            for p in range(nf):
-                sig_out[el, p] = sig[p]
-                ep_out[el, p] = ep[p]
-                alpha_out[el, p] = alpha[p]
         if not tangent:
             continue
         _beam_k2(length[el], cg[el], ck[el], plastic, wm, wv, dsec, k2, wt)
@@ -1120,27 +1121,21 @@ def max_scaled(f, index, scale):
 # --------------------------------------------------------------------------- one Newton solve of a step
 
 @jit
-def _beams(x, r, beams, lo, hi, tangent, f, k):
-    for gi in range(lo, hi):
-        g = beams[gi]
-        beam_group(x, r, g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11],
-                   tangent, f, k, g[12], g[13], g[14], g[15])
-
-
-@jit
-def assemble_system(x, r, beams, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt):
+def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt,
+                    ep_old, alpha_old, strain, sig, ep, alpha):
     """structure.assemble and model._Drive.assemble in one call, for a system of beam groups
     and one cohesive layer (elements.Fused): f (ndof,) and, when ``tangent``, k (ndof, ndof)
-    are overwritten, the groups are added in the system's order (the beam groups ``beams[:n_before]``,
-    the layer, the rest) into the outputs the tuples hold; with ``free_tilt`` the three rows
-    from row0 change basis (change_basis)."""
+    are overwritten; the beam set's elements before the layer (``n_before``), the layer, the
+    rest, in the system's order; outputs into strain .. alpha and the layer's ``lay[10]``; with
+    ``free_tilt`` the three rows from row0 change basis (change_basis)."""
     f[:] = 0.0
     if tangent:
         k[:, :] = 0.0
-    _beams(x, r, beams, 0, n_before, tangent, f, k)
+    first = n_before - n_before    # (0 as a run-time int: a literal argument would compile beam_set twice)
+    beam_set(x, r, bs, first, n_before, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
     layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,
           tangent, f, k, lay[10])
-    _beams(x, r, beams, n_before, len(beams), tangent, f, k)
+    beam_set(x, r, bs, n_before, bs[0].shape[0], ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
     if free_tilt:
         change_basis(f, k, row0, basis, tangent)
 
@@ -1160,8 +1155,8 @@ def _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
 
 
 @jit
-def newton(x, r, beams, n_before, lay, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
-           free_tilt, f, k, index, perm, a, kl, ku, piv, inc):
+def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
+           free_tilt, f, k, index, perm, a, kl, ku, piv, inc, ep_old, alpha_old, strain, sig, ep, alpha):
     """model._newton for a fused system (assemble_system), in place on (x, r): returns
     (converged, iterations); f and the groups' outputs hold the last assembly. The same
     decisions in the same order as the Python loop (tangent reuse below ``reuse_below``, up to
@@ -1172,7 +1167,9 @@ def newton(x, r, beams, n_before, lay, dt_s, free, scale, tol, reuse_below, max_
     base_x = np.empty_like(x)
     base_r = np.empty_like(r)
     history = np.empty(max_newton + 1)
-    assemble_system(x, r, beams, n_before, lay, dt_s, True, f, k, row0, basis, free_tilt)
+    full = max_newton >= 0         # (True as a run-time bool: a literal would compile the assembly twice)
+    assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+                            strain, sig, ep, alpha)
     have_k = True
     norm = max_scaled(f, free, scale)
     history[0] = norm
@@ -1198,7 +1195,8 @@ def newton(x, r, beams, n_before, lay, dt_s, free, scale, tol, reuse_below, max_
         norm_new = norm
         for _ in range(4):
             _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
-            assemble_system(x, r, beams, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt)
+            assemble_system(x, r, bs, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt, ep_old,
+                            alpha_old, strain, sig, ep, alpha)
             have_k = not cheap
             norm_new = max_scaled(f, free, scale)
             if norm_new < norm or it == 1 or step < 0.2:
@@ -1207,7 +1205,8 @@ def newton(x, r, beams, n_before, lay, dt_s, free, scale, tol, reuse_below, max_
             r[:] = base_r
             step *= 0.5
         if cheap and norm_new > 0.1 * norm and norm_new > tol:
-            assemble_system(x, r, beams, n_before, lay, dt_s, True, f, k, row0, basis, free_tilt)
+            assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+                            strain, sig, ep, alpha)
             have_k = True
         norm = norm_new
         history[it] = norm

@@ -133,9 +133,10 @@ class _Drive:
 
     def assemble(self, trial, com, dt, tangent=True):
         if self.fused is not None and USE_FUSED:   # (the compiled path's types and numbers)
-            beams, lay = self.fused.args(com.history)
-            kernels.assemble_system(trial.x, trial.r, beams, self.fused.n_before, lay, float(dt), tangent, self._f,
-                                    self._k, self._row0, self._basis, self.tg is not None)
+            bs, lay, ep, alpha = self.fused.args(com.history)
+            kernels.assemble_system(trial.x, trial.r, bs, self.fused.n_before, lay, float(dt), tangent, self._f,
+                                    self._k, self._row0, self._basis, self.tg is not None, ep, alpha,
+                                    *self.fused.buffers())
             return self._f.copy(), (self._k if tangent else None), self.fused.outputs()
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
         if self.tg is not None:   # only node C's rotation block changes basis
@@ -262,10 +263,11 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
 def _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     """_newton in one compiled call (kernels.newton), for a system of beam groups and the layer."""
     fused = drive.fused
-    beams, lay = fused.args(com.history)
-    ok, its = kernels.newton(trial.x, trial.r, beams, fused.n_before, lay, float(dt), free, scale, float(tol),
+    bs, lay, ep, alpha = fused.args(com.history)
+    ok, its = kernels.newton(trial.x, trial.r, bs, fused.n_before, lay, float(dt), free, scale, float(tol),
                              float(reuse_below), MAX_NEWTON, drive._row0, drive._basis, drive.tg is not None,
-                             drive._f, drive._k, lin.index, lin.perm, lin._a, lin.kl, lin.ku, lin.piv, drive._inc)
+                             drive._f, drive._k, lin.index, lin.perm, lin._a, lin.kl, lin.ku, lin.piv, drive._inc,
+                             ep, alpha, *fused.buffers())
     if not ok:
         return False, its, None, None
     return True, its, drive._f.copy(), fused.outputs()
