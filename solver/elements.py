@@ -265,13 +265,14 @@ class Fused:
     def outputs(self):
         """Each group's output of the last compiled assembly (name -> named tuple, copies)."""
         ranges = dict(zip((g.name for g in self.beams), self.set.ranges))
+        strain, fibres = self.strain.copy(), self.fibres.copy()   # (one copy each; the groups get views)
         out = {}
         for g in self.groups:
             if g is self.layer:
                 out[g.name] = g.buffered_output()
             else:
                 e0, e1, h0, h1 = ranges[g.name]
-                out[g.name] = g.output_of(self.strain[e0:e1], self.fibres[:, h0:h1])
+                out[g.name] = g.output_of(strain[e0:e1], fibres[:, h0:h1], copy=False)
         return out
 
 

@@ -1141,7 +1141,7 @@ def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, f
 
 
 @jit
-def _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
+def apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
     """model._apply: the free-DOF increment step * du, the fruit's rotation rows in global
     components, translations added and spins R <- exp([w]x) R."""
     inc[:] = 0.0
@@ -1194,7 +1194,7 @@ def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_new
         cheap = norm < reuse_below
         norm_new = norm
         for _ in range(4):
-            _apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
+            apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
             assemble_system(x, r, bs, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt, ep_old,
                             alpha_old, strain, sig, ep, alpha)
             have_k = not cheap

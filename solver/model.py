@@ -160,12 +160,8 @@ class _Drive:
 
 def _apply(st, du, nodes_free_dof, drive):
     """Add the free-DOF increment du: translations, and spins R <- exp([w]x) R."""
-    inc = drive._inc
-    inc.fill(0.0)
-    inc[nodes_free_dof] = du
-    if drive.tg is not None:   # (as drive.to_global, in place in the buffer)
-        inc[drive.rows] = np.einsum("ij,j->i", drive.basis, inc[drive.rows])
-    kernels.apply_increment(st.x, st.r, inc.reshape(-1, 6))
+    kernels.apply_free(st.x, st.r, np.ascontiguousarray(du, dtype=float), 1.0, nodes_free_dof, drive._inc, drive._row0,
+                       drive._basis, drive.tg is not None)
 
 
 class _LinearSolver:
