@@ -155,9 +155,9 @@ class BeamElements(ElementGroup):
         if not self.group.plastic:
             return {}
         g = self.group
-        work = g.length_mm[:, None] * g.fibre_w_mm2 * 0.5 * (history_old["sigma"] + out_new.sigma) \
-            * (out_new.ep - history_old["ep"])
-        return {"plastic": float(np.sum(work))}
+        return {"plastic": kernels.plastic_work(np.ascontiguousarray(g.length_mm, dtype=float),
+                                                np.ascontiguousarray(g.fibre_w_mm2, dtype=float), history_old["sigma"],
+                                                out_new.sigma, history_old["ep"], out_new.ep)}
 
 
 class LayerOutput(NamedTuple):

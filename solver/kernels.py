@@ -985,6 +985,17 @@ def layer_dissipation(k, w, g_old, t_old, g_new, t_new, dv_old, dv_new, d0, df):
     return total, fracture
 
 
+@jit
+def plastic_work(length, fw, sig_old, sig_new, ep_old, ep_new):
+    """Plastic work of a fibre section over a step (N mm): sum over elements and fibres of
+    L w (sigma_old + sigma_new) / 2 (ep_new - ep_old) (trapezoid), as elements.BeamElements.dissipation."""
+    total = 0.0
+    for e in range(sig_new.shape[0]):
+        for p in range(sig_new.shape[1]):
+            total += length[e] * fw[p] * 0.5 * (sig_old[e, p] + sig_new[e, p]) * (ep_new[e, p] - ep_old[e, p])
+    return total
+
+
 # --------------------------------------------------------------------------- the linear solve
 
 @jit
@@ -1121,6 +1132,15 @@ def max_scaled(f, index, scale):
 # --------------------------------------------------------------------------- one Newton solve of a step
 
 @jit
+def _zero_blocks(k, dofs):
+    """k[d, d'] = 0 for every pair of DOFs d, d' of each element (rows of ``dofs``)."""
+    for e in range(dofs.shape[0]):
+        for i in range(dofs.shape[1]):
+            for j in range(dofs.shape[1]):
+                k[dofs[e, i], dofs[e, j]] = 0.0
+
+
+@jit
 def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt,
                     ep_old, alpha_old, strain, sig, ep, alpha):
     """structure.assemble and model._Drive.assemble in one call, for a system of beam groups
@@ -1129,8 +1149,9 @@ def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, f
     rest, in the system's order; outputs into strain .. alpha and the layer's ``lay[10]``; with
     ``free_tilt`` the three rows from row0 change basis (change_basis)."""
     f[:] = 0.0
-    if tangent:
-        k[:, :] = 0.0
+    if tangent:   # only the element blocks: no other entry of k is ever written (they stay zero)
+        _zero_blocks(k, bs[1])
+        _zero_blocks(k, lay[2].reshape(1, -1))
     first = n_before - n_before    # (0 as a run-time int: a literal argument would compile beam_set twice)
     beam_set(x, r, bs, first, n_before, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
     layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,

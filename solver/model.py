@@ -322,8 +322,9 @@ class _StepControl:
     def damage_increment(self, com, out_layer):
         return float(np.max(out_layer.dv - com.history["layer"]["dv"]))
 
-    def too_far(self, h, ddv, com, trial):
-        """A smaller step (dt set) if the step changed the damage or moved a node too much, else False."""
+    def too_far(self, h, ddv, com, trial, inc):
+        """A smaller step (dt set) if the step changed the damage or moved a node too much, else False
+        (``inc``: the step's generalised increment, _increment(com, trial))."""
         if ddv > self.dd_max and h > 1e-6 * self.dt_max:
             self.dt = h * max(0.1, 0.8 * self.dd_max / ddv)
             return True
@@ -331,7 +332,7 @@ class _StepControl:
         # beyond what the fruit's own rigid motion carries it
         v, w = self.v, self.w
         rigid = (v + w * self.r_fruit) * h
-        inc = _increment(com, trial).reshape(-1, 6)
+        inc = inc.reshape(-1, 6)
         travel = float(np.max(np.abs(trial.x - com.x))) / (self.travel_max + 1.5 * rigid)
         turn = float(np.max(np.abs(inc[:, 3:]))) / (self.turn_max + 1.5 * w * h)
         if max(travel, turn) > 1 and h > 1e-6 * self.dt_max:
@@ -476,13 +477,14 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
             control.after_failed_newton(h, t)
             continue
         ddv = control.damage_increment(com, out["layer"])
-        if control.too_far(h, ddv, com, trial):
+        step_inc = _increment(com, trial)
+        if control.too_far(h, ddv, com, trial, step_inc):
             book.rejected += 1
             continue
         t += h
         book.accept(com, f_com, out_com, trial, f, out, du_s, t)
         trial.history = {grp.name: grp.accepted(out[grp.name]) for grp in sysm.elements}
-        prev_inc = drive.from_global(_increment(com, trial))[free]  # (before com moves on)
+        prev_inc = drive.from_global(step_inc)[free]
         prev_inc_dt = h
         com, f_com, out_com = trial, f, out
         if book.stalk_broken or _separated(p, sysm, out["layer"]):   # the pick ends either way
