@@ -512,140 +512,132 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
 
 
 @jit
-def _cross(a, b, out):
-    out[0] = a[1] * b[2] - a[2] * b[1]
-    out[1] = a[2] * b[0] - a[0] * b[2]
-    out[2] = a[0] * b[1] - a[1] * b[0]
+def _cr(a, b):
+    """a x b of 3-tuples"""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 @jit
-def _mv(m, y, out):
-    """out = m y"""
-    for i in range(3):
-        out[i] = m[i, 0] * y[0] + m[i, 1] * y[1] + m[i, 2] * y[2]
+def _m9(m):
+    """The 3x3 array m as a 9-tuple (row-major): kept in registers, no array views."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
 
 
 @jit
-def _mtv(m, y, out):
-    """out = m^T y"""
-    for i in range(3):
-        out[i] = m[0, i] * y[0] + m[1, i] * y[1] + m[2, i] * y[2]
+def _mv9(m, y):
+    """m y for a 9-tuple m"""
+    return (m[0] * y[0] + m[1] * y[1] + m[2] * y[2], m[3] * y[0] + m[4] * y[1] + m[5] * y[2],
+            m[6] * y[0] + m[7] * y[1] + m[8] * y[2])
 
 
 @jit
-def _d_jtv(phi, dphi, y, c1, dc1, c2, dc2, out, t):
-    """out = dJ^T y for J = I + c1 K + c2 K^2, K = [phi]x, along dphi (dK = [dphi]x), dc1 and
-    dc2 the coefficients' derivatives: dJ^T y = -(dc1 K + c1 dK) y + dc2 K^2 y + c2 (K dK + dK K) y."""
-    _cross(dphi, y, t[0])          # dK y
-    _cross(phi, y, t[1])           # K y
-    _cross(phi, t[1], t[2])        # K K y
-    _cross(phi, t[0], t[3])        # K dK y
-    _cross(dphi, t[1], t[4])       # dK K y
-    for i in range(3):
-        out[i] = -(dc1 * t[1, i] + c1 * t[0, i]) + dc2 * t[2, i] + c2 * (t[3, i] + t[4, i])
+def _mtv9(m, y):
+    """m^T y for a 9-tuple m"""
+    return (m[0] * y[0] + m[3] * y[1] + m[6] * y[2], m[1] * y[0] + m[4] * y[1] + m[7] * y[2],
+            m[2] * y[0] + m[5] * y[1] + m[8] * y[2])
 
 
 @jit
-def _dki_t(phi, dphi, y, c, dc2, l2, ki, j, out, t):
-    """out = dKi^T y along the spin dtheta = e_j of node 2, Ki = J_r^-1(phi) L2^T:
+def _d_jtv(phi, dphi, y, c1, dc1, c2, dc2):
+    """dJ^T y for J = I + c1 K + c2 K^2, K = [phi]x, along dphi (dK = [dphi]x), dc1 and dc2 the
+    coefficients' derivatives: dJ^T y = -(dc1 K + c1 dK) y + dc2 K^2 y + c2 (K dK + dK K) y."""
+    t0 = _cr(dphi, y)       # dK y
+    t1 = _cr(phi, y)        # K y
+    t2 = _cr(phi, t1)       # K K y
+    t3 = _cr(phi, t0)       # K dK y
+    t4 = _cr(dphi, t1)      # dK K y
+    return (-(dc1 * t1[0] + c1 * t0[0]) + dc2 * t2[0] + c2 * (t3[0] + t4[0]),
+            -(dc1 * t1[1] + c1 * t0[1]) + dc2 * t2[1] + c2 * (t3[1] + t4[1]),
+            -(dc1 * t1[2] + c1 * t0[2]) + dc2 * t2[2] + c2 * (t3[2] + t4[2]))
+
+
+@jit
+def _dki_t(phi, dphi, y, c, dc2, l2, ki, j):
+    """dKi^T y along the spin dtheta = e_j of node 2, Ki = J_r^-1(phi) L2^T:
     dKi^T y = L2 (dJ_r^-1^T y) + e_j x (Ki^T y) (dL2^T = -L2^T [e_j]x)."""
-    g, p = t[14], t[15]
-    _d_jtv(phi, dphi, y, 0.5, 0.0, c, dc2, g, t)
-    _mv(l2, g, out)
-    _mtv(ki, y, p)
-    # + (e_j x p)
+    o0, o1, o2 = _mv9(l2, _d_jtv(phi, dphi, y, 0.5, 0.0, c, dc2))
+    p = _mtv9(ki, y)
     if j == 0:
-        out[1] -= p[2]
-        out[2] += p[1]
+        o1 -= p[2]
+        o2 += p[1]
     elif j == 1:
-        out[0] += p[2]
-        out[2] -= p[0]
+        o0 += p[2]
+        o2 -= p[0]
     else:
-        out[0] -= p[1]
-        out[1] += p[0]
+        o0 -= p[1]
+        o1 += p[0]
+    return (o0, o1, o2)
 
 
 @jit
-def _beam_k2(length, cg, ck, plastic, wm, wv, dsec, k2, t):
+def _beam_k2(length, cg, ck, plastic, wm, wv, dsec, k2):
     """The second node's tangent columns k2 (12, 6) of one beam, analytically from the
     unperturbed evaluation's quantities (wm, wv of _beam_rotations and _beam_forces; dsec of a
     fibre section): the derivative of f = L0 B^T s along the translations and the spatial spins
     of node 2 (R2 <- (I + [dtheta]x) R2, the complex step's directions), with
     dphi = Ki dtheta, dLm = Lm [w]x for w = pm dtheta / 2, dL2 = [dtheta]x L2 and
     dv = Lm^T dx + v x w; the coefficients of J_r^-1(phi) and J_r(phi/2) are differentiated by
-    a scalar complex step. ``t``: work space (20, 3)."""
-    l2, lm, jh, ki, pm = wm[1], wm[4], wm[9], wm[12], wm[13]
-    phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
-    t2 = _dot3(phi, phi)
+    a scalar complex step. 3-vectors and 3x3 matrices are tuples here (registers, not arrays)."""
+    l2, lm, jh, ki, pm = _m9(wm[1]), _m9(wm[4]), _m9(wm[9]), _m9(wm[12]), _m9(wm[13])
+    phi = (wv[0, 0], wv[0, 1], wv[0, 2])
+    v = (wv[1, 0], wv[1, 1], wv[1, 2])
+    s0 = (wv[4, 0], wv[4, 1], wv[4, 2])
+    s1 = (wv[5, 0], wv[5, 1], wv[5, 2])
+    t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
     c = _jr_inv_c(t2)
     dc = _jr_inv_c(complex(t2, H_CS)).imag / H_CS
     a, b = _jr_half_ab(0.25 * t2)
     ac, bc = _jr_half_ab(complex(0.25 * t2, H_CS))
     da, db = ac.imag / H_CS, bc.imag / H_CS     # with respect to |phi/2|^2
-    dv, dphi, w, ds0, ds1 = t[5], t[6], t[7], t[8], t[9]
-    sv, dsv, y, u, dk, dpa, jsv = t[10], t[11], t[12], t[13], t[17], t[18], t[19]
-    _cross(s0, v, sv)                  # vl^T s0 = Lm (s0 x v), a^T s0 = pm^T (s0 x v) / 2
-    _mtv(jh, sv, jsv)
+    sv = _cr(s0, v)                    # vl^T s0 = Lm (s0 x v), a^T s0 = pm^T (s0 x v) / 2
+    jsv = _mtv9(jh, sv)
+    zero = (0.0, 0.0, 0.0)
     for col in range(6):
         rot = col >= 3
         j = col - 3
         if rot:
-            for i in range(3):
-                dphi[i] = ki[i, j]
-                w[i] = 0.5 * pm[i, j]
-            _cross(v, w, dv)
+            dphi = (ki[j], ki[3 + j], ki[6 + j])
+            w = (0.5 * pm[j], 0.5 * pm[3 + j], 0.5 * pm[6 + j])
+            dv = _cr(v, w)
         else:
-            for i in range(3):
-                dphi[i] = 0.0
-                w[i] = 0.0
-                dv[i] = lm[col, i]
+            dphi = zero
+            w = zero
+            dv = (lm[3 * col], lm[3 * col + 1], lm[3 * col + 2])
         # the strains' and the resultants' derivatives
         e0, e1, e2 = dv[0] / length, dv[1] / length, dv[2] / length
         k0, k1, kz = dphi[0] / length, dphi[1] / length, dphi[2] / length
         if plastic:
-            ds0[0] = cg[0] * e0
-            ds0[1] = cg[1] * e1
-            ds0[2] = dsec[0, 0] * e2 + dsec[0, 1] * k0 + dsec[0, 2] * k1
-            ds1[0] = dsec[1, 0] * e2 + dsec[1, 1] * k0 + dsec[1, 2] * k1
-            ds1[1] = dsec[2, 0] * e2 + dsec[2, 1] * k0 + dsec[2, 2] * k1
-            ds1[2] = ck[2] * kz
+            ds0 = (cg[0] * e0, cg[1] * e1, dsec[0, 0] * e2 + dsec[0, 1] * k0 + dsec[0, 2] * k1)
+            ds1 = (dsec[1, 0] * e2 + dsec[1, 1] * k0 + dsec[1, 2] * k1,
+                   dsec[2, 0] * e2 + dsec[2, 1] * k0 + dsec[2, 2] * k1, ck[2] * kz)
         else:
-            ds0[0], ds0[1], ds0[2] = cg[0] * e0, cg[1] * e1, cg[2] * e2
-            ds1[0], ds1[1], ds1[2] = ck[0] * k0, ck[1] * k1, ck[2] * kz
+            ds0 = (cg[0] * e0, cg[1] * e1, cg[2] * e2)
+            ds1 = (ck[0] * k0, ck[1] * k1, ck[2] * kz)
         # d(Lm s0) = Lm (w x s0 + ds0)
-        _cross(w, s0, y)
-        for i in range(3):
-            y[i] += ds0[i]
-        _mv(lm, y, u)
+        y = _cr(w, s0)
+        u = _mv9(lm, (y[0] + ds0[0], y[1] + ds0[1], y[2] + ds0[2]))
         for i in range(3):
             k2[i, col] = -u[i]
             k2[6 + i, col] = u[i]
         # d(s0 x v), then d(vl^T s0) = Lm (w x (s0 x v) + d(s0 x v))
-        _cross(ds0, v, dsv)
-        _cross(s0, dv, y)
-        for i in range(3):
-            dsv[i] += y[i]
-        _cross(w, sv, y)
-        for i in range(3):
-            y[i] += dsv[i]
-        _mv(lm, y, u)
+        y1 = _cr(ds0, v)
+        y2 = _cr(s0, dv)
+        dsv = (y1[0] + y2[0], y1[1] + y2[1], y1[2] + y2[2])
+        y = _cr(w, sv)
+        u = _mv9(lm, (y[0] + dsv[0], y[1] + dsv[1], y[2] + dsv[2]))
         # d(a^T s0) = (dpm^T (s0 x v) + pm^T d(s0 x v)) / 2 and d(ki^T s1) = dki^T s1 + ki^T ds1
-        _mtv(pm, dsv, dpa)
-        _mtv(ki, ds1, dk)
+        dpa = _mtv9(pm, dsv)
+        dk = _mtv9(ki, ds1)
         if rot:
-            dt2 = 2.0 * _dot3(phi, dphi)
-            _dki_t(phi, dphi, s1, c, dc * dt2, l2, ki, j, y, t)
-            for i in range(3):
-                dk[i] += y[i]
+            dt2 = 2.0 * (phi[0] * dphi[0] + phi[1] * dphi[1] + phi[2] * dphi[2])
+            y = _dki_t(phi, dphi, s1, c, dc * dt2, l2, ki, j)
+            dk = (dk[0] + y[0], dk[1] + y[1], dk[2] + y[2])
             # dpm^T sv = dki^T (jh^T sv) + ki^T (dJh^T sv), pm = jh ki, J_r(phi/2) = I - a K/2 + b K^2/4
-            _dki_t(phi, dphi, jsv, c, dc * dt2, l2, ki, j, y, t)
-            for i in range(3):
-                dpa[i] += y[i]
+            y = _dki_t(phi, dphi, jsv, c, dc * dt2, l2, ki, j)
+            dpa = (dpa[0] + y[0], dpa[1] + y[1], dpa[2] + y[2])
             dth = 0.25 * dt2
-            _d_jtv(phi, dphi, sv, -0.5 * a, -0.5 * da * dth, 0.25 * b, 0.25 * db * dth, y, t)
-            _mtv(ki, y, w)             # (w is not needed any more)
-            for i in range(3):
-                dpa[i] += w[i]
+            y = _mtv9(ki, _d_jtv(phi, dphi, sv, -0.5 * a, -0.5 * da * dth, 0.25 * b, 0.25 * db * dth))
+            dpa = (dpa[0] + y[0], dpa[1] + y[1], dpa[2] + y[2])
         for i in range(3):
             g = 0.5 * dpa[i] + dk[i]
             k2[3 + i, col] = u[i] - g
@@ -704,7 +696,6 @@ def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strai
     dsec = np.zeros((3, 3))
     wm = np.empty((14, 3, 3))
     wv = np.empty((6, 3))
-    wt = np.empty((20, 3))
     strain = np.empty(6)
     for el in range(lo, hi):
         a, b = nodes[el, 0], nodes[el, 1]
@@ -722,7 +713,7 @@ def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strai
             strain_out[el, i] = strain[i]
         if not tangent:
             continue
-        _beam_k2(length[el], cg[el], ck[el], plastic, wm, wv, dsec, k2, wt)
+        _beam_k2(length[el], cg[el], ck[el], plastic, wm, wv, dsec, k2)
         _full_tangent(k2, f0, x[a], x[b], ke)
         for i in range(12):
             for j in range(12):
@@ -871,48 +862,51 @@ def _layer_k2(lam, ccs, xj, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, pts, 
     """The stalk node T's tangent columns k2 (12, 6) of the layer, analytically from the real
     evaluation's per-point outputs pts: along a translation dx of T the opening changes by
     da = dx, along a spin dtheta by da = db = dtheta x b (b = R_T E_L Y); the traction by
-    lam D lam^T da (D: _cohesive_tangent), and the forces as _layer_eval sums them."""
+    lam D lam^T da (D: _cohesive_tangent), and the forces as _layer_eval sums them.
+    3-vectors and 3x3 matrices are tuples (registers) inside the loop over points."""
     rte = np.empty((3, 3))
     _mm(rt, frame, rte)
+    r9, l9 = _m9(rte), _m9(lam)
     dmat = np.empty((3, 3))
-    g = np.empty((3, 3))
-    tmp = np.empty((3, 3))
     resc = np.empty(8, np.complex128)
-    bb = np.empty(3)
-    ac = np.empty(3)
-    tau = np.empty(3)
-    da = np.empty(3)
-    dtau = np.empty(3)
     for i in range(12):
         for c in range(6):
             k2[i, c] = 0.0
     for p in range(w.shape[0]):
-        pt = pts[p]
-        _cohesive_tangent(law, pt[0], pt[1], pt[2], d_old[p], dv_old[p], dt_s, pt, dmat, resc)
+        _cohesive_tangent(law, pts[p, 0], pts[p, 1], pts[p, 2], d_old[p], dv_old[p], dt_s, pts[p], dmat, resc)
+        d9 = _m9(dmat)
+        wp = w[p]
         # G = lam D lam^T w: d tau / d a
-        _mm(lam, dmat, tmp)
-        for i in range(3):
-            for j in range(3):
-                g[i, j] = (tmp[i, 0] * lam[j, 0] + tmp[i, 1] * lam[j, 1] + tmp[i, 2] * lam[j, 2]) * w[p]
-        for i in range(3):
-            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-        for i in range(3):
-            ac[i] = xt[i] + bb[i] - xj[i]        # a + c
-            tau[i] = (lam[i, 0] * pt[3] + lam[i, 1] * pt[4] + lam[i, 2] * pt[5]) * w[p]
+        t9 = (l9[0] * d9[0] + l9[1] * d9[3] + l9[2] * d9[6], l9[0] * d9[1] + l9[1] * d9[4] + l9[2] * d9[7],
+              l9[0] * d9[2] + l9[1] * d9[5] + l9[2] * d9[8],
+              l9[3] * d9[0] + l9[4] * d9[3] + l9[5] * d9[6], l9[3] * d9[1] + l9[4] * d9[4] + l9[5] * d9[7],
+              l9[3] * d9[2] + l9[4] * d9[5] + l9[5] * d9[8],
+              l9[6] * d9[0] + l9[7] * d9[3] + l9[8] * d9[6], l9[6] * d9[1] + l9[7] * d9[4] + l9[8] * d9[7],
+              l9[6] * d9[2] + l9[7] * d9[5] + l9[8] * d9[8])
+        g9 = ((t9[0] * l9[0] + t9[1] * l9[1] + t9[2] * l9[2]) * wp, (t9[0] * l9[3] + t9[1] * l9[4] + t9[2] * l9[5]) * wp,
+              (t9[0] * l9[6] + t9[1] * l9[7] + t9[2] * l9[8]) * wp,
+              (t9[3] * l9[0] + t9[4] * l9[1] + t9[5] * l9[2]) * wp, (t9[3] * l9[3] + t9[4] * l9[4] + t9[5] * l9[5]) * wp,
+              (t9[3] * l9[6] + t9[4] * l9[7] + t9[5] * l9[8]) * wp,
+              (t9[6] * l9[0] + t9[7] * l9[1] + t9[8] * l9[2]) * wp, (t9[6] * l9[3] + t9[7] * l9[4] + t9[8] * l9[5]) * wp,
+              (t9[6] * l9[6] + t9[7] * l9[7] + t9[8] * l9[8]) * wp)
+        bb = _mv9(r9, (y[p, 0], y[p, 1], y[p, 2]))
+        ac = (xt[0] + bb[0] - xj[0], xt[1] + bb[1] - xj[1], xt[2] + bb[2] - xj[2])     # a + c
+        tau = _mv9(l9, (pts[p, 3], pts[p, 4], pts[p, 5]))
+        tau = (tau[0] * wp, tau[1] * wp, tau[2] * wp)
         for c in range(6):
-            if c < 3:
-                da[0], da[1], da[2] = 0.0, 0.0, 0.0
-                da[c] = 1.0
+            if c == 0:
+                da = (1.0, 0.0, 0.0)
+            elif c == 1:
+                da = (0.0, 1.0, 0.0)
+            elif c == 2:
+                da = (0.0, 0.0, 1.0)
+            elif c == 3:     # e_j x b
+                da = (0.0, -bb[2], bb[1])
+            elif c == 4:
+                da = (bb[2], 0.0, -bb[0])
             else:
-                j = c - 3
-                # e_j x b
-                if j == 0:
-                    da[0], da[1], da[2] = 0.0, -bb[2], bb[1]
-                elif j == 1:
-                    da[0], da[1], da[2] = bb[2], 0.0, -bb[0]
-                else:
-                    da[0], da[1], da[2] = -bb[1], bb[0], 0.0
-            _mv(g, da, dtau)
+                da = (-bb[1], bb[0], 0.0)
+            dtau = _mv9(g9, da)
             k2[6, c] += dtau[0]
             k2[7, c] += dtau[1]
             k2[8, c] += dtau[2]
