@@ -215,42 +215,74 @@ def _mm(a, b, out):
 
 
 @jit
-def _mtm(a, b, out):
-    """a^T b"""
-    for i in range(3):
-        for j in range(3):
-            s = a[0, i] * b[0, j]
-            s += a[1, i] * b[1, j]
-            s += a[2, i] * b[2, j]
-            out[i, j] = s
-
-
-@jit
 def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+# 3x3 matrices below are 9-tuples in row-major order (registers, not arrays)
+
 @jit
-def _quat(q, v):
-    """Unit quaternion (w, v) of a rotation matrix (angle below ~170 deg); v written in place."""
-    tr = q[0, 0] + q[1, 1] + q[2, 2]
+def _m9(m):
+    """The 3x3 array m as a 9-tuple."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+
+
+@jit
+def _skew9(v):
+    return (0.0, -v[2], v[1], v[2], 0.0, -v[0], -v[1], v[0], 0.0)
+
+
+@jit
+def _mm9(a, b):
+    """a b"""
+    return (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+            a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[3] + a[5] * b[6], a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+            a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+            a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+
+
+@jit
+def _mtm9(a, b):
+    """a^T b"""
+    return (a[0] * b[0] + a[3] * b[3] + a[6] * b[6], a[0] * b[1] + a[3] * b[4] + a[6] * b[7],
+            a[0] * b[2] + a[3] * b[5] + a[6] * b[8],
+            a[1] * b[0] + a[4] * b[3] + a[7] * b[6], a[1] * b[1] + a[4] * b[4] + a[7] * b[7],
+            a[1] * b[2] + a[4] * b[5] + a[7] * b[8],
+            a[2] * b[0] + a[5] * b[3] + a[8] * b[6], a[2] * b[1] + a[5] * b[4] + a[8] * b[7],
+            a[2] * b[2] + a[5] * b[5] + a[8] * b[8])
+
+
+@jit
+def _mbt9(a, b):
+    """a b^T"""
+    return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2], a[0] * b[3] + a[1] * b[4] + a[2] * b[5],
+            a[0] * b[6] + a[1] * b[7] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[1] + a[5] * b[2], a[3] * b[3] + a[4] * b[4] + a[5] * b[5],
+            a[3] * b[6] + a[4] * b[7] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[1] + a[8] * b[2], a[6] * b[3] + a[7] * b[4] + a[8] * b[5],
+            a[6] * b[6] + a[7] * b[7] + a[8] * b[8])
+
+
+@jit
+def _eye_plus(m):
+    """I + m"""
+    return (m[0] + 1.0, m[1], m[2], m[3], m[4] + 1.0, m[5], m[6], m[7], m[8] + 1.0)
+
+
+@jit
+def _quat(q):
+    """Unit quaternion (w, v) of a rotation matrix (9-tuple; angle below ~170 deg)."""
+    tr = q[0] + q[4] + q[8]
     w = 0.5 * _sqrt(1.0 + tr)
     w2 = 2.0 * w
-    v[0] = _div(0.5 * (q[2, 1] - q[1, 2]), w2)
-    v[1] = _div(0.5 * (q[0, 2] - q[2, 0]), w2)
-    v[2] = _div(0.5 * (q[1, 0] - q[0, 1]), w2)
-    return w
+    return w, (_div(0.5 * (q[7] - q[5]), w2), _div(0.5 * (q[2] - q[6]), w2), _div(0.5 * (q[3] - q[1]), w2))
 
 
 @jit
-def _logm(q, phi, v):
-    w = _quat(q, v)
-    _logq(w, v, phi)
-
-
-@jit
-def _logq(w, v, phi):
-    """log of the unit quaternion (w, v): the rotation vector phi (3,)."""
+def _logq(w, v):
+    """log of the unit quaternion (w, v): the rotation vector."""
     s2 = _dot3(v, v)
     if s2.real < _SMALL:
         r2 = _div(s2, w * w)
@@ -258,24 +290,20 @@ def _logq(w, v, phi):
     else:
         s = _sqrt(s2)
         g = _div(2.0 * _atan(_div(s, w)), s)
-    for i in range(3):
-        phi[i] = v[i] * g
+    return (v[0] * g, v[1] * g, v[2] * g)
 
 
 @jit
-def _half_rotation_q(w, v, out, k, kk):
-    """The half rotation of the unit quaternion (w, v) (v is overwritten)."""
+def _half_rotation_q(w, v):
+    """The half rotation of the unit quaternion (w, v), a 9-tuple."""
     wp = 1.0 + w
     n = _sqrt(wp * wp + _dot3(v, v))
     wn = _div(wp, n)
-    for i in range(3):
-        v[i] = _div(v[i], n)
-    _skew(v, k)
-    _mm(k, k, kk)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 2.0 * wn * k[i, j] + 2.0 * kk[i, j]
-        out[i, i] += 1.0
+    k = _skew9((_div(v[0], n), _div(v[1], n), _div(v[2], n)))
+    kk = _mm9(k, k)
+    return _eye_plus((2.0 * wn * k[0] + 2.0 * kk[0], 2.0 * wn * k[1] + 2.0 * kk[1], 2.0 * wn * k[2] + 2.0 * kk[2],
+                      2.0 * wn * k[3] + 2.0 * kk[3], 2.0 * wn * k[4] + 2.0 * kk[4], 2.0 * wn * k[5] + 2.0 * kk[5],
+                      2.0 * wn * k[6] + 2.0 * kk[6], 2.0 * wn * k[7] + 2.0 * kk[7], 2.0 * wn * k[8] + 2.0 * kk[8]))
 
 
 @jit
@@ -292,18 +320,6 @@ def _jr_half_ab(t2):
 
 
 @jit
-def _jr_half(t2, k, kk, out):
-    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
-    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
-    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
-    a, b = _jr_half_ab(0.25 * t2)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = -a * (0.5 * k[i, j]) + b * (0.25 * kk[i, j])
-        out[i, i] += 1.0
-
-
-@jit
 def _jr_inv_c(t2):
     """The coefficient c of J_r^-1(phi) = I + [phi]x / 2 + c [phi]x^2 at t2 = |phi|^2."""
     if t2.real < _SMALL:
@@ -313,14 +329,24 @@ def _jr_inv_c(t2):
 
 
 @jit
-def _jr_inv(phi, out, k, kk):
-    c = _jr_inv_c(_dot3(phi, phi))
-    _skew(phi, k)
-    _mm(k, k, kk)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 0.5 * k[i, j] + c * kk[i, j]
-        out[i, i] += 1.0
+def _jr_pair(phi):
+    """J_r^-1(phi) and J_r(phi / 2) (rotations.jr): halving is exact in binary, so |phi/2|^2 =
+    |phi|^2 / 4, [phi/2]x = [phi]x / 2 and its square [phi]x^2 / 4 are the very numbers a direct
+    evaluation at phi / 2 would compute."""
+    t2 = _dot3(phi, phi)
+    c = _jr_inv_c(t2)
+    k = _skew9(phi)
+    kk = _mm9(k, k)
+    jinv = _eye_plus((0.5 * k[0] + c * kk[0], 0.5 * k[1] + c * kk[1], 0.5 * k[2] + c * kk[2],
+                      0.5 * k[3] + c * kk[3], 0.5 * k[4] + c * kk[4], 0.5 * k[5] + c * kk[5],
+                      0.5 * k[6] + c * kk[6], 0.5 * k[7] + c * kk[7], 0.5 * k[8] + c * kk[8]))
+    a, b = _jr_half_ab(0.25 * _dot3(phi, phi))
+    jh = _eye_plus((-a * (0.5 * k[0]) + b * (0.25 * kk[0]), -a * (0.5 * k[1]) + b * (0.25 * kk[1]),
+                    -a * (0.5 * k[2]) + b * (0.25 * kk[2]), -a * (0.5 * k[3]) + b * (0.25 * kk[3]),
+                    -a * (0.5 * k[4]) + b * (0.25 * kk[4]), -a * (0.5 * k[5]) + b * (0.25 * kk[5]),
+                    -a * (0.5 * k[6]) + b * (0.25 * kk[6]), -a * (0.5 * k[7]) + b * (0.25 * kk[7]),
+                    -a * (0.5 * k[8]) + b * (0.25 * kk[8])))
+    return jinv, jh
 
 
 # --------------------------------------------------------------------------- real rotations (state updates)
@@ -363,15 +389,11 @@ def apply_increment(x, r, inc):
 def increment(xa, ra, xb, rb, out):
     """Generalised increment (n, 6) from state a to b: translations and spatial rotation vectors
     log(R_b R_a^T), as model._increment."""
-    q = np.empty((3, 3))
-    phi = np.empty(3)
-    v = np.empty(3)
     for n in range(xa.shape[0]):
         for i in range(3):
             out[n, i] = xb[n, i] - xa[n, i]
-            for j in range(3):
-                q[i, j] = rb[n, i, 0] * ra[n, j, 0] + rb[n, i, 1] * ra[n, j, 1] + rb[n, i, 2] * ra[n, j, 2]
-        _logm(q, phi, v)
+        w, v = _quat(_mbt9(_m9(rb[n]), _m9(ra[n])))
+        phi = _logq(w, v)
         for i in range(3):
             out[n, 3 + i] = phi[i]
 
@@ -398,41 +420,32 @@ def _fibre_real(e, h, sy, su, eps, ep_old, alpha_old):
 
 
 @jit
-def _beam_rotations(r1, r2, frame, wm, wv):
-    """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
-    relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
-    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3)."""
-    l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
-    jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
-    phi, tmp = wv[0], wv[2]
-    _mm(r1, frame, l1)
-    _mm(r2, frame, l2)
-    _mtm(l1, l2, q)
-    w = _quat(q, tmp)          # one quaternion for the log and the half rotation
-    _logq(w, tmp, phi)
-    _half_rotation_q(w, tmp, hq, k, kk)
-    _mm(l1, hq, lm)
-    _jr_inv(phi, jinv, k, kk)
-    _jr_half(_dot3(phi, phi), k, kk, jh)
-    _mm(jh, jinv, t1)
-    # (. @ l2^T)[i, j] = sum_k .[i, k] l2[j, k]
-    for i in range(3):
-        for j in range(3):
-            pm[i, j] = t1[i, 0] * l2[j, 0] + t1[i, 1] * l2[j, 1] + t1[i, 2] * l2[j, 2]
-            ki[i, j] = jinv[i, 0] * l2[j, 0] + jinv[i, 1] * l2[j, 1] + jinv[i, 2] * l2[j, 2]
+def _beam_rotations(r1, r2, frame):
+    """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): the second
+    triad L2, the mid triad Lm, J_r(phi/2), Ki = J_r^-1(phi) L2^T, pm = J_r(phi/2) J_r^-1(phi) L2^T
+    (9-tuples) and the relative rotation vector phi."""
+    fr = _m9(frame)
+    l1 = _mm9(_m9(r1), fr)
+    l2 = _mm9(_m9(r2), fr)
+    w, v = _quat(_mtm9(l1, l2))   # one quaternion for the log and the half rotation
+    phi = _logq(w, v)
+    lm = _mm9(l1, _half_rotation_q(w, v))
+    jinv, jh = _jr_pair(phi)
+    return l2, lm, jh, _mbt9(jinv, l2), _mbt9(_mm9(jh, jinv), l2), phi
 
 
 @jit
 def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-                 f, strain, sig, ep, alpha, wm, wv, dsec):
+                 f, strain, sig, ep, alpha, rot, dsec):
     """The rest of one beam evaluation (after _beam_rotations): strains, resultants and the
-    forces f = L0 B^T s (12,). A fibre section runs its fibres (return mapping) and leaves the
-    consistent tangent dsec (3, 3) of its resultants (N, M1, M2) with respect to (extension,
-    curvature 1, curvature 2) for _beam_k2."""
-    lm, vh, a, vl, ki, pm = wm[4], wm[7], wm[11], wm[10], wm[12], wm[13]
-    phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
-    for i in range(3):
-        v[i] = lm[0, i] * (x2[0] - x1[0]) + lm[1, i] * (x2[1] - x1[1]) + lm[2, i] * (x2[2] - x1[2])
+    forces f = L0 B^T s (12,); returns (v, s0, s1): Lm^T (x2 - x1) and the stress resultants.
+    A fibre section runs its fibres (return mapping) and leaves the consistent tangent dsec
+    (3, 3) of its resultants (N, M1, M2) with respect to (extension, curvature 1, curvature 2)
+    for _beam_k2."""
+    l2, lm, jh, ki, pm, phi = rot
+    d0, d1, d2 = x2[0] - x1[0], x2[1] - x1[1], x2[2] - x1[2]
+    v = (lm[0] * d0 + lm[3] * d1 + lm[6] * d2, lm[1] * d0 + lm[4] * d1 + lm[7] * d2,
+         lm[2] * d0 + lm[5] * d1 + lm[8] * d2)
     for i in range(3):
         strain[i] = _divr(v[i], length)
         strain[3 + i] = _divr(phi[i], length)
@@ -477,50 +490,37 @@ def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old
         dsec[1, 0] = dsec[0, 1]
         dsec[2, 0] = dsec[0, 2]
         dsec[2, 1] = dsec[1, 2]
-        n, m1, m2 = nr, m1r, m2r
-        s0[0] = cg[0] * strain[0]
-        s0[1] = cg[1] * strain[1]
-        s0[2] = n
-        s1[0] = m1
-        s1[1] = m2
-        s1[2] = ck[2] * strain[5]
+        s0 = (cg[0] * strain[0], cg[1] * strain[1], nr)
+        s1 = (m1r, m2r, ck[2] * strain[5])
     else:
-        for i in range(3):
-            s0[i] = strain[i] * cg[i]
-            s1[i] = strain[3 + i] * ck[i]
+        s0 = (strain[0] * cg[0], strain[1] * cg[1], strain[2] * cg[2])
+        s1 = (strain[3] * ck[0], strain[4] * ck[1], strain[5] * ck[2])
     # B^T s with B = [[-Lm^T, [v]x Lm^T - A, Lm^T, A], [0, -Ki, 0, Ki]] / L0 (beam.bmatrix),
     # A = [v]x J_r(phi/2) J_r^-1(phi) L2^T / 2; f = L0 B^T s
-    _skew(v, vh)
-    for i in range(3):
-        for j in range(3):
-            a[i, j] = 0.5 * (vh[i, 0] * pm[0, j] + vh[i, 1] * pm[1, j] + vh[i, 2] * pm[2, j])
-            vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
+    vh = _skew9(v)
+    a = _mm9(vh, pm)
+    vl = _mbt9(vh, lm)
     for j in range(3):
-        fu = _zero_of(f)    # sum_i Lm^T[i, j] s_i = (Lm s)_j
-        fa = _zero_of(f)
-        fk = _zero_of(f)
-        fv = _zero_of(f)
+        fu = 0.0    # sum_i Lm^T[i, j] s_i = (Lm s)_j
+        fa = 0.0
+        fk = 0.0
+        fv = 0.0
         for i in range(3):
-            fu += lm[j, i] * s0[i]
-            fa += a[i, j] * s0[i]
-            fk += ki[i, j] * s1[i]
-            fv += vl[i, j] * s0[i]
+            fu += lm[3 * j + i] * s0[i]
+            fa += (0.5 * a[3 * i + j]) * s0[i]
+            fk += ki[3 * i + j] * s1[i]
+            fv += vl[3 * i + j] * s0[i]
         f[j] = -fu
         f[3 + j] = fv - fa - fk
         f[6 + j] = fu
         f[9 + j] = fa + fk
+    return v, s0, s1
 
 
 @jit
 def _cr(a, b):
     """a x b of 3-tuples"""
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@jit
-def _m9(m):
-    """The 3x3 array m as a 9-tuple (row-major): kept in registers, no array views."""
-    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
 
 
 @jit
@@ -570,19 +570,15 @@ def _dki_t(phi, dphi, y, c, dc2, l2, ki, j):
 
 
 @jit
-def _beam_k2(length, cg, ck, plastic, wm, wv, dsec, k2):
+def _beam_k2(length, cg, ck, plastic, rot, v, s0, s1, dsec, k2):
     """The second node's tangent columns k2 (12, 6) of one beam, analytically from the
-    unperturbed evaluation's quantities (wm, wv of _beam_rotations and _beam_forces; dsec of a
-    fibre section): the derivative of f = L0 B^T s along the translations and the spatial spins
+    unperturbed evaluation's quantities (``rot`` of _beam_rotations, v, s0, s1 of _beam_forces;
+    dsec of a fibre section): the derivative of f = L0 B^T s along the translations and the spatial spins
     of node 2 (R2 <- (I + [dtheta]x) R2, the complex step's directions), with
     dphi = Ki dtheta, dLm = Lm [w]x for w = pm dtheta / 2, dL2 = [dtheta]x L2 and
     dv = Lm^T dx + v x w; the coefficients of J_r^-1(phi) and J_r(phi/2) are differentiated by
     a scalar complex step. 3-vectors and 3x3 matrices are tuples here (registers, not arrays)."""
-    l2, lm, jh, ki, pm = _m9(wm[1]), _m9(wm[4]), _m9(wm[9]), _m9(wm[12]), _m9(wm[13])
-    phi = (wv[0, 0], wv[0, 1], wv[0, 2])
-    v = (wv[1, 0], wv[1, 1], wv[1, 2])
-    s0 = (wv[4, 0], wv[4, 1], wv[4, 2])
-    s1 = (wv[5, 0], wv[5, 1], wv[5, 2])
+    l2, lm, jh, ki, pm, phi = rot
     t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
     c = _jr_inv_c(t2)
     dc = _jr_inv_c(complex(t2, H_CS)).imag / H_CS
@@ -694,8 +690,6 @@ def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strai
     f0 = np.empty(12)
     ke = np.empty((12, 12))
     dsec = np.zeros((3, 3))
-    wm = np.empty((14, 3, 3))
-    wv = np.empty((6, 3))
     strain = np.empty(6)
     for el in range(lo, hi):
         a, b = nodes[el, 0], nodes[el, 1]
@@ -703,17 +697,17 @@ def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strai
         plastic = gplastic[g] != 0
         p0, nf, o = gfib[g], gfib[g + 1] - gfib[g], eoff[el]
         fyg, fwg = fy[p0:p0 + nf], fw[p0:p0 + nf]
-        _beam_rotations(r[a], r[b], frame[el], wm, wv)
-        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fyg, fwg, gmat[g], ep_old[o:o + nf],
-                     alpha_old[o:o + nf], f0, strain, sig_out[o:o + nf], ep_out[o:o + nf], alpha_out[o:o + nf],
-                     wm, wv, dsec)
+        rot = _beam_rotations(r[a], r[b], frame[el])
+        v, s0, s1 = _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fyg, fwg, gmat[g], ep_old[o:o + nf],
+                                 alpha_old[o:o + nf], f0, strain, sig_out[o:o + nf], ep_out[o:o + nf],
+                                 alpha_out[o:o + nf], rot, dsec)
         for i in range(12):
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
             strain_out[el, i] = strain[i]
         if not tangent:
             continue
-        _beam_k2(length[el], cg[el], ck[el], plastic, wm, wv, dsec, k2)
+        _beam_k2(length[el], cg[el], ck[el], plastic, rot, v, s0, s1, dsec, k2)
         _full_tangent(k2, f0, x[a], x[b], ke)
         for i in range(12):
             for j in range(12):
