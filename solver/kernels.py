@@ -149,28 +149,28 @@ def _sin_impl(z):
     return lambda z: math.sin(z)
 
 
-def _zero_of(a):
-    """0 of the array a's number type"""
+def _zero_like(z):
+    """0 of z's number type"""
     raise NotImplementedError("compiled code only")
 
 
-@overload(_zero_of, jit_options=_OVERLOAD_OPTIONS)
-def _zero_of_impl(a):
-    if _is_complex(a.dtype):
-        return lambda a: 0.0 + 0.0j
-    return lambda a: 0.0
+@overload(_zero_like, jit_options=_OVERLOAD_OPTIONS)
+def _zero_like_impl(z):
+    if _is_complex(z):
+        return lambda z: 0.0 + 0.0j
+    return lambda z: 0.0
 
 
-def _number_of(re, im, a):
-    """re + i im in the array a's number type (a real array: re)"""
+def _real_like(re, z):
+    """the real number re in z's number type"""
     raise NotImplementedError("compiled code only")
 
 
-@overload(_number_of, jit_options=_OVERLOAD_OPTIONS)
-def _number_of_impl(re, im, a):
-    if _is_complex(a.dtype):
-        return lambda re, im, a: complex(re, im)
-    return lambda re, im, a: re
+@overload(_real_like, jit_options=_OVERLOAD_OPTIONS)
+def _real_like_impl(re, z):
+    if _is_complex(z):
+        return lambda re, z: complex(re, 0.0)
+    return lambda re, z: re
 
 
 def _pow(z, p):
@@ -717,11 +717,11 @@ def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strai
 # --------------------------------------------------------------------------- cohesive layer
 
 @jit
-def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
+def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s):
     """cohesive.update at one point; law = (K, dn, ds, G1, G2, bk?, exponent, viscosity).
-    Writes res = (t0, t1, t2, d, dv, delta, d0, df)."""
+    Returns (t0, t1, t2, d, dv, delta, d0, df) in the openings' number type."""
     k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
-    zero = _zero_of(res)
+    zero = _zero_like(g0)
     gn = g2 if g2.real > 0 else zero
     gs2 = g0 * g0 + g1 * g1
     d2 = gn * gn + gs2
@@ -731,9 +731,9 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
         m_s = _div(gs2, d2)
     else:
         delta = zero
-        m_n = _number_of(1.0, 0.0, res)
+        m_n = _real_like(1.0, g0)
         m_s = zero
-    d0 = _div(_number_of(dn * ds, 0.0, res), _sqrt(ds * ds * m_n + dn * dn * m_s))
+    d0 = _div(_real_like(dn * ds, g0), _sqrt(ds * ds * m_n + dn * dn * m_s))
     if bk == 0.0:
         pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else zero
         ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else zero
@@ -747,22 +747,15 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
     else:
         d_trial = zero
     if d_trial.real > 1.0:
-        d_trial = _number_of(1.0, 0.0, res)
-    d = d_trial if d_trial.real > d_old.real else _number_of(d_old, 0.0, res)
+        d_trial = _real_like(1.0, g0)
+    d = d_trial if d_trial.real > d_old.real else _real_like(d_old, g0)
     if eta > 0:
         rr = dt_s / eta
         dv = _divr(dv_old + rr * d, 1.0 + rr)
     else:
         dv = d
     s = 1.0 - dv
-    res[0] = s * k * g0
-    res[1] = s * k * g1
-    res[2] = s * k * g2 if g2.real > 0 else k * g2
-    res[3] = d
-    res[4] = dv
-    res[5] = delta
-    res[6] = d0
-    res[7] = df
+    return (s * k * g0, s * k * g1, s * k * g2 if g2.real > 0 else k * g2, d, dv, delta, d0, df)
 
 
 @jit
@@ -781,29 +774,20 @@ def _layer_face(rj, frame, offset, y, lam, ccs):
 @jit
 def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
     """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
-    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face.
-    """
-    rte = np.empty_like(lam)
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face."""
+    rte = np.empty((3, 3))
     _mm(rt, frame, rte)
-    res = np.empty_like(f[:8])
+    r9, l9 = _m9(rte), _m9(lam)
     for i in range(12):
         f[i] = 0.0
-    bb = np.empty_like(f[:3])
-    aa = np.empty_like(f[:3])
-    tau = np.empty_like(f[:3])
     for p in range(w.shape[0]):
-        cc = ccs[p]
-        for i in range(3):
-            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-        for i in range(3):
-            aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
-        g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
-        g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
-        g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
-        _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
-        for i in range(3):
-            tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
-        ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
+        bb = _mv9(r9, (y[p, 0], y[p, 1], y[p, 2]))
+        aa = (xt[0] + bb[0] - xj[0] - ccs[p, 0], xt[1] + bb[1] - xj[1] - ccs[p, 1], xt[2] + bb[2] - xj[2] - ccs[p, 2])
+        g0, g1, g2 = _mtv9(l9, aa)
+        res = _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s)
+        tau = _mv9(l9, (res[0], res[1], res[2]))
+        tau = (tau[0] * w[p], tau[1] * w[p], tau[2] * w[p])
+        ac0, ac1, ac2 = aa[0] + ccs[p, 0], aa[1] + ccs[p, 1], aa[2] + ccs[p, 2]
         f[6] += tau[0]
         f[7] += tau[1]
         f[8] += tau[2]
@@ -823,7 +807,7 @@ def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, 
 
 
 @jit
-def _cohesive_tangent(law, g0, g1, g2, d_old, dv_old, dt_s, pt, dmat, resc):
+def _cohesive_tangent(law, g0, g1, g2, d_old, dv_old, dt_s, pt, dmat):
     """dmat (3, 3) = d traction / d opening at one point, from its real outputs pt (see
     _layer_eval): while the damage grows (the trial damage beyond onset lies above the
     committed one and below 1) by three complex steps of the law, else in closed form
@@ -837,8 +821,8 @@ def _cohesive_tangent(law, g0, g1, g2, d_old, dv_old, dt_s, pt, dmat, resc):
     if growing:
         h = 1j * H_CS
         for m in range(3):
-            _cohesive_point(law, g0 + (h if m == 0 else 0.0), g1 + (h if m == 1 else 0.0),
-                            g2 + (h if m == 2 else 0.0), d_old, dv_old, dt_s, resc)
+            resc = _cohesive_point(law, g0 + (h if m == 0 else 0.0), g1 + (h if m == 1 else 0.0),
+                                   g2 + (h if m == 2 else 0.0), d_old, dv_old, dt_s)
             for i in range(3):
                 dmat[i, m] = resc[i].imag / H_CS
         return
@@ -862,12 +846,11 @@ def _layer_k2(lam, ccs, xj, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, pts, 
     _mm(rt, frame, rte)
     r9, l9 = _m9(rte), _m9(lam)
     dmat = np.empty((3, 3))
-    resc = np.empty(8, np.complex128)
     for i in range(12):
         for c in range(6):
             k2[i, c] = 0.0
     for p in range(w.shape[0]):
-        _cohesive_tangent(law, pts[p, 0], pts[p, 1], pts[p, 2], d_old[p], dv_old[p], dt_s, pts[p], dmat, resc)
+        _cohesive_tangent(law, pts[p, 0], pts[p, 1], pts[p, 2], d_old[p], dv_old[p], dt_s, pts[p], dmat)
         d9 = _m9(dmat)
         wp = w[p]
         # G = lam D lam^T w: d tau / d a
