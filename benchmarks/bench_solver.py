@@ -264,6 +264,7 @@ def _report(first, runs, scaling, camp, repeats, before, after, elapsed, with_ba
             lines.append(f"| {case[0]:g} deg, {case[1]:g} mm/s, {case[2]:g} rad/s | {fid} | {r['dofs']} | "
                          f"{r['points']} | {r['steps']} | {its} | {r['cpu_s']:.3f} | "
                          f"{1e6 * r['cpu_s'] / (its * r['dofs']):.2f} | {1e6 * r['cpu_s'] / (its * r['points']):.2f} |")
+    lines += [""] + _growth(runs, scaling)
     steal = _steal_share(before, after)
     lines += ["", f"Machine: {os.cpu_count()} cores shared with other work; load average "
               f"{' '.join(before['loadavg'])} before, {' '.join(after['loadavg'])} after"
@@ -272,6 +273,26 @@ def _report(first, runs, scaling, camp, repeats, before, after, elapsed, with_ba
     if not with_base:
         lines.append("The previous implementation was not measured (SOLVER_BENCH_BASELINE=0).")
     return lines
+
+
+def _growth(runs, scaling):
+    """How the per-run CPU time grows with the model: least-squares exponents over the four
+    levels of CPU ~ (DOFs x Newton iterations)^p and CPU ~ DOFs^q."""
+    import numpy as np
+    out = []
+    for case in CASES:
+        rows = [runs[("new", tuple(case), fid)] for fid in FIDELITIES] + [scaling[tuple(case)]]
+        cpu = np.log([r["cpu_s"] for r in rows])
+        work = np.log([r["dofs"] * (r["newton"] or 1) for r in rows])
+        dofs = np.log([r["dofs"] for r in rows])
+        p = np.polyfit(work, cpu, 1)[0]
+        q = np.polyfit(dofs, cpu, 1)[0]
+        out.append(f"Growth, {case[0]:g} deg, {case[1]:g} mm/s, {case[2]:g} rad/s (coarse to x4, DOFs x{rows[-1]['dofs'] / rows[0]['dofs']:.1f}): "
+                   f"CPU ~ (DOFs x iterations)^{p:.2f}, CPU ~ DOFs^{q:.2f} (the iterations grow with the finer step limits).")
+    out += ["", "Near-linear in DOFs x Newton iterations: the band LU is O(n b^2) with a bandwidth b that does "
+            "not grow with refinement (a tree of short beams), and the element work is linear in elements and "
+            "section points."]
+    return out
 
 
 if __name__ == "__main__":
