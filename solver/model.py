@@ -12,7 +12,8 @@ Failure after the peak is unstable under displacement control; the paper's visco
 regularisation of damage (Eq. 10, eta = ``viscosity_s``) makes each increment well posed, and
 adaptive steps (cut on Newton failure or a large damage increment, grown after easy steps)
 carry the solution through the snap-back. Each step is solved by Newton's method with the
-consistent tangent (complex-step derivative of the element forces).
+consistent tangent (analytic, equal to the complex-step derivative of the element forces to
+round-off), in one compiled call per step (kernels.newton) for systems of beams and the layer.
 
 The time loop (``_run``) delegates by job: ``_StepControl`` chooses and checks the step size,
 ``_newton`` solves one step, ``_Bookkeeping`` keeps the energy ledger, the histories and the

@@ -7,8 +7,8 @@ centre C is half the fruit's axial diameter below S.
 
 The system is a list of element groups (solver.elements: beams, the cohesive layer, and any
 a physics effect adds, solver.effects); ``assemble`` loops over them and each adds its
-internal forces and, when asked, its tangent (complex-step derivative, exact to round-off)
-into the global arrays. ``_element_inputs`` and ``_full_tangent`` are the numpy reference
+internal forces and, when asked, its tangent (analytic, equal to the complex-step derivative to
+round-off) into the global arrays. ``_element_inputs`` and ``_full_tangent`` are the numpy reference
 forms of the complex-step perturbation, kept for the verification tests.
 """
 from __future__ import annotations
