@@ -85,14 +85,16 @@ class BeamSet:
         self.arrays = (
             c(np.concatenate([g.nodes for g in gs]), dtype=np.int64),
             c(np.concatenate([grp.dofs for grp in groups]), dtype=np.int64),
-            c(np.concatenate([g.frame for g in gs]), dtype=float), c(np.concatenate([g.length_mm for g in gs]), dtype=float),
+            c(np.concatenate([g.frame for g in gs]), dtype=float),
+            c(np.concatenate([g.length_mm for g in gs]), dtype=float),
             c(np.concatenate([np.broadcast_to(g.c_gamma, (g.n, 3)) for g in gs]), dtype=float),
             c(np.concatenate([np.broadcast_to(g.c_kappa, (g.n, 3)) for g in gs]), dtype=float),
             np.concatenate([np.full(g.n, i, np.int64) for i, g in enumerate(gs)]),      # group of each element
             np.concatenate([[0], np.cumsum(per_el)[:-1]]).astype(np.int64),             # its fibres' offset
             np.array([1 if g.plastic else 0 for g in gs], np.int64),
             np.concatenate([[0], np.cumsum(nf)]).astype(np.int64),                     # fibre points per group
-            c(np.concatenate([np.reshape(g.fibre_y_mm, (-1, 2)) if g.plastic else np.zeros((0, 2)) for g in gs]), dtype=float),
+            c(np.concatenate([np.reshape(g.fibre_y_mm, (-1, 2)) if g.plastic else np.zeros((0, 2)) for g in gs]),
+              dtype=float),
             c(np.concatenate([np.ravel(g.fibre_w_mm2) if g.plastic else np.zeros(0) for g in gs]), dtype=float),
             c(np.array([[g.modulus_MPa, g.hardening_MPa, g.yield_MPa, g.failure_MPa] for g in gs], float)))
         self.n_fibre = int(per_el.sum())
@@ -199,7 +201,8 @@ class LayerElement(ElementGroup):
         """kernels.layer's arguments but the configuration, the time step and the global arrays
         (for kernels.assemble_system): the committed ``history`` and the output buffer."""
         lay = self.layer
-        return (int(lay.node_branch), int(lay.node_stalk), self.dofs[0], self._frame, self._offset, self._y, self._w, self._law,
+        return (int(lay.node_branch), int(lay.node_stalk), self.dofs[0], self._frame, self._offset, self._y, self._w,
+                self._law,
                 np.ascontiguousarray(history["d"]), np.ascontiguousarray(history["dv"]), self._pts)
 
     def buffered_output(self):
@@ -243,7 +246,8 @@ class Fused:
         self.beams = tuple(g for g in self.groups if isinstance(g, BeamElements))
         self.layer = next(g for g in self.groups if isinstance(g, LayerElement))
         self.set = BeamSet(self.beams)
-        self.n_before = sum(g._n for g in self.groups[:self.groups.index(self.layer)])   # beam elements before the layer
+        # beam elements assembled before the layer
+        self.n_before = sum(g._n for g in self.groups[:self.groups.index(self.layer)])
         self.strain = np.empty((self.set.n, 6))        # the outputs kernels.newton writes
         self.fibres = np.empty((3, self.set.n_fibre))
         self._plastic = [g for g in self.beams if g._plastic]
