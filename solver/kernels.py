@@ -6,10 +6,14 @@ overhead on tiny arrays (issue 12: ~1.9 ms per assembly before, tens of microsec
 The numpy modules stay the readable reference; tests/test_solver_kernels.py checks these
 kernels against them (forces, strains, tractions, tangents) to round-off.
 
-Tangents are still complex-step derivatives (perturbation i*H_CS of the second node's six
-DOFs; the first node's columns from translation and rotation invariance, as
-structure._full_tangent), so they are exact to round-off including plasticity and damage:
-every function below takes complex128 input and branches on real parts only.
+Tangents are analytic (the second node's twelve columns, _beam_k2 and _layer_k2; the first
+node's from translation and rotation invariance, as structure._full_tangent): the derivative of
+the forces along the very directions the complex step of the numpy forms perturbs, so they equal
+that tangent to round-off (tested), including plasticity (the fibre section's consistent tangent)
+and damage. Complex arithmetic remains only where a scalar function is differentiated by a
+complex step: the coefficients of J_r^-1 and J_r (one scalar each) and the cohesive law at a
+point whose damage is growing (three steps). The arithmetic helpers below are generic, so the
+same code compiles for both.
 
 Compile cache: ``cache=True`` writes to NUMBA_CACHE_DIR, which this module points at the
 user's cache directory ($XDG_CACHE_HOME or ~/.cache, then rsm-apple/numba) unless the user has
@@ -145,28 +149,28 @@ def _sin_impl(z):
     return lambda z: math.sin(z)
 
 
-def _zero_of(a):
-    """0 of the array a's number type"""
+def _zero_like(z):
+    """0 of z's number type"""
     raise NotImplementedError("compiled code only")
 
 
-@overload(_zero_of, jit_options=_OVERLOAD_OPTIONS)
-def _zero_of_impl(a):
-    if _is_complex(a.dtype):
-        return lambda a: 0.0 + 0.0j
-    return lambda a: 0.0
+@overload(_zero_like, jit_options=_OVERLOAD_OPTIONS)
+def _zero_like_impl(z):
+    if _is_complex(z):
+        return lambda z: 0.0 + 0.0j
+    return lambda z: 0.0
 
 
-def _number_of(re, im, a):
-    """re + i im in the array a's number type (a real array: re)"""
+def _real_like(re, z):
+    """the real number re in z's number type"""
     raise NotImplementedError("compiled code only")
 
 
-@overload(_number_of, jit_options=_OVERLOAD_OPTIONS)
-def _number_of_impl(re, im, a):
-    if _is_complex(a.dtype):
-        return lambda re, im, a: complex(re, im)
-    return lambda re, im, a: re
+@overload(_real_like, jit_options=_OVERLOAD_OPTIONS)
+def _real_like_impl(re, z):
+    if _is_complex(z):
+        return lambda re, z: complex(re, 0.0)
+    return lambda re, z: re
 
 
 def _pow(z, p):
@@ -211,42 +215,70 @@ def _mm(a, b, out):
 
 
 @jit
-def _mtm(a, b, out):
-    """a^T b"""
-    for i in range(3):
-        for j in range(3):
-            s = a[0, i] * b[0, j]
-            s += a[1, i] * b[1, j]
-            s += a[2, i] * b[2, j]
-            out[i, j] = s
-
-
-@jit
 def _dot3(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
+# 3x3 matrices below are 9-tuples in row-major order (registers, not arrays)
+
 @jit
-def _quat(q, v):
-    """Unit quaternion (w, v) of a rotation matrix (angle below ~170 deg); v written in place."""
-    tr = q[0, 0] + q[1, 1] + q[2, 2]
+def _m9(m):
+    """The 3x3 array m as a 9-tuple."""
+    return (m[0, 0], m[0, 1], m[0, 2], m[1, 0], m[1, 1], m[1, 2], m[2, 0], m[2, 1], m[2, 2])
+
+
+@jit
+def _skew9(v):
+    return (0.0, -v[2], v[1], v[2], 0.0, -v[0], -v[1], v[0], 0.0)
+
+
+@jit
+def _mm9(a, b):
+    """a b"""
+    return (a[0] * b[0] + a[1] * b[3] + a[2] * b[6], a[0] * b[1] + a[1] * b[4] + a[2] * b[7],
+            a[0] * b[2] + a[1] * b[5] + a[2] * b[8],
+            a[3] * b[0] + a[4] * b[3] + a[5] * b[6], a[3] * b[1] + a[4] * b[4] + a[5] * b[7],
+            a[3] * b[2] + a[4] * b[5] + a[5] * b[8],
+            a[6] * b[0] + a[7] * b[3] + a[8] * b[6], a[6] * b[1] + a[7] * b[4] + a[8] * b[7],
+            a[6] * b[2] + a[7] * b[5] + a[8] * b[8])
+
+
+@jit
+def _t9(a):
+    """a^T"""
+    return (a[0], a[3], a[6], a[1], a[4], a[7], a[2], a[5], a[8])
+
+
+@jit
+def _mtm9(a, b):
+    """a^T b"""
+    return _mm9(_t9(a), b)
+
+
+@jit
+def _mbt9(a, b):
+    """a b^T"""
+    return _mm9(a, _t9(b))
+
+
+@jit
+def _eye_plus(m):
+    """I + m"""
+    return (m[0] + 1.0, m[1], m[2], m[3], m[4] + 1.0, m[5], m[6], m[7], m[8] + 1.0)
+
+
+@jit
+def _quat(q):
+    """Unit quaternion (w, v) of a rotation matrix (9-tuple; angle below ~170 deg)."""
+    tr = q[0] + q[4] + q[8]
     w = 0.5 * _sqrt(1.0 + tr)
     w2 = 2.0 * w
-    v[0] = _div(0.5 * (q[2, 1] - q[1, 2]), w2)
-    v[1] = _div(0.5 * (q[0, 2] - q[2, 0]), w2)
-    v[2] = _div(0.5 * (q[1, 0] - q[0, 1]), w2)
-    return w
+    return w, (_div(0.5 * (q[7] - q[5]), w2), _div(0.5 * (q[2] - q[6]), w2), _div(0.5 * (q[3] - q[1]), w2))
 
 
 @jit
-def _logm(q, phi, v):
-    w = _quat(q, v)
-    _logq(w, v, phi)
-
-
-@jit
-def _logq(w, v, phi):
-    """log of the unit quaternion (w, v): the rotation vector phi (3,)."""
+def _logq(w, v):
+    """log of the unit quaternion (w, v): the rotation vector."""
     s2 = _dot3(v, v)
     if s2.real < _SMALL:
         r2 = _div(s2, w * w)
@@ -254,32 +286,25 @@ def _logq(w, v, phi):
     else:
         s = _sqrt(s2)
         g = _div(2.0 * _atan(_div(s, w)), s)
-    for i in range(3):
-        phi[i] = v[i] * g
+    return (v[0] * g, v[1] * g, v[2] * g)
 
 
 @jit
-def _half_rotation_q(w, v, out, k, kk):
-    """The half rotation of the unit quaternion (w, v) (v is overwritten)."""
+def _half_rotation_q(w, v):
+    """The half rotation of the unit quaternion (w, v), a 9-tuple."""
     wp = 1.0 + w
     n = _sqrt(wp * wp + _dot3(v, v))
     wn = _div(wp, n)
-    for i in range(3):
-        v[i] = _div(v[i], n)
-    _skew(v, k)
-    _mm(k, k, kk)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 2.0 * wn * k[i, j] + 2.0 * kk[i, j]
-        out[i, i] += 1.0
+    k = _skew9((_div(v[0], n), _div(v[1], n), _div(v[2], n)))
+    kk = _mm9(k, k)
+    return _eye_plus((2.0 * wn * k[0] + 2.0 * kk[0], 2.0 * wn * k[1] + 2.0 * kk[1], 2.0 * wn * k[2] + 2.0 * kk[2],
+                      2.0 * wn * k[3] + 2.0 * kk[3], 2.0 * wn * k[4] + 2.0 * kk[4], 2.0 * wn * k[5] + 2.0 * kk[5],
+                      2.0 * wn * k[6] + 2.0 * kk[6], 2.0 * wn * k[7] + 2.0 * kk[7], 2.0 * wn * k[8] + 2.0 * kk[8]))
 
 
 @jit
-def _jr_half(t2, k, kk, out):
-    """J_r(phi / 2) (rotations.jr) from t2 = |phi|^2 and k = [phi]x, kk = k k (as
-    _jr_inv leaves them): halving is exact in binary, so |phi/2|^2 = t2 / 4, [phi/2]x = k / 2
-    and its square kk / 4 are the very numbers a direct evaluation at phi / 2 would compute."""
-    t2 = 0.25 * t2
+def _jr_half_ab(t2):
+    """The coefficients (a, b) of J_r(psi) = I - a [psi]x + b [psi]x^2 at t2 = |psi|^2."""
     if t2.real < _SMALL:
         a = 0.5 - _divr(t2, 24.0) + _divr(t2 * t2, 720.0) - _divr(t2 * t2 * t2, 40320.0)
         b = 1 / 6 - _divr(t2, 120.0) + _divr(t2 * t2, 5040.0) - _divr(t2 * t2 * t2, 362880.0)
@@ -287,26 +312,37 @@ def _jr_half(t2, k, kk, out):
         t = _sqrt(t2)
         a = _div(1 - _cos(t), t2)
         b = _div(t - _sin(t), t2 * t)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = -a * (0.5 * k[i, j]) + b * (0.25 * kk[i, j])
-        out[i, i] += 1.0
+    return a, b
 
 
 @jit
-def _jr_inv(phi, out, k, kk):
-    t2 = _dot3(phi, phi)
+def _jr_inv_c(t2):
+    """The coefficient c of J_r^-1(phi) = I + [phi]x / 2 + c [phi]x^2 at t2 = |phi|^2."""
     if t2.real < _SMALL:
-        c = 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
-    else:
-        t = _sqrt(t2)
-        c = _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
-    _skew(phi, k)
-    _mm(k, k, kk)
-    for i in range(3):
-        for j in range(3):
-            out[i, j] = 0.5 * k[i, j] + c * kk[i, j]
-        out[i, i] += 1.0
+        return 1 / 12 + _divr(t2, 720.0) + _divr(t2 * t2, 30240.0) + _divr(t2 * t2 * t2, 1209600.0)
+    t = _sqrt(t2)
+    return _div(1.0, t2) - _div(1 + _cos(t), 2 * t * _sin(t))
+
+
+@jit
+def _jr_pair(phi):
+    """J_r^-1(phi) and J_r(phi / 2) (rotations.jr): halving is exact in binary, so |phi/2|^2 =
+    |phi|^2 / 4, [phi/2]x = [phi]x / 2 and its square [phi]x^2 / 4 are the very numbers a direct
+    evaluation at phi / 2 would compute."""
+    t2 = _dot3(phi, phi)
+    c = _jr_inv_c(t2)
+    k = _skew9(phi)
+    kk = _mm9(k, k)
+    jinv = _eye_plus((0.5 * k[0] + c * kk[0], 0.5 * k[1] + c * kk[1], 0.5 * k[2] + c * kk[2],
+                      0.5 * k[3] + c * kk[3], 0.5 * k[4] + c * kk[4], 0.5 * k[5] + c * kk[5],
+                      0.5 * k[6] + c * kk[6], 0.5 * k[7] + c * kk[7], 0.5 * k[8] + c * kk[8]))
+    a, b = _jr_half_ab(0.25 * _dot3(phi, phi))
+    jh = _eye_plus((-a * (0.5 * k[0]) + b * (0.25 * kk[0]), -a * (0.5 * k[1]) + b * (0.25 * kk[1]),
+                    -a * (0.5 * k[2]) + b * (0.25 * kk[2]), -a * (0.5 * k[3]) + b * (0.25 * kk[3]),
+                    -a * (0.5 * k[4]) + b * (0.25 * kk[4]), -a * (0.5 * k[5]) + b * (0.25 * kk[5]),
+                    -a * (0.5 * k[6]) + b * (0.25 * kk[6]), -a * (0.5 * k[7]) + b * (0.25 * kk[7]),
+                    -a * (0.5 * k[8]) + b * (0.25 * kk[8])))
+    return jinv, jh
 
 
 # --------------------------------------------------------------------------- real rotations (state updates)
@@ -349,17 +385,13 @@ def apply_increment(x, r, inc):
 def increment(xa, ra, xb, rb, out):
     """Generalised increment (n, 6) from state a to b: translations and spatial rotation vectors
     log(R_b R_a^T), as model._increment."""
-    q = np.empty((3, 3), np.complex128)
-    phi = np.empty(3, np.complex128)
-    v = np.empty(3, np.complex128)
     for n in range(xa.shape[0]):
         for i in range(3):
             out[n, i] = xb[n, i] - xa[n, i]
-            for j in range(3):
-                q[i, j] = rb[n, i, 0] * ra[n, j, 0] + rb[n, i, 1] * ra[n, j, 1] + rb[n, i, 2] * ra[n, j, 2]
-        _logm(q, phi, v)
+        w, v = _quat(_mbt9(_m9(rb[n]), _m9(ra[n])))
+        phi = _logq(w, v)
         for i in range(3):
-            out[n, 3 + i] = phi[i].real
+            out[n, 3 + i] = phi[i]
 
 
 # --------------------------------------------------------------------------- beams
@@ -384,172 +416,224 @@ def _fibre_real(e, h, sy, su, eps, ep_old, alpha_old):
 
 
 @jit
-def _beam_rotations(r1, r2, frame, wm, wv, first=True):
-    """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): triads, the
-    relative rotation vector phi, the mid triad, J_r^-1(phi) L2^T (ki) and
-    J_r(phi/2) J_r^-1(phi) L2^T (pm), into the work space wm (14, 3, 3) / wv (6, 3).
-    ``first=False``: the first node's triad l1 in wm[0] is still valid (a perturbation of the
-    second node only)."""
-    l1, l2, q, hq, lm, k, kk = wm[0], wm[1], wm[2], wm[3], wm[4], wm[5], wm[6]
-    jinv, jh, t1, ki, pm = wm[8], wm[9], wm[10], wm[12], wm[13]
-    phi, tmp = wv[0], wv[2]
-    if first:
-        _mm(r1, frame, l1)
-    _mm(r2, frame, l2)
-    _mtm(l1, l2, q)
-    w = _quat(q, tmp)          # one quaternion for the log and the half rotation
-    _logq(w, tmp, phi)
-    _half_rotation_q(w, tmp, hq, k, kk)
-    _mm(l1, hq, lm)
-    _jr_inv(phi, jinv, k, kk)
-    _jr_half(_dot3(phi, phi), k, kk, jh)
-    _mm(jh, jinv, t1)
-    # (. @ l2^T)[i, j] = sum_k .[i, k] l2[j, k]
-    for i in range(3):
-        for j in range(3):
-            pm[i, j] = t1[i, 0] * l2[j, 0] + t1[i, 1] * l2[j, 1] + t1[i, 2] * l2[j, 2]
-            ki[i, j] = jinv[i, 0] * l2[j, 0] + jinv[i, 1] * l2[j, 1] + jinv[i, 2] * l2[j, 2]
+def _beam_rotations(r1, r2, frame):
+    """The rotation-only part of a beam evaluation (beam.strains, beam.bmatrix): the second
+    triad L2, the mid triad Lm, J_r(phi/2), Ki = J_r^-1(phi) L2^T, pm = J_r(phi/2) J_r^-1(phi) L2^T
+    (9-tuples) and the relative rotation vector phi."""
+    fr = _m9(frame)
+    l1 = _mm9(_m9(r1), fr)
+    l2 = _mm9(_m9(r2), fr)
+    w, v = _quat(_mtm9(l1, l2))   # one quaternion for the log and the half rotation
+    phi = _logq(w, v)
+    lm = _mm9(l1, _half_rotation_q(w, v))
+    jinv, jh = _jr_pair(phi)
+    return l2, lm, jh, _mbt9(jinv, l2), _mbt9(_mm9(jh, jinv), l2), phi
 
 
 @jit
 def _beam_forces(x1, x2, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-                 f, strain, sig, ep, alpha, wm, wv, base, dsec, sbase):
+                 f, strain, sig, ep, alpha, rot, dsec):
     """The rest of one beam evaluation (after _beam_rotations): strains, resultants and the
-    forces f = L0 B^T s (12,).
-
-    ``base``: the unperturbed evaluation; a fibre section then runs its fibres (return mapping)
-    and stores the resultants sbase (6,) and their consistent tangent dsec (3, 3) with respect
-    to (extension, curvature 1, curvature 2). A perturbed evaluation takes the fibre resultants
-    as sbase + dsec (strain - strain_base): the same first-order expansion the complex step
-    makes, without re-running the fibres."""
-    lm, vh, a, vl, ki, pm = wm[4], wm[7], wm[11], wm[10], wm[12], wm[13]
-    phi, v, s0, s1 = wv[0], wv[1], wv[4], wv[5]
-    for i in range(3):
-        v[i] = lm[0, i] * (x2[0] - x1[0]) + lm[1, i] * (x2[1] - x1[1]) + lm[2, i] * (x2[2] - x1[2])
+    forces f = L0 B^T s (12,); returns (v, s0, s1): Lm^T (x2 - x1) and the stress resultants.
+    A fibre section runs its fibres (return mapping) and leaves the consistent tangent dsec
+    (3, 3) of its resultants (N, M1, M2) with respect to (extension, curvature 1, curvature 2)
+    for _beam_k2."""
+    l2, lm, jh, ki, pm, phi = rot
+    d0, d1, d2 = x2[0] - x1[0], x2[1] - x1[1], x2[2] - x1[2]
+    v = (lm[0] * d0 + lm[3] * d1 + lm[6] * d2, lm[1] * d0 + lm[4] * d1 + lm[7] * d2,
+         lm[2] * d0 + lm[5] * d1 + lm[8] * d2)
     for i in range(3):
         strain[i] = _divr(v[i], length)
         strain[3 + i] = _divr(phi[i], length)
     strain[2] -= 1.0
     if plastic:
-        if base:
-            e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
-            for r in range(3):
-                for c in range(3):
-                    dsec[r, c] = 0.0
-            e_t_hard = e - e * e / (e + hh)
-            # the unperturbed evaluation has zero imaginary parts throughout, so its fibres run
-            # in real arithmetic: the same real parts, to the bit, at a third of the cost
-            nr = 0.0
-            m1r = 0.0
-            m2r = 0.0
-            s2, s3, s4 = strain[2].real, strain[3].real, strain[4].real
-            for p in range(fw.shape[0]):
-                eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
-                sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
-                sig[p] = sg
-                ep[p] = e_p
-                alpha[p] = a_p
-                nr += sg * fw[p]
-                m1r += (sg * fy[p, 1]) * fw[p]
-                m2r += -(sg * fy[p, 0]) * fw[p]
-                # the fibre's tangent modulus, as the complex step of _fibre gives it
-                s_tr = e * (eps_r - ep_old[p])
-                a_tr = abs(s_tr)
-                sy_old = min(sy + hh * alpha_old[p], su)
-                if a_tr - sy_old <= 0:
-                    et = e
-                elif (sy + hh * (alpha_old[p] + (a_tr - sy_old) / (e + hh))) > su:
-                    et = 0.0
-                else:
-                    et = e_t_hard
-                yv0, yv1, yv2 = 1.0, fy[p, 1], -fy[p, 0]
-                wt = et * fw[p]
-                dsec[0, 0] += wt * yv0 * yv0
-                dsec[0, 1] += wt * yv0 * yv1
-                dsec[0, 2] += wt * yv0 * yv2
-                dsec[1, 1] += wt * yv1 * yv1
-                dsec[1, 2] += wt * yv1 * yv2
-                dsec[2, 2] += wt * yv2 * yv2
-            dsec[1, 0] = dsec[0, 1]
-            dsec[2, 0] = dsec[0, 2]
-            dsec[2, 1] = dsec[1, 2]
-            n = _number_of(nr, 0.0, f)
-            m1 = _number_of(m1r, 0.0, f)
-            m2 = _number_of(m2r, 0.0, f)
-            sbase[0] = nr
-            sbase[1] = m1r
-            sbase[2] = m2r
-            sbase[3] = strain[2].real
-            sbase[4] = strain[3].real
-            sbase[5] = strain[4].real
-        else:
-            d0 = strain[2].imag
-            d1 = strain[3].imag
-            d2 = strain[4].imag
-            n = _number_of(sbase[0], dsec[0, 0] * d0 + dsec[0, 1] * d1 + dsec[0, 2] * d2, f)
-            m1 = _number_of(sbase[1], dsec[1, 0] * d0 + dsec[1, 1] * d1 + dsec[1, 2] * d2, f)
-            m2 = _number_of(sbase[2], dsec[2, 0] * d0 + dsec[2, 1] * d1 + dsec[2, 2] * d2, f)
-        s0[0] = cg[0] * strain[0]
-        s0[1] = cg[1] * strain[1]
-        s0[2] = n
-        s1[0] = m1
-        s1[1] = m2
-        s1[2] = ck[2] * strain[5]
+        e, hh, sy, su = mat[0], mat[1], mat[2], mat[3]
+        for r in range(3):
+            for c in range(3):
+                dsec[r, c] = 0.0
+        e_t_hard = e - e * e / (e + hh)
+        nr = 0.0
+        m1r = 0.0
+        m2r = 0.0
+        s2, s3, s4 = strain[2], strain[3], strain[4]
+        for p in range(fw.shape[0]):
+            eps_r = s2 + s3 * fy[p, 1] - s4 * fy[p, 0]
+            sg, e_p, a_p = _fibre_real(e, hh, sy, su, eps_r, ep_old[p], alpha_old[p])
+            sig[p] = sg
+            ep[p] = e_p
+            alpha[p] = a_p
+            nr += sg * fw[p]
+            m1r += (sg * fy[p, 1]) * fw[p]
+            m2r += -(sg * fy[p, 0]) * fw[p]
+            # the fibre's tangent modulus, as the complex step of _fibre gives it
+            s_tr = e * (eps_r - ep_old[p])
+            a_tr = abs(s_tr)
+            sy_old = min(sy + hh * alpha_old[p], su)
+            if a_tr - sy_old <= 0:
+                et = e
+            elif (sy + hh * (alpha_old[p] + (a_tr - sy_old) / (e + hh))) > su:
+                et = 0.0
+            else:
+                et = e_t_hard
+            yv0, yv1, yv2 = 1.0, fy[p, 1], -fy[p, 0]
+            wt = et * fw[p]
+            dsec[0, 0] += wt * yv0 * yv0
+            dsec[0, 1] += wt * yv0 * yv1
+            dsec[0, 2] += wt * yv0 * yv2
+            dsec[1, 1] += wt * yv1 * yv1
+            dsec[1, 2] += wt * yv1 * yv2
+            dsec[2, 2] += wt * yv2 * yv2
+        dsec[1, 0] = dsec[0, 1]
+        dsec[2, 0] = dsec[0, 2]
+        dsec[2, 1] = dsec[1, 2]
+        s0 = (cg[0] * strain[0], cg[1] * strain[1], nr)
+        s1 = (m1r, m2r, ck[2] * strain[5])
     else:
-        for i in range(3):
-            s0[i] = strain[i] * cg[i]
-            s1[i] = strain[3 + i] * ck[i]
+        s0 = (strain[0] * cg[0], strain[1] * cg[1], strain[2] * cg[2])
+        s1 = (strain[3] * ck[0], strain[4] * ck[1], strain[5] * ck[2])
     # B^T s with B = [[-Lm^T, [v]x Lm^T - A, Lm^T, A], [0, -Ki, 0, Ki]] / L0 (beam.bmatrix),
     # A = [v]x J_r(phi/2) J_r^-1(phi) L2^T / 2; f = L0 B^T s
-    _skew(v, vh)
-    for i in range(3):
-        for j in range(3):
-            a[i, j] = 0.5 * (vh[i, 0] * pm[0, j] + vh[i, 1] * pm[1, j] + vh[i, 2] * pm[2, j])
-            vl[i, j] = vh[i, 0] * lm[j, 0] + vh[i, 1] * lm[j, 1] + vh[i, 2] * lm[j, 2]
+    vh = _skew9(v)
+    a = _mm9(vh, pm)
+    vl = _mbt9(vh, lm)
     for j in range(3):
-        fu = _zero_of(f)    # sum_i Lm^T[i, j] s_i = (Lm s)_j
-        fa = _zero_of(f)
-        fk = _zero_of(f)
-        fv = _zero_of(f)
+        fu = 0.0    # sum_i Lm^T[i, j] s_i = (Lm s)_j
+        fa = 0.0
+        fk = 0.0
+        fv = 0.0
         for i in range(3):
-            fu += lm[j, i] * s0[i]
-            fa += a[i, j] * s0[i]
-            fk += ki[i, j] * s1[i]
-            fv += vl[i, j] * s0[i]
+            fu += lm[3 * j + i] * s0[i]
+            fa += (0.5 * a[3 * i + j]) * s0[i]
+            fk += ki[3 * i + j] * s1[i]
+            fv += vl[3 * i + j] * s0[i]
         f[j] = -fu
         f[3 + j] = fv - fa - fk
         f[6 + j] = fu
         f[9 + j] = fa + fk
+    return v, s0, s1
 
 
 @jit
-def _perturb(x, r, c, xp, rp, sk):
-    """Complex-step perturbation c of a node: translation c (0-2) or spin c - 3 (3-5) by i*H_CS,
-    R <- (I + [i h e]x) R as structure._element_inputs."""
-    for i in range(3):
-        xp[i] = x[i]
-    if c < 3:
-        xp[c] += 1j * H_CS
-        for i in range(3):
-            for j in range(3):
-                rp[i, j] = r[i, j]
+def _cr(a, b):
+    """a x b of 3-tuples"""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@jit
+def _mv9(m, y):
+    """m y for a 9-tuple m"""
+    return (m[0] * y[0] + m[1] * y[1] + m[2] * y[2], m[3] * y[0] + m[4] * y[1] + m[5] * y[2],
+            m[6] * y[0] + m[7] * y[1] + m[8] * y[2])
+
+
+@jit
+def _mtv9(m, y):
+    """m^T y for a 9-tuple m"""
+    return (m[0] * y[0] + m[3] * y[1] + m[6] * y[2], m[1] * y[0] + m[4] * y[1] + m[7] * y[2],
+            m[2] * y[0] + m[5] * y[1] + m[8] * y[2])
+
+
+@jit
+def _d_jtv(phi, dphi, y, c1, dc1, c2, dc2):
+    """dJ^T y for J = I + c1 K + c2 K^2, K = [phi]x, along dphi (dK = [dphi]x), dc1 and dc2 the
+    coefficients' derivatives: dJ^T y = -(dc1 K + c1 dK) y + dc2 K^2 y + c2 (K dK + dK K) y."""
+    t0 = _cr(dphi, y)       # dK y
+    t1 = _cr(phi, y)        # K y
+    t2 = _cr(phi, t1)       # K K y
+    t3 = _cr(phi, t0)       # K dK y
+    t4 = _cr(dphi, t1)      # dK K y
+    return (-(dc1 * t1[0] + c1 * t0[0]) + dc2 * t2[0] + c2 * (t3[0] + t4[0]),
+            -(dc1 * t1[1] + c1 * t0[1]) + dc2 * t2[1] + c2 * (t3[1] + t4[1]),
+            -(dc1 * t1[2] + c1 * t0[2]) + dc2 * t2[2] + c2 * (t3[2] + t4[2]))
+
+
+@jit
+def _dki_t(phi, dphi, y, c, dc2, l2, ki, j):
+    """dKi^T y along the spin dtheta = e_j of node 2, Ki = J_r^-1(phi) L2^T:
+    dKi^T y = L2 (dJ_r^-1^T y) + e_j x (Ki^T y) (dL2^T = -L2^T [e_j]x)."""
+    o0, o1, o2 = _mv9(l2, _d_jtv(phi, dphi, y, 0.5, 0.0, c, dc2))
+    p = _mtv9(ki, y)
+    if j == 0:
+        o1 -= p[2]
+        o2 += p[1]
+    elif j == 1:
+        o0 += p[2]
+        o2 -= p[0]
     else:
-        for i in range(3):
-            for j in range(3):
-                sk[i, j] = 0.0
-        h = 1j * H_CS
-        if c == 3:
-            sk[1, 2] = -h
-            sk[2, 1] = h
-        elif c == 4:
-            sk[0, 2] = h
-            sk[2, 0] = -h
+        o0 -= p[1]
+        o1 += p[0]
+    return (o0, o1, o2)
+
+
+@jit
+def _beam_k2(length, cg, ck, plastic, rot, v, s0, s1, dsec, k2):
+    """The second node's tangent columns k2 (12, 6) of one beam, analytically from the
+    unperturbed evaluation's quantities (``rot`` of _beam_rotations, v, s0, s1 of _beam_forces;
+    dsec of a fibre section): the derivative of f = L0 B^T s along the translations and the spatial spins
+    of node 2 (R2 <- (I + [dtheta]x) R2, the complex step's directions), with
+    dphi = Ki dtheta, dLm = Lm [w]x for w = pm dtheta / 2, dL2 = [dtheta]x L2 and
+    dv = Lm^T dx + v x w; the coefficients of J_r^-1(phi) and J_r(phi/2) are differentiated by
+    a scalar complex step. 3-vectors and 3x3 matrices are tuples here (registers, not arrays)."""
+    l2, lm, jh, ki, pm, phi = rot
+    t2 = phi[0] * phi[0] + phi[1] * phi[1] + phi[2] * phi[2]
+    c = _jr_inv_c(t2)
+    dc = _jr_inv_c(complex(t2, H_CS)).imag / H_CS
+    a, b = _jr_half_ab(0.25 * t2)
+    ac, bc = _jr_half_ab(complex(0.25 * t2, H_CS))
+    da, db = ac.imag / H_CS, bc.imag / H_CS     # with respect to |phi/2|^2
+    sv = _cr(s0, v)                    # vl^T s0 = Lm (s0 x v), a^T s0 = pm^T (s0 x v) / 2
+    jsv = _mtv9(jh, sv)
+    zero = (0.0, 0.0, 0.0)
+    for col in range(6):
+        rot = col >= 3
+        j = col - 3
+        if rot:
+            dphi = (ki[j], ki[3 + j], ki[6 + j])
+            w = (0.5 * pm[j], 0.5 * pm[3 + j], 0.5 * pm[6 + j])
+            dv = _cr(v, w)
         else:
-            sk[0, 1] = -h
-            sk[1, 0] = h
+            dphi = zero
+            w = zero
+            dv = (lm[3 * col], lm[3 * col + 1], lm[3 * col + 2])
+        # the strains' and the resultants' derivatives
+        e0, e1, e2 = dv[0] / length, dv[1] / length, dv[2] / length
+        k0, k1, kz = dphi[0] / length, dphi[1] / length, dphi[2] / length
+        if plastic:
+            ds0 = (cg[0] * e0, cg[1] * e1, dsec[0, 0] * e2 + dsec[0, 1] * k0 + dsec[0, 2] * k1)
+            ds1 = (dsec[1, 0] * e2 + dsec[1, 1] * k0 + dsec[1, 2] * k1,
+                   dsec[2, 0] * e2 + dsec[2, 1] * k0 + dsec[2, 2] * k1, ck[2] * kz)
+        else:
+            ds0 = (cg[0] * e0, cg[1] * e1, cg[2] * e2)
+            ds1 = (ck[0] * k0, ck[1] * k1, ck[2] * kz)
+        # d(Lm s0) = Lm (w x s0 + ds0)
+        y = _cr(w, s0)
+        u = _mv9(lm, (y[0] + ds0[0], y[1] + ds0[1], y[2] + ds0[2]))
         for i in range(3):
-            sk[i, i] += 1.0
-        _mm(sk, r, rp)
+            k2[i, col] = -u[i]
+            k2[6 + i, col] = u[i]
+        # d(s0 x v), then d(vl^T s0) = Lm (w x (s0 x v) + d(s0 x v))
+        y1 = _cr(ds0, v)
+        y2 = _cr(s0, dv)
+        dsv = (y1[0] + y2[0], y1[1] + y2[1], y1[2] + y2[2])
+        y = _cr(w, sv)
+        u = _mv9(lm, (y[0] + dsv[0], y[1] + dsv[1], y[2] + dsv[2]))
+        # d(a^T s0) = (dpm^T (s0 x v) + pm^T d(s0 x v)) / 2 and d(ki^T s1) = dki^T s1 + ki^T ds1
+        dpa = _mtv9(pm, dsv)
+        dk = _mtv9(ki, ds1)
+        if rot:
+            dt2 = 2.0 * (phi[0] * dphi[0] + phi[1] * dphi[1] + phi[2] * dphi[2])
+            y = _dki_t(phi, dphi, s1, c, dc * dt2, l2, ki, j)
+            dk = (dk[0] + y[0], dk[1] + y[1], dk[2] + y[2])
+            # dpm^T sv = dki^T (jh^T sv) + ki^T (dJh^T sv), pm = jh ki, J_r(phi/2) = I - a K/2 + b K^2/4
+            y = _dki_t(phi, dphi, jsv, c, dc * dt2, l2, ki, j)
+            dpa = (dpa[0] + y[0], dpa[1] + y[1], dpa[2] + y[2])
+            dth = 0.25 * dt2
+            y = _mtv9(ki, _d_jtv(phi, dphi, sv, -0.5 * a, -0.5 * da * dth, 0.25 * b, 0.25 * db * dth))
+            dpa = (dpa[0] + y[0], dpa[1] + y[1], dpa[2] + y[2])
+        for i in range(3):
+            g = 0.5 * dpa[i] + dk[i]
+            k2[3 + i, col] = u[i] - g
+            k2[9 + i, col] = g
 
 
 @jit
@@ -583,82 +667,43 @@ def _full_tangent(k2, f, x1, x2, ke):
 
 
 @jit
-def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, ep_old, alpha_old,
-               tangent, f_glob, k_glob, strain_out, sig_out, ep_out, alpha_out):
-    """All elements of one beam group: adds their forces into f_glob (ndof,) and, when
-    ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for a
-    fibre section, the trial fibre stress, plastic strain and hardening (n, nf)."""
-    nf = fw.shape[0]
-    x1 = np.empty(3, np.complex128)
-    x2 = np.empty(3, np.complex128)
-    r1 = np.empty((3, 3), np.complex128)
-    r2 = np.empty((3, 3), np.complex128)
-    r2p = np.empty((3, 3), np.complex128)
-    fp = np.empty(12, np.complex128)
-    junk = np.empty(6, np.complex128)
-    sig2 = np.empty(nf, np.complex128)
-    ep2 = np.empty(nf, np.complex128)
-    alpha2 = np.empty(nf, np.complex128)
+def beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f_glob, k_glob, strain_out, sig_out, ep_out, alpha_out):
+    """Beam elements lo..hi-1 of a beam set: adds their forces into f_glob (ndof,) and, when
+    ``tangent``, their tangents into k_glob (ndof, ndof); writes the strains (n, 6) and, for
+    fibre sections, the trial fibre stress, plastic strain and hardening (flat, as the committed
+    ep_old and alpha_old).
+
+    ``bs`` (elements.BeamSet.arrays) packs one or more beam groups in assembly order: per element
+    nodes (n, 2), dofs (n, 12), frame (n, 3, 3), length (n,), cg and ck (n, 3), its group (n,)
+    and the offset of its fibres in the flat fibre arrays (n,); per group plastic (g,), the
+    range of its fibres' points in fy (m, 2) and fw (m,) (g + 1,), and (E, H, yield, failure)
+    (g, 4)."""
+    nodes, dofs, frame, length, cg, ck, egroup, eoff, gplastic, gfib, fy, fw, gmat = bs
+    nfmax = 0
+    for g in range(gplastic.shape[0]):
+        nfmax = max(nfmax, gfib[g + 1] - gfib[g])
     k2 = np.empty((12, 6))
     f0 = np.empty(12)
-    ea = np.zeros(nf)
-    aa = np.zeros(nf)
     ke = np.empty((12, 12))
-    wm = np.empty((14, 3, 3), np.complex128)
-    wv = np.empty((6, 3), np.complex128)
-    x2p = np.empty(3, np.complex128)
-    sk = np.empty((3, 3), np.complex128)
     dsec = np.zeros((3, 3))
-    sbase = np.zeros(6)
-    wm_r = np.empty((14, 3, 3))
-    wv_r = np.empty((6, 3))
-    strain_r = np.empty(6)
-    sig_r = np.empty(nf)
-    ep_r = np.empty(nf)
-    alpha_r = np.empty(nf)
-    for el in range(nodes.shape[0]):
+    strain = np.empty(6)
+    for el in range(lo, hi):
         a, b = nodes[el, 0], nodes[el, 1]
-        for i in range(3):
-            x1[i] = x[a, i]
-            x2[i] = x[b, i]
-            for j in range(3):
-                r1[i, j] = r[a, i, j]
-                r2[i, j] = r[b, i, j]
-        if plastic:
-            ea = ep_old[el]
-            aa = alpha_old[el]
-        # the unperturbed evaluation in real arithmetic (the complex form's real parts, to the bit)
-        _beam_rotations(r[a], r[b], frame[el], wm_r, wv_r)
-        _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                     f0, strain_r, sig_r, ep_r, alpha_r, wm_r, wv_r, True, dsec, sbase)
+        g = egroup[el]
+        plastic = gplastic[g] != 0
+        p0, nf, o = gfib[g], gfib[g + 1] - gfib[g], eoff[el]
+        fyg, fwg = fy[p0:p0 + nf], fw[p0:p0 + nf]
+        rot = _beam_rotations(r[a], r[b], frame[el])
+        v, s0, s1 = _beam_forces(x[a], x[b], length[el], cg[el], ck[el], plastic, fyg, fwg, gmat[g], ep_old[o:o + nf],
+                                 alpha_old[o:o + nf], f0, strain, sig_out[o:o + nf], ep_out[o:o + nf],
+                                 alpha_out[o:o + nf], rot, dsec)
         for i in range(12):
             f_glob[dofs[el, i]] += f0[i]
         for i in range(6):
-            strain_out[el, i] = strain_r[i]
-        if plastic:
-            for p in range(nf):
-                sig_out[el, p] = sig_r[p]
-                ep_out[el, p] = ep_r[p]
-                alpha_out[el, p] = alpha_r[p]
+            strain_out[el, i] = strain[i]
         if not tangent:
             continue
-        # the perturbed evaluations start from the unperturbed rotation quantities (complex)
-        for m in range(14):
-            for i in range(3):
-                for j in range(3):
-                    wm[m, i, j] = wm_r[m, i, j]
-        for m in range(6):
-            for i in range(3):
-                wv[m, i] = wv_r[m, i]
-        # translations first: they leave the rotation quantities of the base evaluation valid
-        for c in range(6):
-            _perturb(x2, r2, c, x2p, r2p, sk)
-            if c >= 3:
-                _beam_rotations(r1, r2p, frame[el], wm, wv, False)
-            _beam_forces(x1, x2p, length[el], cg[el], ck[el], plastic, fy, fw, mat, ea, aa,
-                         fp, junk, sig2, ep2, alpha2, wm, wv, False, dsec, sbase)
-            for i in range(12):
-                k2[i, c] = fp[i].imag / H_CS
+        _beam_k2(length[el], cg[el], ck[el], plastic, rot, v, s0, s1, dsec, k2)
         _full_tangent(k2, f0, x[a], x[b], ke)
         for i in range(12):
             for j in range(12):
@@ -668,11 +713,11 @@ def beam_group(x, r, nodes, dofs, frame, length, cg, ck, plastic, fy, fw, mat, e
 # --------------------------------------------------------------------------- cohesive layer
 
 @jit
-def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
+def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s):
     """cohesive.update at one point; law = (K, dn, ds, G1, G2, bk?, exponent, viscosity).
-    Writes res = (t0, t1, t2, d, dv, delta, d0, df)."""
+    Returns (t0, t1, t2, d, dv, delta, d0, df) in the openings' number type."""
     k, dn, ds, gi, gii, bk, ex, eta = law[0], law[1], law[2], law[3], law[4], law[5], law[6], law[7]
-    zero = _zero_of(res)
+    zero = _zero_like(g0)
     gn = g2 if g2.real > 0 else zero
     gs2 = g0 * g0 + g1 * g1
     d2 = gn * gn + gs2
@@ -682,9 +727,9 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
         m_s = _div(gs2, d2)
     else:
         delta = zero
-        m_n = _number_of(1.0, 0.0, res)
+        m_n = _real_like(1.0, g0)
         m_s = zero
-    d0 = _div(_number_of(dn * ds, 0.0, res), _sqrt(ds * ds * m_n + dn * dn * m_s))
+    d0 = _div(_real_like(dn * ds, g0), _sqrt(ds * ds * m_n + dn * dn * m_s))
     if bk == 0.0:
         pn = _pow(_divr(m_n, gi), ex) if m_n.real > 0 else zero
         ps = _pow(_divr(m_s, gii), ex) if m_s.real > 0 else zero
@@ -698,22 +743,15 @@ def _cohesive_point(law, g0, g1, g2, d_old, dv_old, dt_s, res):
     else:
         d_trial = zero
     if d_trial.real > 1.0:
-        d_trial = _number_of(1.0, 0.0, res)
-    d = d_trial if d_trial.real > d_old.real else _number_of(d_old, 0.0, res)
+        d_trial = _real_like(1.0, g0)
+    d = d_trial if d_trial.real > d_old.real else _real_like(d_old, g0)
     if eta > 0:
         rr = dt_s / eta
         dv = _divr(dv_old + rr * d, 1.0 + rr)
     else:
         dv = d
     s = 1.0 - dv
-    res[0] = s * k * g0
-    res[1] = s * k * g1
-    res[2] = s * k * g2 if g2.real > 0 else k * g2
-    res[3] = d
-    res[4] = dv
-    res[5] = delta
-    res[6] = d0
-    res[7] = df
+    return (s * k * g0, s * k * g1, s * k * g2 if g2.real > 0 else k * g2, d, dv, delta, d0, df)
 
 
 @jit
@@ -732,29 +770,20 @@ def _layer_face(rj, frame, offset, y, lam, ccs):
 @jit
 def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, pts):
     """layer.internal_force: forces f (12,) on (u_J, w_J, u_T, w_T); pts (np, 11) =
-    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face.
-    Real arrays: the unperturbed evaluation in real arithmetic; complex: a complex step."""
-    rte = np.empty_like(lam)
+    (g0, g1, g2, t0, t1, t2, d, dv, delta, d0, df) per point; lam, ccs from _layer_face."""
+    rte = np.empty((3, 3))
     _mm(rt, frame, rte)
-    res = np.empty_like(f[:8])
+    r9, l9 = _m9(rte), _m9(lam)
     for i in range(12):
         f[i] = 0.0
-    bb = np.empty_like(f[:3])
-    aa = np.empty_like(f[:3])
-    tau = np.empty_like(f[:3])
     for p in range(w.shape[0]):
-        cc = ccs[p]
-        for i in range(3):
-            bb[i] = rte[i, 0] * y[p, 0] + rte[i, 1] * y[p, 1] + rte[i, 2] * y[p, 2]
-        for i in range(3):
-            aa[i] = xt[i] + bb[i] - xj[i] - cc[i]
-        g0 = lam[0, 0] * aa[0] + lam[1, 0] * aa[1] + lam[2, 0] * aa[2]
-        g1 = lam[0, 1] * aa[0] + lam[1, 1] * aa[1] + lam[2, 1] * aa[2]
-        g2 = lam[0, 2] * aa[0] + lam[1, 2] * aa[1] + lam[2, 2] * aa[2]
-        _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s, res)
-        for i in range(3):
-            tau[i] = (lam[i, 0] * res[0] + lam[i, 1] * res[1] + lam[i, 2] * res[2]) * w[p]
-        ac0, ac1, ac2 = aa[0] + cc[0], aa[1] + cc[1], aa[2] + cc[2]
+        bb = _mv9(r9, (y[p, 0], y[p, 1], y[p, 2]))
+        aa = (xt[0] + bb[0] - xj[0] - ccs[p, 0], xt[1] + bb[1] - xj[1] - ccs[p, 1], xt[2] + bb[2] - xj[2] - ccs[p, 2])
+        g0, g1, g2 = _mtv9(l9, aa)
+        res = _cohesive_point(law, g0, g1, g2, d_old[p], dv_old[p], dt_s)
+        tau = _mv9(l9, (res[0], res[1], res[2]))
+        tau = (tau[0] * w[p], tau[1] * w[p], tau[2] * w[p])
+        ac0, ac1, ac2 = aa[0] + ccs[p, 0], aa[1] + ccs[p, 1], aa[2] + ccs[p, 2]
         f[6] += tau[0]
         f[7] += tau[1]
         f[8] += tau[2]
@@ -774,50 +803,153 @@ def _layer_eval(xj, lam, ccs, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, f, 
 
 
 @jit
+def _cohesive_tangent(law, g0, g1, g2, d_old, dv_old, dt_s, pt, dmat):
+    """dmat (3, 3) = d traction / d opening at one point, from its real outputs pt (see
+    _layer_eval): while the damage grows (the trial damage beyond onset lies above the
+    committed one and below 1) by three complex steps of the law, else in closed form
+    (constant damage: the secant stiffness, full stiffness in normal compression)."""
+    k = law[0]
+    delta, d0, df = pt[8], pt[9], pt[10]
+    growing = False
+    if delta > d0:
+        d_trial = df * (delta - d0) / (delta * (df - d0))
+        growing = d_trial <= 1.0 and d_trial > d_old
+    if growing:
+        h = 1j * H_CS
+        for m in range(3):
+            resc = _cohesive_point(law, g0 + (h if m == 0 else 0.0), g1 + (h if m == 1 else 0.0),
+                                   g2 + (h if m == 2 else 0.0), d_old, dv_old, dt_s)
+            for i in range(3):
+                dmat[i, m] = resc[i].imag / H_CS
+        return
+    s = (1.0 - pt[7]) * k
+    for i in range(3):
+        for m in range(3):
+            dmat[i, m] = 0.0
+    dmat[0, 0] = s
+    dmat[1, 1] = s
+    dmat[2, 2] = s if g2 > 0 else k
+
+
+@jit
+def _layer_k2(lam, ccs, xj, xt, rt, frame, y, w, law, d_old, dv_old, dt_s, pts, k2):
+    """The stalk node T's tangent columns k2 (12, 6) of the layer, analytically from the real
+    evaluation's per-point outputs pts: along a translation dx of T the opening changes by
+    da = dx, along a spin dtheta by da = db = dtheta x b (b = R_T E_L Y); the traction by
+    lam D lam^T da (D: _cohesive_tangent), and the forces as _layer_eval sums them.
+    3-vectors and 3x3 matrices are tuples (registers) inside the loop over points."""
+    rte = np.empty((3, 3))
+    _mm(rt, frame, rte)
+    r9, l9 = _m9(rte), _m9(lam)
+    dmat = np.empty((3, 3))
+    for i in range(12):
+        for c in range(6):
+            k2[i, c] = 0.0
+    for p in range(w.shape[0]):
+        _cohesive_tangent(law, pts[p, 0], pts[p, 1], pts[p, 2], d_old[p], dv_old[p], dt_s, pts[p], dmat)
+        wp = w[p]
+        # G = lam D lam^T w: d tau / d a
+        g9 = _mbt9(_mm9(l9, _m9(dmat)), l9)
+        g9 = (g9[0] * wp, g9[1] * wp, g9[2] * wp, g9[3] * wp, g9[4] * wp, g9[5] * wp, g9[6] * wp, g9[7] * wp, g9[8] * wp)
+        bb = _mv9(r9, (y[p, 0], y[p, 1], y[p, 2]))
+        ac = (xt[0] + bb[0] - xj[0], xt[1] + bb[1] - xj[1], xt[2] + bb[2] - xj[2])     # a + c
+        tau = _mv9(l9, (pts[p, 3], pts[p, 4], pts[p, 5]))
+        tau = (tau[0] * wp, tau[1] * wp, tau[2] * wp)
+        for c in range(6):
+            if c == 0:
+                da = (1.0, 0.0, 0.0)
+            elif c == 1:
+                da = (0.0, 1.0, 0.0)
+            elif c == 2:
+                da = (0.0, 0.0, 1.0)
+            elif c == 3:     # e_j x b
+                da = (0.0, -bb[2], bb[1])
+            elif c == 4:
+                da = (bb[2], 0.0, -bb[0])
+            else:
+                da = (-bb[1], bb[0], 0.0)
+            dtau = _mv9(g9, da)
+            k2[6, c] += dtau[0]
+            k2[7, c] += dtau[1]
+            k2[8, c] += dtau[2]
+            # d(b x tau) = db x tau + b x dtau (db = da for a spin, 0 for a translation)
+            k2[9, c] += bb[1] * dtau[2] - bb[2] * dtau[1]
+            k2[10, c] += bb[2] * dtau[0] - bb[0] * dtau[2]
+            k2[11, c] += bb[0] * dtau[1] - bb[1] * dtau[0]
+            # d((a + c) x tau) = da x tau + (a + c) x dtau
+            k2[3, c] -= (da[1] * tau[2] - da[2] * tau[1]) + (ac[1] * dtau[2] - ac[2] * dtau[1])
+            k2[4, c] -= (da[2] * tau[0] - da[0] * tau[2]) + (ac[2] * dtau[0] - ac[0] * dtau[2])
+            k2[5, c] -= (da[0] * tau[1] - da[1] * tau[0]) + (ac[0] * dtau[1] - ac[1] * dtau[0])
+            if c >= 3:
+                k2[9, c] += da[1] * tau[2] - da[2] * tau[1]
+                k2[10, c] += da[2] * tau[0] - da[0] * tau[2]
+                k2[11, c] += da[0] * tau[1] - da[1] * tau[0]
+    for i in range(3):
+        for c in range(6):
+            k2[i, c] = -k2[6 + i, c]
+
+
+@jit
 def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tangent, f_glob, k_glob, pts_out):
     """The cohesive layer between nodes nj and nt (element DOFs ``dofs`` (12,)): adds its
-    forces into f_glob and, when ``tangent``, its tangent into k_glob; writes the per-point
-    real outputs (np, 11) (see _layer_eval)."""
+    forces into f_glob and, when ``tangent``, its tangent into k_glob (analytic, _layer_k2);
+    writes the per-point outputs (np, 11) (see _layer_eval)."""
     npnt = w.shape[0]
-    xj = np.empty(3, np.complex128)
-    xt = np.empty(3, np.complex128)
-    rj = np.empty((3, 3), np.complex128)
-    rt = np.empty((3, 3), np.complex128)
-    rtp = np.empty((3, 3), np.complex128)
-    for i in range(3):
-        xj[i] = x[nj, i]
-        xt[i] = x[nt, i]
-        for j in range(3):
-            rj[i, j] = r[nj, i, j]
-            rt[i, j] = r[nt, i, j]
-    # the unperturbed evaluation in real arithmetic (the same numbers as the complex form's real parts)
-    lam_r = np.empty((3, 3))
-    ccs_r = np.empty((npnt, 3))
-    _layer_face(r[nj], frame, offset, y, lam_r, ccs_r)
+    lam = np.empty((3, 3))
+    ccs = np.empty((npnt, 3))
+    _layer_face(r[nj], frame, offset, y, lam, ccs)
     f0 = np.empty(12)
-    _layer_eval(x[nj], lam_r, ccs_r, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
+    _layer_eval(x[nj], lam, ccs, x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, f0, pts_out)
     for i in range(12):
         f_glob[dofs[i]] += f0[i]
     if not tangent:
         return
-    pts = np.empty((npnt, 11), np.complex128)
-    lam = np.empty((3, 3), np.complex128)
-    ccs = np.empty((npnt, 3), np.complex128)
-    _layer_face(rj, frame, offset, y, lam, ccs)
     k2 = np.empty((12, 6))
-    fp = np.empty(12, np.complex128)
-    xtp = np.empty(3, np.complex128)
-    sk = np.empty((3, 3), np.complex128)
-    for c in range(6):
-        _perturb(xt, rt, c, xtp, rtp, sk)
-        _layer_eval(xj, lam, ccs, xtp, rtp, frame, y, w, law, d_old, dv_old, dt_s, fp, pts)
-        for i in range(12):
-            k2[i, c] = fp[i].imag / H_CS
+    _layer_k2(lam, ccs, x[nj], x[nt], r[nt], frame, y, w, law, d_old, dv_old, dt_s, pts_out, k2)
     ke = np.empty((12, 12))
     _full_tangent(k2, f0, x[nj], x[nt], ke)
     for i in range(12):
         for j in range(12):
             k_glob[dofs[i], dofs[j]] += ke[i, j]
+
+
+@jit
+def _free_energy(k, g0, g1, g2, dv):
+    """cohesive.free_energy at one point (N/mm)."""
+    gp = max(g2, 0.0)
+    gm = min(g2, 0.0)
+    return 0.5 * k * ((1.0 - dv) * (gp * gp + (g0 * g0 + g1 * g1)) + gm * gm)
+
+
+@jit
+def layer_dissipation(k, w, g_old, t_old, g_new, t_new, dv_old, dv_new, d0, df):
+    """What the layer dissipated over a step (N mm), as elements.LayerElement.dissipation:
+    (the work of the tractions minus the change of the stored energy, its fracture part: the
+    increment of cohesive.fracture_potential)."""
+    total = 0.0
+    fracture = 0.0
+    for p in range(w.shape[0]):
+        work = 0.0
+        for i in range(3):
+            work += 0.5 * (t_old[p, i] + t_new[p, i]) * (g_new[p, i] - g_old[p, i])
+        dpsi = _free_energy(k, g_new[p, 0], g_new[p, 1], g_new[p, 2], dv_new[p]) \
+            - _free_energy(k, g_old[p, 0], g_old[p, 1], g_old[p, 2], dv_old[p])
+        total += w[p] * (work - dpsi)
+        a, b = d0[p], df[p]
+        c = 0.5 * k * a * a * b * b / (b - a)
+        fracture += w[p] * (c / (b - dv_new[p] * (b - a)) - c / (b - dv_old[p] * (b - a)))
+    return total, fracture
+
+
+@jit
+def plastic_work(length, fw, sig_old, sig_new, ep_old, ep_new):
+    """Plastic work of a fibre section over a step (N mm): sum over elements and fibres of
+    L w (sigma_old + sigma_new) / 2 (ep_new - ep_old) (trapezoid), as elements.BeamElements.dissipation."""
+    total = 0.0
+    for e in range(sig_new.shape[0]):
+        for p in range(sig_new.shape[1]):
+            total += length[e] * fw[p] * 0.5 * (sig_old[e, p] + sig_new[e, p]) * (ep_new[e, p] - ep_old[e, p])
+    return total
 
 
 # --------------------------------------------------------------------------- the linear solve
@@ -826,8 +958,13 @@ def layer(x, r, nj, nt, dofs, frame, offset, y, w, law, d_old, dv_old, dt_s, tan
 def band_lu(a, kl, ku, piv):
     """In-place LU with partial pivoting of a dense-stored band matrix (lower bandwidth kl, upper
     ku; LAPACK's gbtrf in dense storage): fill stays within kl + ku above the diagonal. Returns
-    False for a zero pivot."""
+    False for a zero pivot. Each row's elimination stops at the last column that can be nonzero
+    there (``ext``: its own band, widened by the rows eliminated into it or swapped with it), so
+    the work follows the fill pivoting really makes; the skipped products are exact zeros."""
     n = a.shape[0]
+    ext = np.empty(n, np.int64)
+    for i in range(n):
+        ext[i] = min(n - 1, i + ku)
     for k in range(n):
         last = min(n - 1, k + kl)
         p = k
@@ -839,12 +976,15 @@ def band_lu(a, kl, ku, piv):
         piv[k] = p
         if best == 0.0 or not math.isfinite(best):
             return False
-        jmax = min(n - 1, k + kl + ku)
         if p != k:   # swap the U part only (gbtrf): L's columns stay, so the solve interleaves the swaps
-            for j in range(k, jmax + 1):
+            for j in range(k, max(ext[k], ext[p]) + 1):
                 tmp = a[k, j]
                 a[k, j] = a[p, j]
                 a[p, j] = tmp
+            e = ext[k]
+            ext[k] = ext[p]
+            ext[p] = e
+        jmax = ext[k]
         inv = 1.0 / a[k, k]
         for i in range(k + 1, last + 1):
             lik = a[i, k] * inv
@@ -852,6 +992,8 @@ def band_lu(a, kl, ku, piv):
             if lik != 0.0:
                 for j in range(k + 1, jmax + 1):
                     a[i, j] -= lik * a[k, j]
+                if jmax > ext[i]:
+                    ext[i] = jmax
     return True
 
 
@@ -941,6 +1083,113 @@ def max_scaled(f, index, scale):
         if v > m:
             m = v
     return m
+
+
+# --------------------------------------------------------------------------- one Newton solve of a step
+
+@jit
+def _zero_blocks(k, dofs):
+    """k[d, d'] = 0 for every pair of DOFs d, d' of each element (rows of ``dofs``)."""
+    for e in range(dofs.shape[0]):
+        for i in range(dofs.shape[1]):
+            for j in range(dofs.shape[1]):
+                k[dofs[e, i], dofs[e, j]] = 0.0
+
+
+@jit
+def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt,
+                    ep_old, alpha_old, strain, sig, ep, alpha):
+    """structure.assemble and model._Drive.assemble in one call, for a system of beam groups
+    and one cohesive layer (elements.Fused): f (ndof,) and, when ``tangent``, k (ndof, ndof)
+    are overwritten; the beam set's elements before the layer (``n_before``), the layer, the
+    rest, in the system's order; outputs into strain .. alpha and the layer's ``lay[10]``; with
+    ``free_tilt`` the three rows from row0 change basis (change_basis)."""
+    f[:] = 0.0
+    if tangent:   # only the element blocks: no other entry of k is ever written (they stay zero)
+        _zero_blocks(k, bs[1])
+        _zero_blocks(k, lay[2].reshape(1, -1))
+    first = n_before - n_before    # (0 as a run-time int: a literal argument would compile beam_set twice)
+    beam_set(x, r, bs, first, n_before, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
+    layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,
+          tangent, f, k, lay[10])
+    beam_set(x, r, bs, n_before, bs[0].shape[0], ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
+    if free_tilt:
+        change_basis(f, k, row0, basis, tangent)
+
+
+@jit
+def apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
+    """model._apply: the free-DOF increment step * du, the fruit's rotation rows in global
+    components, translations added and spins R <- exp([w]x) R."""
+    inc[:] = 0.0
+    for i in range(free.shape[0]):
+        inc[free[i]] = step * du[i]
+    if free_tilt:
+        t0, t1, t2 = inc[row0], inc[row0 + 1], inc[row0 + 2]
+        for i in range(3):
+            inc[row0 + i] = basis[i, 0] * t0 + basis[i, 1] * t1 + basis[i, 2] * t2
+    apply_increment(x, r, inc.reshape(-1, 6))
+
+
+@jit
+def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
+           free_tilt, f, k, index, perm, a, kl, ku, piv, inc, ep_old, alpha_old, strain, sig, ep, alpha):
+    """model._newton for a fused system (assemble_system), in place on (x, r): returns
+    (converged, iterations); f and the groups' outputs hold the last assembly. The same
+    decisions in the same order as the Python loop (tangent reuse below ``reuse_below``, up to
+    three halvings of a step that raises the residual, stagnation), so the same numbers."""
+    n = free.shape[0]
+    du = np.empty(n)
+    b = np.empty(n)
+    base_x = np.empty_like(x)
+    base_r = np.empty_like(r)
+    history = np.empty(max_newton + 1)
+    full = max_newton >= 0         # (True as a run-time bool: a literal would compile the assembly twice)
+    assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+                            strain, sig, ep, alpha)
+    have_k = True
+    norm = max_scaled(f, free, scale)
+    history[0] = norm
+    for it in range(1, max_newton + 1):
+        if norm <= tol:
+            return True, it - 1
+        if not math.isfinite(norm) or norm > 1e9:
+            return False, it
+        if have_k and not band_factor(k, index, a, kl, ku, piv):
+            return False, it
+        for i in range(n):
+            b[i] = -f[free[perm[i]]]
+        band_solve(a, kl, ku, piv, b)
+        for i in range(n):
+            du[perm[i]] = b[i]
+        for i in range(n):
+            if not math.isfinite(du[i]):
+                return False, it
+        base_x[:] = x
+        base_r[:] = r
+        step = 1.0
+        cheap = norm < reuse_below
+        norm_new = norm
+        for _ in range(4):
+            apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
+            assemble_system(x, r, bs, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt, ep_old,
+                            alpha_old, strain, sig, ep, alpha)
+            have_k = not cheap
+            norm_new = max_scaled(f, free, scale)
+            if norm_new < norm or it == 1 or step < 0.2:
+                break
+            x[:] = base_x
+            r[:] = base_r
+            step *= 0.5
+        if cheap and norm_new > 0.1 * norm and norm_new > tol:
+            assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+                            strain, sig, ep, alpha)
+            have_k = True
+        norm = norm_new
+        history[it] = norm
+        if it >= 4 and norm > 0.5 * history[it - 2]:
+            return False, it
+    return norm <= tol, max_newton
 
 
 def warm_up() -> None:

@@ -12,7 +12,8 @@ Failure after the peak is unstable under displacement control; the paper's visco
 regularisation of damage (Eq. 10, eta = ``viscosity_s``) makes each increment well posed, and
 adaptive steps (cut on Newton failure or a large damage increment, grown after easy steps)
 carry the solution through the snap-back. Each step is solved by Newton's method with the
-consistent tangent (complex-step derivative of the element forces).
+consistent tangent (analytic, equal to the complex-step derivative of the element forces to
+round-off), in one compiled call per step (kernels.newton) for systems of beams and the layer.
 
 The time loop (``_run``) delegates by job: ``_StepControl`` chooses and checks the step size,
 ``_newton`` solves one step, ``_Bookkeeping`` keeps the energy ledger, the histories and the
@@ -28,7 +29,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from . import kernels
+from . import elements, kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
 from .layer import resultant
 from .outcome import stalk_section_failed
@@ -41,6 +42,7 @@ __all__ = ["SolverParams", "load_params", "simulate", "pull_direction"]
 MAX_NEWTON = 12
 MAX_STEPS = 40000
 MAX_HISTORY = 4000
+USE_FUSED = True    # False: the Python Newton loop over ElementGroup.evaluate (the same numbers; tests compare)
 
 
 def pull_direction(angle_deg: float, azimuth_deg: float) -> np.ndarray:
@@ -93,6 +95,10 @@ class _Drive:
         self.shift = None                            # the driven node's settled offset (settle())
         self._inc = np.zeros(sysm.ndof)                # _apply's buffer
         self._spin_h, self._spin_r = None, None
+        self.fused = elements.fuse(sysm.elements)   # the compiled Newton solve, when it applies
+        self._f = np.zeros(sysm.ndof)
+        self._row0 = int(self.rows[0]) if self.tg is not None else 0
+        self._basis = self.basis if self.tg is not None else np.eye(3)
 
     def start_from(self, st):
         """The gripper takes hold of the fruit where it hangs in ``st`` (after settle())."""
@@ -127,6 +133,12 @@ class _Drive:
         return self._spin_r
 
     def assemble(self, trial, com, dt, tangent=True):
+        if self.fused is not None and USE_FUSED:   # (the compiled path's types and numbers)
+            bs, lay, ep, alpha = self.fused.args(com.history)
+            kernels.assemble_system(trial.x, trial.r, bs, self.fused.n_before, lay, float(dt), tangent, self._f,
+                                    self._k, self._row0, self._basis, self.tg is not None, ep, alpha,
+                                    *self.fused.buffers())
+            return self._f.copy(), (self._k if tangent else None), self.fused.outputs()
         f, k, out = assemble(self.sysm, trial, com, dt, tangent=tangent, k_out=self._k if tangent else None)
         if self.tg is not None:   # only node C's rotation block changes basis
             kernels.change_basis(f, k if k is not None else _NO_K, int(self.rows[0]), self.basis, k is not None)
@@ -149,12 +161,8 @@ class _Drive:
 
 def _apply(st, du, nodes_free_dof, drive):
     """Add the free-DOF increment du: translations, and spins R <- exp([w]x) R."""
-    inc = drive._inc
-    inc.fill(0.0)
-    inc[nodes_free_dof] = du
-    if drive.tg is not None:   # (as drive.to_global, in place in the buffer)
-        inc[drive.rows] = np.einsum("ij,j->i", drive.basis, inc[drive.rows])
-    kernels.apply_increment(st.x, st.r, inc.reshape(-1, 6))
+    kernels.apply_free(st.x, st.r, np.ascontiguousarray(du, dtype=float), 1.0, nodes_free_dof, drive._inc, drive._row0,
+                       drive._basis, drive.tg is not None)
 
 
 class _LinearSolver:
@@ -214,6 +222,8 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     (up to three times), and the iteration stops early when it stagnates (damage or plastic
     loading/unloading flipping between iterations), so the caller can cut the time step.
     """
+    if drive.fused is not None and USE_FUSED:
+        return _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin)
     f, k, out = drive.assemble(trial, com, dt)
     norm = _norm(f, free, scale)
     history = [norm]
@@ -245,6 +255,19 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
         if it >= 4 and norm > 0.5 * history[-3]:
             return False, it, None, None
     return (norm <= tol), MAX_NEWTON, f, out
+
+
+def _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
+    """_newton in one compiled call (kernels.newton), for a system of beam groups and the layer."""
+    fused = drive.fused
+    bs, lay, ep, alpha = fused.args(com.history)
+    ok, its = kernels.newton(trial.x, trial.r, bs, fused.n_before, lay, float(dt), free, scale, float(tol),
+                             float(reuse_below), MAX_NEWTON, drive._row0, drive._basis, drive.tg is not None,
+                             drive._f, drive._k, lin.index, lin.perm, lin._a, lin.kl, lin.ku, lin.piv, drive._inc,
+                             ep, alpha, *fused.buffers())
+    if not ok:
+        return False, its, None, None
+    return True, its, drive._f.copy(), fused.outputs()
 
 
 def _norm(f, free, scale):
@@ -300,8 +323,9 @@ class _StepControl:
     def damage_increment(self, com, out_layer):
         return float(np.max(out_layer.dv - com.history["layer"]["dv"]))
 
-    def too_far(self, h, ddv, com, trial):
-        """A smaller step (dt set) if the step changed the damage or moved a node too much, else False."""
+    def too_far(self, h, ddv, com, trial, inc):
+        """A smaller step (dt set) if the step changed the damage or moved a node too much, else False
+        (``inc``: the step's generalised increment, _increment(com, trial))."""
         if ddv > self.dd_max and h > 1e-6 * self.dt_max:
             self.dt = h * max(0.1, 0.8 * self.dd_max / ddv)
             return True
@@ -309,7 +333,7 @@ class _StepControl:
         # beyond what the fruit's own rigid motion carries it
         v, w = self.v, self.w
         rigid = (v + w * self.r_fruit) * h
-        inc = _increment(com, trial).reshape(-1, 6)
+        inc = inc.reshape(-1, 6)
         travel = float(np.max(np.abs(trial.x - com.x))) / (self.travel_max + 1.5 * rigid)
         turn = float(np.max(np.abs(inc[:, 3:]))) / (self.turn_max + 1.5 * w * h)
         if max(travel, turn) > 1 and h > 1e-6 * self.dt_max:
@@ -454,13 +478,14 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
             control.after_failed_newton(h, t)
             continue
         ddv = control.damage_increment(com, out["layer"])
-        if control.too_far(h, ddv, com, trial):
+        step_inc = _increment(com, trial)
+        if control.too_far(h, ddv, com, trial, step_inc):
             book.rejected += 1
             continue
         t += h
         book.accept(com, f_com, out_com, trial, f, out, du_s, t)
         trial.history = {grp.name: grp.accepted(out[grp.name]) for grp in sysm.elements}
-        prev_inc = drive.from_global(_increment(com, trial))[free]  # (before com moves on)
+        prev_inc = drive.from_global(step_inc)[free]
         prev_inc_dt = h
         com, f_com, out_com = trial, f, out
         if book.stalk_broken or _separated(p, sysm, out["layer"]):   # the pick ends either way
