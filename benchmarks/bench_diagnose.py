@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 from pydoe import bbdesign, ccdesign  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from rsm.diagnose.select import SelectConfig  # noqa: E402
 from rsm.diagnose.simulate import (LOG_AMPLITUDE, LOG_SIGMA, Scenario, blocked_design, clopper_pearson,  # noqa: E402
                                    draw_truth, expected_key, make_dataset, trial)
 from rsm.factors import Factor  # noqa: E402
@@ -36,6 +37,8 @@ PLANTED = ("a2b", "cube", "covariate", "drift", "block", "log")
 SNRS = (1.0, 2.0, 3.0)
 # (basis, SNRs): the acceptance basis at every SNR; the raw-column reading at SNR 2 for comparison
 BASES = (("lacking", SNRS), ("raw", (2.0,)))
+CORR_MIN = SelectConfig().corr_min  # canonical correlation from which candidates are tested against each other
+DRIFT = "run_order:run (linear drift)"
 
 
 def designs():
@@ -106,7 +109,10 @@ def main() -> int:
              "Rows marked 'raw basis' read SNR as the RMS of the whole centred planted column instead "
              "(part of it is absorbed by the quadratic base), and for `log` as the RMS of the centred mu / "
              f"{LOG_SIGMA:g} with s = {LOG_SIGMA:g}: the reading of the previous version of this table. "
-             "Default settings: alpha 0.05, Holm, 10-fold CV repeated twice, selection frequency > 0.5, "
+             "Default settings: alpha 0.05, Holm, 10-fold CV repeated twice, selection frequency > 0.5 (a "
+             "fold picks an effect when its own selection finds a candidate significant after Holm and "
+             "attributes the step to it, even where it cannot tell it from a correlated one; "
+             "rsm/diagnose/select.py), "
              "max 2 effects. Columns aux (normal), batch (2 balanced levels) and run (random order) are in "
              "every data set, so every candidate kind competes in every cell.", "",
              "`first`: the planted effect is the first effect added. `ambiguous`: the selection stopped on an "
@@ -166,6 +172,37 @@ def outlier_power(sc: Scenario, shift_sd=(5.0, 8.0), alpha=0.05) -> tuple[float,
     return float(np.mean(pw)), m
 
 
+def conditional_power(sc: Scenario, seed: int, key: str, given: str | None = None, alpha: float = 0.05,
+                      order_column: str | None = "run", family: bool = False) -> float:
+    """Exact power, on the data set ``trial(sc, seed)`` diagnoses, of the partial F test of candidate
+    ``key`` added to the base model (plus candidate ``given``, if named) at level ``alpha``: F is
+    noncentral with noncentrality ||P mu||^2 / sigma^2, P the projection on the candidate's columns
+    after the base model (and ``given``), mu the noise-free mean of the runs; its denominator is
+    central because the truth lies in the model with the candidate. With ``family`` the level is
+    alpha / m, m the number of tests in the selection's first Holm family on that data set (what
+    the candidate needs when it has the smallest p value). An oracle: it knows mu and sigma."""
+    from rsm.diagnose.attribute import CandidatePack, score_candidates
+    from rsm.diagnose.core import build_diagnosis_problem
+    from rsm.diagnose.linalg import orthonormal_basis, residualise
+    from rsm.diagnose.simulate import SIGMA
+    rng = np.random.default_rng(seed)
+    truth = draw_truth(sc, rng)
+    df_, mean = make_dataset(sc, truth, rng, with_mean=True)
+    prob = build_diagnosis_problem(df_, list(sc.factors), "y", order_column=order_column)
+    cols = {c.key: c.columns for c in prob.candidates if c.columns is not None}
+    Q = orthonormal_basis(np.hstack([prob.X0] + ([cols[given]] if given else [])))
+    U = orthonormal_basis(residualise(Q, cols[key]))
+    k = U.shape[1]
+    df2 = len(mean) - Q.shape[1] - k
+    lam = float(np.sum((U.T @ mean) ** 2)) / SIGMA**2
+    level = alpha
+    if family:
+        pack = CandidatePack.build(prob.candidates)
+        sc0 = score_candidates(prob.y - prob.offset, prob.X0, pack, np.ones(len(prob.candidates), bool), None, False)
+        level = alpha / int(np.isfinite(sc0.p_adjusted).sum())
+    return float(stats.ncf.sf(stats.f.isf(level, k, df2), k, df2, lam))
+
+
 def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
     """The detection gate's acceptance cells (issue 15) as Markdown lines."""
     plain = designs()
@@ -205,7 +242,16 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
               "canonical correlation with the block columns after the base model is at least 0.5 (the "
               "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median). "
               "Rows 'run column not declared': `run` is present but not given as `--order-column`, so it is "
-              "skipped as a column that only numbers the rows (the default) and no drift candidate competes.",
+              "skipped as a column that only numbers the rows (the default) and no drift candidate competes. "
+              "`oracle power` (an oracle knows the noise-free mean and sigma; `conditional_power` in this script, "
+              "exact noncentral F on each data set's own block and run columns, averaged over the data sets): "
+              "where the drift competes, the power of the block's partial F test given the drift at alpha - the "
+              "block can be added first only if that test rejects (else it is ambiguous with the drift or the "
+              "drift dominates), so no rule that names the block on evidence can exceed it (taken as 1 on data "
+              "sets where the run-block correlation is below `corr_min`, where the test is not made); rows "
+              "'not declared': the power of the block's partial F test at the selection's first Holm step "
+              "(alpha / m, m the tests in the selection's family), which the block needs when it has the "
+              "smallest p value.",
               ""]
     table = []
     for name, (x, f, b) in blocked.items():
@@ -217,37 +263,48 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
             if basis == "lacking":
                 timing.append((name, "block (blocked)", snr, 1000 * (time.perf_counter() - t0) / n))
             listed = [any(k.startswith("run_order:run (linear") for k in o.correlated) for o in outs
-                      if o.first == key and o.run_block_corr >= 0.5]
+                      if o.first == key and o.run_block_corr >= CORR_MIN]
+            oracle = [conditional_power(sc, 30_000 + s, key, DRIFT) if o.run_block_corr >= CORR_MIN else 1.0
+                      for s, o in enumerate(outs)]
             row = (name, f"{snr:g}", basis, _rate(o.first == key for o in outs), _rate(key in o.ambiguous for o in outs),
-                   _rate(o.first not in ("", key) for o in outs), _rate(listed),
-                   f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
+                   _rate(o.first not in ("", key) for o in outs), f"{np.mean(oracle):.3f} (block given drift)",
+                   _rate(listed), f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
             table.append(row)
             print(f"blocked {name} {basis} SNR {snr:g}: {row[3:]}", flush=True)
         # the default: the run column present but not declared, so skipped as a row number
         sc = Scenario(x, f, "block", 2.0, blocks=b)
         key = expected_key(sc, [g.name for g in f])
         outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
+        oracle = [conditional_power(sc, 30_000 + s, key, order_column=None, family=True) for s in range(n)]
         row = (name, "2", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
-               _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs), "-", "-", n)
+               _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs),
+               f"{np.mean(oracle):.3f} (first Holm step)", "-", "-", n)
         table.append(row)
         print(f"blocked {name} undeclared run: {row[3:]}", flush=True)
-    lines += _table(["design", "SNR", "basis", "first", "ambiguous", "wrong", "run listed", "run-block corr.", "N"],
-                    table)
+    lines += _table(["design", "SNR", "basis", "first", "ambiguous", "wrong", "oracle power", "run listed",
+                     "run-block corr.", "N"], table)
     lines += ["", "### A planted covariate beside a correlated harmless one", "",
               "`aux` is planted at SNR 2 (lacking basis); `aux2` has sample correlation r with it and no effect. "
-              "`aux2 listed`: of the data sets where aux is first, the share whose record lists aux2 as correlated.",
+              "`aux2 listed`: of the data sets where aux is first, the share whose record lists aux2 as correlated. "
+              "`oracle power`: exact power (noncentral F, on each data set's own columns) of the partial F test "
+              "of aux given aux2 at alpha, averaged over the data sets: aux can be added first only if it rejects "
+              "(the two are correlated well above `corr_min` after the base model), so no rule that names aux "
+              "on evidence can exceed it.",
               ""]
     table = []
     for name, (x, f) in plain.items():
         for r in (0.6, 0.75, 0.9):
             sc = Scenario(x, f, "covariate", 2.0, aux_corr=r)
             outs = [trial(sc, 40_000 + s) for s in range(n)]
+            oracle = [conditional_power(sc, 40_000 + s, "covariate:aux", "covariate:aux2") for s in range(n)]
             row = (name, f"{r:g}", _rate(o.first == "covariate:aux" for o in outs),
                    _rate(o.first == "covariate:aux2" for o in outs), _rate(bool(o.ambiguous) for o in outs),
+                   f"{np.mean(oracle):.3f}",
                    _rate("covariate:aux2" in o.correlated for o in outs if o.first == "covariate:aux"), n)
             table.append(row)
             print(f"correlated {name} r {r:g}: {row[2:]}", flush=True)
-    lines += _table(["design", "r", "aux first", "aux2 first", "ambiguous", "aux2 listed", "N"], table)
+    lines += _table(["design", "r", "aux first", "aux2 first", "ambiguous", "oracle power (aux given aux2)",
+                     "aux2 listed", "N"], table)
     lines += ["", "### One outlying run", "",
               "One run, chosen at random, shifted by a uniform draw in [5, 8] noise sd (random sign). `found`: the "
               "shifted run is in `outliers`; `power`: the exact power of its test at the family's first Holm "

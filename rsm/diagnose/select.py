@@ -6,6 +6,14 @@ lowers the cross-validated error of the model it joins, and the same selection r
 part of each fold picks it in more than ``min_frequency`` of the folds. Effects after the first
 rejected one are not accepted (they were chosen conditional on it).
 
+A fold picks an effect when its own selection finds a candidate significant after Holm at that
+step (the effect's detection must survive leaving runs out) and attributes the step to it: its
+best candidate, after the comparison with correlated candidates below, even when that comparison
+cannot tell the two apart on the fold (``select_path``'s ``poll``). The frequency measures whether
+the folds agree on which effect it is; a fold that stops on an ambiguous group would otherwise
+count as disagreeing only because its fewer runs leave the conditional tests without power (on an
+18-run Box-Behnken design a fold keeps 5 residual df beside the quadratic and a block).
+
 Correlated candidates: before the best candidate is added, every candidate whose columns (after
 the current model) have canonical correlation at least ``corr_min`` with it is tested against it
 both ways (partial F of each given the other, at level alpha). If one is significant given the
@@ -94,8 +102,16 @@ def design(X0: np.ndarray, cands: list[Candidate], st: Structure) -> np.ndarray:
 
 
 def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: CandidatePack,
-                cfg: SelectConfig, allow_transforms: bool) -> SelectionPath:
-    """The forward selection on one data set (the full data or one fold's training part)."""
+                cfg: SelectConfig, allow_transforms: bool, poll: bool = False) -> SelectionPath:
+    """The forward selection on one data set (the full data or one fold's training part).
+
+    ``poll``: a cross-validation fold's selection, asked which candidate each step adds. A step
+    still needs a candidate significant after Holm on the fold (that re-test is what keeps the
+    null addition rate below the family's level), but when the best one cannot be told apart from
+    a correlated candidate the step names the one the comparison ends on instead of stopping: on a
+    fold's fewer residual df, chance canonical correlations above ``corr_min`` are common and the
+    conditional tests lack power, which says nothing about which effect the fold would attribute
+    the step to (``select_with_cv``)."""
     cands = pack.cands
     multi = dict(pack.multi)
     single = {int(i): j for j, i in enumerate(pack.single)}
@@ -127,7 +143,7 @@ def select_path(y: np.ndarray, offset: np.ndarray, X0: np.ndarray, pack: Candida
         if cands[top].kind != "transform":
             eligible = active & np.isfinite(sc.p) & np.array([c.kind != "transform" for c in cands])
             top, pairs, group = resolve_correlated(sc, top, set(int(i) for i in ok), eligible, cfg)
-            if group:
+            if group and not poll:
                 return SelectionPath(tuple(steps), (top,) + group,
                                      "indistinguishable on this design: neither is significant given the other",
                                      first)
@@ -259,10 +275,11 @@ def select_with_cv(y, offset, X0, cands, cfg: SelectConfig, allow_transforms: bo
     splits = kfold_splits(len(y), cfg.cv_folds, cfg.cv_repeats, cfg.seed)
     counts: dict[int, int] = {}
     if path.steps:
-        # each fold's selection gets as many steps as the full-data one took
+        # each fold's selection gets as many steps as the full-data one took, and is polled (see above)
         fold_cfg = replace(cfg, max_effects=len(path.steps))
         for train, _ in splits:
-            fp = select_path(y[train], offset[train], X0[train], pack.subset(train), fold_cfg, allow_transforms)
+            fp = select_path(y[train], offset[train], X0[train], pack.subset(train), fold_cfg, allow_transforms,
+                             poll=True)
             for s in fp.steps:
                 counts[s.index] = counts.get(s.index, 0) + 1
     freq = {i: counts.get(i, 0) / len(splits) for i in set(counts) | {s.index for s in path.steps}}
