@@ -26,7 +26,7 @@ from scipy import stats  # noqa: E402
 
 from rsm.diagnose.select import SelectConfig  # noqa: E402
 from rsm.diagnose.simulate import (LOG_AMPLITUDE, LOG_SIGMA, Scenario, blocked_design, clopper_pearson,  # noqa: E402
-                                   draw_truth, expected_key, make_dataset, trial)
+                                   conditional_power, draw_truth, expected_key, make_dataset, trial)
 from rsm.factors import Factor  # noqa: E402
 from rsm.format import markdown_table  # noqa: E402
 from rsm.reference import read_table  # noqa: E402
@@ -172,37 +172,6 @@ def outlier_power(sc: Scenario, shift_sd=(5.0, 8.0), alpha=0.05) -> tuple[float,
     return float(np.mean(pw)), m
 
 
-def conditional_power(sc: Scenario, seed: int, key: str, given: str | None = None, alpha: float = 0.05,
-                      order_column: str | None = "run", family: bool = False) -> float:
-    """Exact power, on the data set ``trial(sc, seed)`` diagnoses, of the partial F test of candidate
-    ``key`` added to the base model (plus candidate ``given``, if named) at level ``alpha``: F is
-    noncentral with noncentrality ||P mu||^2 / sigma^2, P the projection on the candidate's columns
-    after the base model (and ``given``), mu the noise-free mean of the runs; its denominator is
-    central because the truth lies in the model with the candidate. With ``family`` the level is
-    alpha / m, m the number of tests in the selection's first Holm family on that data set (what
-    the candidate needs when it has the smallest p value). An oracle: it knows mu and sigma."""
-    from rsm.diagnose.attribute import CandidatePack, score_candidates
-    from rsm.diagnose.core import build_diagnosis_problem
-    from rsm.diagnose.linalg import orthonormal_basis, residualise
-    from rsm.diagnose.simulate import SIGMA
-    rng = np.random.default_rng(seed)
-    truth = draw_truth(sc, rng)
-    df_, mean = make_dataset(sc, truth, rng, with_mean=True)
-    prob = build_diagnosis_problem(df_, list(sc.factors), "y", order_column=order_column)
-    cols = {c.key: c.columns for c in prob.candidates if c.columns is not None}
-    Q = orthonormal_basis(np.hstack([prob.X0] + ([cols[given]] if given else [])))
-    U = orthonormal_basis(residualise(Q, cols[key]))
-    k = U.shape[1]
-    df2 = len(mean) - Q.shape[1] - k
-    lam = float(np.sum((U.T @ mean) ** 2)) / SIGMA**2
-    level = alpha
-    if family:
-        pack = CandidatePack.build(prob.candidates)
-        sc0 = score_candidates(prob.y - prob.offset, prob.X0, pack, np.ones(len(prob.candidates), bool), None, False)
-        level = alpha / int(np.isfinite(sc0.p_adjusted).sum())
-    return float(stats.ncf.sf(stats.f.isf(level, k, df2), k, df2, lam))
-
-
 def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
     """The detection gate's acceptance cells (issue 15) as Markdown lines."""
     plain = designs()
@@ -243,7 +212,8 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
               "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median). "
               "Rows 'run column not declared': `run` is present but not given as `--order-column`, so it is "
               "skipped as a column that only numbers the rows (the default) and no drift candidate competes. "
-              "`oracle power` (an oracle knows the noise-free mean and sigma; `conditional_power` in this script, "
+              "`oracle power` (an oracle knows the noise-free mean and sigma; rsm.diagnose.simulate."
+              "conditional_power, "
               "exact noncentral F on each data set's own block and run columns, averaged over the data sets): "
               "where the drift competes, the power of the block's partial F test given the drift at alpha - the "
               "block can be added first only if that test rejects (else it is ambiguous with the drift or the "

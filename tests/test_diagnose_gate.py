@@ -17,8 +17,8 @@ from rsm.diagnose import SelectConfig, build_diagnosis_problem, run
 from rsm.diagnose.attribute import CandidatePack, conditional_p, score_candidates
 from rsm.diagnose.detect import detection_family, studentised_residuals
 from rsm.diagnose.linalg import hat_diagonal
-from rsm.diagnose.simulate import (Scenario, blocked_design, clopper_pearson, draw_truth, expected_key,
-                                   lacking_part, make_dataset, trial)
+from rsm.diagnose.simulate import (Scenario, blocked_design, clopper_pearson, conditional_power, draw_truth,
+                                   expected_key, lacking_part, make_dataset, trial)
 from rsm.factors import Factor
 from rsm.reference import read_table
 from rsm.terms import model_matrix, model_terms
@@ -160,7 +160,7 @@ N_BLOCKED = 40
 N_NULL = 100
 N_OUTLIER = 50
 BLOCKED = {"ccd4_4blocks": (lambda: ccdesign(4), 4), "bbd4_3blocks": (lambda: bbdesign(4), 3),
-           "ccd3_2blocks": (lambda: ccdesign(3), 2)}
+           "ccd3_2blocks": (lambda: ccdesign(3), 2), "bbd3_2blocks": (lambda: bbdesign(3, center=6), 2)}
 # cells held to acceptance 1 here (the bench has every blocked design, the Box-Behnken ones short)
 BLOCK_CELLS = ("ccd4_4blocks", "ccd3_2blocks")
 
@@ -180,11 +180,12 @@ def blocked_scenario(name, kind="block", snr=2.0):
 
 # name -> measured shortfall (strict xfail). In the 22-run CCD in two blocks the run column, declared as
 # the order column, has canonical correlation 0.92 with the block after the quadratic: the step and a
-# linear drift differ only by the 15% of the shift the drift cannot follow (non-centrality 13 at SNR 2,
-# power 0.91 of the conditional F test on all 22 runs, less in the cross-validation folds), so in about
-# one data set in ten neither is significant given the other (ambiguous), and in another the folds
-# disagree. Undeclared (the default), the run column is skipped and the block is first in 100%.
-BLOCK_SHORT: dict = {"ccd3_2blocks": "block first 0.875 of 40 here, 0.78 of 200 in the bench"}
+# linear drift differ only by the 15% of the shift the drift cannot follow, so the block's F test given
+# the drift has exact power 0.888 at SNR 2 (the bench's oracle column, on each data set's own columns),
+# and the block can be named first only where it rejects; in about one data set in ten neither is
+# significant given the other (ambiguous). Undeclared (the default), the run column is skipped and the
+# block is first in 100%.
+BLOCK_SHORT: dict = {"ccd3_2blocks": "block first 0.900 of 40 here, 0.875 of 200 in the bench (bound 0.888)"}
 
 
 @pytest.mark.slow
@@ -202,9 +203,25 @@ def test_a_block_shift_at_snr_2_is_named_first_with_the_run_column_as_correlated
 
 
 @pytest.mark.slow
-def test_with_the_row_number_column_undeclared_a_two_day_block_shift_is_named_first():
-    # the case: a CCD run on two days, the day a text column, the usual column numbering the rows
-    sc = blocked_scenario("ccd3_2blocks")
+@pytest.mark.parametrize("name", ["ccd3_2blocks", "bbd3_2blocks"])
+def test_with_the_run_column_declared_the_block_is_named_first_no_more_often_than_its_test_given_the_drift_rejects(
+        name):
+    # on two blocks the drift nearly spans the block's column: naming the block needs its F test given
+    # the drift to reject, so its rate is bounded by that test's exact power (an oracle on the true mean)
+    sc = blocked_scenario(name)
+    outs = [trial(sc, 30_000 + s) for s in range(N_BLOCKED)]
+    bound = np.mean([conditional_power(sc, 30_000 + s, "block:block", "run_order:run (linear drift)")
+                     if o.run_block_corr >= SelectConfig().corr_min else 1.0 for s, o in enumerate(outs)])
+    r, (lo, hi) = rate(o.first == "block:block" for o in outs)
+    assert lo <= bound < 0.95, f"{name}: block first {r:.3f} ({lo:.3f}-{hi:.3f}), oracle bound {bound:.3f}"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ccd3_2blocks", "bbd3_2blocks"])
+def test_with_the_row_number_column_undeclared_a_two_day_block_shift_is_named_first(name):
+    # the case: a CCD run on two days, the day a text column, the usual column numbering the rows;
+    # and an 18-run Box-Behnken design, where a cross-validation fold keeps 5 residual df
+    sc = blocked_scenario(name)
     outs = [trial(sc, 30_000 + s, order_column=None) for s in range(N_BLOCKED)]
     r, (lo, hi) = rate(o.first == "block:block" for o in outs)
     assert r >= 0.95, f"block first {r:.3f} ({lo:.3f}-{hi:.3f})"

@@ -152,3 +152,22 @@ def test_the_log_generator_sets_the_noise_so_the_lacking_part_of_e_y_has_the_ask
     assert snr == pytest.approx(2.0, rel=1e-9)
     # and on the raw basis the log-scale noise is the fixed LOG_SIGMA
     assert log_noise_sd(Scenario(ccdesign(3), CODED, "log", 2.0, snr_basis="raw"), np.log(median)) == LOG_SIGMA
+
+
+def test_a_folds_poll_names_its_best_candidate_where_the_full_selection_stops_ambiguous():
+    # two copies of one covariate cannot be told apart: the selection stops on them, but a
+    # cross-validation fold polled for its attribution names the one it would add
+    from rsm.diagnose.attribute import CandidatePack
+    from rsm.diagnose.candidates import Candidate
+    from rsm.diagnose.select import select_path
+    rng = np.random.default_rng(4)
+    n = 30
+    x, c = rng.uniform(-1, 1, n), rng.standard_normal(n)
+    y = 1.0 + x + 3.0 * c + rng.standard_normal(n)
+    X0 = np.column_stack([np.ones(n), x])
+    cands = [Candidate("covariate", name, f"covariate:{name}", c[:, None], (name,), column=name) for name in ("c", "c_copy")]
+    pack = CandidatePack.build(cands)
+    stopped = select_path(y, np.zeros(n), X0, pack, SelectConfig(max_effects=1), False)
+    polled = select_path(y, np.zeros(n), X0, pack, SelectConfig(max_effects=1), False, poll=True)
+    assert not stopped.steps and set(stopped.ambiguous) == {0, 1}
+    assert len(polled.steps) == 1 and polled.steps[0].index in (0, 1)

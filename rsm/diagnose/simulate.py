@@ -320,6 +320,40 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
                         details.get("shifted_row", -1), correlated, rb)
 
 
+def conditional_power(sc: Scenario, seed: int, key: str, given: str | None = None, alpha: float = 0.05,
+                      order_column: str | None = "run", family: bool = False) -> float:
+    """Exact power, on the data set ``trial(sc, seed)`` diagnoses, of the partial F test of candidate
+    ``key`` added to the base model (plus candidate ``given``, if named) at level ``alpha``: F is
+    noncentral with noncentrality ||P mu||^2 / sigma^2, P the projection on the candidate's columns
+    after the base model (and ``given``), mu the noise-free mean of the runs; its denominator is
+    central because the truth lies in the model with the candidate. With ``family`` the level is
+    alpha / m, m the number of tests in the selection's first Holm family on that data set (what
+    the candidate needs when it has the smallest p value). An oracle: it knows mu and sigma."""
+    from scipy import stats
+    from .attribute import CandidatePack, score_candidates
+    from .core import build_diagnosis_problem
+    from .linalg import orthonormal_basis, residualise
+    rng = np.random.default_rng(seed)
+    truth = draw_truth(sc, rng)
+    df_, mean = make_dataset(sc, truth, rng, with_mean=True)
+    prob = build_diagnosis_problem(df_, list(sc.factors), "y", order_column=order_column)
+    cols = {c.key: c.columns for c in prob.candidates if c.columns is not None}
+    Q = orthonormal_basis(np.hstack([prob.X0] + ([cols[given]] if given else [])))
+    U = orthonormal_basis(residualise(Q, cols[key]))
+    k = U.shape[1]
+    df2 = len(mean) - Q.shape[1] - k
+    lam = float(np.sum((U.T @ mean) ** 2)) / SIGMA**2
+    level = alpha
+    if family:
+        pack = CandidatePack.build(prob.candidates)
+        ypos = prob.y if np.all(prob.y > 0) else None
+        s0 = score_candidates(prob.y - prob.offset, prob.X0, pack, np.ones(len(prob.candidates), bool), ypos, False)
+        is_tr = np.array([c.kind == "transform" for c in prob.candidates])
+        finite = np.isfinite(s0.p)
+        level = alpha / int(finite[~is_tr].sum() + finite[is_tr].any())  # the transforms are one test
+    return float(stats.ncf.sf(stats.f.isf(level, k, df2), k, df2, lam))
+
+
 def run_block_correlation(prob) -> float:
     """Largest canonical correlation between the run column (linear) and the block indicator
     columns, both after the base model's columns: how far run order stands in for the block."""
