@@ -99,66 +99,28 @@ def _divr_impl(x, e):
     return lambda x, e: x / e
 
 
-def _sqrt(z):
-    raise NotImplementedError("compiled code only")
+def _generic(doc, on_complex, on_real):
+    """A one-argument scalar function z -> f(z) for compiled code: ``on_complex`` (the first-order
+    form) when z is complex, ``on_real`` (the plain real operation) otherwise. Both take ``z``."""
+    def f(z):
+        raise NotImplementedError("compiled code only")
+
+    def typer(z):
+        return on_complex if _is_complex(z) else on_real
+
+    f.__doc__ = doc
+    overload(f, jit_options=_OVERLOAD_OPTIONS)(typer)
+    return f
 
 
-@overload(_sqrt, jit_options=_OVERLOAD_OPTIONS)
-def _sqrt_impl(z):
-    if _is_complex(z):
-        def impl(z):
-            s = math.sqrt(z.real)
-            return complex(s, z.imag / (2.0 * s))
-        return impl
-    return lambda z: math.sqrt(z)
-
-
-def _atan(z):
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_atan, jit_options=_OVERLOAD_OPTIONS)
-def _atan_impl(z):
-    if _is_complex(z):
-        def impl(z):
-            a = z.real
-            return complex(math.atan(a), z.imag / (1.0 + a * a))
-        return impl
-    return lambda z: math.atan(z)
-
-
-def _cos(z):
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_cos, jit_options=_OVERLOAD_OPTIONS)
-def _cos_impl(z):
-    if _is_complex(z):
-        return lambda z: complex(math.cos(z.real), -z.imag * math.sin(z.real))
-    return lambda z: math.cos(z)
-
-
-def _sin(z):
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_sin, jit_options=_OVERLOAD_OPTIONS)
-def _sin_impl(z):
-    if _is_complex(z):
-        return lambda z: complex(math.sin(z.real), z.imag * math.cos(z.real))
-    return lambda z: math.sin(z)
-
-
-def _zero_like(z):
-    """0 of z's number type"""
-    raise NotImplementedError("compiled code only")
-
-
-@overload(_zero_like, jit_options=_OVERLOAD_OPTIONS)
-def _zero_like_impl(z):
-    if _is_complex(z):
-        return lambda z: 0.0 + 0.0j
-    return lambda z: 0.0
+# sqrt(a + ib) = sqrt(a) + ib / (2 sqrt(a)); atan' = 1 / (1 + a^2); cos' = -sin; sin' = cos
+_sqrt = _generic("sqrt z", lambda z: complex(math.sqrt(z.real), z.imag / (2.0 * math.sqrt(z.real))),
+                 lambda z: math.sqrt(z))
+_atan = _generic("atan z", lambda z: complex(math.atan(z.real), z.imag / (1.0 + z.real * z.real)),
+                 lambda z: math.atan(z))
+_cos = _generic("cos z", lambda z: complex(math.cos(z.real), -z.imag * math.sin(z.real)), lambda z: math.cos(z))
+_sin = _generic("sin z", lambda z: complex(math.sin(z.real), z.imag * math.cos(z.real)), lambda z: math.sin(z))
+_zero_like = _generic("0 of z's number type", lambda z: 0.0 + 0.0j, lambda z: 0.0)
 
 
 def _real_like(re, z):

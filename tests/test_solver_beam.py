@@ -116,13 +116,19 @@ def test_rigid_rotation_of_the_whole_system_produces_no_force(tilt_free):
     assert np.abs(out["layer"][0]).max() < 1e-12          # no opening of the layer either
 
 
-def test_rigid_rotation_rotates_the_forces_of_a_deformed_system():
-    p = load_params()
-    sysm = build(p, "coarse")
+def _deformed_coarse_system(seed):
+    """The coarse system and a state moved off its reference by random (seeded) displacements
+    of ~0.05 mm and rotations of ~0.05 rad at every node."""
+    sysm = build(load_params(), "coarse")
     st = initial_state(sysm)
-    rng = np.random.default_rng(3)
+    rng = np.random.default_rng(seed)
     st.x = st.x + 0.05 * rng.normal(size=st.x.shape)
     st.r = expm(0.05 * rng.normal(size=(len(st.x), 3))) @ st.r
+    return sysm, st
+
+
+def test_rigid_rotation_rotates_the_forces_of_a_deformed_system():
+    sysm, st = _deformed_coarse_system(3)
     f1, _, _ = assemble(sysm, st, st, 1e-3, tangent=False)
     q = expm(np.array([-0.4, 1.3, 2.2]))
     st2 = st.copy()
@@ -133,12 +139,7 @@ def test_rigid_rotation_rotates_the_forces_of_a_deformed_system():
 
 
 def test_tangent_is_the_derivative_of_the_internal_forces():
-    p = load_params()
-    sysm = build(p, "coarse")
-    st = initial_state(sysm)
-    rng = np.random.default_rng(0)
-    st.x = st.x + 0.05 * rng.normal(size=st.x.shape)
-    st.r = expm(0.05 * rng.normal(size=(len(st.x), 3))) @ st.r
+    sysm, st = _deformed_coarse_system(0)
     st.x[sysm.layer.node_stalk] += [0.003, 0.002, 0.012]     # layer opened into softening
     f, k, out = assemble(sysm, st, st, 1e-3)
     assert out["layer"][3].max() > 0.5
