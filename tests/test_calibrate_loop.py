@@ -156,3 +156,37 @@ def test_the_solver_effect_registry_converts_to_loop_effects_with_the_same_bound
         effect = from_solver_effect(spec)
         assert effect.name == spec.name and effect.off_values() == tuple(p.off for p in spec.parameters)
     assert from_solver_effect(registry()["fruit_tilt"]).discrete
+
+
+def _step(name, cost, drop, heldout_rmse):
+    """A step of the loop as `choose` sees it: its fit's residual sum, its drop, its held-out error."""
+    from types import SimpleNamespace
+
+    from rsm.calibrate.loop import _Step
+
+    step = _Step(SimpleNamespace(name=name))
+    step.fit = SimpleNamespace(cost=cost)
+    step.lr = drop
+    step.extra = {"chi2_threshold": 6.0}
+    step.heldout_rmse = heldout_rmse
+    return step
+
+
+def test_a_candidate_whose_heldout_error_does_not_improve_is_never_a_tie():
+    from rsm.calibrate.loop import choose
+
+    # both fit far beyond noise and within 1 of each other in sample; only the first improves held out (21.07)
+    good, overfit = _step("fruit_weight", 100.0, 50.0, 15.7), _step("layer_area", 100.5, 49.5, 25.8)
+    best, rivals, tied = choose([good, overfit], heldout=21.07, margin=3.84)
+    assert best is good and rivals == [] and tied == []
+
+
+def test_two_candidates_that_both_pass_both_tests_and_fit_alike_are_tied():
+    from rsm.calibrate.loop import choose
+
+    first, second = _step("a", 100.0, 50.0, 15.7), _step("b", 101.0, 49.0, 15.9)
+    far = _step("c", 120.0, 30.0, 16.0)          # passes both, but fits worse by more than the margin
+    noise = _step("d", 100.2, 5.0, 10.0)         # within the margin but inside noise (drop 5 < 6)
+    best, rivals, tied = choose([second, far, first, noise], heldout=21.07, margin=3.84)
+    assert best is first and tied == [second] and set(r.effect.name for r in rivals) == {"b", "c"}
+    assert choose([noise], heldout=21.07, margin=3.84) == (None, [], [])

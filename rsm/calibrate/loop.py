@@ -15,10 +15,12 @@ m candidates not yet in it:
 3. **Held-out test.** The leave-one-group-out weighted RMS error of M + C must be below M's.
 4. The candidate that passes both with the smallest held-out error is **added**; the loop then
    repeats from M + C. It stops when no candidate passes (or at ``max_effects``).
-5. **Ambiguous.** When another candidate that passes the noise test fits within
+5. **Ambiguous.** When another candidate that passes both tests (noise and held-out) fits within
    chi2_1(1 - alpha) of the best one's residual sum, the data cannot tell them apart; with
    ``ambiguity="stop"`` (default) none of them is added, they are reported as ambiguous and the
-   loop stops; with ``"add_best"`` the best is added and the ambiguity reported.
+   loop stops; with ``"add_best"`` the best is added and the ambiguity reported. A candidate
+   whose held-out error does not improve is no rival, however well it fits in sample: it has
+   already failed the rule (``choose``).
 6. **Unexplained.** Rows whose held-out weighted residual under the final model exceeds the
    two-sided normal quantile at alpha / n (Bonferroni over the n rows).
 
@@ -45,8 +47,8 @@ from .result import CalibrationResult, quantity_errors, residual_rows
 RULE = ("add the candidate with the lowest leave-one-group-out weighted RMS error among those whose "
         "drop in weighted residual sum of squares exceeds the chi-square(p) quantile at alpha/m "
         "(Bonferroni over the m candidates of the step) and whose held-out error is below the "
-        "current model's; report as ambiguous candidates passing the noise test within the "
-        "chi-square(1) quantile at 1-alpha of the best fit")
+        "current model's; report as ambiguous the candidates passing both tests whose residual sum is "
+        "within the chi-square(1) quantile at 1-alpha of the best one's")
 
 
 @dataclass(frozen=True)
@@ -76,6 +78,22 @@ class _Step:
 
 def _rms(z) -> float:
     return float(np.sqrt(np.mean(np.asarray(z) ** 2)))
+
+
+def choose(steps, heldout: float, margin: float):
+    """The step's decision: (best, rivals, tied). ``eligible`` candidates pass the noise test
+    (drop above their threshold) and the held-out test (held-out error below ``heldout``, the
+    current model's); ``best`` is the eligible one with the lowest held-out error (None if none
+    is eligible), ``rivals`` the other eligible ones, and ``tied`` those rivals whose residual sum
+    is within ``margin`` of the best one's (the data cannot tell them apart)."""
+    eligible = [s for s in steps if s.fit is not None and s.extra and s.lr > s.extra["chi2_threshold"]
+                and s.heldout_rmse is not None and s.heldout_rmse < heldout]
+    if not eligible:
+        return None, [], []
+    best = min(eligible, key=lambda s: (s.heldout_rmse, s.fit.cost))
+    rivals = [s for s in eligible if s is not best]
+    tied = [s for s in rivals if s.fit.cost - best.fit.cost < margin]
+    return best, rivals, tied
 
 
 def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effect, ...],
@@ -153,19 +171,14 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
             if step.heldout_rmse >= heldout:
                 step.reason = (f"fits better in sample (drop {step.lr:.3g}) but its held-out error does not "
                                f"improve ({heldout:.4g} -> {step.heldout_rmse:.4g})")
-        passing = [s for s in steps if s.fit is not None and s.extra and s.lr > s.extra["chi2_threshold"]]
-        eligible = [s for s in passing if s.heldout_rmse is not None and s.heldout_rmse < heldout]
         for s in steps:
             rejected_last[s.effect.name] = s.reason
-        if not eligible:
+        best, rivals, tied = choose(steps, heldout, float(stats.chi2.isf(settings.alpha, 1)))
+        if best is None:
             break
-        best = min(eligible, key=lambda s: (s.heldout_rmse, s.fit.cost))
-        for s in eligible:
-            if s is not best:
-                rejected_last[s.effect.name] = (f"passed, but {best.effect.name} has the lower held-out error "
-                                                f"({best.heldout_rmse:.4g} against {s.heldout_rmse:.4g})")
-        margin = float(stats.chi2.isf(settings.alpha, 1))
-        tied = [s for s in passing if s is not best and s.fit.cost - best.fit.cost < margin]
+        for s in rivals:
+            rejected_last[s.effect.name] = (f"passed, but {best.effect.name} has the lower held-out error "
+                                            f"({best.heldout_rmse:.4g} against {s.heldout_rmse:.4g})")
         if tied:
             ambiguous.append(sorted([best.effect.name] + [s.effect.name for s in tied]))
             for s in [best] + tied:
