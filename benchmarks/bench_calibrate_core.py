@@ -4,7 +4,7 @@ within 15% and the held-out weighted RMSE halved, and how often a further (false
 added after it; the null data's any-addition rate; the aliased pair's ambiguity rate. Clopper-
 Pearson 95% intervals. Conditions: the 36 design points of the study plus pure pulls at 0 and
 90 deg; 5% multiplicative noise. Writes reports/calibrate_core_rates.md, with the median wall
-time of one loop. (The solver-backed acceptance bench of issue 13 is still to be written.)
+time of one loop. (The solver-backed acceptance bench of issue 13 is benchmarks/bench_calibrate.py.)
 
 Environment: CALIBRATE_BENCH_N (default 50) data sets per planted cell, CALIBRATE_BENCH_NULL (200).
 """
@@ -19,33 +19,23 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from calibrate_common import rate, write_report  # noqa: E402
 from rsm.calibrate import analytic_double as ad  # noqa: E402
 from rsm.calibrate.loop import Settings, calibrate  # noqa: E402
-from rsm.calibrate.synthetic import synthetic_measurements  # noqa: E402
-from rsm.designs import preset_design  # noqa: E402
-from rsm.diagnose.simulate import clopper_pearson  # noqa: E402
+from rsm.calibrate.synthetic import design_conditions, synthetic_measurements  # noqa: E402
 
 PLANTED = (("angle_dip", "dip_depth", 0.3), ("grip_compliance", "grip_compliance_mm_N", 0.05),
            ("rate_strength", "rate_beta", 0.2), ("twist_coupling", "twist_coupling_N_s", 1.5))
 SETTINGS = Settings(relative_noise=0.05)
 
 
-def conditions():
-    table = preset_design("bao2024").table[["angle_deg", "pull_mm_s", "twist_rad_s"]]
-    return [tuple(map(float, r)) for r in table.itertuples(index=False)] + [(0.0, 5.0, 0.0), (90.0, 5.0, 0.0)]
-
-
 def one(planted, seed, noise=0.05):
-    data = synthetic_measurements(ad.predictor(), conditions(), planted, seed=seed, relative_noise=noise)
+    data = synthetic_measurements(ad.predictor(), design_conditions(), planted, seed=seed, relative_noise=noise)
     start = time.perf_counter()
     result = calibrate(data, ad.predictor(), tuple(ad.EFFECTS.values()), settings=SETTINGS)
     return result, time.perf_counter() - start
-
-
-def rate(k, n):
-    lo, hi = clopper_pearson(k, n)
-    return f"{k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}]"
 
 
 def main() -> int:
@@ -106,11 +96,7 @@ def main() -> int:
               f"ambiguous, nothing added, in {rate(amb, n)}.",
               f"- Wall time of one loop: median {1000 * np.median(walls):.0f} ms "
               f"(min {1000 * np.min(walls):.0f}, max {1000 * np.max(walls):.0f}) over {len(walls)} loops."]
-    text = "\n".join(lines) + "\n"
-    out = ROOT / "reports" / "calibrate_core_rates.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(text)
-    print(text)
+    write_report(lines, "calibrate_core_rates.md")
     return 0
 
 

@@ -10,8 +10,7 @@ from rsm.calibrate import analytic_double as ad
 from rsm.calibrate.loop import Settings, calibrate
 from rsm.calibrate.measurements import Condition, Measurement, MeasurementSet
 from rsm.calibrate.quantities import sweep_extremum
-from rsm.calibrate.synthetic import synthetic_measurements
-from rsm.designs import preset_design
+from rsm.calibrate.synthetic import design_conditions, synthetic_measurements
 from rsm.errors import RsmInputError
 
 CANDIDATES = tuple(ad.EFFECTS.values())
@@ -20,8 +19,7 @@ SETTINGS = Settings(relative_noise=0.05)
 
 def conditions():
     """The 36 design points of the study plus pure pulls at 0 and 90 deg."""
-    table = preset_design("bao2024").table[["angle_deg", "pull_mm_s", "twist_rad_s"]]
-    return [tuple(map(float, r)) for r in table.itertuples(index=False)] + [(0.0, 5.0, 0.0), (90.0, 5.0, 0.0)]
+    return design_conditions()
 
 
 def run(planted, seed, candidates=CANDIDATES):

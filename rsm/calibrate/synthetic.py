@@ -10,6 +10,15 @@ import numpy as np
 from .measurements import Condition, Measurement, MeasurementSet
 
 
+def design_conditions() -> list:
+    """Acceptance 1's conditions: the 36 design points of the bao2024 study plus pure pulls at 0
+    and 90 deg (5 mm/s), as (angle_deg, pull_mm_s, twist_rad_s) tuples."""
+    from ..designs import preset_design
+
+    table = preset_design("bao2024").table[["angle_deg", "pull_mm_s", "twist_rad_s"]]
+    return [tuple(map(float, r)) for r in table.itertuples(index=False)] + [(0.0, 5.0, 0.0), (90.0, 5.0, 0.0)]
+
+
 def synthetic_measurements(predictor, conditions, params: dict, quantities=("force_N", "time_s"),
                            relative_noise: float = 0.05, seed: int = 0) -> MeasurementSet:
     """``conditions``: (angle_deg, pull_mm_s, twist_rad_s) tuples; ``params``: the planted model."""
