@@ -41,9 +41,9 @@ def _travel_at(res, level_N, speed):
 
 # -- the registry -------------------------------------------------------------------------------
 
-def test_the_registry_holds_eight_effects_of_which_six_are_new_mechanisms():
+def test_the_registry_holds_nine_effects_of_which_seven_are_new_mechanisms():
     reg = solver.effects.registry()
-    assert len(reg) >= 8
+    assert len(reg) >= 9
     new = [name for name, spec in reg.items() if any(q.declared for q in spec.parameters)]
     assert len(new) >= 4
     assert len(solver.effects.registered()) == len(new)      # every new mechanism has an apply
@@ -240,6 +240,8 @@ def test_holding_the_fruits_tilt_weakens_an_oblique_pull():
     {"layer_area_ratio": 1.2},
     {"layer_rate_sensitivity": 0.1},
     {"branch_clamp_compliance_rad_Nmm": 0.01},
+    {"grip_slip_torque_Nmm": 30.0},
+    {"fruit_tilt_free": 0, "grip_slip_torque_Nmm": 30.0},
     {"fruit_tilt_free": 0, "grip_axial_compliance_mm_N": 0.2, "stalk_eccentricity_mm": 5.0, "fruit_mass_kg": 0.29},
 ], ids=lambda ov: "+".join(ov))
 def test_every_new_mechanism_keeps_the_energy_balance_of_a_combined_pull_and_twist(overrides):

@@ -1,0 +1,187 @@
+"""The fruit slipping in the gripper's cushioned jaws about the twist axis (friction-limited twist).
+
+The base model turns the fruit rigidly with the gripper. A three-jaw chuck with cushioning on
+its jaws (the paper's Section 3.2 rig) holds the apple by friction: it can pass a torque about
+its own (twist) axis only up to T_s = mu N r (friction coefficient of the cushion on the peel,
+the jaws' total normal force, the contact radius). Beyond it the fruit slips and the chuck turns
+on. At an oblique grip the stalk's end sits R sin(theta) (31 mm at 60 deg) off the twist axis, so
+a rigidly held fruit drags it round a circle and the layer fails within ~0.15 rad of twist; a
+slipping fruit stops dragging it once the stalk's resistance reaches T_s, and the pull does the
+rest. This is what lets a real grip turn ~2 rad before the layer separates.
+
+Mechanism: the gripper drives a new node G at the fruit's centre (``System.drive_node``); the
+fruit is a node F at the same place, joined to the stalk's end S by a rigid link (tilt held) or
+being what the gripper drove before (tilt free: the fruit's centre C; or the grip_compliance
+effect's node). The joint G-F (``SlipJoint``) is rigid in translation and in rotation about the
+axes across d (penalties 1e5 times the stalk's stiffness, _RIGID), and
+rigid-plastic about d: elastic with the same penalty up to |M| = T_s, then sliding at T_s (a
+return mapping on the slip angle, the joint's history). The friction work T_s |d phi_slip| is
+the ledger's "friction" entry.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import numpy as np
+
+from . import EffectSpec, ParameterSpec, is_off
+
+_RIGID = 1e5        # rigid fruit and joint, x the stalk's stiffness (the base link's 1e4 leaves 0.4% in a 60 deg held pull, 1e5 0.05%; 1e6 doubles the steps)
+_H = 1e-30          # complex-step size
+
+EFFECT = EffectSpec(
+    "grip_slip",
+    "the fruit slips in the gripper's cushioned jaws about the twist axis once the torque about it "
+    "reaches the friction torque T_s = mu N r: at an oblique grip the twist stops dragging the "
+    "stalk's end round its circle, so the layer takes far more twist (and time) before it fails",
+    (ParameterSpec("grip_slip_torque_Nmm", 20.0, 1000.0, 1000.0, "N mm",
+                   "T_s = mu N r: cushion on apple peel mu = 0.3-0.9, a bruise-free grip's total normal force "
+                   "N = 3-30 N, contact radius r = 30-46 mm (half of Table 1's 59.6-92.8 mm diameters): "
+                   "27-1240 N mm. Off = 1000 N mm: above any torque the stalk can put on the grip before the "
+                   "layer fails (its pull capacity 24.3 N at lever <= 36.15 mm plus the layer's torsional "
+                   "capacity ~15 N mm: < 900 N mm), so the grip never slips -- the base model",
+                   declared=True),),
+)
+
+
+def _skew(v):
+    z = np.zeros_like(v[0])
+    return np.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])
+
+
+def _vee_skew(a):
+    """The axial vector of a's skew part: the rotation vector of a near-identity rotation."""
+    return 0.5 * np.array([a[2, 1] - a[1, 2], a[0, 2] - a[2, 0], a[1, 0] - a[0, 1]])
+
+
+class SlipOutput(NamedTuple):
+    """Trial output of the slip joint: the elastic rotation of F from the slipped grip (rad, in the
+    grip's frame), the gap x_F - x_G (mm), the slip angle about d (rad) and the twist moment (N mm)."""
+
+    theta: np.ndarray
+    gap: np.ndarray
+    slip_rad: float
+    moment_Nmm: float
+
+
+class SlipJoint:
+    """Rigid joint between the driven node G and the fruit node F, except a friction-limited
+    rotation about the twist axis d (grip frame); an element group (solver.elements)."""
+
+    def __init__(self, name, node_g, node_f, axis, k_trans_N_mm, k_rot_Nmm, slip_torque_Nmm):
+        self.name = name
+        self.node_g, self.node_f = int(node_g), int(node_f)
+        self.axis = np.asarray(axis, float) / np.linalg.norm(axis)
+        self.k_trans, self.k_rot, self.slip_torque = float(k_trans_N_mm), float(k_rot_Nmm), float(slip_torque_Nmm)
+        self.dofs = np.concatenate([6 * self.node_g + np.arange(6), 6 * self.node_f + np.arange(6)])[None].astype(np.int64)
+
+    def initial_history(self):
+        return {"slip": np.zeros(1)}
+
+    def _response(self, xg, xf, rg, rf, slip_old):
+        """Forces (12,) on G and F, and the joint's state, for the committed slip angle."""
+        d = self.axis
+        a = _rodrigues(d, slip_old)
+        ref = rg @ a                                  # the grip as slipped so far
+        theta = _vee_skew(ref.T @ rf)
+        across = theta - (theta @ d) * d
+        twist = np.arcsin(theta @ d)                  # the angle about d (a step turns it < pi/2)
+        trial = self.k_rot * twist
+        if abs(trial.real) <= self.slip_torque:
+            moment, slip = trial, slip_old
+        else:                                         # sliding: the moment stays at T_s
+            moment = np.sign(trial.real) * self.slip_torque
+            slip = slip_old + (twist.real - moment / self.k_rot)
+        g = self.k_rot * across + moment * d
+        m_f = ref @ g
+        f_t = self.k_trans * (xf - xg)
+        forces = np.concatenate([-f_t, -m_f, f_t, m_f])
+        return forces, across + twist * d, xf - xg, slip, moment
+
+    def evaluate(self, x, r, history, dt_s, tangent, f, k):
+        g, fn = self.node_g, self.node_f
+        slip_old = float(history["slip"][0])
+        forces, theta, gap, slip, moment = self._response(x[g], x[fn], r[g], r[fn], slip_old)
+        dofs = self.dofs[0]
+        f[dofs] += forces.real
+        if tangent:
+            eye = np.eye(3)
+            for j in range(12):
+                dv = np.zeros(3, complex)
+                dv[j % 3] = 1j * _H
+                xg, xf, rg, rf = x[g].astype(complex), x[fn].astype(complex), r[g].astype(complex), r[fn].astype(complex)
+                block = j // 3
+                if block == 0:
+                    xg = xg + dv
+                elif block == 1:
+                    rg = (eye + _skew(dv)) @ rg
+                elif block == 2:
+                    xf = xf + dv
+                else:
+                    rf = (eye + _skew(dv)) @ rf
+                fj = self._response(xg, xf, rg, rf, slip_old)[0]
+                k[dofs, dofs[j]] += fj.imag / _H
+        return SlipOutput(theta.real, gap.real, float(np.real(slip)), float(np.real(moment)))
+
+    def accepted(self, out):
+        return {"slip": np.array([out.slip_rad])}
+
+    def stored_energy(self, out):
+        d = self.axis
+        twist = out.theta @ d
+        across = out.theta - twist * d
+        return float(0.5 * self.k_rot * across @ across + 0.5 * out.moment_Nmm ** 2 / self.k_rot
+                     + 0.5 * self.k_trans * out.gap @ out.gap)
+
+    def dissipation(self, out_old, out_new, history_old):
+        return {"friction": abs(out_new.moment_Nmm * (out_new.slip_rad - float(history_old["slip"][0])))}
+
+
+def _rodrigues(d, phi):
+    """exp([d phi]x) for a unit axis d and a real angle phi."""
+    k = _skew(d)
+    return np.eye(3) + np.sin(phi) * k + (1.0 - np.cos(phi)) * (k @ k)
+
+
+def twist_axis(p, case) -> np.ndarray:
+    """The end effector's (twist) axis d for the load case (the fruit's axis -z without one)."""
+    if case is None:
+        return np.array([0.0, 0.0, -1.0])
+    from ..model import pull_direction
+
+    return pull_direction(case.angle_deg, p.azimuth_deg)
+
+
+def apply(sysm, p, case=None):
+    if is_off(EFFECT, p):
+        return sysm
+    if p.stalk_eccentricity_mm != 0:
+        from ..interface import SolverInputError
+
+        raise SolverInputError("grip_slip does not combine with stalk_eccentricity (the slip joint sits at "
+                               "the fruit's centre before the eccentricity moves it)")
+    from ..elements import BeamElements
+    from ._system import spring_beam
+
+    centre = np.asarray(sysm.fruit_centre_mm, float)
+    a_s, j_s, es = sysm.section_area_mm2, sysm.section_polar_mm4, p.stalk_elastic_modulus_MPa
+    x0 = sysm.x0
+    groups = []
+    if sysm.drive_node is not None:
+        node_f = sysm.drive_node                       # e.g. grip_compliance's node at the centre
+    elif sysm.node_c is not None:
+        node_f = sysm.node_c                           # tilt free: the fruit's centre C
+    else:                                              # tilt held: a fruit node F, rigid link F-S
+        node_f = len(x0)
+        x0 = np.concatenate([x0, centre[None]])
+        s = sysm.node_s
+        groups.append(BeamElements("fruit", spring_beam(s, node_f, x0[s], centre, np.full(3, _RIGID * es * a_s),
+                                                        np.full(3, _RIGID * es * j_s))))
+    length = float(np.linalg.norm(centre - x0[sysm.node_s]))
+    node_g = len(x0)
+    x0 = np.concatenate([x0, x0[node_f][None]])
+    joint = SlipJoint("grip_slip", node_g, node_f, twist_axis(p, case), _RIGID * es * a_s / length,
+                      _RIGID * es * j_s / length, p.grip_slip_torque_Nmm)
+    sysm = sysm.with_elements(*groups, joint, x0=x0)
+    return dataclasses.replace(sysm, drive_node=node_g)
