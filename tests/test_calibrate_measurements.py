@@ -82,17 +82,18 @@ def test_the_shipped_lab_and_orchard_measurements_load_with_their_rigs():
     assert orchard == [12.63, 14.31, 12.28]
 
 
-def test_the_lab_specimens_carry_no_fruit_weight_in_either_reading_of_the_tensile_rig():
+def test_the_lab_specimens_carry_no_fruit_weight_and_swing_into_the_pull_in_the_shipped_reading():
     # Section 2.3.1, Figure 12: the specimen is branch, layer and stalk, without the fruit, so a
-    # fitted fruit weight must not load it; the alternative file differs only in the stalk's attitude.
-    held = {s.name: s.as_dict() for s in load_measurements(reference_path("measured.csv")).setups}
+    # fitted fruit weight must not load it; the alternative file differs only in the stalk's attitude
+    # (shipped: free, from Section 2.5's "the fruit stalk became tightened"; alternative: left to the loop).
+    shipped = {s.name: s.as_dict() for s in load_measurements(reference_path("measured.csv")).setups}
     open_ = {s.name: s.as_dict() for s in load_measurements(
         reference_path("measured.csv"), reference_path("setups_tensile_tilt_open.toml")).setups}
-    assert held["tensile_machine"]["fruit_mass_kg"] == 0.0 == open_["tensile_machine"]["fruit_mass_kg"]
-    assert held["tensile_machine"]["fruit_tilt_free"] == 0.0
+    assert shipped["tensile_machine"]["fruit_mass_kg"] == 0.0 == open_["tensile_machine"]["fruit_mass_kg"]
+    assert shipped["tensile_machine"]["fruit_tilt_free"] == 1.0
     assert "fruit_tilt_free" not in open_["tensile_machine"]
     assert {k: v for k, v in open_.items() if k != "tensile_machine"} == \
-        {k: v for k, v in held.items() if k != "tensile_machine"}
+        {k: v for k, v in shipped.items() if k != "tensile_machine"}
 
 
 def test_the_shipped_fe_model_file_is_labelled_the_papers_model_and_holds_table6():
