@@ -60,6 +60,12 @@ class EffectSpec:
     parameters: tuple[ParameterSpec, ...]
 
 
+def mechanism(name: str, models: str, field: str, low: float, high: float, off: float, unit: str,
+              source: str) -> EffectSpec:
+    """The EffectSpec of a new mechanism with one parameter of its own (``declared``)."""
+    return EffectSpec(name, models, (ParameterSpec(field, low, high, off, unit, source, declared=True),))
+
+
 @lru_cache(maxsize=1)
 def _modules() -> tuple:
     mods = [importlib.import_module(f"{__name__}.{m.name}") for m in pkgutil.iter_modules(__path__)

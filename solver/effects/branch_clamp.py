@@ -12,20 +12,19 @@ import dataclasses
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
 SPRING_LENGTH_MM = 0.05   # short, so the clamp node's translation follows its rotation by < 0.03 * theta mm
 _RIGID = 1e4
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "branch_clamp",
     "a branch held less than rigidly at its 30 mm clamps (it continues beyond them, or the clamp gives): "
     "the branch bends more under the joint, so more travel to the same force",
-    (ParameterSpec("branch_clamp_compliance_rad_Nmm", 0.0, 0.1, 0.0, "rad/(N mm)",
-                   "the branch continuing a length L' beyond the clamp and held there: 1/k between "
-                   "L'/(4 EI) and L'/EI with EI = 58.94 MPa * pi 3.1^4/4 = 4.27e3 N mm2 (Table 2, Section 2.2.1): "
-                   "L' = 30-400 mm gives 2e-3 to 0.09; 0.1 bounds it",
-                   declared=True),),
+    "branch_clamp_compliance_rad_Nmm", 0.0, 0.1, 0.0, "rad/(N mm)",
+    "the branch continuing a length L' beyond the clamp and held there: 1/k between "
+    "L'/(4 EI) and L'/EI with EI = 58.94 MPa * pi 3.1^4/4 = 4.27e3 N mm2 (Table 2, Section 2.2.1): "
+    "L' = 30-400 mm gives 2e-3 to 0.09; 0.1 bounds it",
 )
 
 

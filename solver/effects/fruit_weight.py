@@ -19,18 +19,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
 G_M_S2 = 9.81     # standard gravity; kg * m/s^2 = N
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "fruit_weight",
     "the fruit's weight hanging on the stalk: the layer carries m g before the motion starts, so the "
     "pull adds less to reach the strength (at 0 deg the weight is along the pull)",
-    (ParameterSpec("fruit_mass_kg", 0.0, 0.40, 0.0, "kg",
-                   "Table 1 (100 Red Fuji apples): 175.2-389.1 g, mean 287.6 g; 0.40 kg bounds the heaviest; "
-                   "0 = no weight (the base model, which ignores gravity)",
-                   declared=True),),
+    "fruit_mass_kg", 0.0, 0.40, 0.0, "kg",
+    "Table 1 (100 Red Fuji apples): 175.2-389.1 g, mean 287.6 g; 0.40 kg bounds the heaviest; "
+    "0 = no weight (the base model, which ignores gravity)",
 )
 
 

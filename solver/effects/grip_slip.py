@@ -25,23 +25,22 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
 _RIGID = 1e5        # rigid fruit and joint, x the stalk's stiffness (the base link's 1e4 leaves 0.4% in a 60 deg held pull, 1e5 0.05%; 1e6 doubles the steps)
 _H = 1e-30          # complex-step size
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "grip_slip",
     "the fruit slips in the gripper's cushioned jaws about the twist axis once the torque about it "
     "reaches the friction torque T_s = mu N r: at an oblique grip the twist stops dragging the "
     "stalk's end round its circle, so the layer takes far more twist (and time) before it fails",
-    (ParameterSpec("grip_slip_torque_Nmm", 20.0, 1000.0, 1000.0, "N mm",
-                   "T_s = mu N r: cushion on apple peel mu = 0.3-0.9, a bruise-free grip's total normal force "
-                   "N = 3-30 N, contact radius r = 30-46 mm (half of Table 1's 59.6-92.8 mm diameters): "
-                   "27-1240 N mm. Off = 1000 N mm: above any torque the stalk can put on the grip before the "
-                   "layer fails (its pull capacity 24.3 N at lever <= 36.15 mm plus the layer's torsional "
-                   "capacity ~15 N mm: < 900 N mm), so the grip never slips -- the base model",
-                   declared=True),),
+    "grip_slip_torque_Nmm", 20.0, 1000.0, 1000.0, "N mm",
+    "T_s = mu N r: cushion on apple peel mu = 0.3-0.9, a bruise-free grip's total normal force "
+    "N = 3-30 N, contact radius r = 30-46 mm (half of Table 1's 59.6-92.8 mm diameters): "
+    "27-1240 N mm. Off = 1000 N mm: above any torque the stalk can put on the grip before the "
+    "layer fails (its pull capacity 24.3 N at lever <= 36.15 mm plus the layer's torsional "
+    "capacity ~15 N mm: < 900 N mm), so the grip never slips -- the base model",
 )
 
 

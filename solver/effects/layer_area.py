@@ -12,19 +12,18 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "layer_area",
     "an abscission layer larger or smaller than the stalk's section (the stalk flares at its base; "
     "its diameter varies): the layer's strength in force scales with its area",
-    (ParameterSpec("layer_area_ratio", 0.6, 1.3, 1.0, "",
-                   "low: a stalk of 2.1 mm, two standard deviations below Section 2.2.1's 2.7 +- 0.3 mm "
-                   "((2.1/2.7)^2 = 0.6); high: the ratio at which the layer's pull capacity reaches the "
-                   "stalk's failure load (5.56/4.283 = 1.30, Tables 2-3) -- above it the stalk would yield "
-                   "without end before the layer separates, which no pull test shows. (Table 3's 22.4 and "
-                   "25.5 mm2 are the tested branch samples' cross-sections, not layer areas.)",
-                   declared=True),),
+    "layer_area_ratio", 0.6, 1.3, 1.0, "",
+    "low: a stalk of 2.1 mm, two standard deviations below Section 2.2.1's 2.7 +- 0.3 mm "
+    "((2.1/2.7)^2 = 0.6); high: the ratio at which the layer's pull capacity reaches the "
+    "stalk's failure load (5.56/4.283 = 1.30, Tables 2-3) -- above it the stalk would yield "
+    "without end before the layer separates, which no pull test shows. (Table 3's 22.4 and "
+    "25.5 mm2 are the tested branch samples' cross-sections, not layer areas.)",
 )
 
 

@@ -12,21 +12,20 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
 # The speed at which Table 3's strengths were measured: 5 mm/min (paper, Section 2.3).
 REFERENCE_RATE_MM_S = 5.0 / 60.0
 MIN_FACTOR = 0.1
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "layer_rate",
     "a layer stronger when loaded faster: Table 3's strengths hold at the tensile test's 5 mm/min, "
     "the picking motions run 1-2 decades faster",
-    (ParameterSpec("layer_rate_sensitivity", 0.0, 0.15, 0.0, "1/decade",
-                   "strength gain per tenfold rate; wood and green plant tissue gain of the order of "
-                   "5-10% per decade of loading rate (e.g. Wood Handbook FPL-GTR-190, ch. 5, rate of loading); "
-                   "0.15 is a wide upper bound; 0 = rate-independent (the base model)",
-                   declared=True),),
+    "layer_rate_sensitivity", 0.0, 0.15, 0.0, "1/decade",
+    "strength gain per tenfold rate; wood and green plant tissue gain of the order of "
+    "5-10% per decade of loading rate (e.g. Wood Handbook FPL-GTR-190, ch. 5, rate of loading); "
+    "0.15 is a wide upper bound; 0 = rate-independent (the base model)",
 )
 
 

@@ -14,18 +14,17 @@ import math
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import is_off, mechanism
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "stalk_eccentricity",
     "the stalk's end off the fruit's (twist) axis: the twist carries the stalk's end round a circle "
     "and pulls it sideways, so twist-only motions give force",
-    (ParameterSpec("stalk_eccentricity_mm", 0.0, 10.0, 0.0, "mm",
-                   "the stalk's end sits in the fruit's stalk cavity, whose radius is of the order of 10 mm "
-                   "on a 72-80 mm fruit (Table 1 diameters), and a three-jaw chuck centres the fruit, not "
-                   "the stalk; a stalk growth angle alpha off the fruit's axis at the cavity's depth adds "
-                   "d sin(alpha)",
-                   declared=True),),
+    "stalk_eccentricity_mm", 0.0, 10.0, 0.0, "mm",
+    "the stalk's end sits in the fruit's stalk cavity, whose radius is of the order of 10 mm "
+    "on a 72-80 mm fruit (Table 1 diameters), and a three-jaw chuck centres the fruit, not "
+    "the stalk; a stalk growth angle alpha off the fruit's axis at the cavity's depth adds "
+    "d sin(alpha)",
 )
 
 
