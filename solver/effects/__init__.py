@@ -96,8 +96,17 @@ def declared_parameters() -> tuple:
 
 
 def registered() -> list:
-    """The ``apply`` functions of every effect that has a mechanism of its own, in name order."""
-    return [m.apply for m in _modules() if hasattr(m, "apply")]
+    """The ``apply`` of every effect that has a mechanism of its own, in name order, each called
+    only when its parameters are not all at their off values (off: the system is left as built,
+    so the base model stays bit for bit)."""
+    return [_when_on(m) for m in _modules() if hasattr(m, "apply")]
+
+
+def _when_on(module):
+    def apply(sysm, p, case=None):
+        return sysm if is_off(module.EFFECT, p) else module.apply(sysm, p, case)
+    apply.__name__ = apply.__qualname__ = f"{module.EFFECT.name}.apply"
+    return apply
 
 
 def is_off(spec: EffectSpec, p) -> bool:

@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from . import is_off, mechanism
+from . import mechanism
 
 SPRING_LENGTH_MM = 0.05   # short, so the clamp node's translation follows its rotation by < 0.03 * theta mm
 _RIGID = 1e4
@@ -29,8 +29,6 @@ EFFECT = mechanism(
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     from ..elements import BeamElements
 
     from ._system import spring_beam

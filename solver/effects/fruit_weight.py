@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import is_off, mechanism
+from . import mechanism
 
 G_M_S2 = 9.81     # standard gravity; kg * m/s^2 = N
 
@@ -60,8 +60,6 @@ def _load_group(node, x0, weight_N):
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     node = sysm.node_c if sysm.node_c is not None else sysm.node_s
     group = _load_group(node, sysm.x0[node], p.fruit_mass_kg * G_M_S2)
     return dataclasses.replace(sysm.with_elements(group), settle=True)

@@ -17,7 +17,7 @@ import dataclasses
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import EffectSpec, ParameterSpec
 
 # The base model's rigid fruit: ~1e4 times the stalk's stiffness (structure.build's link).
 _RIGID = 1e4
@@ -44,8 +44,6 @@ def _series(stiff_times_length, length, compliance):
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     from ..elements import BeamElements
     from ._system import replace_element, spring_beam
 

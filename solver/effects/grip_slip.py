@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import is_off, mechanism
+from . import mechanism
 
 _RIGID = 1e5        # rigid fruit and joint, x the stalk's stiffness (the base link's 1e4 leaves 0.4% in a 60 deg held pull, 1e5 0.05%; 1e6 doubles the steps)
 _H = 1e-30          # complex-step size
@@ -153,8 +153,6 @@ def twist_axis(p, case) -> np.ndarray:
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     if p.stalk_eccentricity_mm != 0:
         from ..interface import SolverInputError
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from . import is_off, mechanism
+from . import mechanism
 
 EFFECT = mechanism(
     "layer_area",
@@ -28,8 +28,6 @@ EFFECT = mechanism(
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     from ..elements import LayerElement
     from ._system import replace_element
 

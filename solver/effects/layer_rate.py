@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from . import is_off, mechanism
+from . import mechanism
 
 # The speed at which Table 3's strengths were measured: 5 mm/min (paper, Section 2.3).
 REFERENCE_RATE_MM_S = 5.0 / 60.0
@@ -36,7 +36,7 @@ def strength_factor(p, case) -> float:
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p) or (case is not None and case.pull_mm_s == 0 and case.twist_rad_s == 0):
+    if case is not None and case.pull_mm_s == 0 and case.twist_rad_s == 0:
         return sysm
     if case is None:
         from ..interface import SolverInputError

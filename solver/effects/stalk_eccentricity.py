@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from . import is_off, mechanism
+from . import mechanism
 
 EFFECT = mechanism(
     "stalk_eccentricity",
@@ -35,8 +35,6 @@ def offset_direction(p) -> np.ndarray:
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     centre = np.asarray(sysm.fruit_centre_mm, float) + p.stalk_eccentricity_mm * offset_direction(p)
     sysm = dataclasses.replace(sysm, fruit_centre_mm=centre)
     if sysm.link is None:
