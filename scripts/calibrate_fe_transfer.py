@@ -31,6 +31,21 @@ from rsm.runs import RunStore  # noqa: E402
 from rsm.runs.executors import make_executor  # noqa: E402
 
 DATA = ROOT / "rsm" / "data" / "bao2024"
+# Section 2.7.3: the paper's twist is "a velocity displacement of 5 mm/s in the X-axis direction" of a
+# cylindrical coordinate system about the end effector's axis, whatever Table 6's rad/s label says.
+PAPER_TANGENTIAL_MM_S = 5.0
+
+
+def tangential_reading(data, radius_mm: float):
+    """``data`` with every twisting row's twist read as Section 2.7.3 describes it: the tangential
+    5 mm/s at the fruit's radius (rad/s = 5 / radius), the label kept in the row's note."""
+    from dataclasses import replace
+
+    w = PAPER_TANGENTIAL_MM_S / radius_mm
+    rows = tuple(replace(r, condition=replace(r.condition, twist_rad_s=w),
+                         note=f"{r.note}; twist read as 5 mm/s at {radius_mm:g} mm (label {r.condition.twist_rad_s:g} rad/s)")
+                 if r.condition.twist_rad_s else r for r in data.rows)
+    return replace(data, rows=rows)
 
 
 def _pct(x):
@@ -47,6 +62,9 @@ def main(argv=None) -> int:
     ap.add_argument("--relative-noise", type=float, default=None)
     ap.add_argument("-o", "--output", default=str(ROOT / "reports" / "calibrate_fe_model_transfer.md"))
     ap.add_argument("--json", dest="json_path", default=None, metavar="PATH")
+    ap.add_argument("--twist-reading", choices=("labelled", "tangential"), default="labelled",
+                    help="the FE runs' twist: Table 6's rad/s about the end effector's axis (labelled), or "
+                         "Section 2.7.3's 5 mm/s tangential at the fruit's radius (tangential)")
     args = ap.parse_args(argv)
 
     from solver.candidates import registry
@@ -62,6 +80,10 @@ def main(argv=None) -> int:
     measured = load_measurements(DATA / "bao2024_measured.csv")
     fe_pull, fe_twist = split_by_twist(fe)
     table6_twist = fe_twist.select(groups=[g for g in fe_twist.groups() if g.startswith("table6_")])
+    if args.twist_reading == "tangential":
+        from solver import load_params
+
+        table6_twist = tangential_reading(table6_twist, 0.5 * load_params().fruit_axial_diameter_mm)
     train = combine(fe_pull, measured, path="FE pull-only + measurements")
     settings = Settings(relative_noise=args.relative_noise, max_effects=args.max_effects)
 
@@ -76,11 +98,14 @@ def main(argv=None) -> int:
     wall = time.perf_counter() - start
     res = out["calibration"]
     lines = ["# The paper's FE model as a second data set (issue 13, acceptance 3)", "",
-             f"Made by `scripts/calibrate_fe_transfer.py --effects {args.effects}` ({args.fidelity} fidelity, "
+             f"Made by `scripts/calibrate_fe_transfer.py --effects {args.effects} --twist-reading {args.twist_reading}` ({args.fidelity} fidelity, "
              f"{args.workers} workers; {wall / 60:.1f} min, {solves['solved']} solved, {solves['reused']} reused). "
              f"Training: {len(train.rows)} rows (the FE model's pull-only rows: Table 6's 12 pull-only runs and the "
              "text's pure pulls and pull-only curve; the lab and orchard measurements and the chuck's test, each rig with "
-             f"its setup). Test: the {len(table6_twist.groups())} Table 6 runs with twist. Target: RMS relative "
+             f"its setup). Test: the {len(table6_twist.groups())} Table 6 runs with twist, the twist read as "
+             + ("labelled (rad/s about the end effector's axis)" if args.twist_reading == "labelled" else
+                "Section 2.7.3 describes it (5 mm/s tangential at the fruit's radius, 0.138 rad/s, for every label)")
+             + ". Target: RMS relative "
              "difference <= 25% (force), <= 30% (time).", "",
              "| quantity | test rows | RMS rel. diff. before | after | target |", "|---|---|---|---|---|"]
     for q, target in (("force_N", 0.25), ("time_s", 0.30)):
