@@ -188,3 +188,13 @@ def test_two_candidates_that_both_pass_both_tests_and_fit_alike_are_tied():
     best, rivals, tied = choose([second, far, first, noise], heldout=21.07, margin=3.84)
     assert best is first and tied == [second] and set(r.effect.name for r in rivals) == {"b", "c"}
     assert choose([noise], heldout=21.07, margin=3.84) == (None, [], [])
+
+
+def test_a_rival_that_fits_far_better_in_sample_but_worse_held_out_is_not_a_tie():
+    from rsm.calibrate.loop import choose
+
+    # the paper's chuck data: grip_slip drops the residual sum by 758, fruit_weight by 113, but
+    # fruit_weight's held-out error is the lower; the held-out error decides, and that is no tie
+    slip, weight = _step("grip_slip", 2886.6, 757.9, 16.03), _step("fruit_weight", 3531.2, 113.3, 15.88)
+    best, rivals, tied = choose([slip, weight], heldout=16.13, margin=3.84)
+    assert best is weight and rivals == [slip] and tied == []

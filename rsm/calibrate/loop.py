@@ -85,14 +85,15 @@ def choose(steps, heldout: float, margin: float):
     (drop above their threshold) and the held-out test (held-out error below ``heldout``, the
     current model's); ``best`` is the eligible one with the lowest held-out error (None if none
     is eligible), ``rivals`` the other eligible ones, and ``tied`` those rivals whose residual sum
-    is within ``margin`` of the best one's (the data cannot tell them apart)."""
+    is within ``margin`` of the best one's either way (the data cannot tell them apart; a rival that
+    fits far better in sample but worse held out is no tie: the held-out error decides)."""
     eligible = [s for s in steps if s.fit is not None and s.extra and s.lr > s.extra["chi2_threshold"]
                 and s.heldout_rmse is not None and s.heldout_rmse < heldout]
     if not eligible:
         return None, [], []
     best = min(eligible, key=lambda s: (s.heldout_rmse, s.fit.cost))
     rivals = [s for s in eligible if s is not best]
-    tied = [s for s in rivals if s.fit.cost - best.fit.cost < margin]
+    tied = [s for s in rivals if abs(s.fit.cost - best.fit.cost) < margin]
     return best, rivals, tied
 
 
