@@ -95,7 +95,7 @@ def test_solve_with_the_shipped_chuck_setup_holds_the_fruits_tilt(tmp_path, rsm_
     assert done.returncode == 0, done.stderr
     data = json.loads(out.read_text())
     assert data["params"]["fruit_tilt_free"] == 0.0 and data["params"]["viscosity_s"] == 2e-4
-    assert data["setup"] == "chuck" and data["setup_overrides"] == {"fruit_tilt_free": 0.0}
+    assert data["setup"] == "chuck" and data["setup_overrides"] == {"fruit_tilt_free": 0.0, "fruit_mass_kg": 0.2876}
 
 
 @pytest.mark.parametrize("command", [["solve", "--angle-deg", "0", "--pull-mm-s", "5", "--twist-rad-s", "0"],
