@@ -52,12 +52,12 @@ def test_a_calibration_through_the_store_is_repeated_without_solving_again(tmp_p
         truth = SolverPredictor(store, solver=FAKE, fidelity="coarse")
         data = synthetic_measurements(truth, conditions, {"strength_N": 20.0}, relative_noise=0.02, seed=1)
         first = SolverPredictor(store, solver=FAKE, fidelity="coarse")
-        result = calibrate(data, first, (strength,), settings=Settings(relative_noise=0.02, scan_points=4))
+        result = calibrate(data, first, (strength,), settings=Settings(relative_noise=0.02, scan_points=4, scan_points_single=4))
         assert result.effects_added[0]["effect"] == "layer_strength"
         assert result.effects_added[0]["parameters"]["strength_N"] > 17.0
         assert first.solved > 0
         second = SolverPredictor(store, solver=FAKE, fidelity="coarse")
-        again = calibrate(data, second, (strength,), settings=Settings(relative_noise=0.02, scan_points=4))
+        again = calibrate(data, second, (strength,), settings=Settings(relative_noise=0.02, scan_points=4, scan_points_single=4))
         assert second.solved == 0 and second.reused > 0
         assert again.to_json() == result.to_json()
     finally:
@@ -87,7 +87,7 @@ strength = Effect("layer_strength", "", (EffectParameter("strength_N", 15.0, 30.
 store = RunStore(sys.argv[1])
 with SolverPredictor(store, solver=FAKE, fidelity="coarse") as predictor:
     result = calibrate(data, predictor, (strength,), base={"sleep_s": 0.01},
-                       settings=Settings(relative_noise=0.02, scan_points=4))
+                       settings=Settings(relative_noise=0.02, scan_points=4, scan_points_single=4))
 print(json.dumps({"solved": predictor.solved, "reused": predictor.reused, "result": result.to_json()}))
 """
 

@@ -56,7 +56,9 @@ class Settings:
     alpha: float = 0.05
     relative_noise: float | None = None    # None: estimated from the data's replicates
     max_effects: int | None = None
-    scan_points: int = 7                   # grid points per parameter for the start of each fit
+    scan_points: int = 7                   # grid points per parameter for the start of each fit ...
+    scan_points_single: int = 15           # ... of a one-parameter effect (a threshold effect such as
+                                           # grip_slip has a narrow window between 7 points)
     ambiguity: str = "stop"                # "stop" or "add_best"
     fd_step: float = 1e-3                  # forward-difference step, as a fraction of each range
 
@@ -148,7 +150,8 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                     step.trial = problem(current + [cand])
                     k = model.size
                     x_start = np.concatenate([fit.values, np.array(cand.off_values(), float)])
-                    x_start = step.trial.scan_start(x_start, slice(k, step.trial.size), settings.scan_points)
+                    points = settings.scan_points_single if len(cand.parameters) == 1 else settings.scan_points
+                    x_start = step.trial.scan_start(x_start, slice(k, step.trial.size), points)
                     step.fit = step.trial.fit(x_start)
             except RsmInputError as exc:
                 step.reason = str(exc)
