@@ -52,38 +52,43 @@ def markdown(result: dict, title: str = "Calibration") -> str:
     return "\n".join(lines) + "\n"
 
 
-def _before_after(ax, rows, xy) -> None:
-    """Scatter ``xy(row, key)`` -> (x, y) of the rows for the model before (red) and after (blue)."""
-    for key, colour in (("before", "C3"), ("after", "C0")):
-        pts = [xy(r, key) for r in rows if r[key] is not None]
-        pts = [pt for pt in pts if None not in pt]
-        if pts:
-            ax.scatter(*zip(*pts), s=14, color=colour, label=key)
-
-
 def plot_residuals(result: dict, folder: Path) -> list[Path]:
     """Per quantity: relative residual before and after against each input, and measured
     against predicted. Returns the PNG paths."""
-    from matplotlib.figure import Figure
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     folder = Path(folder)
     paths = []
-    for q in dict.fromkeys(r["quantity"] for r in result["residuals"]):
+    quantities = dict.fromkeys(r["quantity"] for r in result["residuals"])
+    for q in quantities:
         rows = [r for r in result["residuals"] if r["quantity"] == q]
-        fig = Figure(figsize=(13, 3.2), layout="tight")
-        axes = fig.subplots(1, 4)
+        fig, axes = plt.subplots(1, 4, figsize=(13, 3.2))
         for ax, name in zip(axes[:3], ("angle_deg", "pull_mm_s", "twist_rad_s")):
-            _before_after(ax, rows, lambda r, key: (r[name], (r[key] - r["measured"]) / abs(r["measured"])
-                                                    if r[name] is not None else None))
+            for key, colour in (("before", "C3"), ("after", "C0")):
+                pts = [(r[name], (r[key] - r["measured"]) / abs(r["measured"])) for r in rows
+                       if r[key] is not None and r[name] is not None]
+                if pts:
+                    ax.scatter(*zip(*pts), s=14, color=colour, label=key)
             ax.axhline(0, color="k", lw=0.6)
-            ax.set(xlabel=name, ylabel="(predicted - measured) / measured")
+            ax.set_xlabel(name)
+            ax.set_ylabel("(predicted - measured) / measured")
         if axes[0].get_legend_handles_labels()[0]:
             axes[0].legend(fontsize=7)
-        _before_after(axes[3], rows, lambda r, key: (r["measured"], r[key]))
+        ax = axes[3]
+        for key, colour in (("before", "C3"), ("after", "C0")):
+            pts = [(r["measured"], r[key]) for r in rows if r[key] is not None]
+            if pts:
+                ax.scatter(*zip(*pts), s=14, color=colour, label=key)
         lim = [min(r["measured"] for r in rows), max(r["measured"] for r in rows)]
-        axes[3].plot(lim, lim, color="k", lw=0.6)
-        axes[3].set(xlabel=f"measured {q}", ylabel=f"predicted {q}")
+        ax.plot(lim, lim, color="k", lw=0.6)
+        ax.set_xlabel(f"measured {q}")
+        ax.set_ylabel(f"predicted {q}")
         fig.suptitle(q, fontsize=9)
-        paths.append(folder / f"calibrate_{q}_residuals.png")
-        fig.savefig(paths[-1], dpi=110)
+        fig.tight_layout()
+        path = folder / f"calibrate_{q}_residuals.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
     return paths
