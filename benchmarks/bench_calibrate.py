@@ -108,8 +108,9 @@ def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict) ->
             f"({cfg['fidelity']} fidelity), not a double; {cfg['n_conditions']} conditions (the 36 design points and "
             "pure pulls at 0 and 90 deg, 5 mm/s), force and time each measured once with 5% multiplicative noise; "
             f"candidates: {', '.join(cfg['candidates'])}; alpha = 0.05; held-out groups: " + folds,
-            f"Seeds run: {min(map(len, outcomes.values()), default=0)} of {cfg['n_seeds']} per planted effect, {len(nulls)} of {cfg['n_null']} "
-            "null (the issue's target is 10 x >= 5 effects), seed-major. Rates with Clopper-Pearson 95% intervals."
+            "Seeds run (of " + str(cfg["n_seeds"]) + " asked) per planted effect: "
+            + ", ".join(f"{e} {len(v)}" for e, v in outcomes.items()) + f"; null {len(nulls)} of {cfg['n_null']} "
+            "(the issue's target is 10 x >= 5 effects), seed-major. Rates with Clopper-Pearson 95% intervals."
             + ("" if cfg["max_effects"] is None else f" Each loop stops after {cfg['max_effects']} added effect(s)."),
             "", *table, "",
             f"- Null data (no effect planted): any effect added in {rate(sum(nulls), len(nulls))} of the data sets.",
