@@ -60,6 +60,12 @@ class EffectSpec:
     parameters: tuple[ParameterSpec, ...]
 
 
+def mechanism(name: str, models: str, field: str, low: float, high: float, off: float, unit: str,
+              source: str) -> EffectSpec:
+    """The EffectSpec of a new mechanism with one parameter of its own (``declared``)."""
+    return EffectSpec(name, models, (ParameterSpec(field, low, high, off, unit, source, declared=True),))
+
+
 @lru_cache(maxsize=1)
 def _modules() -> tuple:
     mods = [importlib.import_module(f"{__name__}.{m.name}") for m in pkgutil.iter_modules(__path__)
@@ -90,8 +96,17 @@ def declared_parameters() -> tuple:
 
 
 def registered() -> list:
-    """The ``apply`` functions of every effect that has a mechanism of its own, in name order."""
-    return [m.apply for m in _modules() if hasattr(m, "apply")]
+    """The ``apply`` of every effect that has a mechanism of its own, in name order, each called
+    only when its parameters are not all at their off values (off: the system is left as built,
+    so the base model stays bit for bit)."""
+    return [_when_on(m) for m in _modules() if hasattr(m, "apply")]
+
+
+def _when_on(module):
+    def apply(sysm, p, case=None):
+        return sysm if is_off(module.EFFECT, p) else module.apply(sysm, p, case)
+    apply.__name__ = apply.__qualname__ = f"{module.EFFECT.name}.apply"
+    return apply
 
 
 def is_off(spec: EffectSpec, p) -> bool:

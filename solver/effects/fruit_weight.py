@@ -19,18 +19,17 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import mechanism
 
 G_M_S2 = 9.81     # standard gravity; kg * m/s^2 = N
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "fruit_weight",
     "the fruit's weight hanging on the stalk: the layer carries m g before the motion starts, so the "
     "pull adds less to reach the strength (at 0 deg the weight is along the pull)",
-    (ParameterSpec("fruit_mass_kg", 0.0, 0.40, 0.0, "kg",
-                   "Table 1 (100 Red Fuji apples): 175.2-389.1 g, mean 287.6 g; 0.40 kg bounds the heaviest; "
-                   "0 = no weight (the base model, which ignores gravity)",
-                   declared=True),),
+    "fruit_mass_kg", 0.0, 0.40, 0.0, "kg",
+    "Table 1 (100 Red Fuji apples): 175.2-389.1 g, mean 287.6 g; 0.40 kg bounds the heaviest; "
+    "0 = no weight (the base model, which ignores gravity)",
 )
 
 
@@ -61,8 +60,6 @@ def _load_group(node, x0, weight_N):
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     node = sysm.node_c if sysm.node_c is not None else sysm.node_s
     group = _load_group(node, sysm.x0[node], p.fruit_mass_kg * G_M_S2)
     return dataclasses.replace(sysm.with_elements(group), settle=True)

@@ -14,18 +14,17 @@ import math
 
 import numpy as np
 
-from . import EffectSpec, ParameterSpec, is_off
+from . import mechanism
 
-EFFECT = EffectSpec(
+EFFECT = mechanism(
     "stalk_eccentricity",
     "the stalk's end off the fruit's (twist) axis: the twist carries the stalk's end round a circle "
     "and pulls it sideways, so twist-only motions give force",
-    (ParameterSpec("stalk_eccentricity_mm", 0.0, 10.0, 0.0, "mm",
-                   "the stalk's end sits in the fruit's stalk cavity, whose radius is of the order of 10 mm "
-                   "on a 72-80 mm fruit (Table 1 diameters), and a three-jaw chuck centres the fruit, not "
-                   "the stalk; a stalk growth angle alpha off the fruit's axis at the cavity's depth adds "
-                   "d sin(alpha)",
-                   declared=True),),
+    "stalk_eccentricity_mm", 0.0, 10.0, 0.0, "mm",
+    "the stalk's end sits in the fruit's stalk cavity, whose radius is of the order of 10 mm "
+    "on a 72-80 mm fruit (Table 1 diameters), and a three-jaw chuck centres the fruit, not "
+    "the stalk; a stalk growth angle alpha off the fruit's axis at the cavity's depth adds "
+    "d sin(alpha)",
 )
 
 
@@ -36,8 +35,6 @@ def offset_direction(p) -> np.ndarray:
 
 
 def apply(sysm, p, case=None):
-    if is_off(EFFECT, p):
-        return sysm
     centre = np.asarray(sysm.fruit_centre_mm, float) + p.stalk_eccentricity_mm * offset_direction(p)
     sysm = dataclasses.replace(sysm, fruit_centre_mm=centre)
     if sysm.link is None:
