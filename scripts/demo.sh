@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The paper's whole study, end to end: design -> solver validation -> runs -> fits -> optimum
-# -> diagnosis -> report. Writes into designs/, results/ and reports/. Safe to rerun: finished
-# solver runs are reused from results/runs.sqlite.
+# -> diagnosis, on today's solver and again on the solver calibrated against the paper's
+# measurements; then the stalk-retention study over a population of apples; then the report.
+# Writes into designs/, results/ and reports/. Safe to rerun: finished solver runs are reused
+# from results/runs.sqlite and results/calibrate.sqlite.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RSM=.venv/bin/rsm
@@ -10,6 +12,15 @@ FACTORS=angle_deg,pull_mm_s,twist_rad_s
 GOALS=(--goal force_N=min:5:15 --goal time_s=min:0.7:1.3)
 BOUNDS=(--bound angle_deg=0:90 --bound pull_mm_s=0:10)
 PAPER_POINT=angle_deg=58.402,pull_mm_s=3,twist_rad_s=2.115   # Table 10, evaluated for comparison only
+PRINTED_TWIST=(--bound twist_rad_s=0:1.57)                    # Table 9 as printed (the runs go to 3.14)
+MEASURED=rsm/data/bao2024/bao2024_measured.csv                 # lab, orchard and chuck measurements
+# The calibration's candidate effects: each costs ~1,500 coarse solves per step on the measurements.
+CAL_EFFECTS=layer_area,fruit_weight
+CALIBRATED=results/bao2024_calibrated.toml
+POPULATION=rsm/data/bao2024/population_red_fuji_strengths.toml
+APPLES=200                                                     # apples per design point
+RESULTS_TEXT=(--exclude run_key status reason outcome run)     # the results CSV's non-factor columns
+PY=.venv/bin/python
 mkdir -p designs results reports
 
 step() { printf '\n== %s\n' "$*"; }
@@ -40,6 +51,57 @@ $RSM diagnose $PAPER --factors $FACTORS --response force_N --response time_s --o
     --range twist_rad_s=0:3.14 --seed 1 "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:1.57 \
     --at $PAPER_POINT --json reports/diagnose.json --report-dir reports --name diagnose
 
-step "7. the study report"
+step "7. calibrate the solver on the measurements (the calibration sees only measurements)"
+$RSM calibrate $MEASURED --effects $CAL_EFFECTS --fidelity coarse --workers 2 --store results/calibrate.sqlite \
+    --design-setup chuck --params-out $CALIBRATED --json reports/calibrate.json --report-dir reports/calibrate
+
+step "8. the 36 runs on the calibrated solver: fit, diagnose, optimise (twist 0-3.14 and 0-1.57)"
+$RSM run designs/bao2024.csv --params $CALIBRATED -o results/bao2024_calibrated.csv --store results/runs.sqlite \
+    --json reports/calibrated_run.json --allow-failures
+$RSM fit results/bao2024_calibrated.csv --factors $FACTORS --response force_N --response time_s \
+    --json reports/calibrated_fit.json --report-dir reports --name calibrated_fit -q
+$RSM diagnose results/bao2024_calibrated.csv --factors $FACTORS --response force_N --response time_s \
+    "${RESULTS_TEXT[@]}" --seed 1 "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --at $PAPER_POINT \
+    --json reports/calibrated_diagnose.json --report-dir reports --name calibrated_diagnose
+$RSM optimise reports/calibrated_fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
+    --at $PAPER_POINT --json reports/calibrated_optimise.json --report-dir reports --name calibrated_optimise -q
+$RSM optimise reports/calibrated_fit.json "${GOALS[@]}" "${BOUNDS[@]}" "${PRINTED_TWIST[@]}" \
+    --at $PAPER_POINT --json reports/calibrated_optimise_printed.json --report-dir reports \
+    --name calibrated_optimise_printed -q
+
+step "9. stalk retention: $APPLES apples per point of a 16-point D-optimal design, on the calibrated solver"
+# 16 points, not Table 6's 36: the logit-scale quadratic has 10 coefficients, which 16 D-optimal
+# points estimate with 6 residual df, while 36 x $APPLES coarse solves would not fit the demo's
+# 10 minutes next to the calibration. The region is Table 6's: the gripper pulls or twists
+# (pull/10 + twist/3.14 >= 1/2, the smallest motions Table 6 uses are 5 mm/s or 1.57 rad/s alone).
+$RSM design --type optimal --criterion D --runs 16 --model quadratic --factor angle_deg:0:90 \
+    --factor pull_mm_s:0:10 --factor twist_rad_s:0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
+    --seed 0 -o designs/retention.csv --force --json reports/retention_design.json
+$RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed 0 --fidelity coarse \
+    --params $CALIBRATED -o results/retention.csv --store results/runs.sqlite --json reports/retention_run.json \
+    --allow-failures
+$RSM fit results/retention.csv --factors $FACTORS --response retention_rate --response time_s_mean \
+    --json reports/retention_fit.json --report-dir reports --name retention_fit -q
+$RSM optimise reports/retention_fit.json --goal retention_rate=max:0.9:1 --goal time_s_mean=min:0.7:1.3 \
+    "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
+    --at $PAPER_POINT --json reports/retention_optimise.json --report-dir reports --name retention_optimise -q
+
+step "10. retention at the postures compared with Table 11 (simulated, $APPLES apples each; not a fit)"
+# Point-to-point (Section 3.3): the arm goes straight to the fruit ignoring its attitude and pulls
+# directly: no twist, the angle to the fruit's axis uncontrolled (uniform over 0-90 deg: six strata
+# of 15 deg, 34 apples each), at Table 10's 3 mm/s so that only the attitude and the twist differ.
+$PY scripts/posture_design.py -o designs/retention_postures.csv \
+    --optimum retention_optimum=reports/retention_optimise.json \
+    --optimum calibrated_optimum=reports/calibrated_optimise.json --point table10=58.402,3,2.115
+$RSM run designs/retention_postures.csv --population $POPULATION --samples $APPLES --seed 1 --fidelity coarse \
+    --params $CALIBRATED -o results/retention_postures.csv --store results/runs.sqlite \
+    --json reports/retention_postures_run.json --allow-failures
+$PY scripts/posture_design.py -o designs/retention_point_to_point.csv \
+    $(for a in 7.5 22.5 37.5 52.5 67.5 82.5; do printf -- '--point p2p_%s=%s,3,0 ' "$a" "$a"; done)
+$RSM run designs/retention_point_to_point.csv --population $POPULATION --samples 34 --seed 2 --fidelity coarse \
+    --params $CALIBRATED -o results/retention_point_to_point.csv --store results/runs.sqlite \
+    --json reports/retention_point_to_point_run.json --allow-failures
+
+step "11. the study report"
 $RSM report --study . -o reports/index.html
 printf '\nDone: open reports/index.html\n'

@@ -144,6 +144,46 @@ def test_the_red_fuji_population_draws_table_1_stalks():
     assert 0.1752 <= mass.min() and mass.max() <= 0.3891 and abs(mass.mean() - 0.2876) < 4 * 0.0428 / math.sqrt(N)
 
 
+RED_FUJI_STRENGTHS = RED_FUJI.with_name("population_red_fuji_strengths.toml")
+
+
+def test_a_population_that_extends_another_adds_to_its_draws_and_keeps_its_apples():
+    from solver import load_params
+
+    known = dataclasses.asdict(load_params())
+    base, variant = read_population(RED_FUJI, known), read_population(RED_FUJI_STRENGTHS, known)
+    assert variant.names[:len(base.names)] == base.names
+    added = set(variant.names) - set(base.names)
+    assert added == {"stalk_failure_stress_MPa", "stalk_yield_stress_MPa", "layer_normal_strength_MPa",
+                     "layer_shear_strength_MPa"}
+    b, v = draw(base, seed=3, row=2, n=N), draw(variant, seed=3, row=2, n=N)
+    for name in base.names:                      # the same apples: each parameter has its own stream
+        assert np.array_equal(b[name], v[name])
+    for name, mean in (("stalk_failure_stress_MPa", 5.56), ("layer_normal_strength_MPa", 4.283)):
+        x = v[name]
+        assert abs(x.mean() - mean) < 4 * 0.068 * mean / math.sqrt(N)
+        assert abs(x.std() / x.mean() - 0.068) < 0.004
+    assert np.allclose(v["stalk_yield_stress_MPa"] / v["stalk_failure_stress_MPa"], 3.14 / 5.56, rtol=1e-5)
+    assert np.allclose(v["layer_shear_strength_MPa"] / v["layer_normal_strength_MPa"], 2.976 / 4.283, rtol=1e-5)
+
+
+def test_a_variant_replaces_the_base_parameter_of_the_same_name(tmp_path):
+    (tmp_path / "base.toml").write_text(DECLARED)
+    pop = _population(tmp_path, '[population]\nextends = "base.toml"\n[params.f]\ndist = "fixed"\nvalue = 2.5\n')
+    assert set(pop.names) == set(NAMES)
+    assert np.all(draw(pop, seed=0, row=0, n=5)["f"] == 2.5)
+
+
+@pytest.mark.parametrize("text, message", [
+    ('[population]\nextends = "missing.toml"\n', "missing.toml does not exist"),
+    ('[population]\nextends = "pop.toml"\n', "extends loops"),
+    ('[population]\nextends = 3\n', "extends must be the path"),
+])
+def test_a_bad_extends_is_a_one_line_error(tmp_path, text, message):
+    with pytest.raises(RsmInputError, match=message) as err:
+        _population(tmp_path, text)
+    assert "\n" not in str(err.value)
+
 def _wilson(k, n, z=1.959963984540054):
     # the formula itself (Wilson 1927), independent of statsmodels
     p = k / n

@@ -3,7 +3,9 @@
 A population TOML has an optional ``[population]`` table (``name``, ``source``) and one table
 ``[params.NAME]`` per solver parameter it varies, with ``dist = KIND`` and that kind's fields
 (``rsm.population.distributions``); ``source`` and ``note`` are free text. Parameters it does not
-name keep their value (the solver's default or ``--param``).
+name keep their value (the solver's default or ``--param``). ``[population] extends = "BASE.toml"``
+(a path relative to the file) starts from BASE's parameters; the file's own tables add to them or
+replace BASE's of the same name, so a variant states only what it changes.
 
 Seeds: apple ``j`` at design row ``i`` takes parameter ``NAME`` from the inverse CDF of the
 ``j``-th uniform of the stream ``SeedSequence(seed, spawn_key=(i, crc32(NAME)))``. So the apples
@@ -61,9 +63,28 @@ def _order(dists: dict, where: str) -> tuple:
     return tuple(out)
 
 
+MAX_EXTENDS = 8   # a chain of bases longer than this is a mistake (or a loop)
+
+
 def read_population(path, known_params) -> Population:
     """Read and check a population file; every problem is a one-line RsmInputError."""
     path = Path(path)
+    head, specs = _read_specs(path, ())
+    known = set(known_params)
+    dists = {}
+    for name, (where_file, spec) in specs.items():
+        where = f"population {where_file} params.{name}"
+        if name not in known:
+            raise RsmInputError(f"{where}: the solver has no parameter {name!r}")
+        dists[name] = distributions.make(spec, where)
+    name = head.get("name", path.stem) if isinstance(head, dict) else path.stem
+    return Population(str(name), str(path), _order(dists, f"population {path}"))
+
+
+def _read_specs(path: Path, chain: tuple) -> tuple:
+    """The file's [population] table and {parameter: (file, spec)}, its bases' first."""
+    if len(chain) > MAX_EXTENDS or path.resolve() in chain:
+        raise RsmInputError(f"population {path}: extends loops or chains more than {MAX_EXTENDS} files")
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
@@ -75,19 +96,20 @@ def read_population(path, known_params) -> Population:
     unknown = sorted(set(data) - {"population", "params"})
     if unknown:
         raise RsmInputError(f"population {path}: unknown table {unknown[0]!r} (expected population, params)")
-    params = data.get("params")
-    if not isinstance(params, dict) or not params:
-        raise RsmInputError(f"population {path} declares no [params.NAME] table")
-    known = set(known_params)
-    dists = {}
-    for name, spec in params.items():
-        where = f"population {path} params.{name}"
-        if name not in known:
-            raise RsmInputError(f"{where}: the solver has no parameter {name!r}")
-        dists[name] = distributions.make(spec, where)
     head = data.get("population", {})
-    name = head.get("name", path.stem) if isinstance(head, dict) else path.stem
-    return Population(str(name), str(path), _order(dists, f"population {path}"))
+    base = head.get("extends") if isinstance(head, dict) else None
+    specs = {}
+    if base is not None:
+        if not isinstance(base, str) or not base:
+            raise RsmInputError(f"population {path}: extends must be the path of another population file")
+        specs = _read_specs(path.parent / base, chain + (path.resolve(),))[1]
+    params = data.get("params", {})
+    if not isinstance(params, dict) or not (params or specs):
+        raise RsmInputError(f"population {path} declares no [params.NAME] table")
+    for name, spec in params.items():
+        specs.pop(name, None)          # replaced: drawn in this file's order
+        specs[name] = (path, spec)
+    return head, specs
 
 
 def uniforms(seed: int, row: int, name: str, n: int) -> np.ndarray:
