@@ -80,24 +80,29 @@ $RSM design --type optimal --criterion D --runs 16 --model quadratic --factor an
 $RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed 0 --fidelity coarse \
     --params $CALIBRATED -o results/retention.csv --store results/runs.sqlite --json reports/retention_run.json \
     --allow-failures
-$RSM fit results/retention.csv --factors $FACTORS --response retention_rate --response time_s_mean \
-    --json reports/retention_fit.json --report-dir reports --name retention_fit -q
-$RSM optimise reports/retention_fit.json --goal retention_rate=max:0.9:1 --goal time_s_mean=min:0.7:1.3 \
-    "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
-    --at $PAPER_POINT --json reports/retention_optimise.json --report-dir reports --name retention_optimise -q
+RETENTION_OPTIMUM=()
+if $RSM fit results/retention.csv --factors $FACTORS --response retention_rate --response time_s_mean \
+    --json reports/retention_fit.json --report-dir reports --name retention_fit -q; then
+  $RSM optimise reports/retention_fit.json --goal retention_rate=max:0.9:1 --goal time_s_mean=min:0.7:1.3 \
+      "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
+      --at $PAPER_POINT --json reports/retention_optimise.json --report-dir reports --name retention_optimise -q
+  RETENTION_OPTIMUM=(--optimum retention_optimum=reports/retention_optimise.json)
+else  # e.g. every point kept every stalk: a constant response has no model (the report says so)
+  echo "   no retention model (see above); the report shows the per-point rates without a fit"
+  rm -f reports/retention_fit.json reports/retention_optimise.json
+fi
 
 step "10. retention at the postures compared with Table 11 (simulated, $APPLES apples each; not a fit)"
 # Point-to-point (Section 3.3): the arm goes straight to the fruit ignoring its attitude and pulls
 # directly: no twist, the angle to the fruit's axis uncontrolled (uniform over 0-90 deg: six strata
-# of 15 deg, 34 apples each), at Table 10's 3 mm/s so that only the attitude and the twist differ.
+# of 15 deg, 34 apples each), at 5 mm/s, the slowest pure pull of Table 6 and inside the fitted region.
 $PY scripts/posture_design.py -o designs/retention_postures.csv \
-    --optimum retention_optimum=reports/retention_optimise.json \
-    --optimum calibrated_optimum=reports/calibrated_optimise.json --point table10=58.402,3,2.115
+    "${RETENTION_OPTIMUM[@]}" --optimum calibrated_optimum=reports/calibrated_optimise.json --point table10=58.402,3,2.115
 $RSM run designs/retention_postures.csv --population $POPULATION --samples $APPLES --seed 1 --fidelity coarse \
     --params $CALIBRATED -o results/retention_postures.csv --store results/runs.sqlite \
     --json reports/retention_postures_run.json --allow-failures
 $PY scripts/posture_design.py -o designs/retention_point_to_point.csv \
-    $(for a in 7.5 22.5 37.5 52.5 67.5 82.5; do printf -- '--point p2p_%s=%s,3,0 ' "$a" "$a"; done)
+    $(for a in 7.5 22.5 37.5 52.5 67.5 82.5; do printf -- '--point p2p_%s=%s,5,0 ' "$a" "$a"; done)
 $RSM run designs/retention_point_to_point.csv --population $POPULATION --samples 34 --seed 2 --fidelity coarse \
     --params $CALIBRATED -o results/retention_point_to_point.csv --store results/runs.sqlite \
     --json reports/retention_point_to_point_run.json --allow-failures

@@ -26,7 +26,7 @@ from rsm.report import misprints
 from rsm.report.compare import design_table, fit_statistics_table
 
 SECTIONS = ("summary", "design", "anova", "equations", "diagnostics", "surfaces", "optimisation", "validation",
-            "diagnosis", "provenance")
+            "diagnosis", "calibrated_runs", "calibrated_optima", "retention", "provenance")
 
 
 def scale_of(run: int) -> float:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from demo_extras import add_demo_studies
 from rsm.report import write_report
 from test_report import SECTIONS, make_study
 
@@ -64,7 +65,7 @@ def _chromium(browser: str, *args: str, timeout: int = 180) -> subprocess.Comple
 
 @pytest.fixture(scope="module")
 def rendered(tmp_path_factory) -> Path:
-    root = make_study(tmp_path_factory.mktemp("browser_study"), real_commands=True)
+    root = add_demo_studies(make_study(tmp_path_factory.mktemp("browser_study"), real_commands=True))
     return write_report(root, root / "reports" / "index.html").html_path
 
 
@@ -79,11 +80,15 @@ def test_every_image_the_page_references_exists(rendered):
             assert (rendered.parent / src).is_file(), src
 
 
-def test_headless_chromium_renders_every_section_with_no_broken_image(browser, rendered):
-    url = rendered.resolve().as_uri()
-    proc = _chromium(browser, "--virtual-time-budget=20000", "--dump-dom", url)
+@pytest.fixture(scope="module")
+def dom(browser, rendered) -> str:
+    """The page as headless Chromium built it (after its load handler ran)."""
+    proc = _chromium(browser, "--virtual-time-budget=20000", "--dump-dom", rendered.resolve().as_uri())
     assert proc.returncode == 0, proc.stderr[-2000:]
-    dom = proc.stdout
+    return proc.stdout
+
+
+def test_headless_chromium_renders_every_section_with_no_broken_image(dom):
     body = re.search(r"<body([^>]*)>", dom)
     assert body, "no <body> in the rendered DOM"
     attrs = dict(re.findall(r'([\w-]+)="([^"]*)"', body.group(1)))
@@ -93,6 +98,16 @@ def test_headless_chromium_renders_every_section_with_no_broken_image(browser, r
     assert attrs["data-broken-images"] == "0"
     for key in SECTIONS:
         assert f'data-section="{key}"' in dom, key
+
+
+def test_headless_chromium_renders_the_calibrated_and_the_retention_studies(dom):
+    """Issue 14's sections: Table 6 beside both solvers, the optima beside Table 10, the retention
+    study with its ANOVA, optimum and Table 11 comparison, each a rendered table in the page."""
+    for key in ("calibration-errors", "calibrated-runs", "calibrated-optima", "calibrated-points", "retention-points",
+                "retention-anova", "retention-optimum", "retention-table11"):
+        assert f'data-table="{key}"' in dom, key
+    table11 = dom[dom.index('data-table="retention-table11"'):]
+    assert "78 / 83" in table11[:20000] and "56 / 74" in table11[:20000]
 
 
 def test_headless_chromium_takes_a_screenshot(browser, rendered, tmp_path):

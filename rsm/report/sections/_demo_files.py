@@ -1,0 +1,75 @@
+"""The files of the calibrated study and the retention study (scripts/demo.sh steps 7-10), for
+the sections that show them. Each is optional and read tolerantly: an absent or unreadable file
+is a 'Missing:' paragraph naming the command that makes it, like the study's own files."""
+from __future__ import annotations
+
+import pandas as pd
+
+from ..blocks import Paragraph
+from ..load import JsonPiece
+
+_CAL = "results/bao2024_calibrated.toml"
+_POP = "--population rsm/data/bao2024/population_red_fuji_strengths.toml"
+# name: (path in the study, the command that writes it; scripts/demo.sh has them in full)
+FILES = {
+    "calibrate": ("reports/calibrate.json", "rsm calibrate rsm/data/bao2024/bao2024_measured.csv --design-setup chuck "
+                  f"--params-out {_CAL} --json reports/calibrate.json"),
+    "calibrated_results": ("results/bao2024_calibrated.csv",
+                           f"rsm run designs/bao2024.csv --params {_CAL} -o results/bao2024_calibrated.csv"),
+    "calibrated_fit": ("reports/calibrated_fit.json", "rsm fit results/bao2024_calibrated.csv ... "
+                       "--json reports/calibrated_fit.json"),
+    "calibrated_optimise": ("reports/calibrated_optimise.json", "rsm optimise reports/calibrated_fit.json ... "
+                            "--bound twist_rad_s=0:3.14 --json reports/calibrated_optimise.json"),
+    "calibrated_optimise_printed": ("reports/calibrated_optimise_printed.json",
+                                    "rsm optimise reports/calibrated_fit.json ... --bound twist_rad_s=0:1.57 "
+                                    "--json reports/calibrated_optimise_printed.json"),
+    "calibrated_diagnose": ("reports/calibrated_diagnose.json", "rsm diagnose results/bao2024_calibrated.csv ... "
+                            "--json reports/calibrated_diagnose.json"),
+    "retention_design": ("reports/retention_design.json", "rsm design --type optimal ... -o designs/retention.csv "
+                         "--json reports/retention_design.json"),
+    "retention_run": ("reports/retention_run.json", f"rsm run designs/retention.csv {_POP} ... "
+                      "--json reports/retention_run.json"),
+    "retention": ("results/retention.csv", f"rsm run designs/retention.csv {_POP} --samples 200 --seed 0 "
+                  f"--params {_CAL} -o results/retention.csv"),
+    "retention_fit": ("reports/retention_fit.json", "rsm fit results/retention.csv --response retention_rate ... "
+                      "--json reports/retention_fit.json"),
+    "retention_optimise": ("reports/retention_optimise.json", "rsm optimise reports/retention_fit.json "
+                           "--goal retention_rate=max:0.9:1 ... --json reports/retention_optimise.json"),
+    "retention_postures": ("results/retention_postures.csv", f"rsm run designs/retention_postures.csv {_POP} "
+                           "... -o results/retention_postures.csv"),
+    "retention_point_to_point": ("results/retention_point_to_point.csv",
+                                 f"rsm run designs/retention_point_to_point.csv {_POP} ... "
+                                 "-o results/retention_point_to_point.csv"),
+}
+
+
+def _missing(name: str, what: str, reason: str) -> list[Paragraph]:
+    path, command = FILES[name]
+    return [Paragraph(f"Missing: {what} ({path}: {reason}). Make it with `{command}` (scripts/demo.sh).", "missing")]
+
+
+def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Paragraph]]:
+    """The file ``name`` of FILES as a JsonPiece, or None and the paragraph saying why."""
+    from ...io import read_json
+
+    path = study.root / FILES[name][0]
+    if not path.is_file():
+        return None, _missing(name, what, "not found")
+    try:
+        data = read_json(path)
+    except (OSError, ValueError) as exc:
+        return None, _missing(name, what, f"unreadable: {str(exc).splitlines()[0]}")
+    if not isinstance(data, dict):
+        return None, _missing(name, what, "not a JSON object")
+    return JsonPiece(path, data), []
+
+
+def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragraph]]:
+    """The CSV file ``name`` of FILES as a DataFrame, or None and the paragraph saying why."""
+    path = study.root / FILES[name][0]
+    if not path.is_file():
+        return None, _missing(name, what, "not found")
+    try:
+        return pd.read_csv(path), []
+    except (OSError, ValueError, pd.errors.ParserError) as exc:
+        return None, _missing(name, what, f"unreadable CSV: {str(exc).splitlines()[0]}")
