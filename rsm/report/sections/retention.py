@@ -224,6 +224,19 @@ def words(rows: list[dict], run) -> list[Paragraph]:
     return out
 
 
+def _json_table(study, name: str, what: str, make, blocks: list, instead=None):
+    """Append the table ``make`` builds from the study file ``name`` (or why it is missing:
+    ``instead`` when given); return the file's JsonPiece or None."""
+    piece, missing = json_piece(study, name, what)
+    if piece is None:
+        blocks += instead if instead is not None else missing
+        return None
+    table = study.safe(make, piece, what=what)
+    if table is not None:
+        blocks.append(table)
+    return piece
+
+
 def build(study: ReportStudy) -> Section:
     blocks: list = []
     run, miss = json_piece(study, "retention_run", "the retention campaign's summary")
@@ -257,22 +270,13 @@ def build(study: ReportStudy) -> Section:
         broken = n - k
         blocks.append(Paragraph(f"Over the design: {k} of {n} picked apples kept the stalk ({pct(k / n if n else None)}); "
                                 f"{broken} stalk(s) broke."))
-    fit, miss = json_piece(study, "retention_fit", "the retention fit")
-    if fit is None and points is not None and points["retention_rate"].nunique() == 1:
-        miss = [Paragraph(f"Retention is {pct(points['retention_rate'].iloc[0])} at every design point: a constant "
-                          "response has no model, so there is no ANOVA and no optimum for retention (time alone "
-                          "would decide).", "missing")]
-    blocks += miss
-    if fit is not None:
-        t = study.safe(anova_table, fit, what="retention ANOVA")
-        if t is not None:
-            blocks.append(t)
-    opt, miss = json_piece(study, "retention_optimise", "the retention optimum")
-    blocks += miss
-    if opt is not None:
-        t = study.safe(optimum_table, opt, what="retention optimum")
-        if t is not None:
-            blocks.append(t)
+    constant = None
+    if points is not None and points["retention_rate"].nunique() == 1:
+        constant = [Paragraph(f"Retention is {pct(points['retention_rate'].iloc[0])} at every design point: a "
+                              "constant response has no model, so there is no ANOVA and no optimum for retention "
+                              "(time alone would decide).", "missing")]
+    fit = _json_table(study, "retention_fit", "the retention fit", anova_table, blocks, constant)
+    _json_table(study, "retention_optimise", "the retention optimum", optimum_table, blocks, constant)
     postures, miss = frame(study, "retention_postures", "retention at the compared postures")
     p2p, miss2 = frame(study, "retention_point_to_point", "retention of a point-to-point pick")
     blocks += miss + miss2
