@@ -260,7 +260,7 @@ def build(study: ReportStudy) -> Section:
         blocks.append(Paragraph(
             "Why strengths vary: with the geometry of Tables 1–3 alone the stalk's and the layer's capacities scale "
             "together (the layer is the stalk's section), and no stalk broke (720 of 720 apples over Table 6's 36 "
-            "points). Tables 2–3 print means only, so the spread is an assumption, stated in the population file: "
+            "points at coarse fidelity, README.md). Tables 2–3 print means only, so the spread is an assumption, stated in the population file: "
             "6.8% on each strength, the pooled scatter of the paper's repeated orchard peak forces (Section 2.6), "
             "chosen once and not adjusted toward Table 11."))
     if points is not None:
