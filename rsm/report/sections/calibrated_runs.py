@@ -100,6 +100,22 @@ def runs_table(uncal, cal) -> tuple[Table, dict]:
                  tuple(groups), notes, key="calibrated-runs"), summary
 
 
+def diagnosis_paragraph(piece) -> Paragraph | None:
+    """What `rsm diagnose` added to the calibrated runs' models, per response."""
+    parts = []
+    for name, b in compare.diagnosis_blocks(piece):
+        added = [str(e.get("label")) for e in b.get("effects") or [] if isinstance(e, dict)]
+        before, after = (finite((b.get(k) or {}).get("cv_rmse")) for k in ("error_before", "error_after"))
+        outliers = [str(o.get("run")) for o in b.get("outliers") or [] if isinstance(o, dict)]
+        parts.append(f"{label(name.split('.')[-1])}: " + (f"added {', '.join(added)}" if added else "nothing added")
+                     + (f", run(s) {', '.join(outliers)} left out as outlying" if outliers else "")
+                     + f"; cross-validated RMSE {number(before)} → {number(after)}")
+    if not parts:
+        return None
+    return Paragraph("Closed loop on the calibrated runs (`rsm diagnose`, reports/calibrated_diagnose.json): "
+                     + "; ".join(parts) + ".")
+
+
 def build(study: ReportStudy) -> Section:
     blocks: list = []
     cal, missing = json_piece(study, "calibrate", "the calibration")
@@ -117,4 +133,9 @@ def build(study: ReportStudy) -> Section:
         got = study.safe(runs_table, uncal, calibrated, what="Table 6 beside both solvers")
         if got is not None:
             blocks.append(got[0])
+        diag, missing = json_piece(study, "calibrated_diagnose", "the diagnosis of the calibrated runs")
+        blocks += missing
+        par = study.safe(diagnosis_paragraph, diag, what="calibrated diagnosis") if diag is not None else None
+        if par is not None:
+            blocks.append(par)
     return Section("calibrated_runs", "The calibrated solver: measurements and the 36 runs", tuple(blocks))
