@@ -109,3 +109,12 @@ def test_without_their_files_the_sections_say_what_is_missing_and_show_no_table(
         sec = _section(rep, key)
         assert not sec.tables, key
         assert any(b.cls == "missing" and "scripts/demo.sh" in b.text for b in sec.blocks), key
+
+
+def test_a_malformed_retention_file_loses_its_tables_not_the_report(tmp_path):
+    root = add_demo_studies(make_study(tmp_path / "study"))
+    (root / "results" / "retention.csv").write_text("run,angle_deg\n1,45\n")
+    rep = build_report(load_study(root), figures=False)
+    sec = _section(rep, "retention")
+    assert "retention-points" not in [t.key for t in sec.tables]
+    assert any("retention" in w for w in rep.warnings)

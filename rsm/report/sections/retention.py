@@ -224,6 +224,13 @@ def words(rows: list[dict], run) -> list[Paragraph]:
     return out
 
 
+def overall_paragraph(points) -> Paragraph:
+    k, n = (sum(c) for c in zip(*(counts(r) for _, r in points.iterrows())))
+    share = f"{100 * k / n:.2f}%" if n else "—"
+    return Paragraph(f"Over the design: {k} of {n} picked apples kept the stalk ({share}); "
+                     f"{n - k} stalk(s) broke.")
+
+
 def _json_table(study, name: str, what: str, make, blocks: list, instead=None):
     """Append the table ``make`` builds from the study file ``name`` (or why it is missing:
     ``instead`` when given); return the file's JsonPiece or None."""
@@ -265,13 +272,11 @@ def build(study: ReportStudy) -> Section:
             "chosen once and not adjusted toward Table 11."))
     if points is not None:
         blocks.append(study.safe(points_table, points, what="retention per point") or Paragraph(""))
-        k = sum(counts(r)[0] for _, r in points.iterrows())
-        n = sum(counts(r)[1] for _, r in points.iterrows())
-        broken = n - k
-        blocks.append(Paragraph(f"Over the design: {k} of {n} picked apples kept the stalk ({pct(k / n if n else None)}); "
-                                f"{broken} stalk(s) broke."))
+        total = study.safe(overall_paragraph, points, what="retention over the design")
+        if total is not None:
+            blocks.append(total)
     constant = None
-    if points is not None and points["retention_rate"].nunique() == 1:
+    if points is not None and "retention_rate" in points.columns and points["retention_rate"].nunique() == 1:
         constant = [Paragraph(f"Retention is {pct(points['retention_rate'].iloc[0])} at every design point: a "
                               "constant response has no model, so there is no ANOVA and no optimum for retention "
                               "(time alone would decide).", "missing")]
