@@ -132,3 +132,15 @@ def test_the_real_solver_breaks_weak_stalks_of_a_population_and_detaches_strong_
     assert set(outcome) == {"stalk_broken", "detached"}     # this seed draws both sides
     point = read_json(tmp_path / "s.json")["population"]["points"][0]
     assert point["retention_rate"] == pytest.approx(outcome.count("detached") / 6)
+
+
+def test_a_parameter_files_value_yields_to_the_populations_draws(files, tmp_path):
+    """A --params file (e.g. the calibrated solver with the chuck's mean fruit mass) states one
+    apple; the population varies it, so its draws replace the file's value (a --param still clashes)."""
+    design, pop = files
+    params = tmp_path / "calibrated.toml"
+    params.write_text("[calibrated]\nstrength_N = 99.0\nstiffness_N_mm = 15.5\n")
+    out = tmp_path / "r.csv"
+    assert rsm_pop(design, pop, out, "--params", params) == 0
+    strengths = {json.loads(r["params_json"])["strength_N"] for r in store_rows(tmp_path / "runs.sqlite")}
+    assert len(strengths) == 18 and 99.0 not in strengths

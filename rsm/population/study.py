@@ -25,12 +25,16 @@ class PopulationRuns:
     summaries: tuple               # per design row: summarise_point(...)
 
 
-def apple_params(population: Population, design: DesignFile, samples: int, seed: int, overrides: dict, loader):
+def apple_params(population: Population, design: DesignFile, samples: int, seed: int, overrides: dict, loader,
+                 explicit=None):
     """Per design row, its apples; and per apple (row-major) the campaign's (overrides, params).
 
-    Every apple's parameters go through the solver's own loader here, so an impossible draw
-    (e.g. a non-positive diameter) is a one-line error before any run starts."""
-    clash = sorted(set(overrides) & set(population.names))
+    An apple's draws replace ``overrides`` of the same name that came from a parameter file or a
+    setup (they state one apple, e.g. the mean fruit mass; the population varies it), but a name in
+    ``explicit`` (the user's ``--param``; default: every override) that the population also draws
+    is refused. Every apple's parameters go through the solver's own loader here, so an impossible
+    draw (e.g. a non-positive diameter) is a one-line error before any run starts."""
+    clash = sorted(set(overrides if explicit is None else explicit) & set(population.names))
     if clash:
         raise RsmInputError(f"--param {clash[0]} is also drawn by the population {population.path}")
     apples, row_params = [], []

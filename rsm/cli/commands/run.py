@@ -187,7 +187,8 @@ def run(args) -> int:
 
         loader = load_callable(ref.loader_spec)
         population = read_population(pop_args[0], params)
-        drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader)   # checks every apple
+        explicit = {p.split("=", 1)[0].strip() for p in args.param}    # --params/--setup values yield to draws
+        drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader, explicit)
         _check_output(apples_path(output), design.path, args.force)
     factors = read_sidecar(design.path)
     if factors is not None:
