@@ -14,8 +14,12 @@ BOUNDS=(--bound angle_deg=0:90 --bound pull_mm_s=0:10)
 PAPER_POINT=angle_deg=58.402,pull_mm_s=3,twist_rad_s=2.115   # Table 10, evaluated for comparison only
 PRINTED_TWIST=(--bound twist_rad_s=0:1.57)                    # Table 9 as printed (the runs go to 3.14)
 MEASURED=rsm/data/bao2024/bao2024_measured.csv                 # lab, orchard and chuck measurements
-# The calibration's candidate effects: each costs ~1,500 coarse solves per step on the measurements.
-CAL_EFFECTS=layer_area,fruit_weight
+# The calibration's candidate effect: ~1,450 coarse solves per step on the measurements. Not
+# fruit_weight: every row's setup now names the fruit's mass (0 on the tensile machine, Table 1's
+# mean in the orchard and the chuck), so it can change no prediction. Not grip_slip (calib13's
+# recommendation, reports/calibrate_bao2024_runs.md): it makes every solve ~10x slower (a coarse
+# pure pull 0.026 -> 0.30 s), so the retention study on it (~4,000 solves) would take 20-30 min.
+CAL_EFFECTS=layer_area
 CALIBRATED=results/bao2024_calibrated.toml
 POPULATION=rsm/data/bao2024/population_red_fuji_strengths.toml
 APPLES=200                                                     # apples per design point
