@@ -162,6 +162,11 @@ def words(study: ReportStudy) -> list[Paragraph]:
                 text += (", so D = 1 over a region and this point is one of many equally good ones: the goals, "
                          "set for the paper's forces of 5–15 N and times of 0.7–1.3 s, do not rank our solver's "
                          "postures")
+        negative = [r for r, v in zip(RESPONSES, (force, time)) if v is not None and v < 0]
+        if negative:
+            text += (f"; its predicted {' and '.join(label(r) for r in negative)} is negative: the quadratic, not "
+                     "the solver (no run is below zero), and the minimising goal rewards it — the point is an "
+                     "artefact of the fit at the region's edge")
         out.append(Paragraph(text + "."))
     cal, _ = json_piece(study, "calibrate", "")
     if cal is not None:
