@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..blocks import Paragraph
-from ..load import JsonPiece
+from ..load import READERS, JsonPiece
 
 _CAL = "results/bao2024_calibrated.toml"
 _POP = "--population rsm/data/bao2024/population_red_fuji_strengths.toml"
@@ -42,6 +42,11 @@ FILES = {
                                  "-o results/retention_point_to_point.csv"),
 }
 
+# name -> the study piece whose typed reader (load.READERS) reads it; the others stay raw JSON
+TYPED = {"calibrated_fit": "fit", "retention_fit": "fit", "calibrated_optimise": "optimise",
+         "calibrated_optimise_printed": "optimise", "retention_optimise": "optimise",
+         "calibrated_diagnose": "diagnose"}
+
 
 def _missing(name: str, what: str, reason: str) -> list[Paragraph]:
     path, command = FILES[name]
@@ -61,7 +66,14 @@ def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Para
         return None, _missing(name, what, f"unreadable: {str(exc).splitlines()[0]}")
     if not isinstance(data, dict):
         return None, _missing(name, what, "not a JSON object")
-    return JsonPiece(path, data), []
+    reader = READERS.get(TYPED.get(name))
+    if reader is None:
+        return JsonPiece(path, data), []
+    kind, read = reader
+    try:
+        return JsonPiece(path, data, read(data)), []
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
+        return None, _missing(name, what, f"not a {kind} rsm wrote ({type(exc).__name__}: {exc})".splitlines()[0])
 
 
 def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragraph]]:

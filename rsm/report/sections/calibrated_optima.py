@@ -8,8 +8,8 @@ from .. import compare
 from ..bao2024 import FACTORS, RESPONSES, label, paper_table
 from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt as number, num_cell, rel_diff
+from ...format import finite, number, rel_diff
+from ..table import num_cell
 from ._demo_files import frame, json_piece
 
 ORDER = 94
@@ -64,7 +64,7 @@ def optima_table(study: ReportStudy) -> Table:
         for r in RESPONSES:
             lo, hi = compare.sol_response(b, r, "pi_low"), compare.sol_response(b, r, "pi_high")
             cells.append(num_cell(compare.sol_response(b, r), title=f"95% PI {number(lo)} … {number(hi)}"))
-        cells += [num_cell(compare.sol_overall(b)), Cell(compare.flags_text(b.get("flags")))]
+        cells += [num_cell(compare.sol_overall(b)), Cell(compare.flags_text(b))]
         rows.append(tuple(cells))
         for w in piece.data.get("warnings") or []:
             notes.append(f"{lbl}: {w}")

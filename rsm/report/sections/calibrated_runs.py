@@ -8,8 +8,8 @@ from .. import compare
 from ..bao2024 import FACTORS, RESPONSES, label, paper_table
 from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt as number, num_cell, rel_diff
+from ...format import finite, number, rel_diff
+from ..table import num_cell
 from ._demo_files import frame, json_piece
 
 ORDER = 92
@@ -104,9 +104,9 @@ def diagnosis_paragraph(piece) -> Paragraph | None:
     """What `rsm diagnose` added to the calibrated runs' models, per response."""
     parts = []
     for name, b in compare.diagnosis_blocks(piece):
-        added = [str(e.get("label")) for e in b.get("effects") or [] if isinstance(e, dict)]
-        before, after = (finite((b.get(k) or {}).get("cv_rmse")) for k in ("error_before", "error_after"))
-        outliers = [str(o.get("run")) for o in b.get("outliers") or [] if isinstance(o, dict)]
+        added = [str(e.label) for e in b.effects]
+        before, after = finite(b.error_before.cv_rmse), finite(b.error_after.cv_rmse)
+        outliers = [str(o.run) for o in b.outliers]
         parts.append(f"{label(name.split('.')[-1])}: " + (f"added {', '.join(added)}" if added else "nothing added")
                      + (f", run(s) {', '.join(outliers)} left out as outlying" if outliers else "")
                      + f"; cross-validated RMSE {number(before)} → {number(after)}")

@@ -12,8 +12,8 @@ from .. import compare
 from ..bao2024 import FACTORS, label, paper_table
 from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
-from ..load import finite
-from ..table import fmt as number, fmt_p, num_cell
+from ...format import finite, number, p_value as fmt_p
+from ..table import num_cell
 from ._demo_files import frame, json_piece
 
 ORDER = 96
