@@ -21,6 +21,11 @@ _TINY = 1e-30
 
 @dataclass(frozen=True)
 class CohesiveLaw:
+    """The abscission layer's traction-separation law: penalty stiffness (N/mm^3) before damage,
+    normal and shear strengths (MPa), mode I and II fracture energies (N/mm), the mixed-mode
+    criterion ("power" with its exponent, or Benzeggagh-Kenane with eta) and the damage
+    viscosity (s; 0 is rate-independent)."""
+
     penalty_N_mm3: float
     normal_strength_MPa: float
     shear_strength_MPa: float
