@@ -57,18 +57,15 @@ def points_table(points) -> Table:
 
 
 def anova_table(fit) -> Table | None:
-    resp = (fit.data.get("responses") or {}).get("retention_rate") or {}
-    rows = []
-    for a in resp.get("anova") or []:
-        rows.append((Cell(str(a.get("source"))), num_cell(a.get("sum_sq")), num_cell(a.get("df")),
-                     num_cell(a.get("mean_sq")), num_cell(a.get("F")), Cell(fmt_p(a.get("p")), "num")))
-    if not rows:
+    resp = fit.result.responses.get("retention_rate") if fit is not None and fit.result is not None else None
+    if resp is None or not resp.anova:
         return None
-    st = resp.get("fit") or {}
-    note = (f"On the empirical logit ln((k+½)/(n−k+½)) (scale: {resp.get('scale', '?')}); R² {number(st.get('r2'))}, "
-            f"adjusted {number(st.get('adj_r2'))}, predicted {number(st.get('pred_r2'))}.")
+    rows = tuple((Cell(a.source), num_cell(a.sum_sq), num_cell(a.df), num_cell(a.mean_sq), num_cell(a.F),
+                  Cell(fmt_p(a.p), "num")) for a in resp.anova)
+    note = (f"On the empirical logit ln((k+½)/(n−k+½)) (scale: {resp.model.scale}); R² {number(resp.fit.r2)}, "
+            f"adjusted {number(resp.fit.adj_r2)}, predicted {number(resp.fit.pred_r2)}.")
     return Table("ANOVA of the retention model (logit scale, Type III)", ("source", "SS", "df", "MS", "F", "p"),
-                 tuple(rows), notes=(note,), key="retention-anova")
+                 rows, notes=(note,), key="retention-anova")
 
 
 def optimum_table(opt) -> Table | None:
@@ -86,8 +83,8 @@ def optimum_table(opt) -> Table | None:
         rows.append(tuple(cells))
     if not rows:
         return None
-    goals = ", ".join(f"{g['name']} {g['goal']} {number(g['lower'])}–{number(g['upper'])}"
-                      for g in opt.data.get("goals") or [] if g.get("on") == "response")
+    goals = ", ".join(f"{g.name} {g.kind} {number(g.lower)}–{number(g.upper)}" for g in opt.result.goals
+                      if not g.on_factor)
     return Table("Optimum for retention, with time as the second goal", ("",) + tuple(label(f) for f in FACTORS) + (
         "retention", "95% CI", "95% PI", "mean time (s)", "D"), tuple(rows), key="retention-optimum",
         notes=(f"Goals: {goals}. The intervals are the fitted model's (least squares on the empirical logit, mapped "
