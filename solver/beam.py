@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import exact
 from .rotations import half_rotation, jr, jr_inv, logm, skew
 
 
@@ -157,10 +158,10 @@ def strain_energy(group: BeamGroup, gamma, kappa, fib):
     """Elastic energy stored in each element (N mm)."""
     gamma, kappa = np.real(gamma), np.real(kappa)
     if not group.plastic:
-        dens = 0.5 * ((gamma ** 2) @ group.c_gamma + (kappa ** 2) @ group.c_kappa)
+        dens = 0.5 * (exact.matvec(gamma ** 2, group.c_gamma) + exact.matvec(kappa ** 2, group.c_kappa))
     else:
         sigma = np.real(fib[0])
-        dens = (0.5 * (sigma ** 2 / group.modulus_MPa) @ group.fibre_w_mm2
+        dens = (0.5 * exact.matvec(sigma ** 2 / group.modulus_MPa, group.fibre_w_mm2)
                 + 0.5 * (group.c_gamma[0] * gamma[..., 0] ** 2 + group.c_gamma[1] * gamma[..., 1] ** 2
                          + group.c_kappa[2] * kappa[..., 2] ** 2))
     return group.length_mm * dens

@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import beam, cohesive, kernels
+from . import beam, cohesive, exact, kernels
 from .layer import Layer
 
 
@@ -223,7 +223,7 @@ class LayerElement(ElementGroup):
         return {"d": out.d, "dv": out.dv}
 
     def stored_energy(self, out):
-        return float(self.layer.w_mm2 @ cohesive.free_energy(self.layer.law, out.g, out.dv))
+        return exact.dot(self.layer.w_mm2, cohesive.free_energy(self.layer.law, out.g, out.dv))
 
     def dissipation(self, out_old, out_new, history_old):
         # the work of the tractions minus the change of the stored energy is what the layer
@@ -235,32 +235,94 @@ class LayerElement(ElementGroup):
         return {"dissipated": fracture, "viscous": total - fracture}
 
 
+class CompiledExtra(ElementGroup):
+    """An element group other than beams and the layer that has a compiled kernel
+    (``kernels.extra``): a dead load or a slip joint. It gives its row of the kernel's ``ex``
+    arrays and reads its output back from the row the kernel wrote, so the Python loop
+    (``evaluate``, which calls the same kernel) and the compiled Newton solve give the same numbers.
+
+    What makes a group one is its ``extra_kind`` attribute (``is_compiled_extra``), so an effect
+    module may define its group without importing this module at its top (solver.effects' rule);
+    ``evaluate_extra`` is the evaluate such a group calls."""
+
+    extra_kind: int                    # kernels.EXTRA_*
+
+    def extra_row(self, history):
+        """(dofs (12,) int, par (8,) float, hist float) for the committed ``history``."""
+        raise NotImplementedError  # pragma: no cover - interface
+
+    def output_of_extra(self, row):
+        """The group's output (a named tuple) from its kernel output row (8,) (copied)."""
+        raise NotImplementedError  # pragma: no cover - interface
+
+    def evaluate(self, x, r, history, dt_s, tangent, f, k):
+        return evaluate_extra(self, x, r, history, tangent, f, k)
+
+
+def is_compiled_extra(group) -> bool:
+    return getattr(group, "extra_kind", None) is not None
+
+
+def evaluate_extra(group, x, r, history, tangent, f, k):
+    """ElementGroup.evaluate of a compiled extra: its kernel (kernels.extra) on its row."""
+    dofs, par, hist = group.extra_row(history)
+    row = np.empty(8)
+    kernels.extra(int(group.extra_kind), x, r, np.ascontiguousarray(dofs, dtype=np.int64),
+                  np.ascontiguousarray(par, dtype=float), float(hist), tangent, f, k, row)
+    return group.output_of_extra(row)
+
+
 class Fused:
     """A system's element groups packed for the compiled Newton solve (kernels.newton): the beam
-    groups as one BeamSet and the cohesive layer, assembled in the system's order. ``fuse``
-    gives None for a system with any other group (e.g. a numpy group an effect adds), which then
-    runs the Python loop over ``ElementGroup.evaluate``; both give the same numbers (tested)."""
+    groups as one BeamSet, the cohesive layer and the compiled extras (CompiledExtra), assembled
+    in the system's order (``seg``: runs of one kind). ``fuse`` gives None for a system with any
+    other group (e.g. a numpy group an effect adds), which then runs the Python loop over
+    ``ElementGroup.evaluate``; both give the same numbers (tested)."""
 
     def __init__(self, groups):
         self.groups = tuple(groups)
         self.beams = tuple(g for g in self.groups if isinstance(g, BeamElements))
         self.layer = next(g for g in self.groups if isinstance(g, LayerElement))
+        self.extras = tuple(g for g in self.groups if is_compiled_extra(g))
         self.set = BeamSet(self.beams)
-        # beam elements assembled before the layer
-        self.n_before = sum(g._n for g in self.groups[:self.groups.index(self.layer)])
+        seg, n_beam, n_extra = [], 0, 0
+        for g in self.groups:          # runs of one kind, in the system's order
+            if isinstance(g, BeamElements):
+                kind, lo, hi = 0, n_beam, n_beam + g._n
+                n_beam = hi
+            elif isinstance(g, LayerElement):
+                kind, lo, hi = 1, 0, 0
+            else:
+                kind, lo, hi = 2, n_extra, n_extra + 1
+                n_extra = hi
+            if seg and kind != 1 and seg[-1][0] == kind:
+                seg[-1][2] = hi
+            else:
+                seg.append([kind, lo, hi])
+        self.seg = np.array(seg, np.int64)
         self.strain = np.empty((self.set.n, 6))        # the outputs kernels.newton writes
         self.fibres = np.empty((3, self.set.n_fibre))
         self._plastic = [g for g in self.beams if g._plastic]
         self._none = np.zeros(0)
+        ne = len(self.extras)
+        self._ex_kind = np.array([g.extra_kind for g in self.extras], np.int64)
+        self._ex_dofs = np.zeros((ne, 12), np.int64)
+        self._ex_par = np.zeros((ne, 8))
+        self._ex_hist = np.zeros(ne)
+        self._ex_out = np.zeros((ne, 8))
 
     def args(self, history):
-        """(beam set arrays, layer tuple, flat committed ep, alpha) for ``history`` (State.history)."""
+        """(beam set arrays, layer tuple, extras tuple, flat committed ep, alpha) for ``history``
+        (State.history)."""
         if self._plastic:
             ep = np.concatenate([flat(history[g.name]["ep"]) for g in self._plastic])
             alpha = np.concatenate([flat(history[g.name]["alpha"]) for g in self._plastic])
         else:
             ep = alpha = self._none
-        return self.set.arrays, self.layer.kernel_args(history[self.layer.name]), ep, alpha
+        for e, g in enumerate(self.extras):
+            self._ex_dofs[e], self._ex_par[e], self._ex_hist[e] = g.extra_row(history[g.name])
+        ex = (self._ex_kind, self._ex_dofs, self._ex_par, self._ex_hist, self._ex_out)
+        return self.set.arrays, self.layer.kernel_args(history[self.layer.name]), ex, ep, alpha
 
     def buffers(self):
         """The output buffers kernels.assemble_system and newton write: strain, sig, ep, alpha."""
@@ -270,10 +332,13 @@ class Fused:
         """Each group's output of the last compiled assembly (name -> named tuple, copies)."""
         ranges = dict(zip((g.name for g in self.beams), self.set.ranges))
         strain, fibres = self.strain.copy(), self.fibres.copy()   # (one copy each; the groups get views)
+        extras = {g.name: e for e, g in enumerate(self.extras)}
         out = {}
         for g in self.groups:
             if g is self.layer:
                 out[g.name] = g.buffered_output()
+            elif g.name in extras:
+                out[g.name] = g.output_of_extra(self._ex_out[extras[g.name]].copy())
             else:
                 e0, e1, h0, h1 = ranges[g.name]
                 out[g.name] = g.output_of(strain[e0:e1], fibres[:, h0:h1], copy=False)
@@ -281,8 +346,10 @@ class Fused:
 
 
 def fuse(groups):
-    """Fused(groups), or None unless every group is a BeamElements or the one LayerElement."""
+    """Fused(groups), or None unless every group is a BeamElements, a CompiledExtra or the one
+    LayerElement."""
     kinds = [type(g) for g in groups]
-    if kinds.count(LayerElement) != 1 or any(k not in (BeamElements, LayerElement) for k in kinds):
+    if kinds.count(LayerElement) != 1 or not all(isinstance(g, (BeamElements, LayerElement)) or is_compiled_extra(g)
+                                                 for g in groups):
         return None
     return Fused(groups)

@@ -1047,6 +1047,139 @@ def max_scaled(f, index, scale):
     return m
 
 
+
+# --------------------------------------------------------------------------- point loads and joints
+# Element groups other than beams and the layer that an effect adds ("extras"): each is one row of
+# ``ex`` = (kind (ne,), dofs (ne, 12), par (ne, 8), hist (ne,), out (ne, 8)), evaluated by
+# ``extra`` in the system's order. A dead load (fruit_weight): dofs[:3] its node's translations,
+# par = (load (3) N, x0 (3) mm, load factor), out[:3] = its node's displacement. A slip joint
+# (grip_slip): dofs the driven node G's six then the fruit node F's six, par = (twist axis d (3),
+# k_trans N/mm, k_rot N mm/rad, slip torque T_s N mm), hist the committed slip angle (rad), out =
+# (theta (3) rad, gap x_F - x_G (3) mm, slip angle rad, moment about d N mm).
+EXTRA_DEAD_LOAD = 0
+EXTRA_SLIP_JOINT = 1
+
+# asin' = 1 / sqrt(1 - a^2)
+_asin = _generic("asin z", lambda z: complex(math.asin(z.real), z.imag / math.sqrt(1.0 - z.real * z.real)),
+                 lambda z: math.asin(z))
+
+
+@jit
+def _rodrigues_real(d, phi, out):
+    """exp([d phi]x) for a unit axis d and a real angle phi (grip_slip._rodrigues)."""
+    kd = np.empty((3, 3))
+    _skew(d, kd)
+    s, c1 = math.sin(phi), 1.0 - math.cos(phi)
+    for i in range(3):
+        for j in range(3):
+            kk = kd[i, 0] * kd[0, j] + kd[i, 1] * kd[1, j] + kd[i, 2] * kd[2, j]
+            out[i, j] = (1.0 if i == j else 0.0) + s * kd[i, j] + c1 * kk
+
+
+@jit
+def _slip_response(xg, xf, rg, rf, a, d, k_t, k_r, t_s, slip_old, forces, theta):
+    """The slip joint's forces (12,) on G and F (N, N mm) at one configuration, in the number type
+    of the inputs (real, or complex for a complex step), for the committed slip angle, whose
+    rotation about d is ``a``; theta (3,) <- F's elastic rotation from the slipped grip (rad).
+    Returns (slip angle, moment about d): elastic up to |M| = T_s, then sliding at T_s (a return
+    mapping on the slip angle). grip_slip.SlipJoint's docstring has the mechanics."""
+    ref = np.empty_like(rg)                       # the grip as slipped so far, R_G A
+    _mm(rg, a, ref)
+    m = np.empty_like(rf)                         # ref^T R_F
+    for i in range(3):
+        for j in range(3):
+            m[i, j] = ref[0, i] * rf[0, j] + ref[1, i] * rf[1, j] + ref[2, i] * rf[2, j]
+    th0 = 0.5 * (m[2, 1] - m[1, 2])
+    th1 = 0.5 * (m[0, 2] - m[2, 0])
+    th2 = 0.5 * (m[1, 0] - m[0, 1])
+    along = th0 * d[0] + th1 * d[1] + th2 * d[2]
+    twist = _asin(along)                          # the angle about d (a step turns it < pi/2)
+    trial = k_r * twist
+    if abs(trial.real) <= t_s:
+        moment = trial
+        slip = slip_old
+    else:                                         # sliding: the moment stays at T_s
+        moment = _real_like(math.copysign(t_s, trial.real), trial)
+        slip = slip_old + (twist.real - moment.real / k_r)
+    g0 = k_r * (th0 - along * d[0]) + moment * d[0]
+    g1 = k_r * (th1 - along * d[1]) + moment * d[1]
+    g2 = k_r * (th2 - along * d[2]) + moment * d[2]
+    for i in range(3):
+        m_f = ref[i, 0] * g0 + ref[i, 1] * g1 + ref[i, 2] * g2
+        f_t = k_t * (xf[i] - xg[i])
+        forces[i] = -f_t
+        forces[3 + i] = -m_f
+        forces[6 + i] = f_t
+        forces[9 + i] = m_f
+    theta[0] = (th0 - along * d[0]) + twist * d[0]
+    theta[1] = (th1 - along * d[1]) + twist * d[1]
+    theta[2] = (th2 - along * d[2]) + twist * d[2]
+    return slip, moment.real
+
+
+@jit
+def slip_joint(x, r, dofs, par, slip_old, tangent, f_glob, k_glob, out):
+    """One slip joint (grip_slip.SlipJoint): adds its forces into f_glob and, when ``tangent``,
+    their complex-step derivative (twelve perturbations: G's and F's translations, and their
+    spatial spins R <- (I + [dv]x) R) into k_glob; out (8,) as ``ex``'s out."""
+    g, fn = dofs[0] // 6, dofs[6] // 6
+    d = par[0:3]
+    k_t, k_r, t_s = par[3], par[4], par[5]
+    a = np.empty((3, 3))
+    _rodrigues_real(d, slip_old, a)
+    forces = np.empty(12)
+    theta = np.empty(3)
+    slip, moment = _slip_response(x[g], x[fn], r[g], r[fn], a, d, k_t, k_r, t_s, slip_old, forces, theta)
+    for i in range(12):
+        f_glob[dofs[i]] += forces[i]
+    for i in range(3):
+        out[i] = theta[i]
+        out[3 + i] = x[fn, i] - x[g, i]
+    out[6] = slip
+    out[7] = moment
+    if not tangent:
+        return
+    xc = np.empty((2, 3), np.complex128)
+    rc = np.empty((2, 3, 3), np.complex128)
+    fc = np.empty(12, np.complex128)
+    tc = np.empty(3, np.complex128)
+    dv = np.zeros(3, np.complex128)
+    sk = np.empty((3, 3), np.complex128)
+    for j in range(12):
+        for i in range(3):
+            xc[0, i] = x[g, i]
+            xc[1, i] = x[fn, i]
+            for c in range(3):
+                rc[0, i, c] = r[g, i, c]
+                rc[1, i, c] = r[fn, i, c]
+        block, comp = j // 3, j % 3
+        which = block // 2                        # 0: G, 1: F; translation for blocks 0, 2
+        if block % 2 == 0:
+            xc[which, comp] += 1j * H_CS
+        else:
+            dv[:] = 0.0
+            dv[comp] = 1j * H_CS
+            _skew(dv, sk)
+            for i in range(3):
+                sk[i, i] += 1.0
+            _mm(sk.copy(), rc[which].copy(), rc[which])
+        _slip_response(xc[0], xc[1], rc[0], rc[1], a, d, k_t, k_r, t_s, slip_old, fc, tc)
+        for i in range(12):
+            k_glob[dofs[i], dofs[j]] += fc[i].imag / H_CS
+
+
+@jit
+def extra(kind, x, r, dofs, par, hist, tangent, f_glob, k_glob, out):
+    """Row ``e`` of ``ex`` (see above): its forces into f_glob, tangent into k_glob, output into out."""
+    if kind == EXTRA_DEAD_LOAD:
+        node = dofs[0] // 6
+        for i in range(3):                       # internal minus external: a load enters negative
+            f_glob[dofs[i]] -= par[6] * par[i]
+            out[i] = x[node, i] - par[3 + i]
+    else:
+        slip_joint(x, r, dofs, par, hist, tangent, f_glob, k_glob, out)
+
+
 # --------------------------------------------------------------------------- one Newton solve of a step
 
 @jit
@@ -1059,22 +1192,32 @@ def _zero_blocks(k, dofs):
 
 
 @jit
-def assemble_system(x, r, bs, n_before, lay, dt_s, tangent, f, k, row0, basis, free_tilt,
+def assemble_system(x, r, bs, seg, lay, ex, dt_s, tangent, f, k, row0, basis, free_tilt,
                     ep_old, alpha_old, strain, sig, ep, alpha):
-    """structure.assemble and model._Drive.assemble in one call, for a system of beam groups
-    and one cohesive layer (elements.Fused): f (ndof,) and, when ``tangent``, k (ndof, ndof)
-    are overwritten; the beam set's elements before the layer (``n_before``), the layer, the
-    rest, in the system's order; outputs into strain .. alpha and the layer's ``lay[10]``; with
-    ``free_tilt`` the three rows from row0 change basis (change_basis)."""
+    """structure.assemble and model._Drive.assemble in one call, for a system of beam groups,
+    one cohesive layer and extras (elements.Fused): f (ndof,) and, when ``tangent``, k (ndof,
+    ndof) are overwritten. ``seg`` (ns, 3) lists the groups in the system's order, as runs of
+    one kind: (0, lo, hi) the beam set's elements lo..hi-1, (1, 0, 0) the layer, (2, lo, hi) the
+    extras lo..hi-1 (``ex``, see ``extra``); outputs into strain .. alpha, the layer's ``lay[10]``
+    and ``ex[4]``; with ``free_tilt`` the three rows from row0 change basis (change_basis)."""
     f[:] = 0.0
+    ex_kind, ex_dofs, ex_par, ex_hist, ex_out = ex
     if tangent:   # only the element blocks: no other entry of k is ever written (they stay zero)
         _zero_blocks(k, bs[1])
         _zero_blocks(k, lay[2].reshape(1, -1))
-    first = n_before - n_before    # (0 as a run-time int: a literal argument would compile beam_set twice)
-    beam_set(x, r, bs, first, n_before, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
-    layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,
-          tangent, f, k, lay[10])
-    beam_set(x, r, bs, n_before, bs[0].shape[0], ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
+        for e in range(ex_kind.shape[0]):
+            if ex_kind[e] == EXTRA_SLIP_JOINT:
+                _zero_blocks(k, ex_dofs[e:e + 1])
+    for s in range(seg.shape[0]):
+        kind, lo, hi = seg[s, 0], seg[s, 1], seg[s, 2]
+        if kind == 0:
+            beam_set(x, r, bs, lo, hi, ep_old, alpha_old, tangent, f, k, strain, sig, ep, alpha)
+        elif kind == 1:
+            layer(x, r, lay[0], lay[1], lay[2], lay[3], lay[4], lay[5], lay[6], lay[7], lay[8], lay[9], dt_s,
+                  tangent, f, k, lay[10])
+        else:
+            for e in range(lo, hi):
+                extra(ex_kind[e], x, r, ex_dofs[e], ex_par[e], ex_hist[e], tangent, f, k, ex_out[e])
     if free_tilt:
         change_basis(f, k, row0, basis, tangent)
 
@@ -1094,7 +1237,7 @@ def apply_free(x, r, du, step, free, inc, row0, basis, free_tilt):
 
 
 @jit
-def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
+def newton(x, r, bs, seg, lay, ex, dt_s, free, scale, tol, reuse_below, max_newton, row0, basis,
            free_tilt, f, k, index, perm, a, kl, ku, piv, inc, ep_old, alpha_old, strain, sig, ep, alpha):
     """model._newton for a fused system (assemble_system), in place on (x, r): returns
     (converged, iterations); f and the groups' outputs hold the last assembly. The same
@@ -1107,7 +1250,7 @@ def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_new
     base_r = np.empty_like(r)
     history = np.empty(max_newton + 1)
     full = max_newton >= 0         # (True as a run-time bool: a literal would compile the assembly twice)
-    assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+    assemble_system(x, r, bs, seg, lay, ex, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
                             strain, sig, ep, alpha)
     have_k = True
     norm = max_scaled(f, free, scale)
@@ -1134,7 +1277,7 @@ def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_new
         norm_new = norm
         for _ in range(4):
             apply_free(x, r, du, step, free, inc, row0, basis, free_tilt)
-            assemble_system(x, r, bs, n_before, lay, dt_s, not cheap, f, k, row0, basis, free_tilt, ep_old,
+            assemble_system(x, r, bs, seg, lay, ex, dt_s, not cheap, f, k, row0, basis, free_tilt, ep_old,
                             alpha_old, strain, sig, ep, alpha)
             have_k = not cheap
             norm_new = max_scaled(f, free, scale)
@@ -1144,7 +1287,7 @@ def newton(x, r, bs, n_before, lay, dt_s, free, scale, tol, reuse_below, max_new
             r[:] = base_r
             step *= 0.5
         if cheap and norm_new > 0.1 * norm and norm_new > tol:
-            assemble_system(x, r, bs, n_before, lay, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
+            assemble_system(x, r, bs, seg, lay, ex, dt_s, full, f, k, row0, basis, free_tilt, ep_old, alpha_old,
                             strain, sig, ep, alpha)
             have_k = True
         norm = norm_new

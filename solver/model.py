@@ -29,7 +29,7 @@ import numpy as np
 import scipy.sparse
 from scipy.sparse.csgraph import reverse_cuthill_mckee
 
-from . import elements, kernels
+from . import elements, exact, kernels
 from .interface import FIDELITIES, LoadCase, RunResult, SolverInputError
 from .layer import resultant
 from .outcome import stalk_section_failed
@@ -58,6 +58,19 @@ class _Fail(Exception):
     pass
 
 
+def _tilt_basis(d: np.ndarray) -> np.ndarray:
+    """Columns (d, p, q): d the unit pull direction, p and q unit vectors across it, right-handed.
+    p is the x axis (the y axis when d is within ~25 deg of x) made orthogonal to d, by
+    Gram-Schmidt in exact.dot's correctly rounded arithmetic, so the basis is the same on
+    every machine (a LAPACK QR's round-off depends on the BLAS kernels)."""
+    e = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    p = e - exact.dot(e, d) * d
+    p = p / exact.norm(p)
+    basis = np.empty((3, 3))
+    basis[:, 0], basis[:, 1], basis[:, 2] = d, p, np.cross(d, p)
+    return basis
+
+
 class _Drive:
     """The gripper's prescribed motion and the degrees of freedom it fixes.
 
@@ -80,10 +93,7 @@ class _Drive:
         if self.free_tilt:
             fixed[6 * n:6 * n + 4] = True          # translation and the spin about d
             self.dofs = np.arange(6 * n, 6 * n + 4)
-            basis = np.linalg.qr(np.column_stack([d, np.eye(3)]))[0][:, :3]
-            basis[:, 0] = d                         # (d, p, q), right-handed
-            basis[:, 2] = np.cross(basis[:, 0], basis[:, 1])
-            self.basis = np.ascontiguousarray(basis)
+            self.basis = _tilt_basis(d)
             self.tg = True
             self.rows = np.arange(6 * n + 3, 6 * n + 6)
         else:
@@ -114,13 +124,13 @@ class _Drive:
         if self.free_tilt:
             x = c0 + d * (v * t_new)
             if w != 0:   # (exp(0) = I exactly: a pure pull skips the Rodrigues formula)
-                trial.r[n] = self._spin(h) @ com.r[n]
+                trial.r[n] = exact.matmul(self._spin(h), com.r[n])
             else:
                 trial.r[n] = com.r[n]
             inc = np.concatenate([x - com.x[n], [w * h]])
         else:
             rot = expm(d * (w * t_new))
-            x = c0 + d * (v * t_new) + rot @ (sysm.x0[n] - sysm.fruit_centre_mm)
+            x = c0 + d * (v * t_new) + exact.matvec(rot, sysm.x0[n] - sysm.fruit_centre_mm)
             trial.r[n] = rot
             inc = np.concatenate([x - com.x[n], d * (w * h)])
         trial.x[n] = x
@@ -134,8 +144,8 @@ class _Drive:
 
     def assemble(self, trial, com, dt, tangent=True):
         if self.fused is not None and USE_FUSED:   # (the compiled path's types and numbers)
-            bs, lay, ep, alpha = self.fused.args(com.history)
-            kernels.assemble_system(trial.x, trial.r, bs, self.fused.n_before, lay, float(dt), tangent, self._f,
+            bs, lay, ex, ep, alpha = self.fused.args(com.history)
+            kernels.assemble_system(trial.x, trial.r, bs, self.fused.seg, lay, ex, float(dt), tangent, self._f,
                                     self._k, self._row0, self._basis, self.tg is not None, ep, alpha,
                                     *self.fused.buffers())
             return self._f.copy(), (self._k if tangent else None), self.fused.outputs()
@@ -260,8 +270,8 @@ def _newton(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
 def _newton_fused(drive, trial, com, dt, free, scale, tol, reuse_below, lin):
     """_newton in one compiled call (kernels.newton), for a system of beam groups and the layer."""
     fused = drive.fused
-    bs, lay, ep, alpha = fused.args(com.history)
-    ok, its = kernels.newton(trial.x, trial.r, bs, fused.n_before, lay, float(dt), free, scale, float(tol),
+    bs, lay, ex, ep, alpha = fused.args(com.history)
+    ok, its = kernels.newton(trial.x, trial.r, bs, fused.seg, lay, ex, float(dt), free, scale, float(tol),
                              float(reuse_below), MAX_NEWTON, drive._row0, drive._basis, drive.tg is not None,
                              drive._f, drive._k, lin.index, lin.perm, lin._a, lin.kl, lin.ku, lin.piv, drive._inc,
                              ep, alpha, *fused.buffers())
@@ -373,20 +383,20 @@ class _Bookkeeping:
         """The drive starts from a settled, loaded state: its layer force is the history's first
         point, and the energies count from its stored energy."""
         force, moment = resultant(self.sysm.layer, out["layer"].traction)
-        self.hist_f[0], self.hist_m[0] = float(np.linalg.norm(force)), float(np.linalg.norm(moment))
+        self.hist_f[0], self.hist_m[0] = exact.norm(force), exact.norm(moment)
         self.elastic0 = float(sum(grp.stored_energy(out[grp.name]) for grp in self.sysm.elements))
 
     def accept(self, com, f_com, out_com, trial, f, out, du_s, t):
         """Book an accepted step from (com, f_com, out_com) to (trial, f, out) ending at time t."""
         sysm = self.sysm
         sdofs = self.drive.dofs
-        self.ledger["external"] += 0.5 * float((f_com[sdofs] + f[sdofs]) @ du_s)   # trapezoid in time
+        self.ledger["external"] += 0.5 * exact.dot(f_com[sdofs] + f[sdofs], du_s)   # trapezoid in time
         for grp in sysm.elements:
             for name, value in grp.dissipation(out_com[grp.name], out[grp.name], com.history[grp.name]).items():
                 self.ledger[name] = self.ledger.get(name, 0.0) + value
         self.steps += 1
         kernels.layer_resultant(self._y, self._w, out["layer"].traction, self._fm)
-        fmag, mmag = float(np.linalg.norm(self._fm[:3])), float(np.linalg.norm(self._fm[3:]))
+        fmag, mmag = exact.norm(self._fm[:3]), exact.norm(self._fm[3:])
         self.hist_t.append(t)
         self.hist_f.append(fmag)
         self.hist_m.append(mmag)
@@ -530,6 +540,7 @@ def _settle(sysm, st, dt, scale, tol):
 
 
 def _settle_newton(sysm, trial, com, dt, free, scale, tol):
+    lin = _LinearSolver(sysm, free)   # (the compiled band LU: LAPACK's round-off depends on the machine)
     for _ in range(2 * MAX_NEWTON):
         f, k, out = assemble(sysm, trial, com, dt)
         norm = _norm(f, free, scale)
@@ -538,7 +549,9 @@ def _settle_newton(sysm, trial, com, dt, free, scale, tol):
         if not math.isfinite(norm) or norm > 1e9:
             return False
         inc = np.zeros(sysm.ndof)   # (no drive yet: the increment is already in global components)
-        inc[free] = np.linalg.solve(k[np.ix_(free, free)], -f[free])
+        if not lin.factor(k):
+            return False
+        inc[free] = lin.solve(-f[free])
         kernels.apply_increment(trial.x, trial.r, inc.reshape(-1, 6))
     return False
 
@@ -558,7 +571,7 @@ def _separated(p, sysm, out_layer):
         return False
     g2 = np.sum(g * g, axis=1) * sysm.layer.w_mm2
     total = g2.sum()
-    return bool(total > 0 and (g2 @ (1 - dv)) / total <= p.separation_stiffness_fraction)
+    return bool(total > 0 and exact.dot(g2, 1 - dv) / total <= p.separation_stiffness_fraction)
 
 
 def _specimen_displacement(sysm, st):
@@ -569,6 +582,6 @@ def _specimen_displacement(sysm, st):
     """
     lay = sysm.layer
     j, s = lay.node_branch, sysm.node_s
-    face = st.x[j] + st.r[j] @ lay.offset_mm
+    face = st.x[j] + exact.matvec(st.r[j], lay.offset_mm)
     face0 = sysm.x0[j] + lay.offset_mm
-    return float(np.linalg.norm((st.x[s] - face) - (sysm.x0[s] - face0)))
+    return exact.norm((st.x[s] - face) - (sysm.x0[s] - face0))

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import exact
+
 _SMALL = 1e-4  # |angle|^2 below which the series forms are used (error ~ angle^8)
 
 
@@ -51,7 +53,7 @@ def expm(v):
     b = np.where(small, 0.5 - t2 / 24 + t2 ** 2 / 720 - t2 ** 3 / 40320, (1 - np.cos(t)) / np.where(small, 1.0, t2))
     k = skew(v)
     eye = np.broadcast_to(np.eye(3), k.shape)
-    return eye + a[..., None, None] * k + b[..., None, None] * (k @ k)
+    return eye + a[..., None, None] * k + b[..., None, None] * exact.matmul(k, k)
 
 
 def quat_from_matrix(q):
@@ -66,7 +68,7 @@ def matrix_from_quat(w, v):
     """Rotation matrix of a unit quaternion (w, v)."""
     k = skew(v)
     eye = np.broadcast_to(np.eye(3), k.shape)
-    return eye + 2.0 * w[..., None, None] * k + 2.0 * (k @ k)
+    return eye + 2.0 * w[..., None, None] * k + 2.0 * exact.matmul(k, k)
 
 
 def logm(q):
@@ -96,7 +98,7 @@ def jr(phi):
                  (t - np.sin(t)) / np.where(small, 1.0, t2 * t))
     k = skew(phi)
     eye = np.broadcast_to(np.eye(3), k.shape)
-    return eye - a[..., None, None] * k + b[..., None, None] * (k @ k)
+    return eye - a[..., None, None] * k + b[..., None, None] * exact.matmul(k, k)
 
 
 def jr_inv(phi):
@@ -107,4 +109,4 @@ def jr_inv(phi):
                  1 / np.where(small, 1.0, t2) - (1 + np.cos(t)) / (2 * t * np.sin(t)))
     k = skew(phi)
     eye = np.broadcast_to(np.eye(3), k.shape)
-    return eye + 0.5 * k + c[..., None, None] * (k @ k)
+    return eye + 0.5 * k + c[..., None, None] * exact.matmul(k, k)

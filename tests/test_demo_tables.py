@@ -51,9 +51,36 @@ def test_every_markdown_table_has_the_numbers_it_had_before(rebuilt, name):
     _same_tables((EXPECTED / name).read_text(), (rebuilt / name).read_text(), skip)
 
 
+def _csv_cells(text: str) -> list[list[str]]:
+    return [line.split(",") for line in text.splitlines()]
+
+
+def _same_number(want: str, got: str, rel: float, absolute: float = 0.0) -> bool:
+    try:
+        a, b = float(want), float(got)
+    except ValueError:
+        return want == got
+    return a == b or abs(a - b) <= max(rel * max(abs(a), abs(b)), absolute)
+
+
 @pytest.mark.parametrize("name", CSV)
 def test_every_csv_table_is_as_before(rebuilt, name):
-    assert (rebuilt / name).read_text() == (EXPECTED / name).read_text()
+    """Every cell as written, but a number may differ in its 10th significant digit: the CSVs
+    write 10 digits, and the baseline's last digit depends on which OpenBLAS kernels the machine
+    runs (measured: with OPENBLAS_CORETYPE=SkylakeX, the baseline's machine, every file is
+    identical as text; the Zen and Haswell kernels flip the 10th digit of one p-value of
+    paper_fit_vs_bao2024.csv, 3.673773986e-06 against ...987e-06). A `relative_difference` cell is
+    (ours - printed) / printed, where ours and printed agree to 6 digits: its round-off is that of
+    `ours` times |ours / (ours - printed)| (e.g. 4.976243535e-07 against ...522e-07 for an
+    Adeq Precision of 14.44910719 against 14.4491), so it is compared to 1e-12 absolute.
+    Text cells must be identical."""
+    want, got = _csv_cells((EXPECTED / name).read_text()), _csv_cells((rebuilt / name).read_text())
+    assert [len(r) for r in got] == [len(r) for r in want], "the same rows and columns"
+    assert got[0] == want[0], "the same columns"
+    cancel = {j for j, c in enumerate(want[0]) if c == "relative_difference"}
+    differ = [(i, j, w, g) for i, (rw, rg) in enumerate(zip(want, got)) for j, (w, g) in enumerate(zip(rw, rg))
+              if not _same_number(w, g, rel=1e-9, absolute=1e-12 if j in cancel else 0.0)]
+    assert not differ, f"cells differ (row, column, before, now): {differ[:5]}"
 
 
 def test_the_solver_validation_tables_are_as_before():

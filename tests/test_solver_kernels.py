@@ -117,12 +117,20 @@ def test_band_lu_solves_like_a_dense_solve():
     assert not kernels.band_lu(np.zeros((3, 3)), 1, 1, np.zeros(3, np.int64))   # a zero pivot is refused
 
 
-@pytest.mark.parametrize("case, tilt, fidelity", [((60.0, 5.0, 0.0), 1.0, "coarse"), ((45.0, 5.0, 1.57), 1.0, "coarse"),
-                                                  ((90.0, 5.0, 1.57), 0.0, "coarse")])
-def test_the_compiled_newton_solve_gives_the_python_loops_numbers_bit_for_bit(case, tilt, fidelity, monkeypatch):
+# grip slip: the chuck's slip joint; fruit mass: the fruit's weight as a dead load; both are
+# compiled extras inside the fused solve
+GRIP_SLIP = {"fruit_tilt_free": 0.0, "grip_slip_torque_Nmm": 100.0}
+FRUIT_WEIGHT = {"fruit_tilt_free": 1.0, "fruit_mass_kg": 0.29}
+
+
+@pytest.mark.parametrize("case, overrides, fidelity", [
+    ((60.0, 5.0, 0.0), {"fruit_tilt_free": 1.0}, "coarse"), ((45.0, 5.0, 1.57), {"fruit_tilt_free": 1.0}, "coarse"),
+    ((90.0, 5.0, 1.57), {"fruit_tilt_free": 0.0}, "coarse"), ((60.0, 3.0, 2.115), GRIP_SLIP, "coarse"),
+    ((60.0, 3.0, 2.115), FRUIT_WEIGHT, "coarse"), ((60.0, 3.0, 2.115), {**GRIP_SLIP, "fruit_mass_kg": 0.29}, "coarse")])
+def test_the_compiled_newton_solve_gives_the_python_loops_numbers_bit_for_bit(case, overrides, fidelity, monkeypatch):
     from solver import LoadCase, simulate
     from solver import model
-    p = load_params({"fruit_tilt_free": tilt})
+    p = load_params(overrides)
     fused = simulate(LoadCase(*case), p, fidelity)
     monkeypatch.setattr(model, "USE_FUSED", False)
     python = simulate(LoadCase(*case), p, fidelity)
@@ -131,3 +139,13 @@ def test_the_compiled_newton_solve_gives_the_python_loops_numbers_bit_for_bit(ca
     assert fused.force_history_N == python.force_history_N and fused.torque_history_Nmm == python.torque_history_Nmm
     drop = ("wall_s",)
     assert {k: v for k, v in fused.info.items() if k not in drop} == {k: v for k, v in python.info.items() if k not in drop}
+
+
+@pytest.mark.parametrize("overrides", [GRIP_SLIP, FRUIT_WEIGHT])
+def test_a_slip_joint_or_a_dead_load_keeps_the_solve_compiled(overrides):
+    from solver import LoadCase, elements
+    from solver.effects import grip_slip
+    assert grip_slip._EXTRA_SLIP_JOINT == kernels.EXTRA_SLIP_JOINT   # the effect's copy of the kernel's code
+    sysm = build(load_params(overrides), "coarse", case=LoadCase(60.0, 3.0, 2.115))
+    assert any(elements.is_compiled_extra(g) for g in sysm.elements)
+    assert elements.fuse(sysm.elements) is not None

@@ -38,20 +38,27 @@ class WeightOutput(NamedTuple):
 
 
 def _load_group(node, x0, weight_N):
-    from ..elements import ElementGroup
+    from ..elements import CompiledExtra
+    from ..kernels import EXTRA_DEAD_LOAD
 
-    class DeadLoad(ElementGroup):
-        """A constant force (N) on a node's translation; its potential -W.u is stored energy."""
+    class DeadLoad(CompiledExtra):
+        """A constant force (N) on a node's translation; its potential -W.u is stored energy
+        (compiled: kernels.extra)."""
+
+        extra_kind = EXTRA_DEAD_LOAD
 
         def __init__(self):
             self.name, self.node, self.x0 = "fruit_weight", node, np.array(x0, float)
             self.load = np.array([0.0, 0.0, -weight_N])
             self.dofs = np.array([6 * node + np.arange(3)])
+            self._dofs = np.concatenate([self.dofs[0], np.zeros(9, np.int64)])
             self.load_factor = 1.0               # the settling ramps it (model._settle)
 
-        def evaluate(self, x, r, history, dt_s, tangent, f, k):
-            f[self.dofs[0]] -= self.load_factor * self.load   # internal minus external: a load enters negative
-            return WeightOutput(np.real(x[self.node] - self.x0))
+        def extra_row(self, history):
+            return self._dofs, np.concatenate([self.load, self.x0, [self.load_factor, 0.0]]), 0.0
+
+        def output_of_extra(self, row):
+            return WeightOutput(row[0:3].copy())
 
         def stored_energy(self, out):
             return -self.load_factor * float(self.load @ out.u)

@@ -28,7 +28,7 @@ import numpy as np
 from . import mechanism
 
 _RIGID = 1e5        # rigid fruit and joint, x the stalk's stiffness (the base link's 1e4 leaves 0.4% in a 60 deg held pull, 1e5 0.05%; 1e6 doubles the steps)
-_H = 1e-30          # complex-step size
+_EXTRA_SLIP_JOINT = 1   # kernels.EXTRA_SLIP_JOINT (not imported here: the solver's modules load in apply)
 
 EFFECT = mechanism(
     "grip_slip",
@@ -44,16 +44,6 @@ EFFECT = mechanism(
 )
 
 
-def _skew(v):
-    z = np.zeros_like(v[0])
-    return np.array([[z, -v[2], v[1]], [v[2], z, -v[0]], [-v[1], v[0], z]])
-
-
-def _vee_skew(a):
-    """The axial vector of a's skew part: the rotation vector of a near-identity rotation."""
-    return 0.5 * np.array([a[2, 1] - a[1, 2], a[0, 2] - a[2, 0], a[1, 0] - a[0, 1]])
-
-
 class SlipOutput(NamedTuple):
     """Trial output of the slip joint: the elastic rotation of F from the slipped grip (rad, in the
     grip's frame), the gap x_F - x_G (mm), the slip angle about d (rad) and the twist moment (N mm)."""
@@ -66,7 +56,16 @@ class SlipOutput(NamedTuple):
 
 class SlipJoint:
     """Rigid joint between the driven node G and the fruit node F, except a friction-limited
-    rotation about the twist axis d (grip frame); an element group (solver.elements)."""
+    rotation about the twist axis d (grip frame); an element group (solver.elements) with a
+    compiled kernel (a CompiledExtra: kernels.slip_joint, which holds the return mapping and the
+    complex-step tangent).
+
+    With A = exp([d phi_slip]x) the committed slip and theta the rotation vector of
+    (R_G A)^T R_F, the joint's moment on F is R_G A (k_rot theta_across + M d), where theta_across
+    is theta's part across d and M = k_rot asin(theta . d) while |M| <= T_s (elastic), else
+    M = T_s sign and the slip angle takes up the rest; the translations are joined by k_trans."""
+
+    extra_kind = _EXTRA_SLIP_JOINT
 
     def __init__(self, name, node_g, node_f, axis, k_trans_N_mm, k_rot_Nmm, slip_torque_Nmm):
         self.name = name
@@ -74,54 +73,21 @@ class SlipJoint:
         self.axis = np.asarray(axis, float) / np.linalg.norm(axis)
         self.k_trans, self.k_rot, self.slip_torque = float(k_trans_N_mm), float(k_rot_Nmm), float(slip_torque_Nmm)
         self.dofs = np.concatenate([6 * self.node_g + np.arange(6), 6 * self.node_f + np.arange(6)])[None].astype(np.int64)
+        self._par = np.concatenate([self.axis, [self.k_trans, self.k_rot, self.slip_torque, 0.0, 0.0]])
 
     def initial_history(self):
         return {"slip": np.zeros(1)}
 
-    def _response(self, xg, xf, rg, rf, slip_old):
-        """Forces (12,) on G and F, and the joint's state, for the committed slip angle."""
-        d = self.axis
-        a = _rodrigues(d, slip_old)
-        ref = rg @ a                                  # the grip as slipped so far
-        theta = _vee_skew(ref.T @ rf)
-        across = theta - (theta @ d) * d
-        twist = np.arcsin(theta @ d)                  # the angle about d (a step turns it < pi/2)
-        trial = self.k_rot * twist
-        if abs(trial.real) <= self.slip_torque:
-            moment, slip = trial, slip_old
-        else:                                         # sliding: the moment stays at T_s
-            moment = np.sign(trial.real) * self.slip_torque
-            slip = slip_old + (twist.real - moment / self.k_rot)
-        g = self.k_rot * across + moment * d
-        m_f = ref @ g
-        f_t = self.k_trans * (xf - xg)
-        forces = np.concatenate([-f_t, -m_f, f_t, m_f])
-        return forces, across + twist * d, xf - xg, slip, moment
+    def extra_row(self, history):
+        return self.dofs[0], self._par, float(history["slip"][0])
+
+    def output_of_extra(self, row):
+        return SlipOutput(row[0:3].copy(), row[3:6].copy(), float(row[6]), float(row[7]))
 
     def evaluate(self, x, r, history, dt_s, tangent, f, k):
-        g, fn = self.node_g, self.node_f
-        slip_old = float(history["slip"][0])
-        forces, theta, gap, slip, moment = self._response(x[g], x[fn], r[g], r[fn], slip_old)
-        dofs = self.dofs[0]
-        f[dofs] += forces.real
-        if tangent:
-            eye = np.eye(3)
-            for j in range(12):
-                dv = np.zeros(3, complex)
-                dv[j % 3] = 1j * _H
-                xg, xf, rg, rf = x[g].astype(complex), x[fn].astype(complex), r[g].astype(complex), r[fn].astype(complex)
-                block = j // 3
-                if block == 0:
-                    xg = xg + dv
-                elif block == 1:
-                    rg = (eye + _skew(dv)) @ rg
-                elif block == 2:
-                    xf = xf + dv
-                else:
-                    rf = (eye + _skew(dv)) @ rf
-                fj = self._response(xg, xf, rg, rf, slip_old)[0]
-                k[dofs, dofs[j]] += fj.imag / _H
-        return SlipOutput(theta.real, gap.real, float(np.real(slip)), float(np.real(moment)))
+        from ..elements import evaluate_extra
+
+        return evaluate_extra(self, x, r, history, tangent, f, k)
 
     def accepted(self, out):
         return {"slip": np.array([out.slip_rad])}
@@ -135,6 +101,10 @@ class SlipJoint:
 
     def dissipation(self, out_old, out_new, history_old):
         return {"friction": abs(out_new.moment_Nmm * (out_new.slip_rad - float(history_old["slip"][0])))}
+
+
+def _skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def _rodrigues(d, phi):
