@@ -14,12 +14,11 @@ BOUNDS=(--bound angle_deg=0:90 --bound pull_mm_s=0:10)
 PAPER_POINT=angle_deg=58.402,pull_mm_s=3,twist_rad_s=2.115   # Table 10, evaluated for comparison only
 PRINTED_TWIST=(--bound twist_rad_s=0:1.57)                    # Table 9 as printed (the runs go to 3.14)
 MEASURED=rsm/data/bao2024/bao2024_measured.csv                 # lab, orchard and chuck measurements
-# The calibration's candidate effect: ~1,450 coarse solves per step on the measurements. Not
-# fruit_weight: every row's setup now names the fruit's mass (0 on the tensile machine, Table 1's
-# mean in the orchard and the chuck), so it can change no prediction. Not grip_slip (calib13's
-# recommendation, reports/calibrate_bao2024_runs.md): it makes every solve ~10x slower (a coarse
-# pure pull 0.026 -> 0.30 s), so the retention study on it (~4,000 solves) would take 20-30 min.
-CAL_EFFECTS=layer_area
+# The calibration's candidate effect: the fruit slipping in the chuck's jaws (calib13's
+# recommendation, reports/calibrate_bao2024_runs.md; ~1,300 coarse solves, ~30 s now that its
+# slip joint is compiled). Not fruit_weight: every row's setup names the fruit's mass (0 on the
+# tensile machine, Table 1's mean in the orchard and the chuck), so it can change no prediction.
+CAL_EFFECTS=grip_slip
 CALIBRATED=results/bao2024_calibrated.toml
 POPULATION=rsm/data/bao2024/population_red_fuji_strengths.toml
 APPLES=200                                                     # apples per design point
@@ -75,11 +74,14 @@ $RSM optimise reports/calibrated_fit.json "${GOALS[@]}" "${BOUNDS[@]}" "${PRINTE
 
 step "9. stalk retention: $APPLES apples per point of a 16-point D-optimal design, on the calibrated solver"
 # 16 points, not Table 6's 36: the logit-scale quadratic has 10 coefficients, which 16 D-optimal
-# points estimate with 6 residual df, while 36 x $APPLES coarse solves would not fit the demo's
-# 10 minutes next to the calibration. The region is Table 6's: the gripper pulls or twists
-# (pull/10 + twist/3.14 >= 1/2, the smallest motions Table 6 uses are 5 mm/s or 1.57 rad/s alone).
+# points estimate with 6 residual df. The region is Table 6's (pull/10 + twist/3.14 >= 1/2: the
+# smallest motions Table 6 uses are 5 mm/s or 1.57 rad/s alone) with a pull of at least 2.5 mm/s
+# (half Table 6's smallest): on the calibrated solver the fruit slips in the jaws under a twist
+# alone and the layer does not separate at 50-90 deg (5 of step 8's 36 runs), so a point
+# without a pull picks no apple and has no retention rate.
+RETENTION_PULL=(--bound pull_mm_s=2.5:10)
 $RSM design --type optimal --criterion D --runs 16 --model quadratic --factor angle_deg:0:90 \
-    --factor pull_mm_s:0:10 --factor twist_rad_s:0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
+    --factor pull_mm_s:2.5:10 --factor twist_rad_s:0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
     --seed 0 -o designs/retention.csv --force --json reports/retention_design.json
 $RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed 0 --fidelity coarse \
     --params $CALIBRATED -o results/retention.csv --store results/runs.sqlite --json reports/retention_run.json \
@@ -88,7 +90,7 @@ RETENTION_OPTIMUM=()
 if $RSM fit results/retention.csv --factors $FACTORS --response retention_rate --response time_s_mean \
     --json reports/retention_fit.json --report-dir reports --name retention_fit -q; then
   $RSM optimise reports/retention_fit.json --goal retention_rate=max:0.9:1 --goal time_s_mean=min:0.7:1.3 \
-      "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
+      --bound angle_deg=0:90 "${RETENTION_PULL[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
       --at $PAPER_POINT --json reports/retention_optimise.json --report-dir reports --name retention_optimise -q
   RETENTION_OPTIMUM=(--optimum retention_optimum=reports/retention_optimise.json)
 else  # e.g. every point kept every stalk: a constant response has no model (the report says so)

@@ -309,3 +309,26 @@ def test_run_order_autocorrelation_is_the_f_form_of_statsmodels_breusch_godfrey(
     idx = np.argsort(order)
     _, _, f, p = acorr_breusch_godfrey(sm.OLS(y[idx], X0[idx]).fit(), nlags=1, result_object=False)
     assert t.statistic == pytest.approx(f, rel=1e-8) and t.p == pytest.approx(p, rel=1e-8)
+
+
+def test_runs_that_did_not_finish_are_left_out_and_runs_keep_their_numbers(tmp_path, capsys):
+    """rsm run's results: rows whose status is not ok have no response; diagnose leaves them out,
+    as rsm fit does, and an outlier is named by its run number in the file, not its row among the rest."""
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 6)
+    y[20] += 9.0
+    df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
+    df["y"] = y
+    df.insert(0, "run", np.arange(1, len(y) + 1))
+    df["status"] = "ok"
+    df.loc[[2, 5], "status"] = "no_separation"
+    df.loc[[2, 5], "y"] = np.nan
+    path = tmp_path / "d.csv"
+    df.to_csv(path, index=False)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(path), "--factors", "x1,x2,x3", "--response", "y", "--exclude", "run", "status",
+                 "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["left_out_runs"] == [{"run": 3, "status": "no_separation"}, {"run": 6, "status": "no_separation"}]
+    assert [o["run"] for o in doc["outliers"]] == [21] and doc["n_runs_used"] == len(y) - 3
+    assert "leaving out 2 run(s) whose status is not ok: 3, 6" in capsys.readouterr().err

@@ -62,3 +62,12 @@ def test_a_section_module_without_build_is_refused_by_name(extra_section_dir):
             sections.registry()
     finally:
         sys.modules.pop("rsm.report.sections.broken_section", None)
+
+
+def test_the_retention_region_is_described_from_the_design_record():
+    from rsm.report.sections.retention import _region_text
+    text = _region_text({"factors": [{"name": "angle_deg", "low": 0.0, "high": 90.0},
+                                     {"name": "pull_mm_s", "low": 2.5, "high": 10.0}],
+                         "constraints": ["3.14*pull_mm_s + 10*twist_rad_s >= 15.7"]})
+    assert text == "angle (°) 0–90, pull (mm/s) 2.5–10 with `3.14*pull_mm_s + 10*twist_rad_s >= 15.7`"
+    assert _region_text({}) == "the design's region"

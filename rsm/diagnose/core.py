@@ -38,13 +38,15 @@ class DiagnosisProblem:
     order: np.ndarray | None
     extra: dict = field(repr=False)
     model_mode: bool
+    run_labels: np.ndarray | None = None   # the runs' numbers in reports (None: 1..n, the row order)
 
     def subset(self, keep: np.ndarray) -> "DiagnosisProblem":
         """The same problem on the runs where ``keep`` is True (candidates' columns sliced alike)."""
         cands = [c if c.columns is None else replace(c, columns=c.columns[keep]) for c in self.candidates]
         return replace(self, y=self.y[keep], offset=self.offset[keep], x_coded=self.x_coded[keep], X0=self.X0[keep],
                        candidates=cands, order=None if self.order is None else self.order[keep],
-                       extra={k: v[keep] for k, v in self.extra.items()})
+                       extra={k: v[keep] for k, v in self.extra.items()},
+                       run_labels=None if self.run_labels is None else self.run_labels[keep])
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,7 +175,7 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
     tests = []
     if with_tests:
         gate = dict(alpha=cfg.alpha, column_tests=column_tests, outlier_tests=outlier_tests and not p.model_mode)
-        tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset, **gate)
+        tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset, run_labels=p.run_labels, **gate)
         explained, label, outlier_group = _explained_outliers(p, outliers, keep, m, cfg)
         if outlier_group:
             outlier_note = (f"run(s) {', '.join(str(o.run) for o in outliers)} reject the outlier test, but {label} "
@@ -183,7 +185,7 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
             outlier_note = (f"run(s) {', '.join(str(o.run) for o in outliers if o.row in explained)} reject the "
                             f"outlier test but are explained by {label}: kept")
             tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset,
-                                                        not_outlying=explained, **gate)
+                                                        run_labels=p.run_labels, not_outlying=explained, **gate)
         if gate["outlier_tests"]:
             hidden = _hidden_outliers(problem, keep, m, cfg)
             if hidden:
@@ -277,7 +279,8 @@ def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: i
     rows = np.flatnonzero(keep)
     t, pv, _ = stud
     hit = [j for j in np.argsort(np.nan_to_num(pv, nan=1.0)) if np.isfinite(pv[j]) and pv[j] * family_size < cfg.alpha]
-    return tuple(OutlierRecord(int(rows[j]) + 1, float(t[j]), float(min(1.0, pv[j] * family_size)), int(rows[j]),
+    labels = np.arange(1, len(keep) + 1) if problem.run_labels is None else problem.run_labels
+    return tuple(OutlierRecord(int(labels[rows[j]]), float(t[j]), float(min(1.0, pv[j] * family_size)), int(rows[j]),
                                note=f"{c.kind} {c.label}") for j in hit)
 
 

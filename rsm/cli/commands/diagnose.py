@@ -62,7 +62,7 @@ def run(args) -> int:
     from ...diagnose.core import build_diagnosis_problem, run as run_diagnosis
     from ...diagnose.report import json_document, markdown
     from ...diagnose.select import SelectConfig
-    from ...fit.data import read_csv, require_columns, resolve_factors
+    from ...fit.data import finished_runs, read_csv, require_columns, resolve_factors
 
     if not 0 < args.alpha < 1:
         raise RsmInputError("--alpha must be between 0 and 1")
@@ -79,7 +79,13 @@ def run(args) -> int:
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:
         ensure_writable(report_dir / f"{args.name}.md")
-    df = read_csv(args.data)
+    raw = read_csv(args.data)
+    df, left_out = finished_runs(raw)   # results of rsm run: only ok runs have responses
+    if df.empty:
+        raise RsmInputError(f"{args.data} has no run with status ok")
+    labels = _labels_of(raw)
+    ok = raw["status"].astype(str).to_numpy() == "ok" if len(left_out) else None
+    run_labels = None if ok is None else labels[ok]   # (None: the runs are 1..n in the reports)
     require_columns(df, names, "factor")
     require_columns(df, responses, "response")
     if args.order_column:
@@ -105,6 +111,9 @@ def run(args) -> int:
         others = [o for o in responses if o != r]
         prob = build_diagnosis_problem(df, factors, r, base=args.base, model=models[r] if models else None,
                              order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
+        if run_labels is not None:
+            from dataclasses import replace
+            prob = replace(prob, run_labels=run_labels)
         try:
             d, c = run_diagnosis(prob, cfg)
         except np.linalg.LinAlgError as exc:  # a last fence: the checks above should leave none
@@ -135,10 +144,26 @@ def run(args) -> int:
               "factors": [f.to_dict() for f in factors], "base": None if models else args.base,
               "model": args.model, "order_column": args.order_column, "exclude": exclude, "responses": responses}
     doc = json_document(diags, command, __version__, optimum, plots, inputs)
+    if len(left_out):
+        doc["left_out_runs"] = [{"run": int(r), "status": str(st)} for r, st in
+                                zip(labels[~ok], left_out["status"])]
+        print(f"rsm diagnose: leaving out {len(left_out)} run(s) whose status is not ok: "
+              f"{', '.join(str(int(r)) for r in labels[~ok])}", file=sys.stderr)
     write_json_output(args, doc)
     if not json_to_stdout(args):
         _print(diags, optimum)
     return 0
+
+
+def _labels_of(rows):
+    """The runs' numbers: the ``run`` column of rsm run's results when it holds integers, else
+    the row's position in the file (1-based)."""
+    import pandas as pd
+    if "run" in rows.columns:
+        run = pd.to_numeric(rows["run"], errors="coerce")
+        if run.notna().all() and (run == run.round()).all():
+            return run.astype(int).to_numpy()
+    return rows.index.to_numpy() + 1
 
 
 def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:

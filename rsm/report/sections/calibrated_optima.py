@@ -13,6 +13,7 @@ from ..table import num_cell
 from ._demo_files import frame, json_piece
 
 ORDER = 94
+CHUCK_TOLERANCE = 0.10   # a held-out 60° prediction within 10% of the chuck test counts as reproducing it (issue 13)
 TABLE9_LOWER = {"force_N": 5.0, "time_s": 0.7}   # Table 9's lower goal limits, for the words only
 PAPER_WINDOW_DEG = (55.0, 65.0)                  # Section 3.2: "between 55 and 65°" (a comparison)
 
@@ -171,12 +172,14 @@ def words(study: ReportStudy) -> list[Paragraph]:
     cal, _ = json_piece(study, "calibrate", "")
     if cal is not None:
         chuck = [r for r in cal.data.get("residuals") or [] if r.get("group") == "chuck_60deg"]
-        parts = []
+        parts, missed = [], []
         for r in chuck:
             d = rel_diff(finite(r.get("heldout_after")), finite(r.get("measured")))
             if d is not None:
                 parts.append(f"{label(str(r.get('quantity')))} {number(r.get('heldout_after'))} against "
                              f"{number(r.get('measured'))} measured ({100 * d:+.0f}%)")
+                if abs(d) > CHUCK_TOLERANCE:
+                    missed.append(label(str(r.get("quantity"))))
         added = cal.data.get("effects_added") or []
         if parts:
             out.append(Paragraph(
@@ -184,9 +187,14 @@ def words(study: ReportStudy) -> list[Paragraph]:
                 + "; ".join(parts) + ". " + (f"The calibration added {len(added)} effect(s), but " if added else
                                              "The calibration added no effect: ")
                 + "the solver's twist turns the fruit about the pull axis and loads the layer far less than the "
-                "paper's twist cases" + twist_only_text(study) + ". No tested effect brings the 60° force and time "
-                "to the measurements, so the calibrated optimum is set by the same physics as the uncalibrated one "
-                "and lands where both responses are smallest. Table 10 is the desirability optimum of the paper's "
+                "paper's twist cases" + twist_only_text(study) + ". "
+                + (f"No tested effect brings the 60° test's {' and '.join(missed)} within "
+                   f"{100 * CHUCK_TOLERANCE:.0f}% of the measurement, and our forces and times stay below Table 9's "
+                   "lower goal limits over much of the region, so the goals do not rank the calibrated solver's "
+                   "postures either. " if missed else
+                   f"The calibrated solver reproduces that test within {100 * CHUCK_TOLERANCE:.0f}%; where its "
+                   "optimum still differs, the surfaces around it do. ")
+                + "Table 10 is the desirability optimum of the paper's "
                 "own ANSYS model; even the refit of its Table 6 does not land on it (section 7)."))
     return out
 

@@ -241,6 +241,16 @@ def _json_table(study, name: str, what: str, make, blocks: list, instead=None):
     return piece
 
 
+def _region_text(design: dict) -> str:
+    """The retention design's region in words, from its design record (factor ranges, constraints)."""
+    ranges = ", ".join(f"{label(str(f.get('name')))} {number(f.get('low'))}–{number(f.get('high'))}"
+                       for f in design.get("factors") or [])
+    cons = design.get("constraints") or []
+    if not ranges:
+        return "the design's region"
+    return ranges + (f" with {'; '.join(f'`{c}`' for c in cons)}" if cons else "")
+
+
 def build(study: ReportStudy) -> Section:
     blocks: list = []
     run, miss = json_piece(study, "retention_run", "the retention campaign's summary")
@@ -251,16 +261,20 @@ def build(study: ReportStudy) -> Section:
         pop = run.data.get("population") or {}
         n_points, n_apples = run.data.get("rows"), pop.get("samples")
         eff = finite((design.data if design is not None else {}).get("d_efficiency_percent"))
+        pull_low = next((finite(f.get("low")) for f in (design.data if design is not None else {}).get("factors") or []
+                         if f.get("name") == "pull_mm_s"), None)
         blocks.append(Paragraph(
             f"Population: {pop.get('name')} (`{pop.get('file')}`; seed {pop.get('seed')}), {n_apples} apples at each "
             f"of {n_points} design points ({run.data.get('runs')} solves, {run.data.get('fidelity')} fidelity, on the "
             f"calibrated solver `{run.data.get('params_file')}`). The design is D-optimal for the quadratic over "
-            "Table 6's region (the gripper pulls or twists: pull/10 + twist/3.14 ≥ ½)"
+            + _region_text(design.data if design is not None else {})
             + (f", D-efficiency {number(eff)}%" if eff is not None else "")
             + f": the logit-scale quadratic has 10 coefficients, which {n_points} points estimate with "
-            f"{(n_points or 0) - 10} residual df, while Table 6's 36 points × {n_apples} apples would not fit the "
-            "demo's 10 minutes beside the calibration. Fidelity coarse for the same reason (about half a default run's "
-            "cost)."))
+            f"{(n_points or 0) - 10} residual df."
+            + (f" Why every point pulls (at least {number(pull_low)} mm/s): on the calibrated solver the fruit slips in "
+               "the chuck's jaws under a twist alone and the layer may not separate (section 10's twist-only runs), "
+               "and a point that picks no apple has no retention rate (`scripts/demo.sh`, step 9)."
+               if pull_low else "")))
         blocks.append(Paragraph(
             "Why strengths vary: with the geometry of Tables 1–3 alone the stalk's and the layer's capacities scale "
             "together (the layer is the stalk's section), and no stalk broke (720 of 720 apples over Table 6's 36 "
