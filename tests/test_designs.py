@@ -224,6 +224,56 @@ def test_augmentation_keeps_every_existing_run_and_adds_d_optimal_runs_for_the_b
     assert np.all(np.abs(coded[len(old):]) <= 1 + 1e-12)
 
 
+def test_augmenting_a_blocked_design_keeps_its_blocks_and_adds_the_new_runs_as_a_new_block(rsm_cli, tmp_path):
+    base = tmp_path / "ccd.csv"
+    assert rsm_cli("design", "--type", "ccd", "--blocks", "2", "--factor", "a:0:10", "--factor", "b:1:2",
+                   "--factor", "c:5:6", "--center", "2", "--seed", "2", "-o", base).returncode == 0
+    out = tmp_path / "aug.csv"
+    res = rsm_cli("design", "--type", "optimal", "--augment", base, "--runs", "6", "-o", out, "--json", "-")
+    assert res.returncode == 0, res.stderr
+    old, new = pd.read_csv(base), pd.read_csv(out)
+    pd.testing.assert_frame_equal(new.iloc[: len(old)][list(old.columns)].reset_index(drop=True), old,
+                                  check_dtype=False, rtol=0, atol=0)
+    assert list(new["block"].iloc[len(old):]) == [3] * 6
+    info = json.loads(res.stdout)
+    assert info["new_block"] == 3 and info["blocks"] == 3
+
+
+@pytest.mark.parametrize("blocks,center,runs,order", [(2, 2, 6, "quadratic"), (2, 1, 4, "quadratic"),
+                                                      (2, 2, 10, "cubic")])
+def test_runs_chosen_for_the_blocked_model_are_better_for_it_than_runs_chosen_ignoring_the_blocks(
+        blocks, center, runs, order):
+    """The new runs are run later: a shift between the old runs and the new must be estimable, so
+    the D-criterion is that of the model with block effects."""
+    from rsm.designs.optimal import block_indicators
+    existing = make_design("ccd", F, blocks=blocks, center=center, seed=2)
+    labels = tuple(existing.table["block"])
+    terms, cands = model_terms(3, order), candidate_grid(3, 5)
+    aware = optimal_design(cands, terms, runs, "D", existing.coded, fixed_blocks=labels)
+    blind = optimal_design(cands, terms, runs, "D", existing.coded)
+    fixed_cols, new_cols = block_indicators(labels, runs)
+    F_blind = np.hstack([model_matrix(blind.coded, terms), np.vstack([fixed_cols, new_cols])])
+    assert aware.log_det > np.linalg.slogdet(F_blind.T @ F_blind)[1] + 1e-6
+    F_aware = np.hstack([model_matrix(aware.coded, terms), np.vstack([fixed_cols, new_cols])])
+    assert aware.log_det == pytest.approx(np.linalg.slogdet(F_aware.T @ F_aware)[1], rel=1e-12)
+
+
+def test_new_block_labels_an_unblocked_design_and_refuses_a_label_it_already_has(rsm_cli, tmp_path):
+    base = tmp_path / "ccd.csv"
+    assert rsm_cli("design", "--type", "ccd", "--factor", "a:0:10", "--factor", "b:1:2", "-o", base).returncode == 0
+    out = tmp_path / "aug.csv"
+    assert rsm_cli("design", "--type", "optimal", "--augment", base, "--runs", "4", "--new-block", "day2",
+                   "-o", out).returncode == 0
+    new = pd.read_csv(out)
+    assert list(new["block"].astype(str)) == ["1"] * 8 + ["day2"] * 4
+    for extra, message in [(["--augment", base, "--new-block", "1"], "already has a block 1"),
+                           (["--factor", "a:0:1", "--factor", "b:0:1"], "--new-block applies to --augment")]:
+        res = rsm_cli("design", "--type", "optimal", "--runs", "6", *extra, *([] if "--new-block" in extra
+                      else ["--new-block", "2"]), "-o", tmp_path / "x.csv")
+        assert res.returncode == 2 and res.stderr.count("\n") == 1 and message in res.stderr, res.stderr
+        assert not (tmp_path / "x.csv").exists()
+
+
 def test_rsm_run_reads_a_blocked_design_and_carries_its_block_column(tmp_path):
     from rsm.runs.design import read_design
     factors = [Factor("angle_deg", 30, 60), Factor("pull_mm_s", 3, 7), Factor("twist_rad_s", 1, 2)]

@@ -62,7 +62,7 @@ class Design:
 DESIGN_OPTIONS = {"levels": 2, "generator": None, "resolution": None, "face": "circumscribed", "alpha": "rotatable",
                   "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1, "blocks": None,
                   "runs": None, "model": "quadratic", "constraint": [], "candidate_levels": None, "augment": None,
-                  "starts": 10}
+                  "new_block": None, "starts": 10}
 
 
 def _options(options: dict) -> SimpleNamespace:
@@ -80,7 +80,7 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
     ``seed`` to randomise the run order (within blocks; it also seeds LHS and the optimal-design
     starts), plus the type's own options (``levels``, ``generator``, ``resolution``, ``face``,
     ``alpha``, ``samples``, ``criterion``, ``blocks``, ``runs``, ``model``, ``constraint``,
-    ``candidate_levels``, ``augment``, ``starts``)."""
+    ``candidate_levels``, ``augment``, ``new_block``, ``starts``)."""
     if kind not in DESIGN_TYPES:
         raise RsmInputError(f"unknown design type {kind!r}; choose from {', '.join(DESIGN_TYPES)}")
     opts = _options(options)
@@ -134,6 +134,8 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
             table.loc[: n_fixed - 1, f.name] = gen.fixed_actual[:, j]
     if blocks is not None:
         table["block"] = np.asarray(blocks)[order] + 1
+    elif gen.block_labels:
+        table["block"] = [gen.block_labels[i] for i in order]
     return Design(tuple(factors), table, kind, dict(gen.info))
 
 

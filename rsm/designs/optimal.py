@@ -13,6 +13,11 @@ exchange improves the criterion most (rank-one updates of (F'F)^-1), until no sw
 more than a relative 1e-10. Runs may repeat a candidate. Several random starts (seeded) are tried,
 plus pydoe's modified-Fedorov design when the model is a full polynomial and nothing is fixed;
 the best is kept.
+
+Blocks: when the fixed runs carry block labels, the new runs form a block of their own (they are
+run later) and every block has its own intercept, so F gains one indicator column per block but
+the first. The criterion is then that of the blocked model: D on the whole information matrix
+(block effects as nuisance parameters), I the average variance of a prediction in the new block.
 """
 from __future__ import annotations
 
@@ -118,12 +123,30 @@ def exchange(F_cand: np.ndarray, start: np.ndarray, criterion: str, W: np.ndarra
     return idx
 
 
+def block_indicators(fixed_blocks, n_candidates: int) -> tuple[np.ndarray, np.ndarray]:
+    """Indicator columns of the blocked model for fixed runs labelled ``fixed_blocks`` and new runs
+    in a new block: one column per block but the first (the intercept's), the new block last.
+    Returns (columns of the fixed runs, columns of the candidates)."""
+    labels = list(fixed_blocks)
+    levels = list(dict.fromkeys(labels))  # first-seen order: the first block is the reference
+    fixed_cols = np.zeros((len(labels), len(levels)))
+    for i, label in enumerate(labels):
+        j = levels.index(label)
+        if j:
+            fixed_cols[i, j - 1] = 1.0
+    cand_cols = np.zeros((n_candidates, len(levels)))
+    cand_cols[:, -1] = 1.0
+    return fixed_cols, cand_cols
+
+
 def optimal_design(candidates: np.ndarray, terms: list[Term], n_runs: int, criterion: str = "D",
                    fixed: np.ndarray | None = None, starts: int = 10, seed: int = 0,
-                   extra_starts=()) -> OptimalDesign:
+                   extra_starts=(), fixed_blocks=None) -> OptimalDesign:
     """``n_runs`` new runs from ``candidates`` (coded) that optimise ``criterion`` for the model
     ``terms`` given the ``fixed`` runs (coded, kept first and unchanged). ``extra_starts`` are
-    further start designs (coded arrays of n_runs points, snapped to their nearest candidates)."""
+    further start designs (coded arrays of n_runs points, snapped to their nearest candidates).
+    ``fixed_blocks`` (one label per fixed run) puts the new runs in a new block and the block
+    effects into the model (see the module's docstring)."""
     if criterion not in CRITERIA:
         raise RsmInputError(f"--criterion must be one of {', '.join(CRITERIA)}")
     if n_runs < 1:
@@ -131,9 +154,16 @@ def optimal_design(candidates: np.ndarray, terms: list[Term], n_runs: int, crite
     fixed = np.empty((0, candidates.shape[1])) if fixed is None else np.atleast_2d(np.asarray(fixed, dtype=float))
     F_cand = model_matrix(candidates, terms)
     F_fixed = model_matrix(fixed, terms) if len(fixed) else np.empty((0, F_cand.shape[1]))
+    blocked = fixed_blocks is not None and len(fixed) > 0
+    if blocked:
+        if len(fixed_blocks) != len(fixed):
+            raise ValueError("fixed_blocks needs one label per fixed run")
+        fixed_cols, cand_cols = block_indicators(fixed_blocks, len(candidates))
+        F_fixed, F_cand = np.hstack([F_fixed, fixed_cols]), np.hstack([F_cand, cand_cols])
     p = F_cand.shape[1]
     if len(fixed) + n_runs < p:
-        raise RsmInputError(f"{len(fixed) + n_runs} runs cannot estimate a model with {p} coefficients; "
+        with_blocks = " (block effects included)" if blocked else ""
+        raise RsmInputError(f"{len(fixed) + n_runs} runs cannot estimate a model with {p} coefficients{with_blocks}; "
                             f"ask for at least {p - len(fixed)} runs")
     if np.linalg.matrix_rank(np.vstack([F_fixed, F_cand])) < p:
         raise RsmInputError("the candidate region cannot support the model (its points do not estimate every term); "
@@ -152,7 +182,7 @@ def optimal_design(candidates: np.ndarray, terms: list[Term], n_runs: int, crite
         if s > best_score + 1e-12 * max(1.0, abs(best_score)) or best is None:
             best, best_score = idx, s
     coded = np.vstack([fixed, candidates[best]])
-    F = model_matrix(coded, terms)
+    F = np.vstack([F_fixed, F_cand[best]])
     M = F.T @ F
     if _logdet(M) == -np.inf:
         raise RsmInputError("no design found that estimates every term of the model in this candidate region")

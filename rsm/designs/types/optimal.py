@@ -4,7 +4,12 @@ linear ``--constraint``s in actual units (the parser of ``rsm optimise``).
 
 ``--augment DATA.csv`` keeps the runs of an existing design (its factor columns, verbatim and in
 their order) and adds ``--runs`` new ones chosen for ``--model`` given them (D-optimal
-augmentation: the existing runs are fixed rows of the information matrix).
+augmentation: the existing runs are fixed rows of the information matrix). When the existing
+design has a ``block`` column, its labels are kept and the new runs form a new block (they are run
+later, on another day or batch): the runs are then chosen for the blocked model, every block with
+its own intercept. ``--new-block LABEL`` names that block (default: the next number, or
+``augment`` for text labels) and, for a design without blocks, labels the existing runs block 1
+and the new ones LABEL.
 """
 import numpy as np
 
@@ -30,6 +35,9 @@ def add_arguments(group):
                        help="optimal: grid levels per factor of the candidate set (5 up to 4 factors, else 3)")
     group.add_argument("--augment", metavar="DATA_CSV",
                        help="optimal: keep the runs of this design (its factor columns) and add --runs to them")
+    group.add_argument("--new-block", metavar="LABEL",
+                       help="optimal, with --augment: the block label of the new runs (default: the next block "
+                            "number when the existing design has a block column; an unblocked design becomes block 1)")
     group.add_argument("--starts", type=int, default=10, help="optimal: seeded random starts of the exchange (10)")
 
 
@@ -61,7 +69,40 @@ def _existing_runs(path, factors):
     if not np.all(np.isfinite(actual)):
         raise RsmInputError(f"--augment {path}: a factor cell is empty or not a number")
     labels = tuple(int(v) if float(v).is_integer() else v for v in df["run"]) if "run" in df.columns else ()
-    return actual, labels
+    blocks = None
+    if "block" in df.columns:
+        if df["block"].isna().any():
+            raise RsmInputError(f"--augment {path}: a block cell is empty")
+        blocks = tuple(_block_label(v) for v in df["block"])
+    return actual, labels, blocks
+
+
+def _block_label(value):
+    """A block label as written: whole numbers as int (1, not 1.0), anything else as text."""
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)) and float(value).is_integer():
+        return int(value)
+    return str(value)
+
+
+def _new_block_label(existing, requested):
+    """The label of the new runs' block: ``requested`` (a number if it reads as a whole number),
+    else the next whole number after the existing ones, else ``augment``."""
+    if requested is not None:
+        text = str(requested).strip()
+        if not text:
+            raise RsmInputError("--new-block needs a label")
+        label = int(text) if text.lstrip("-").isdigit() else text
+        if label in existing or str(label) in {str(v) for v in existing}:
+            raise RsmInputError(f"--new-block {text}: the existing design already has a block {text}")
+        return label
+    numbers = [v for v in existing if isinstance(v, int)]
+    if len(numbers) == len(existing):
+        return max(numbers) + 1
+    if "augment" in existing:
+        raise RsmInputError("the existing design has a block 'augment'; name the new one with --new-block LABEL")
+    return "augment"
 
 
 def generate(factors, options):
@@ -85,10 +126,17 @@ def generate(factors, options):
             constraints += parse_constraint(text, [f.name for f in factors])
     levels = options.candidate_levels or (5 if k <= 4 else 3)
     cands = candidate_grid(k, levels, constraints, factors)
-    fixed_actual, labels, fixed = None, (), None
+    fixed_actual, labels, fixed, fixed_blocks, block_labels = None, (), None, None, ()
+    if options.new_block is not None and not options.augment:
+        raise RsmInputError("--new-block applies to --augment (the block of the runs added to an existing design)")
     if options.augment:
-        fixed_actual, labels = _existing_runs(options.augment, factors)
+        fixed_actual, labels, fixed_blocks = _existing_runs(options.augment, factors)
         fixed = np.column_stack([f.code(fixed_actual[:, j]) for j, f in enumerate(factors)])
+        if fixed_blocks is None and options.new_block is not None:
+            fixed_blocks = (1,) * len(fixed_actual)
+        if fixed_blocks is not None:
+            new_label = _new_block_label(set(fixed_blocks), options.new_block)
+            block_labels = fixed_blocks + (new_label,) * options.runs
     extra = []
     if fixed is None and order in DEGREE and len(cands) <= 2000:
         try:
@@ -96,13 +144,17 @@ def generate(factors, options):
         except (ValueError, np.linalg.LinAlgError):
             pass  # pydoe's start is one start among several; the seeded ones remain
     result = optimal_design(cands, terms, options.runs, criterion, fixed, starts=options.starts,
-                            seed=options.seed or 0, extra_starts=extra)
+                            seed=options.seed or 0, extra_starts=extra, fixed_blocks=fixed_blocks)
     info = {"criterion": criterion, "model": order, "candidates": int(len(cands)), "candidate_levels": levels,
             "d_efficiency_percent": result.d_efficiency_percent, "log_det_information": result.log_det,
             "average_prediction_variance": result.average_variance, "starts": result.starts,
             "existing_runs": int(result.n_fixed), "new_runs": int(options.runs),
             "constraints": [c.text for c in constraints]}
+    if block_labels:
+        info["new_block"] = block_labels[-1]
+        info["blocks"] = len(set(block_labels))
     new = result.coded[result.n_fixed:]
     if fixed is None:
         return Generated(new, info=info)
-    return Generated(np.vstack([fixed, new]), fixed_actual=fixed_actual, fixed_labels=labels, info=info)
+    return Generated(np.vstack([fixed, new]), fixed_actual=fixed_actual, fixed_labels=labels, info=info,
+                     block_labels=block_labels)
