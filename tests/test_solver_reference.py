@@ -22,7 +22,9 @@ the layer's strength force), so a round-off difference can flip a decision insid
   (the iterates differ from the first solve of a step restarted from a 9e10-tolerance residual
   after a failed step), so the next step grows from 0.01 to 0.015 s and the coarse sampling of the
   viscous peak gives 24.33 N at 0.5934 s against 24.19 N at 0.5891 s (0.59%, 0.72%); at default
-  the same run agrees to 3e-15.
+  the same run agrees to 3e-15. The reference's own code (d34ceb3) takes the same 29-step path
+  on an AMD EPYC (AVX2) machine: the reference is one machine's rounding, and
+  scripts/reference_reproducibility.py measures how well its writer reproduces it elsewhere.
 
 In pure torsion the resultant force is round-off (~1e-12 N): forces are compared to 1e-8 of the
 layer's strength force, and the time and travel at that "peak" are not compared; likewise the
