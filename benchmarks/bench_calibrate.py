@@ -1,7 +1,9 @@
 """Issue 13's acceptance 1 on the real solver: synthetic measurements made with the solver itself
 (the 36 design points of the study plus pure pulls at 0 and 90 deg, 5 mm/s), one effect of
 solver/effects switched on at a value inside its bounds, 5% multiplicative noise on force and
-time; the loop starts from the default solver. For each planted effect: how often it is named
+time over an instrument's floor (rsm.calibrate.synthetic.RESOLUTION: 0.01 N, 1 ms, so that the
+round-off force of a pure twist at 0 deg is measured as zero within 0.01 N, not to 5% of 1e-12 N;
+the rows carry that sd); the loop starts from the default solver. For each planted effect: how often it is named
 first, its parameter(s) recovered within 15%, the held-out weighted RMSE halved; for null data
 (the default solver plus noise) how often anything is added. Clopper-Pearson 95% intervals and
 the wall time of each loop. Writes reports/calibrate_rates.md.
@@ -46,7 +48,7 @@ from calibrate_common import rate, write_report  # noqa: E402
 from rsm.calibrate.effects import from_solver_effect  # noqa: E402
 from rsm.calibrate.loop import Settings, calibrate  # noqa: E402
 from rsm.calibrate.solver_backend import SolverPredictor  # noqa: E402
-from rsm.calibrate.synthetic import design_conditions, synthetic_measurements  # noqa: E402
+from rsm.calibrate.synthetic import RESOLUTION, design_conditions, synthetic_measurements  # noqa: E402
 from rsm.runs import RunStore  # noqa: E402
 from rsm.runs.executors import make_executor  # noqa: E402
 
@@ -106,7 +108,8 @@ def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict) ->
     return ["# Calibration loop on the solver: recovery and false-add rates (issue 13, acceptance 1)", "",
             "Made by `make bench BENCH=calibrate` (benchmarks/bench_calibrate.py). The model is the solver "
             f"({cfg['fidelity']} fidelity), not a double; {cfg['n_conditions']} conditions (the 36 design points and "
-            "pure pulls at 0 and 90 deg, 5 mm/s), force and time each measured once with 5% multiplicative noise; "
+            "pure pulls at 0 and 90 deg, 5 mm/s), force and time each measured once with 5% multiplicative noise "
+            "over an instrument's floor (0.01 N, 1 ms; the rows carry that sd: see rsm/calibrate/synthetic.py); "
             f"candidates: {', '.join(cfg['candidates'])}; alpha = 0.05; held-out groups: " + folds,
             "Seeds run (of " + str(cfg["n_seeds"]) + " asked) per planted effect: "
             + ", ".join(f"{e} {len(v)}" for e, v in outcomes.items()) + f"; null {len(nulls)} of {cfg['n_null']} "
@@ -114,7 +117,7 @@ def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict) ->
             + ("" if cfg["max_effects"] is None else f" Each loop stops after {cfg['max_effects']} added effect(s)."),
             "", *table, "",
             f"- Null data (no effect planted): any effect added in {rate(sum(nulls), len(nulls))} of the data sets.",
-            f"- Wall time of one loop ({cfg['workers']} workers, shared machine, nice 10): "
+            f"- Wall time of one loop ({cfg['workers']} workers, nice {os.nice(0)}): "
             f"{wall_line('planted', walls['planted'])}; {wall_line('null', walls['null'])}. In all (with making "
             f"the data): {solves['solved']} solves run, {solves['reused']} reused from the store (seed-independent "
             "solves, and a rerun's, are shared; a loop whose solves are all in the store takes seconds)."]
@@ -152,7 +155,8 @@ def main() -> int:
         with SolverPredictor(store, lambda: make_executor(workers=cfg["workers"]), fidelity=cfg["fidelity"]) as predictor:
             def one(planted: dict, seed: int, kind: str):
                 data = regroup(synthetic_measurements(predictor, conds, planted, seed=seed,
-                                                      relative_noise=RELATIVE_NOISE), cfg["folds"])
+                                                      relative_noise=RELATIVE_NOISE, resolution=RESOLUTION),
+                               cfg["folds"])
                 s0, r0 = predictor.solved, predictor.reused
                 start = time.perf_counter()
                 result = calibrate(data, predictor, candidates, settings=settings)

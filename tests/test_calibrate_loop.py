@@ -198,3 +198,34 @@ def test_a_rival_that_fits_far_better_in_sample_but_worse_held_out_is_not_a_tie(
     slip, weight = _step("grip_slip", 2886.6, 757.9, 16.03), _step("fruit_weight", 3531.2, 113.3, 15.88)
     best, rivals, tied = choose([slip, weight], heldout=16.13, margin=3.84)
     assert best is weight and rivals == [slip] and tied == []
+
+
+class _ZeroForce:
+    """A predictor whose force is round-off (a pure twist about the stalk's axis) and time 0.4 s."""
+
+    def predict(self, requests):
+        return [{"force_N": 1e-12 * (1 + params.get("nudge", 0.0)), "time_s": 0.4} for params, _ in requests]
+
+
+def test_a_round_off_force_is_measured_to_the_instruments_resolution_not_to_five_percent_of_nothing():
+    from rsm.calibrate.noise import noise_model
+    from rsm.calibrate.synthetic import RESOLUTION
+    conds = [(0.0, 0.0, 3.14)] * 400
+    data = synthetic_measurements(_ZeroForce(), conds, {}, seed=2, resolution=RESOLUTION)
+    force = np.array([r.value for r in data.rows if r.quantity == "force_N"])
+    assert abs(np.std(force) / RESOLUTION["force_N"] - 1) < 0.15 and abs(np.mean(force)) < 0.002
+    sigma = noise_model(data, 0.05).sigma[[r.quantity == "force_N" for r in data.rows]]
+    assert np.all(sigma >= RESOLUTION["force_N"])
+    # a round-off change of the prediction (100% of 1e-12 N) moves no weighted residual beyond 1e-9
+    z = lambda pred: (pred - force) / sigma  # noqa: E731
+    assert np.max(np.abs(z(np.full_like(force, 2e-12)) - z(np.full_like(force, 1e-12)))) < 1e-9
+
+
+def test_the_floor_leaves_the_relative_noise_draws_as_they_were():
+    from rsm.calibrate.synthetic import RESOLUTION
+    conds = conditions()
+    plain = synthetic_measurements(ad.predictor(), conds, {}, seed=7)
+    floored = synthetic_measurements(ad.predictor(), conds, {}, seed=7, resolution=RESOLUTION)
+    for a, b in zip(plain.rows, floored.rows):
+        assert a.sd is None and b.sd is not None
+        assert abs(a.value - b.value) < 6 * RESOLUTION[a.quantity]
