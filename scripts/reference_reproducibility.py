@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import subprocess
@@ -129,7 +130,7 @@ def main(argv=None) -> int:
     from solver import load_params
 
     p = load_params()
-    force_scale_N = p.layer_normal_strength_MPa * 3.141592653589793 * (0.5 * p.stalk_diameter_mm) ** 2
+    force_scale_N = p.layer_normal_strength_MPa * math.pi * (0.5 * p.stalk_diameter_mm) ** 2
     runs = json.loads(REFERENCE.read_text())["runs"]
     with tempfile.TemporaryDirectory() as tmp:
         tree = Path(tmp) / "baseline"

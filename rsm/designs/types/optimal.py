@@ -94,7 +94,7 @@ def _new_block_label(existing, requested):
         if not text:
             raise RsmInputError("--new-block needs a label")
         label = int(text) if text.lstrip("-").isdigit() else text
-        if label in existing or str(label) in {str(v) for v in existing}:
+        if str(label) in {str(v) for v in existing}:  # 1 and '1' are the same block in a CSV
             raise RsmInputError(f"--new-block {text}: the existing design already has a block {text}")
         return label
     numbers = [v for v in existing if isinstance(v, int)]
