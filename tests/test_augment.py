@@ -103,6 +103,113 @@ def test_after_augment_diagnose_names_the_planted_a2b_first_in_90_percent_and_be
     assert t_rate > r_rate + 0.3, f"T-optimal {t_rate:.3f} against random {r_rate:.3f}"
 
 
+# --- the base model the group is ambiguous in ------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def diagnosed_blocked(tmp_path_factory):
+    """A CCD made on two days (cube and centres on mon, star and centres on tue), a 3-sd shift on tue
+    and a planted x1^2 x2: rsm diagnose adds the day first, then stops on the x1^2 x2 alias group."""
+    from conftest import run_cli
+    d = tmp_path_factory.mktemp("augblk")
+    x = ccdesign(3)
+    n = len(x)
+    day = np.where(np.arange(n) < n // 2, "mon", "tue")
+    x1, x2, x3 = x.T
+    y = (10 + 2 * x1 - x2 + 1.5 * x3 + 0.8 * x1 * x2 - x1**2 + 2.0 * x1**2 * x2 + np.where(day == "tue", 3.0, 0.0)
+         + np.random.default_rng(1).normal(0, 1, n))
+    pd.DataFrame({"run": np.arange(1, n + 1), "x1": x1, "x2": x2, "x3": x3, "day": day, "y": y}).to_csv(
+        d / "data.csv", index=False)
+    write_sidecar(d / "data.csv", list(FACTORS))
+    res = run_cli("diagnose", d / "data.csv", "--factors", "x1,x2,x3", "--response", "y", "--json", d / "diag.json",
+                  cwd=d)
+    assert res.returncode == 0, res.stderr
+    doc = json.loads((d / "diag.json").read_text())
+    assert [e["label"] for e in doc["effects"]] == ["day"] and len(doc["ambiguous"]) == 1
+    return d
+
+
+def test_a_block_the_diagnosis_added_stays_in_the_model_the_group_is_ambiguous_in(diagnosed_blocked, rsm_cli):
+    d = diagnosed_blocked
+    res = rsm_cli("augment", d / "diag.json", "--runs", "4", "-o", d / "next.csv", "--json", "-", "--force")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["base_added"] == ["day"] and summary["base_extra_columns"] == ["day[tue]", "day[augment]"]
+    # the noise is that of quadratic + day + candidate, refitted here by plain least squares
+    df = pd.read_csv(d / "data.csv")
+    x = df[["x1", "x2", "x3"]].to_numpy()
+    for cand in summary["candidates"]:
+        term = {"x1^2:x2": A2B, "x2:x3^2": BC2, "x2^3": B3}[cand["label"]]
+        for with_day, expected in ((True, cand["sigma"]), (False, None)):
+            X = model_matrix(x, model_terms(3, "quadratic") + [term])
+            if with_day:
+                X = np.column_stack([X, (df["day"] == "tue").to_numpy(float)])
+            resid = df["y"].to_numpy() - X @ np.linalg.lstsq(X, df["y"].to_numpy(), rcond=None)[0]
+            s = float(np.sqrt(resid @ resid / (len(df) - X.shape[1])))
+            if expected is not None:
+                assert s == pytest.approx(expected, rel=1e-9)
+            else:
+                assert s > 2 * cand["sigma"]   # what the day's shift did to the noise when it was left out
+
+
+def test_the_new_runs_form_a_block_of_their_own_written_in_the_blocks_column(diagnosed_blocked, rsm_cli):
+    d = diagnosed_blocked
+    res = rsm_cli("augment", d / "diag.json", "--runs", "4", "-o", d / "wed.csv", "--new-block", "wed", "--force")
+    assert res.returncode == 0, res.stderr
+    new = pd.read_csv(d / "wed.csv")
+    assert list(new.columns) == ["run", "x1", "x2", "x3", "day"] and set(new["day"]) == {"wed"}
+    _one_line_exit_2(rsm_cli("augment", d / "diag.json", "--runs", "4", "-o", d / "x.csv", "--new-block", "tue"),
+                     "already has a block tue")
+
+
+def test_new_block_on_an_unblocked_diagnosis_gives_the_new_runs_an_intercept_of_their_own(diagnosed, rsm_cli):
+    out = diagnosed / "day2.csv"
+    res = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", out, "--new-block", "2", "--json", "-",
+                  "--force")
+    assert res.returncode == 0, res.stderr
+    summary = json.loads(res.stdout)
+    assert summary["base_added"] == [] and summary["base_extra_columns"] == ["block[2]"]
+    assert list(pd.read_csv(out)["block"]) == [2, 2, 2, 2]
+
+
+def test_one_run_in_a_block_of_its_own_tells_nothing_apart():
+    """Its own intercept fits it exactly: the non-centralities stay those of the existing runs."""
+    rng = np.random.default_rng(2)
+    df = make_dataset(SC, draw_truth(SC, rng), rng)
+    x, y = df[["x1", "x2", "x3"]].to_numpy(), df["y"].to_numpy()
+    base, grid = model_terms(3, "quadratic"), candidate_grid(3, 5)
+    alone = discriminating_runs(x, y, base, [A2B, BC2, B3], 1, grid, starts=2, seed=0,
+                                extra_old=np.zeros((len(x), 1)), extra_new=np.ones((1, 1)))
+    assert alone.criterion_after == pytest.approx(alone.criterion_before, abs=1e-9)
+    pooled = discriminating_runs(x, y, base, [A2B, BC2, B3], 1, grid, starts=2, seed=0)
+    assert pooled.criterion_after > 1.0 > alone.criterion_after
+    two = discriminating_runs(x, y, base, [A2B, BC2, B3], 2, grid, starts=2, seed=0,
+                              extra_old=np.zeros((len(x), 1)), extra_new=np.ones((2, 1)))
+    assert two.criterion_after > 1.0   # two runs in the new block compare with each other
+
+
+def test_a_run_order_drift_the_diagnosis_added_is_continued_over_the_new_runs(diagnosed):
+    from rsm.diagnose.next_runs import ambiguity_problem
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    doc["effects"] = [{"kind": "run_order", "label": "run (quadratic drift)", "column": "run"}]
+    data = pd.read_csv(diagnosed / "data.csv")
+    prob = ambiguity_problem(doc, data, "data.csv")
+    t = data["run"].to_numpy(float)
+    mid = 0.5 * (t.min() + t.max())
+    np.testing.assert_array_equal(prob.extra_old[:, 0], (t - mid) ** 2)
+    np.testing.assert_array_equal(prob.extra_new(3)[:, 0], (t.max() + np.arange(1, 4) - mid) ** 2)
+
+
+def test_outlying_runs_the_diagnosis_left_out_stay_out(diagnosed):
+    from rsm.diagnose.next_runs import ambiguity_problem
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    data = pd.read_csv(diagnosed / "data.csv")
+    n = len(data)
+    doc.update(n_runs=n, n_runs_used=n - 1, outliers=[{"run": 5, "studentized_residual": 5.0, "p_adjusted": 0.01}])
+    prob = ambiguity_problem(doc, data, "data.csv")
+    assert prob.left_out_runs == (5,) and len(prob.y) == n - 1
+    np.testing.assert_array_equal(prob.y, np.delete(data["y"].to_numpy(), 4))
+
+
 # --- bad input ----------------------------------------------------------------------------------------
 
 def _one_line_exit_2(res, text):
@@ -141,3 +248,12 @@ def test_an_existing_output_is_not_overwritten(diagnosed, rsm_cli):
     out.write_text("precious\n")
     _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "2", "-o", out), "--force")
     assert out.read_text() == "precious\n"
+
+
+def test_a_covariate_the_diagnosis_added_is_refused_as_unknown_at_new_runs(diagnosed, rsm_cli, tmp_path):
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    doc["effects"] = [{"kind": "covariate", "label": "temperature", "column": "temperature"}]
+    (tmp_path / "d.json").write_text(json.dumps(doc))
+    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
+                     "added covariate temperature")
+    assert not (tmp_path / "x.csv").exists()

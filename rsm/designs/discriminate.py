@@ -19,6 +19,11 @@ decides whether the test between two candidates separates them, at the effect si
 and is defined for any number of new runs. Its weakness is the usual one of local designs: it
 relies on the estimated size, which here only scales each pair's lambda.
 
+Columns of the base model that are not polynomial terms (a block's intercepts, a run-order drift,
+what ``rsm diagnose`` added before it stopped on the group) come as ``extra_old`` at the existing
+runs and ``extra_new`` at the new runs (by position: the new runs as a block of their own, or their
+place in the run order): they are nuisance columns of X0 like the base terms, fixed, not chosen.
+
 The search is an exchange over a candidate grid (coordinate exchange: each new run in turn moved to
 the grid point that raises the criterion most, until no move helps), from seeded random starts.
 """
@@ -91,9 +96,19 @@ def _criterion(lam: np.ndarray) -> float:
     return float(off.min() + 1e-6 * off.mean())  # the mean breaks ties between equal minima
 
 
-def candidate_sizes(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Term], cand_terms: list[Term]):
-    """(beta_i, sigma_i) of each candidate fitted with the base model on the existing runs."""
+def _without_empty_columns(X: np.ndarray) -> np.ndarray:
+    """X without its all-zero columns (a new block's indicator at the existing runs), which would
+    hand the QR basis an arbitrary direction."""
+    return X[:, np.any(X != 0, axis=0)]
+
+
+def candidate_sizes(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Term], cand_terms: list[Term],
+                    extra: np.ndarray | None = None):
+    """(beta_i, sigma_i) of each candidate fitted with the base model (and its ``extra`` columns)
+    on the existing runs."""
     X0 = model_matrix(x_coded, base_terms)
+    if extra is not None:
+        X0 = _without_empty_columns(np.hstack([X0, extra]))
     sizes, sigmas = [], []
     for t in cand_terms:
         X = np.hstack([X0, model_matrix(x_coded, [t], with_intercept=False)])
@@ -109,8 +124,11 @@ def candidate_sizes(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Term], 
 
 def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Term], cand_terms: list[Term],
                         n_new: int, grid: np.ndarray, starts: int = 5, seed: int = 0, alpha: float = 0.05,
-                        sizes: np.ndarray | None = None, sigma: np.ndarray | None = None) -> DiscriminationDesign:
-    """``n_new`` runs from ``grid`` (coded) maximising min lambda_ij over the candidates ``cand_terms``."""
+                        sizes: np.ndarray | None = None, sigma: np.ndarray | None = None,
+                        extra_old: np.ndarray | None = None, extra_new: np.ndarray | None = None
+                        ) -> DiscriminationDesign:
+    """``n_new`` runs from ``grid`` (coded) maximising min lambda_ij over the candidates ``cand_terms``;
+    ``extra_old`` (n_old, e) and ``extra_new`` (n_new, e): further base columns, given."""
     from scipy import stats
 
     if n_new < 1:
@@ -119,17 +137,24 @@ def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Ter
         raise RsmInputError("an ambiguous group needs at least two candidate terms to tell apart")
     if len(grid) == 0:
         raise RsmInputError("no candidate point lies inside the bounds and constraints")
+    if (extra_old is None) != (extra_new is None):
+        raise ValueError("extra_old and extra_new go together")
+    if extra_old is not None and (extra_old.shape[0] != len(x_coded) or extra_new.shape != (n_new, extra_old.shape[1])):
+        raise ValueError("extra_old must have a row per existing run and extra_new one per new run, same columns")
     if sizes is None or sigma is None:
-        sizes, sigma = candidate_sizes(x_coded, y, base_terms, cand_terms)
+        sizes, sigma = candidate_sizes(x_coded, y, base_terms, cand_terms, extra_old)
     if np.any(sigma <= 0):
         raise RsmInputError("the existing runs fit exactly (no noise left): the separation is undefined")
     G0 = model_matrix(grid, base_terms)
     GZ = model_matrix(grid, cand_terms, with_intercept=False)
     X0_old = model_matrix(x_coded, base_terms)
     Z_old = model_matrix(x_coded, cand_terms, with_intercept=False)
+    if extra_old is not None:
+        X0_old = np.hstack([X0_old, extra_old])
+    E_new = np.zeros((n_new, 0)) if extra_new is None else np.asarray(extra_new, float)
 
     def score(idx):
-        X0 = np.vstack([X0_old, G0[idx]])
+        X0 = np.vstack([X0_old, np.hstack([G0[idx], E_new])])
         Z = np.vstack([Z_old, GZ[idx]])
         return _criterion(non_centralities(X0, Z, sizes, sigma))
 
@@ -155,8 +180,9 @@ def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Ter
         if current > best:
             best, best_idx = current, idx.copy()
     new = grid[best_idx]
-    lam_before = non_centralities(X0_old, Z_old, sizes, sigma)
-    X0_all = np.vstack([X0_old, G0[best_idx]])
+    X0_before = _without_empty_columns(X0_old)
+    lam_before = non_centralities(X0_before, Z_old, sizes, sigma)
+    X0_all = np.vstack([X0_old, np.hstack([G0[best_idx], E_new])])
     Z_all = np.vstack([Z_old, GZ[best_idx]])
     lam_after = non_centralities(X0_all, Z_all, sizes, sigma)
     df2 = len(X0_all) - np.linalg.matrix_rank(X0_all) - 2
@@ -173,5 +199,5 @@ def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Ter
             pairs.append(PairSeparation(i, j, float(lam_before[i, j]), float(lam_after[i, j]), power, int(df2)))
     off = ~np.isnan(lam_after)
     return DiscriminationDesign(new, sizes, sigma, tuple(pairs), float(np.nanmin(lam_before)),
-                                float(lam_after[off].min()), canonical_correlations(X0_old, Z_old),
+                                float(lam_after[off].min()), canonical_correlations(X0_before, Z_old),
                                 canonical_correlations(X0_all, Z_all), starts)

@@ -1,6 +1,13 @@
 """The runs to make next when ``rsm diagnose`` stopped on an ambiguous group: read the diagnosis
 and its data back into arrays, and choose new runs that tell the group's candidate terms apart
-(``rsm.designs.discriminate``: T-optimal, maximin over pairs of candidates)."""
+(``rsm.designs.discriminate``: T-optimal, maximin over pairs of candidates).
+
+The base model is the one the group is ambiguous *in*: the diagnosis's base order plus what it added
+before it stopped (terms; a block, whose existing levels keep their intercepts while the new runs
+form a block of their own; a run-order drift, continued over the new runs in the order written; a
+response transform), on the runs it used (outlying runs it left out stay out). A covariate it added
+is refused: its values at runs not yet made are unknown. ``--new-block`` without an added block
+still gives the new runs an intercept of their own (made on another day)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -26,10 +33,39 @@ class AmbiguityProblem:
     candidate_labels: tuple[str, ...]
     data_path: str
     next_run_label: int
+    added_terms: tuple[Term, ...] = ()
+    extra_old: np.ndarray | None = None      # (n, e) block / drift columns at the existing runs
+    extra_names: tuple[str, ...] = ()
+    block_column: str | None = None          # the new runs' block: its column in the CSV ...
+    new_block: object = None                 # ... and label (None: the new runs are in no block)
+    order_column: str | None = None          # a run-order drift in the model: its column ...
+    order_drifts: tuple[str, ...] = ()       # ... "linear" / "quadratic" ...
+    order_last: float = 0.0                  # ... the last existing position ...
+    order_mid: float = 0.0                   # ... and the centre of the quadratic drift
+    transform: str | None = None             # Box-Cox name the response was transformed by
+    left_out_runs: tuple = ()                # the diagnosis's outlying runs, left out here too
+    carried: tuple[str, ...] = ()            # labels of the diagnosis's added effects in the base
 
     @property
     def base_terms(self) -> list[Term]:
-        return model_terms(len(self.factors), self.base_order)
+        return model_terms(len(self.factors), self.base_order) + list(self.added_terms)
+
+    def new_order(self, n_new: int) -> np.ndarray:
+        """The new runs' places in the run order: after the existing ones, in the order written."""
+        return self.order_last + np.arange(1, n_new + 1, dtype=float)
+
+    def extra_new(self, n_new: int) -> np.ndarray | None:
+        """(n_new, e) block / drift columns at the new runs, matching ``extra_old``."""
+        if self.extra_old is None:
+            return None
+        cols = []
+        if self.new_block is not None:
+            n_old_levels = sum(1 for nm in self.extra_names if nm.startswith(f"{self.block_column}["))
+            cols += [np.zeros(n_new)] * (n_old_levels - 1) + [np.ones(n_new)]
+        t = self.new_order(n_new)
+        for drift in self.order_drifts:
+            cols.append(t if drift == "linear" else (t - self.order_mid) ** 2)
+        return np.column_stack(cols)
 
 
 def _response_doc(doc: dict, response: str | None) -> tuple[str, dict]:
@@ -65,8 +101,11 @@ def locate_data(doc: dict, diagnosis_path: str | Path) -> Path:
 
 
 def ambiguity_problem(doc: dict, data, data_path: str, response: str | None = None,
-                      group: int = 1) -> AmbiguityProblem:
-    """The ``group``-th (1-based) ambiguous group of ``response`` in the diagnosis ``doc``, on ``data``."""
+                      group: int = 1, new_block=None) -> AmbiguityProblem:
+    """The ``group``-th (1-based) ambiguous group of ``response`` in the diagnosis ``doc``, on ``data``
+    (rsm run's results: only ``ok`` runs, as the diagnosis used); ``new_block``: the new runs'
+    block label (None: the next one when the diagnosis added a block, else no block)."""
+    from ..fit.data import finished_runs, run_numbers
     from .core import _numeric
 
     inputs = doc.get("inputs")
@@ -99,19 +138,97 @@ def ambiguity_problem(doc: dict, data, data_path: str, response: str | None = No
     for col in names + [name]:
         if col not in data.columns:
             raise RsmInputError(f"column {col!r} of the diagnosis is not in {data_path}")
-    x = np.column_stack([_numeric(data[n], f"factor {n}") for n in names])
-    y = _numeric(data[name], f"response {name}")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise RsmInputError(f"{data_path} has empty or non-finite factor or response cells")
-    x_coded = np.column_stack([f.code(x[:, j]) for j, f in enumerate(factors)])
-    label = len(y) + 1
+    label = len(data) + 1
     if "run" in data.columns:
         import pandas as pd
         runs = pd.to_numeric(data["run"], errors="coerce")
         if runs.notna().all():
             label = int(runs.max()) + 1
-    return AmbiguityProblem(name, tuple(factors), x_coded, y, base, terms, tuple(m.get("label", "") for m in members),
-                            str(data_path), label)
+    raw = data
+    data, not_ok = finished_runs(raw)                 # as rsm diagnose: runs that did not finish are out
+    labels = run_numbers(raw)[raw["status"].astype(str).to_numpy() == "ok"] if len(not_ok) else \
+        np.arange(1, len(data) + 1)
+    finished = data
+    keep = np.ones(len(data), bool)
+    if int(body.get("n_runs_used", len(data))) < int(body.get("n_runs", len(data))):
+        for o in body.get("outliers") or []:          # the diagnosis searched without them
+            keep &= labels != o.get("run")
+    data = data[keep].reset_index(drop=True)
+    left_out = tuple(int(v) for v in labels[~keep])
+    x = np.column_stack([_numeric(data[n], f"factor {n}") for n in names])
+    y = _numeric(data[name], f"response {name}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise RsmInputError(f"{data_path} has empty or non-finite factor or response cells")
+    x_coded = np.column_stack([f.code(x[:, j]) for j, f in enumerate(factors)])
+    carried = _carried(body.get("effects") or [], data, names, y, raw, finished, new_block)
+    return AmbiguityProblem(name, tuple(factors), x_coded, carried.pop("y"), base, terms,
+                            tuple(m.get("label", "") for m in members), str(data_path), label,
+                            left_out_runs=left_out, **carried)
+
+
+def _carried(effects: list, data, names: list, y: np.ndarray, raw, finished, new_block) -> dict:
+    """The diagnosis's added effects as AmbiguityProblem fields: terms, block and drift columns, transform
+    (``data``: the runs used; ``finished``: before the outliers were left out; ``raw``: every row)."""
+    from ..designs.block_labels import block_label, new_block_label
+    from .candidates.transforms import POWERS, forward
+
+    out = {"added_terms": [], "carried": [], "y": y}
+    extra, extra_names = [], []
+    block_column, drifts = None, []
+    for e in effects:
+        kind, lab = e.get("kind"), e.get("label", "?")
+        if kind == "term" and e.get("term"):
+            out["added_terms"].append(term_from_dict(e["term"], names))
+        elif kind == "block" and e.get("column") in data.columns:
+            block_column = e["column"]
+        elif kind == "run_order" and e.get("column") in data.columns:
+            drifts.append("quadratic" if "quadratic" in lab else "linear")
+            out["order_column"] = e["column"]
+        elif kind == "transform" and e.get("transform") in POWERS:
+            if not np.all(y > 0):
+                raise RsmInputError(f"the diagnosis transformed the response ({lab}), but it has values <= 0 here")
+            out["y"] = forward(y, POWERS[e["transform"]])
+            out["transform"] = e["transform"]
+        elif kind == "covariate":
+            raise RsmInputError(f"the diagnosis added covariate {lab}: its values at runs not yet made are unknown, "
+                                "so rsm augment cannot choose runs with it in the model")
+        else:
+            raise RsmInputError(f"the diagnosis added {lab} ({kind}), which rsm augment cannot carry into the new runs "
+                                "(its column is not in the data?)")
+        out["carried"].append(lab)
+    if block_column is not None or new_block is not None:
+        column = block_column or "block"
+        levels = sorted({str(v) for v in data[block_column]}) if block_column else []
+        existing = {block_label(v) for v in raw[column]} if column in raw.columns else set()
+        label = new_block_label(existing, new_block, holder="the data")
+        for lev in levels[1:]:
+            extra.append((data[block_column].astype(str).to_numpy() == lev).astype(float))
+            extra_names.append(f"{column}[{lev}]")
+        extra.append(np.zeros(len(data)))                 # the new runs' own block
+        extra_names.append(f"{column}[{label}]")
+        out.update(block_column=column, new_block=label)
+    if drifts:
+        col = out["order_column"]
+        t_done = _numeric_column(finished, col)        # the diagnosis centred the drift on these
+        t = _numeric_column(data, col)
+        out.update(order_drifts=tuple(drifts), order_last=float(np.max(_numeric_column(raw, col))),
+                   order_mid=0.5 * float(t_done.min() + t_done.max()))
+        for d in drifts:
+            extra.append(t if d == "linear" else (t - out["order_mid"]) ** 2)
+            extra_names.append(f"{col} ({d} drift)")
+    out["added_terms"] = tuple(out["added_terms"])
+    out["carried"] = tuple(out["carried"])
+    if extra:
+        out.update(extra_old=np.column_stack(extra), extra_names=tuple(extra_names))
+    return out
+
+
+def _numeric_column(df, col: str) -> np.ndarray:
+    import pandas as pd
+    v = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+    if not np.all(np.isfinite(v)):
+        raise RsmInputError(f"order column {col!r} has empty or non-numeric cells")
+    return v
 
 
 def choose_runs(problem: AmbiguityProblem, n_new: int, constraints=(), levels: int | None = None,
@@ -127,4 +244,5 @@ def choose_runs(problem: AmbiguityProblem, n_new: int, constraints=(), levels: i
     k = len(problem.factors)
     grid = candidate_grid(k, levels or (5 if k <= 4 else 3), constraints, problem.factors)
     return discriminating_runs(problem.x_coded, problem.y, problem.base_terms, list(problem.candidate_terms), n_new,
-                               grid, starts=starts, seed=seed)
+                               grid, starts=starts, seed=seed, extra_old=problem.extra_old,
+                               extra_new=problem.extra_new(n_new))

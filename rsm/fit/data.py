@@ -105,6 +105,16 @@ def design_arrays(df: pd.DataFrame, factors: list[Factor], response: str) -> tup
     return x, y
 
 
+def run_numbers(rows: pd.DataFrame) -> np.ndarray:
+    """The runs' numbers: the ``run`` column of rsm run's results when it holds integers, else
+    the row's position in the file (1-based)."""
+    if "run" in rows.columns:
+        run = pd.to_numeric(rows["run"], errors="coerce")
+        if run.notna().all() and (run == run.round()).all():
+            return run.astype(int).to_numpy()
+    return rows.index.to_numpy() + 1
+
+
 def finished_runs(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
     """(runs to fit, runs left out): results from ``rsm run`` carry a ``status`` column, and only
     ``ok`` runs have responses; failed or unseparated runs are left out of the fit, not imputed."""

@@ -17,7 +17,10 @@ DESCRIPTION = (
     "runs inside the factor ranges (and any --constraint) that maximise the smallest non-centrality of the F test "
     "between two candidates (T-optimality on what of one candidate the base model plus the other cannot fit, "
     "maximin over ordered pairs). Writes the new runs, in actual units, as a design CSV with its factor sidecar, "
-    "and reports the expected separation (non-centrality and power) before and after.")
+    "and reports the expected separation (non-centrality and power) before and after. The base model is the one the "
+    "group is ambiguous in: the diagnosis's base order plus the terms, block, run-order drift or transform it added "
+    "before it stopped, on the runs it used; when it added a block, the new runs form a block of their own (written "
+    "in that column; label: --new-block, else the next number or 'augment').")
 
 
 def add_arguments(p):
@@ -33,6 +36,9 @@ def add_arguments(p):
                    help="grid levels per factor of the candidate runs (5 up to 4 factors, else 3)")
     p.add_argument("--starts", type=int, default=5, help="seeded random starts of the exchange (5)")
     p.add_argument("--seed", type=int, default=0, help="seed of the starts (0)")
+    p.add_argument("--new-block", metavar="LABEL",
+                   help="the new runs' block label; without a block effect in the diagnosis, the new runs are "
+                        "then given an intercept of their own too (made on another day), in a column 'block'")
     add_force_option(p)
     add_json_option(p)
 
@@ -58,7 +64,7 @@ def run(args) -> int:
     data_path = Path(args.data) if args.data else locate_data(doc, path)
     if data_path.resolve() == out.resolve():
         raise RsmInputError("-o must differ from the data file: existing runs are never overwritten")
-    problem = ambiguity_problem(doc, read_csv(data_path), str(data_path), args.response, args.group)
+    problem = ambiguity_problem(doc, read_csv(data_path), str(data_path), args.response, args.group, args.new_block)
     constraints = []
     if args.constraint:
         from ...constraints import parse_constraint
@@ -70,12 +76,19 @@ def run(args) -> int:
     table = pd.DataFrame({"run": range(problem.next_run_label, problem.next_run_label + args.runs)})
     for j, f in enumerate(problem.factors):
         table[f.name] = f.decode(result.new_coded[:, j])
+    if problem.order_column and problem.order_column not in table.columns:
+        table[problem.order_column] = problem.new_order(args.runs)
+    if problem.new_block is not None:
+        table[problem.block_column] = [problem.new_block] * args.runs
     write_text_atomic(out, table.to_csv(index=False, float_format="%.10g"))
     write_sidecar(out, list(problem.factors))
     labels = problem.candidate_labels
     summary = {
         "path": str(out), "response": problem.response, "data_path": problem.data_path,
         "existing_runs": int(len(problem.y)), "new_runs": int(args.runs), "base": problem.base_order,
+        "base_added": list(problem.carried), "base_extra_columns": list(problem.extra_names),
+        "transform": problem.transform, "left_out_runs": list(problem.left_out_runs),
+        "new_block": problem.new_block, "block_column": problem.block_column,
         "candidates": [{"label": lab, "size_coded": float(s), "sigma": float(sd)}
                        for lab, s, sd in zip(labels, result.sizes, result.sigma)],
         "criterion": "T (maximin over ordered pairs of the non-centrality of the 1-df F test of the true candidate "
@@ -89,6 +102,13 @@ def run(args) -> int:
         "runs": table.to_dict(orient="records"), **provenance(args)}
     write_json_output(args, summary)
     say(args, f"wrote {out}: {args.runs} new run(s) for {problem.response} to tell apart {' / '.join(labels)}")
+    if problem.carried:
+        say(args, f"  base model: {problem.base_order} + {', '.join(problem.carried)} (added by the diagnosis)")
+    if problem.new_block is not None:
+        say(args, f"  the new runs are block {problem.new_block} of column {problem.block_column}, with an intercept "
+                  "of their own")
+    if problem.left_out_runs:
+        say(args, f"  run(s) {', '.join(map(str, problem.left_out_runs))} left out, as the diagnosis left them out")
     for p in summary["pairs"]:
         say(args, f"  if {p['true']} is true, against {p['rival']}: non-centrality {p['noncentrality_before']:.3g} -> "
                   f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at 0.05)")

@@ -62,7 +62,7 @@ def run(args) -> int:
     from ...diagnose.core import build_diagnosis_problem, run as run_diagnosis
     from ...diagnose.report import json_document, markdown
     from ...diagnose.select import SelectConfig
-    from ...fit.data import finished_runs, read_csv, require_columns, resolve_factors
+    from ...fit.data import finished_runs, read_csv, require_columns, resolve_factors, run_numbers
 
     if not 0 < args.alpha < 1:
         raise RsmInputError("--alpha must be between 0 and 1")
@@ -83,7 +83,7 @@ def run(args) -> int:
     df, left_out = finished_runs(raw)   # results of rsm run: only ok runs have responses
     if df.empty:
         raise RsmInputError(f"{args.data} has no run with status ok")
-    labels = _labels_of(raw)
+    labels = run_numbers(raw)
     ok = raw["status"].astype(str).to_numpy() == "ok" if len(left_out) else None
     run_labels = None if ok is None else labels[ok]   # (None: the runs are 1..n in the reports)
     require_columns(df, names, "factor")
@@ -153,17 +153,6 @@ def run(args) -> int:
     if not json_to_stdout(args):
         _print(diags, optimum)
     return 0
-
-
-def _labels_of(rows):
-    """The runs' numbers: the ``run`` column of rsm run's results when it holds integers, else
-    the row's position in the file (1-based)."""
-    import pandas as pd
-    if "run" in rows.columns:
-        run = pd.to_numeric(rows["run"], errors="coerce")
-        if run.notna().all() and (run == run.round()).all():
-            return run.astype(int).to_numpy()
-    return rows.index.to_numpy() + 1
 
 
 def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:

@@ -16,6 +16,7 @@ import numpy as np
 from ...errors import RsmInputError
 from ...terms import MODEL_ORDERS, model_terms
 from .. import pydoe_backend
+from ..block_labels import block_label, new_block_label
 from ..generated import Generated
 from ..optimal import candidate_grid, optimal_design
 
@@ -73,36 +74,8 @@ def _existing_runs(path, factors):
     if "block" in df.columns:
         if df["block"].isna().any():
             raise RsmInputError(f"--augment {path}: a block cell is empty")
-        blocks = tuple(_block_label(v) for v in df["block"])
+        blocks = tuple(block_label(v) for v in df["block"])
     return actual, labels, blocks
-
-
-def _block_label(value):
-    """A block label as written: whole numbers as int (1, not 1.0), anything else as text."""
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)) and float(value).is_integer():
-        return int(value)
-    return str(value)
-
-
-def _new_block_label(existing, requested):
-    """The label of the new runs' block: ``requested`` (a number if it reads as a whole number),
-    else the next whole number after the existing ones, else ``augment``."""
-    if requested is not None:
-        text = str(requested).strip()
-        if not text:
-            raise RsmInputError("--new-block needs a label")
-        label = int(text) if text.lstrip("-").isdigit() else text
-        if str(label) in {str(v) for v in existing}:  # 1 and '1' are the same block in a CSV
-            raise RsmInputError(f"--new-block {text}: the existing design already has a block {text}")
-        return label
-    numbers = [v for v in existing if isinstance(v, int)]
-    if len(numbers) == len(existing):
-        return max(numbers) + 1
-    if "augment" in existing:
-        raise RsmInputError("the existing design has a block 'augment'; name the new one with --new-block LABEL")
-    return "augment"
 
 
 def generate(factors, options):
@@ -135,7 +108,7 @@ def generate(factors, options):
         if fixed_blocks is None and options.new_block is not None:
             fixed_blocks = (1,) * len(fixed_actual)
         if fixed_blocks is not None:
-            new_label = _new_block_label(set(fixed_blocks), options.new_block)
+            new_label = new_block_label(set(fixed_blocks), options.new_block)
             block_labels = fixed_blocks + (new_label,) * options.runs
     extra = []
     if fixed is None and order in DEGREE and len(cands) <= 2000:
