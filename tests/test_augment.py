@@ -257,3 +257,11 @@ def test_a_covariate_the_diagnosis_added_is_refused_as_unknown_at_new_runs(diagn
     _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
                      "added covariate temperature")
     assert not (tmp_path / "x.csv").exists()
+
+
+def test_a_diagnosis_with_malformed_run_counts_is_refused_in_one_line(diagnosed, rsm_cli, tmp_path):
+    doc = json.loads((diagnosed / "diag.json").read_text())
+    doc["n_runs_used"] = "many"
+    (tmp_path / "d.json").write_text(json.dumps(doc))
+    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
+                     "malformed")

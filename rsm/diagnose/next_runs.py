@@ -150,9 +150,14 @@ def ambiguity_problem(doc: dict, data, data_path: str, response: str | None = No
         np.arange(1, len(data) + 1)
     finished = data
     keep = np.ones(len(data), bool)
-    if int(body.get("n_runs_used", len(data))) < int(body.get("n_runs", len(data))):
-        for o in body.get("outliers") or []:          # the diagnosis searched without them
-            keep &= labels != o.get("run")
+    try:
+        searched_without = int(body.get("n_runs_used", len(data))) < int(body.get("n_runs", len(data)))
+        outlying = [o.get("run") for o in body.get("outliers") or []]
+    except (TypeError, ValueError, AttributeError):
+        raise RsmInputError("the diagnosis's n_runs, n_runs_used or outliers are malformed") from None
+    if searched_without:
+        for run in outlying:                          # the diagnosis searched without them
+            keep &= labels != run
     data = data[keep].reset_index(drop=True)
     left_out = tuple(int(v) for v in labels[~keep])
     x = np.column_stack([_numeric(data[n], f"factor {n}") for n in names])
@@ -176,6 +181,8 @@ def _carried(effects: list, data, names: list, y: np.ndarray, raw, finished, new
     extra, extra_names = [], []
     block_column, drifts = None, []
     for e in effects:
+        if not isinstance(e, dict):
+            raise RsmInputError("the diagnosis's effects are malformed (each must be an object)")
         kind, lab = e.get("kind"), e.get("label", "?")
         if kind == "term" and e.get("term"):
             out["added_terms"].append(term_from_dict(e["term"], names))
