@@ -37,7 +37,8 @@ class AmbiguityProblem:
     extra_old: np.ndarray | None = None      # (n, e) block / drift columns at the existing runs
     extra_names: tuple[str, ...] = ()
     block_column: str | None = None          # the new runs' block: its column in the CSV ...
-    new_block: object = None                 # ... and label (None: the new runs are in no block)
+    new_block: object = None                 # ... and label (None: the new runs are in no block) ...
+    block_width: int = 0                     # ... and its columns in extra_old (old levels after the first, new)
     order_column: str | None = None          # a run-order drift in the model: its column ...
     order_drifts: tuple[str, ...] = ()       # ... "linear" / "quadratic" ...
     order_last: float = 0.0                  # ... the last existing position ...
@@ -60,8 +61,7 @@ class AmbiguityProblem:
             return None
         cols = []
         if self.new_block is not None:
-            n_old_levels = sum(1 for nm in self.extra_names if nm.startswith(f"{self.block_column}["))
-            cols += [np.zeros(n_new)] * (n_old_levels - 1) + [np.ones(n_new)]
+            cols += [np.zeros(n_new)] * (self.block_width - 1) + [np.ones(n_new)]
         t = self.new_order(n_new)
         for drift in self.order_drifts:
             cols.append(t if drift == "linear" else (t - self.order_mid) ** 2)
@@ -213,7 +213,7 @@ def _carried(effects: list, data, names: list, y: np.ndarray, raw, finished, new
             extra_names.append(f"{column}[{lev}]")
         extra.append(np.zeros(len(data)))                 # the new runs' own block
         extra_names.append(f"{column}[{label}]")
-        out.update(block_column=column, new_block=label)
+        out.update(block_column=column, new_block=label, block_width=len(extra))
     if drifts:
         col = out["order_column"]
         t_done = _numeric_column(finished, col)        # the diagnosis centred the drift on these
