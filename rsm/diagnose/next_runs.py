@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import RsmInputError
 from ..factors import Factor, factors_from_dicts
 from ..terms import MODEL_ORDERS, Term, model_terms, term_from_dict
+from .candidates.run_order import drift_centre, drift_column
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +64,7 @@ class AmbiguityProblem:
         if self.new_block is not None:
             cols += [np.zeros(n_new)] * (self.block_width - 1) + [np.ones(n_new)]
         t = self.new_order(n_new)
-        for drift in self.order_drifts:
-            cols.append(t if drift == "linear" else (t - self.order_mid) ** 2)
+        cols += [drift_column(t, kind, self.order_mid) for kind in self.order_drifts]
         return np.column_stack(cols)
 
 
@@ -219,9 +219,9 @@ def _carried(effects: list, data, names: list, y: np.ndarray, raw, finished, new
         t_done = _numeric_column(finished, col)        # the diagnosis centred the drift on these
         t = _numeric_column(data, col)
         out.update(order_drifts=tuple(drifts), order_last=float(np.max(_numeric_column(raw, col))),
-                   order_mid=0.5 * float(t_done.min() + t_done.max()))
+                   order_mid=drift_centre(t_done))
         for d in drifts:
-            extra.append(t if d == "linear" else (t - out["order_mid"]) ** 2)
+            extra.append(drift_column(t, d, out["order_mid"]))
             extra_names.append(f"{col} ({d} drift)")
     out["added_terms"] = tuple(out["added_terms"])
     out["carried"] = tuple(out["carried"])

@@ -6,6 +6,18 @@ import numpy as np
 from .base import Candidate, LibraryContext
 
 KIND = "run_order"
+DRIFTS = ("linear", "quadratic")
+
+
+def drift_centre(t: np.ndarray) -> float:
+    """The quadratic drift's centre: the middle of the order's range (a fixed point, so runs added
+    later get the same column)."""
+    return 0.5 * float(np.min(t) + np.max(t))
+
+
+def drift_column(t: np.ndarray, kind: str, centre: float) -> np.ndarray:
+    """The drift's column at run positions ``t``: ``t`` (linear) or ``(t - centre)^2`` (quadratic)."""
+    return t if kind == "linear" else (t - centre) ** 2
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
@@ -13,11 +25,10 @@ def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
         return []
     t = np.asarray(ctx.order, dtype=float)
     name = ctx.order_column
-    lin = t[:, None]
-    # centred on the middle of the order's range (a fixed point, so new runs get the same column)
-    quad = ((t - 0.5 * (t.min() + t.max())) ** 2)[:, None]
+    centre = drift_centre(t)
     out = []
-    for label, col in ((f"{name} (linear drift)", lin), (f"{name} (quadratic drift)", quad)):
+    for kind in DRIFTS:
+        label, col = f"{name} ({kind} drift)", drift_column(t, kind, centre)[:, None]
         key = f"run_order:{label}"
         if np.ptp(t) == 0:
             out.append(Candidate(KIND, label, key, column=name, skip_reason="run order is constant"))
