@@ -8,6 +8,12 @@ first, its parameter(s) recovered within 15%, the held-out weighted RMSE halved;
 (the default solver plus noise) how often anything is added. Clopper-Pearson 95% intervals and
 the wall time of each loop. Writes reports/calibrate_rates.md.
 
+A further cell plants an effect where the conditions cannot tell it from another: the tensile
+test's one condition (a pure pull along the stalk, 90 deg at 5 mm/s) measured on AMBIGUOUS_SPECIMENS
+specimens (each its own group). There a larger layer (layer_area) and a layer strengthened by the
+rate (layer_rate, one rate, so one strength factor) raise the peak force and the time to it alike;
+the loop, given just that pair, must report them ambiguous and add neither.
+
 Every solve goes through one rsm.runs store (results/bench_calibrate.sqlite, gitignored), so the
 seed-independent solves (the planted and default models at the conditions, the scan grids that
 start each fit) are solved once and reused by every seed and by a rerun.
@@ -24,6 +30,7 @@ Environment (defaults are the reduced measurement; the issue's target is 10 seed
   CALIBRATE_BENCH_FOLDS    held-out groups: 'angle' (default; leave one angle band out, 4 bands, so
                            each fit is refitted 4 times, not 38) or 'condition' (one group per
                            condition, the issue's wording; about 10x the solves)
+  CALIBRATE_BENCH_AMBIGUOUS  data sets per planted effect of the ambiguous cell (CALIBRATE_BENCH_SEEDS)
   CALIBRATE_BENCH_MAX_EFFECTS  stop each loop after this many added effects (none: run it out; 1
                            measures "named first" at about half the cost, without the further-effect column)
   CALIBRATE_BENCH_WORKERS  solver processes (2)
@@ -61,6 +68,13 @@ PLANTED = {
     "branch_clamp": {"branch_clamp_compliance_rad_Nmm": 0.02},
     "grip_compliance": {"grip_axial_compliance_mm_N": 0.1, "grip_torsional_compliance_rad_Nmm": 0.02},
 }
+# The ambiguous cell. layer_area is planted at 1.1, not at 1.2 as above: at 1.2 the 90 deg peak
+# (16.4 N at coarse fidelity, base 11.1 N) is beyond what layer_rate reaches inside its bound
+# (0.15 per decade: ~14.9 N), so that bound tells the two apart.
+AMBIGUOUS_PAIR = ("layer_area", "layer_rate")
+AMBIGUOUS_PLANTED = {"layer_area": {"layer_area_ratio": 1.1}, "layer_rate": {"layer_rate_sensitivity": 0.08}}
+AMBIGUOUS_CONDITION = (90.0, 5.0, 0.0)
+AMBIGUOUS_SPECIMENS = 6
 ANGLE_BANDS_DEG = (20.0, 50.0, 75.0)   # band edges: [0, 20), [20, 50), [50, 75), [75, 90]
 RELATIVE_NOISE = 0.05
 
@@ -84,6 +98,11 @@ def score(effect: str, result) -> dict:
             "further": len(added) > 1}
 
 
+def called_ambiguous(result) -> bool:
+    """The ambiguous cell's outcome: the pair reported ambiguous and nothing added."""
+    return result.ambiguous == (tuple(sorted(AMBIGUOUS_PAIR)),) and not result.effects_added
+
+
 def wall_line(kind, ws):
     if not ws:
         return f"no {kind} loops"
@@ -92,7 +111,27 @@ def wall_line(kind, ws):
             f"{sum(x[1] for x in ws)} solves run, {sum(x[2] for x in ws)} reused")
 
 
-def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict) -> list:
+def ambiguous_lines(cfg: dict, ambiguous: dict, walls: dict) -> list:
+    if not cfg["n_ambiguous"]:
+        return []
+    values = "; ".join(f"{e}: " + ", ".join(f"{p} = {v:g}" for p, v in AMBIGUOUS_PLANTED[e].items())
+                       for e in AMBIGUOUS_PAIR)
+    angle, pull, twist = AMBIGUOUS_CONDITION
+    lines = ["", "## Two effects the conditions cannot tell apart", "",
+             f"Conditions: one, the tensile test's pure pull along the stalk ({angle:g} deg, {pull:g} mm/s, "
+             f"{twist:g} rad/s), measured on {AMBIGUOUS_SPECIMENS} specimens (one group each; force and time, "
+             f"the same noise). Candidates: {' and '.join(AMBIGUOUS_PAIR)} only. Planted: {values}. At one "
+             "rate, layer_rate is one strength factor, and a stronger layer and a larger one raise the peak "
+             "force and the time to it alike. Counted: the pair reported ambiguous and neither added.", "",
+             "| planted | reported ambiguous, none added |", "|---|---|"]
+    for effect in AMBIGUOUS_PAIR:
+        got = ambiguous[effect]
+        lines.append(f"| {effect} | {rate(sum(got), len(got))} |")
+    lines += ["", f"- Wall time: {wall_line('ambiguous-cell', walls['ambiguous'])}."]
+    return lines
+
+
+def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict, ambiguous: dict) -> list:
     table = ["| planted | named first | parameter(s) within 15% | held-out RMSE halved | all three | "
              "a further effect added |", "|---|---|---|---|---|---|"]
     for effect in cfg["effects"]:
@@ -120,7 +159,8 @@ def report(cfg: dict, outcomes: dict, nulls: list, walls: dict, solves: dict) ->
             f"- Wall time of one loop ({cfg['workers']} workers, nice {os.nice(0)}): "
             f"{wall_line('planted', walls['planted'])}; {wall_line('null', walls['null'])}. In all (with making "
             f"the data): {solves['solved']} solves run, {solves['reused']} reused from the store (seed-independent "
-            "solves, and a rerun's, are shared; a loop whose solves are all in the store takes seconds)."]
+            "solves, and a rerun's, are shared; a loop whose solves are all in the store takes seconds).",
+            *ambiguous_lines(cfg, ambiguous, walls)]
 
 
 def main() -> int:
@@ -139,7 +179,8 @@ def main() -> int:
            "folds": os.environ.get("CALIBRATE_BENCH_FOLDS", "angle"),
            "workers": int(os.environ.get("CALIBRATE_BENCH_WORKERS", "2")),
            "fidelity": os.environ.get("CALIBRATE_BENCH_FIDELITY", "coarse"),
-           "max_effects": int(max_effects) if max_effects else None}
+           "max_effects": int(max_effects) if max_effects else None,
+           "n_ambiguous": int(os.environ.get("CALIBRATE_BENCH_AMBIGUOUS", str(n_seeds)))}
     store_path = Path(os.environ.get("CALIBRATE_BENCH_STORE", str(ROOT / "results" / "bench_calibrate.sqlite")))
     store_path.parent.mkdir(parents=True, exist_ok=True)
     known = registry()
@@ -149,40 +190,56 @@ def main() -> int:
     cfg["n_conditions"] = len(conds)
 
     outcomes = {e: [] for e in effects}
-    nulls, walls = [], {"planted": [], "null": []}
+    nulls, walls = [], {"planted": [], "null": [], "ambiguous": []}
+    ambiguous = {e: [] for e in AMBIGUOUS_PAIR}
+    pair = tuple(from_solver_effect(known[n]) for n in AMBIGUOUS_PAIR)
     store = RunStore(store_path)
     try:
         with SolverPredictor(store, lambda: make_executor(workers=cfg["workers"]), fidelity=cfg["fidelity"]) as predictor:
             def one(planted: dict, seed: int, kind: str):
-                data = regroup(synthetic_measurements(predictor, conds, planted, seed=seed,
-                                                      relative_noise=RELATIVE_NOISE, resolution=RESOLUTION),
-                               cfg["folds"])
+                if kind == "ambiguous":
+                    data = synthetic_measurements(predictor, [AMBIGUOUS_CONDITION] * AMBIGUOUS_SPECIMENS, planted,
+                                                  seed=seed, relative_noise=RELATIVE_NOISE, resolution=RESOLUTION)
+                else:
+                    data = regroup(synthetic_measurements(predictor, conds, planted, seed=seed,
+                                                          relative_noise=RELATIVE_NOISE, resolution=RESOLUTION),
+                                   cfg["folds"])
                 s0, r0 = predictor.solved, predictor.reused
                 start = time.perf_counter()
-                result = calibrate(data, predictor, candidates, settings=settings)
+                result = calibrate(data, predictor, pair if kind == "ambiguous" else candidates,
+                                   settings=Settings(relative_noise=RELATIVE_NOISE) if kind == "ambiguous" else settings)
                 walls[kind].append((time.perf_counter() - start, predictor.solved - s0, predictor.reused - r0))
                 return result
 
             def solves():
                 return {"solved": predictor.solved, "reused": predictor.reused}
 
-            for seed in range(max(n_seeds, n_null)):
+            def write(**kw):
+                write_report(report(cfg, outcomes, nulls, walls, solves(), ambiguous), "calibrate_rates.md", **kw)
+
+            for seed in range(max(n_seeds, n_null, cfg["n_ambiguous"])):
                 for effect in effects if seed < n_seeds else ():
                     result = one(PLANTED[effect], 1000 + seed, "planted")
                     outcomes[effect].append(score(effect, result))
                     print(f"{effect} seed {seed}: added {[(a['effect'], a['parameters']) for a in result.effects_added]}, "
                           f"ambiguous {result.ambiguous}, wall {walls['planted'][-1][0]:.0f} s", flush=True)
-                    write_report(report(cfg, outcomes, nulls, walls, solves()), "calibrate_rates.md", echo=False)
+                    write(echo=False)
                 if seed < n_null:
                     result = one({}, 5000 + seed, "null")
                     nulls.append(bool(result.effects_added))
                     print(f"null seed {seed}: added {[a['effect'] for a in result.effects_added]}, "
                           f"wall {walls['null'][-1][0]:.0f} s", flush=True)
-                    write_report(report(cfg, outcomes, nulls, walls, solves()), "calibrate_rates.md", echo=False)
+                    write(echo=False)
+                for effect in AMBIGUOUS_PAIR if seed < cfg["n_ambiguous"] else ():
+                    result = one(AMBIGUOUS_PLANTED[effect], 3000 + seed, "ambiguous")
+                    ambiguous[effect].append(called_ambiguous(result))
+                    print(f"ambiguous cell, {effect} seed {seed}: ambiguous {result.ambiguous}, added "
+                          f"{[a['effect'] for a in result.effects_added]}, wall {walls['ambiguous'][-1][0]:.0f} s", flush=True)
+                    write(echo=False)
             final = solves()
     finally:
         store.close()
-    write_report(report(cfg, outcomes, nulls, walls, final), "calibrate_rates.md")
+    write_report(report(cfg, outcomes, nulls, walls, final, ambiguous), "calibrate_rates.md")
     return 0
 
 
