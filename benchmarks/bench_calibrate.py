@@ -196,18 +196,20 @@ def main() -> int:
     store = RunStore(store_path)
     try:
         with SolverPredictor(store, lambda: make_executor(workers=cfg["workers"]), fidelity=cfg["fidelity"]) as predictor:
+            # each kind of loop: its conditions (held-out groups), its candidates and its settings
+            cells = {"planted": (conds, True, candidates, settings), "null": (conds, True, candidates, settings),
+                     "ambiguous": ([AMBIGUOUS_CONDITION] * AMBIGUOUS_SPECIMENS, False, pair,
+                                   Settings(relative_noise=RELATIVE_NOISE))}
+
             def one(planted: dict, seed: int, kind: str):
-                if kind == "ambiguous":
-                    data = synthetic_measurements(predictor, [AMBIGUOUS_CONDITION] * AMBIGUOUS_SPECIMENS, planted,
-                                                  seed=seed, relative_noise=RELATIVE_NOISE, resolution=RESOLUTION)
-                else:
-                    data = regroup(synthetic_measurements(predictor, conds, planted, seed=seed,
-                                                          relative_noise=RELATIVE_NOISE, resolution=RESOLUTION),
-                                   cfg["folds"])
+                conditions, banded, cands, cell_settings = cells[kind]
+                data = synthetic_measurements(predictor, conditions, planted, seed=seed,
+                                              relative_noise=RELATIVE_NOISE, resolution=RESOLUTION)
+                if banded:
+                    data = regroup(data, cfg["folds"])
                 s0, r0 = predictor.solved, predictor.reused
                 start = time.perf_counter()
-                result = calibrate(data, predictor, pair if kind == "ambiguous" else candidates,
-                                   settings=Settings(relative_noise=RELATIVE_NOISE) if kind == "ambiguous" else settings)
+                result = calibrate(data, predictor, cands, settings=cell_settings)
                 walls[kind].append((time.perf_counter() - start, predictor.solved - s0, predictor.reused - r0))
                 return result
 
