@@ -26,10 +26,12 @@ import subprocess
 import sys
 import tempfile
 import time
+from contextlib import ExitStack
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BASELINE_COMMIT = "d34ceb3"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from baseline_tree import BASELINE_COMMIT, baseline_worktree  # noqa: E402
 CASES = [(60.0, 5.0, 0.0), (45.0, 5.0, 1.57)]
 FIDELITIES = ("coarse", "default", "fine")
 TARGET_RATIO = 20.0
@@ -136,13 +138,6 @@ def _steal_share(before, after):
     return d[7] / total if total and len(d) > 7 else None
 
 
-def _baseline_tree(tmp: Path) -> Path:
-    tree = tmp / "baseline"
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), BASELINE_COMMIT],
-                   check=True, capture_output=True)
-    return tree
-
-
 def _table6_cases():
     sys.path.insert(0, str(ROOT))
     from rsm.reference import read_table
@@ -157,8 +152,9 @@ def main() -> int:
     before = _machine()
     started = time.perf_counter()
     workers = {}
+    stack = ExitStack()   # the baseline worktree, removed after the workers that run in it close
     try:
-        base_tree = _baseline_tree(tmp) if with_base else None
+        base_tree = stack.enter_context(baseline_worktree(tmp)) if with_base else None
         # first-call costs, each in a fresh process: the compiled solver with an empty compile cache,
         # then with the cache it just wrote; the previous solver has no compile step
         cold_cache = str(tmp / "numba-cache")
@@ -195,11 +191,8 @@ def main() -> int:
     finally:
         for w in workers.values():
             w.close()
-        if with_base and (tmp / "baseline").exists():
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tmp / "baseline")],
-                           capture_output=True)
+        stack.close()
         shutil.rmtree(tmp, ignore_errors=True)
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "prune"], capture_output=True)
     after = _machine()
     lines = _report(first, runs, scaling, camp, repeats, before, after, time.perf_counter() - started, with_base)
     out = ROOT / "reports" / "bench_solver.md"

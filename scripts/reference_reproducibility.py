@@ -24,8 +24,9 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from baseline_tree import BASELINE_COMMIT, baseline_worktree  # noqa: E402
 REFERENCE = ROOT / "tests" / "data" / "solver_reference.json"
-BASELINE_COMMIT = "d34ceb3"
 COUNTS = ("steps", "rejected_steps", "newton_iterations")
 SAME_RTOL, FLIPPED_RTOL = 1e-9, 5e-3  # issue 12, acceptance 1
 
@@ -132,16 +133,9 @@ def main(argv=None) -> int:
     p = load_params()
     force_scale_N = p.layer_normal_strength_MPa * math.pi * (0.5 * p.stalk_diameter_mm) ** 2
     runs = json.loads(REFERENCE.read_text())["runs"]
-    with tempfile.TemporaryDirectory() as tmp:
-        tree = Path(tmp) / "baseline"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), BASELINE_COMMIT],
-                       check=True, capture_output=True)
-        try:
-            print(f"solving {len(runs)} runs with {BASELINE_COMMIT}'s solver ...", file=sys.stderr, flush=True)
-            old = solve_all(tree)
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)], capture_output=True)
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "prune"], capture_output=True)
+    with tempfile.TemporaryDirectory() as tmp, baseline_worktree(Path(tmp)) as tree:
+        print(f"solving {len(runs)} runs with {BASELINE_COMMIT}'s solver ...", file=sys.stderr, flush=True)
+        old = solve_all(tree)
     print("solving them with this checkout's solver ...", file=sys.stderr, flush=True)
     new = solve_all(ROOT)
     text = report({f"{BASELINE_COMMIT} (wrote the reference)": compare(runs, old, force_scale_N),
