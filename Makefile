@@ -2,6 +2,9 @@
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+# the suite runs on every core, up to 4 (pytest-xdist); a test file stays on one worker, so its
+# module fixtures are built once
+TEST_PARALLEL := -n auto --maxprocesses 4 --dist loadfile
 
 .PHONY: setup test test-fast demo bench clean
 
@@ -16,10 +19,10 @@ $(BIN)/rsm: pyproject.toml
 setup: $(BIN)/rsm
 
 test: $(BIN)/rsm
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q $(TEST_PARALLEL)
 
 test-fast: $(BIN)/rsm
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q $(TEST_PARALLEL) -m "not slow"
 
 demo: $(BIN)/rsm
 	bash scripts/demo.sh
