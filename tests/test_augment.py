@@ -221,21 +221,21 @@ def test_fewer_than_one_run_is_refused(diagnosed, rsm_cli):
                      "--runs must be at least 1")
 
 
-def test_a_diagnosis_without_an_ambiguous_group_is_refused(diagnosed, rsm_cli, tmp_path):
+def _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, edit, text):
+    """``edit`` the diagnosis JSON in place; augmenting from it is one line, exit 2, and writes nothing."""
     doc = json.loads((diagnosed / "diag.json").read_text())
-    doc["ambiguous"] = []
+    edit(doc)
     (tmp_path / "d.json").write_text(json.dumps(doc))
-    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
-                     "no ambiguous group")
+    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"), text)
     assert not (tmp_path / "x.csv").exists()
 
 
+def test_a_diagnosis_without_an_ambiguous_group_is_refused(diagnosed, rsm_cli, tmp_path):
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, lambda d: d.update(ambiguous=[]), "no ambiguous group")
+
+
 def test_a_diagnosis_from_before_inputs_were_recorded_is_refused(diagnosed, rsm_cli, tmp_path):
-    doc = json.loads((diagnosed / "diag.json").read_text())
-    del doc["inputs"]
-    (tmp_path / "d.json").write_text(json.dumps(doc))
-    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
-                     "does not record its data")
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, lambda d: d.pop("inputs"), "does not record its data")
 
 
 def test_an_infeasible_region_is_refused(diagnosed, rsm_cli, tmp_path):
@@ -251,17 +251,10 @@ def test_an_existing_output_is_not_overwritten(diagnosed, rsm_cli):
 
 
 def test_a_covariate_the_diagnosis_added_is_refused_as_unknown_at_new_runs(diagnosed, rsm_cli, tmp_path):
-    doc = json.loads((diagnosed / "diag.json").read_text())
-    doc["effects"] = [{"kind": "covariate", "label": "temperature", "column": "temperature"}]
-    (tmp_path / "d.json").write_text(json.dumps(doc))
-    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
-                     "added covariate temperature")
-    assert not (tmp_path / "x.csv").exists()
+    covariate = {"kind": "covariate", "label": "temperature", "column": "temperature"}
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, lambda d: d.update(effects=[covariate]),
+                                 "added covariate temperature")
 
 
 def test_a_diagnosis_with_malformed_run_counts_is_refused_in_one_line(diagnosed, rsm_cli, tmp_path):
-    doc = json.loads((diagnosed / "diag.json").read_text())
-    doc["n_runs_used"] = "many"
-    (tmp_path / "d.json").write_text(json.dumps(doc))
-    _one_line_exit_2(rsm_cli("augment", tmp_path / "d.json", "--runs", "4", "-o", tmp_path / "x.csv"),
-                     "malformed")
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, lambda d: d.update(n_runs_used="many"), "malformed")
