@@ -197,7 +197,8 @@ def main() -> int:
     try:
         with SolverPredictor(store, lambda: make_executor(workers=cfg["workers"]), fidelity=cfg["fidelity"]) as predictor:
             # each kind of loop: its conditions (held-out groups), its candidates and its settings
-            cells = {"planted": (conds, True, candidates, settings), "null": (conds, True, candidates, settings),
+            design_cell = (conds, True, candidates, settings)
+            cells = {"planted": design_cell, "null": design_cell,
                      "ambiguous": ([AMBIGUOUS_CONDITION] * AMBIGUOUS_SPECIMENS, False, pair,
                                    Settings(relative_noise=RELATIVE_NOISE))}
 
