@@ -229,3 +229,60 @@ def test_the_floor_leaves_the_relative_noise_draws_as_they_were():
     for a, b in zip(plain.rows, floored.rows):
         assert a.sd is None and b.sd is not None
         assert abs(a.value - b.value) < 6 * RESOLUTION[a.quantity]
+
+
+
+def _vanishing_at_90(params, inputs):
+    """The double, with an effect that lengthens the 90 deg times up to 1.6x (vanish 0-0.2) and
+    beyond 0.2 leaves them without a value (no separation)."""
+    out = ad.predict_point({k: v for k, v in params.items() if k != "vanish"}, inputs)
+    vanish = params.get("vanish", 0.0)
+    if inputs[0] == 90.0:
+        out["time_s"] = None if vanish > 0.2 else out["time_s"] * (1.0 + 3.0 * vanish)
+    return out
+
+
+def _vanishing_case():
+    from rsm.calibrate.effects import Effect, EffectParameter
+    from rsm.calibrate.predict import PointwisePredictor
+    # the 90 deg times are measured 3x the model's, tens of sd off
+    data = synthetic_measurements(ad.predictor(), conditions(), {}, seed=5, relative_noise=0.02)
+    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (3.0 if r.condition.angle_deg == 90
+                             and r.quantity == "time_s" else 1.0), None, None, r.source, r.group) for r in data.rows)
+    vanishing = Effect("vanishing", "longer, then no separation at 90 deg", (EffectParameter("vanish", 0.0, 1.0, 0.0),))
+    predictor = PointwisePredictor(_vanishing_at_90, {"force_N", "time_s", "failure_displacement_mm"})
+    return MeasurementSet("<x>", rows), predictor, vanishing
+
+
+def test_a_candidate_is_not_added_for_making_a_badly_predicted_row_lose_its_value():
+    # a row without a value costs MISSING_Z (10 sd) in a fit, less than these rows' misses, so the fit
+    # walks past vanish = 0.2 into no separation: that is no better fit, and the candidate is rejected
+    data, predictor, vanishing = _vanishing_case()
+    result = calibrate(data, predictor, (vanishing,), settings=Settings(relative_noise=0.02))
+    assert result.effects_added == ()
+    (rejected,) = result.rejected
+    assert rejected["effect"] == "vanishing" and "gives no value for line(s)" in rejected["reason"]
+    assert any(u["angle_deg"] == 90.0 and u["quantity"] == "time_s" for u in result.unexplained)
+
+
+def test_a_fit_starts_from_the_best_grid_point_that_keeps_every_predicted_row():
+    from rsm.calibrate.fitting import Problem
+    from rsm.calibrate.noise import noise_model
+    from rsm.calibrate.predict import Evaluator
+    data, predictor, vanishing = _vanishing_case()
+    y = np.array([r.value for r in data.rows])
+    problem = Problem(Evaluator(data, predictor), y, noise_model(data, 0.02).sigma, (vanishing,))
+    everything = np.ones(len(y), bool)
+    # 15 points over 0-1: 0.143 is the last that keeps the 90 deg times; unguarded, a lost row wins
+    assert problem.scan_start(np.zeros(1), slice(0, 1), 15, keep=everything)[0] == pytest.approx(2 / 14)
+    assert problem.scan_start(np.zeros(1), slice(0, 1), 15)[0] > 0.2
+
+
+def test_the_report_counts_the_rows_the_model_gives_no_value_for_beside_the_errors():
+    from rsm.calibrate.report import markdown
+    data, predictor, _ = _vanishing_case()
+    result = calibrate(data, predictor, (), base={"vanish": 0.5}, settings=Settings(relative_noise=0.02))
+    lost = sum(r.condition.angle_deg == 90.0 and r.quantity == "time_s" for r in data.rows)
+    assert result.error_before["time_s"]["missing"] == lost > 0
+    row = next(line for line in markdown(result.to_json()).splitlines() if line.startswith("| time_s |"))
+    assert f"no value: {lost} -> {lost}, held out {lost} -> {lost}" in row

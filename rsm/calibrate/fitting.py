@@ -67,12 +67,6 @@ class Problem:
         z = (predicted - self.y) / self.sigma
         return np.where(np.isnan(z), MISSING_Z, z)
 
-    def costs(self, states, mask=None) -> np.ndarray:
-        z = self.weighted(self.predict(states))
-        if mask is not None:
-            z = z[:, mask]
-        return np.sum(z ** 2, axis=1)
-
     def _steps(self, x):
         h = self.fd_step * self.scale
         return np.where(x + h > self.high, -h, h)
@@ -102,10 +96,11 @@ class Problem:
         return FitResult(res.x, float(np.sum(z[mask] ** 2)), pred, z, jac(res.x), bool(res.success),
                          str(res.message))
 
-    def scan_start(self, current: np.ndarray, new: slice, points: int) -> np.ndarray:
+    def scan_start(self, current: np.ndarray, new: slice, points: int, keep=None) -> np.ndarray:
         """A start for the fit: the best of a grid over the new effect's parameters (``new``),
         the others at ``current``, evaluated as one batch. Guards against a local minimum of a
-        nonlinear effect."""
+        nonlinear effect. ``keep`` (rows): when some grid points give a value for every one of
+        these rows, the best of those (a row without a value costs only MISSING_Z)."""
         grids = [np.linspace(lo, hi, points) for lo, hi in zip(self.low[new], self.high[new])]
         mesh = np.array(np.meshgrid(*grids, indexing="ij")).reshape(len(grids), -1).T
         states = []
@@ -113,7 +108,13 @@ class Problem:
             x = current.copy()
             x[new] = point
             states.append(x)
-        return states[int(np.argmin(self.costs(states)))]
+        predicted = self.predict(states)
+        costs = np.sum(self.weighted(predicted) ** 2, axis=1)
+        if keep is not None:
+            lost = np.isnan(predicted[:, np.asarray(keep, bool)]).any(axis=1)
+            if not lost.all():
+                costs = np.where(lost, np.inf, costs)
+        return states[int(np.argmin(costs))]
 
     def heldout(self, x_full: np.ndarray, groups: list[np.ndarray]) -> np.ndarray:
         """Each row's prediction by the model refitted without the row's group (leave one group

@@ -13,6 +13,12 @@ m candidates not yet in it:
    settings other than off, the model's continuous parameters refitted each time; it counts
    one degree of freedom per parameter.
 3. **Held-out test.** The leave-one-group-out weighted RMS error of M + C must be below M's.
+   **No lost predictions.** A row the model gives no value for (no separation within the run's
+   time, or a failed solve) counts in a fit as a residual of ``fitting.MISSING_Z`` sd, a floor
+   that keeps the least squares finite, not an estimate of the miss. So C is not added when its
+   fit, in sample or held out, gives no value for a row that M predicts: else a candidate that
+   makes a badly predicted row vanish would gain its residual (seen on the paper's data: a 125 mm
+   branch "explained" the lab's 90 deg failure displacement, 53 sd off, by no longer separating).
 4. The candidate that passes both with the smallest held-out error is **added**; the loop then
    repeats from M + C. It stops when no candidate passes (or at ``max_effects``).
 5. **Ambiguous.** When another candidate that passes both tests (noise and held-out) fits within
@@ -47,7 +53,8 @@ from .result import CalibrationResult, quantity_errors, residual_rows
 RULE = ("add the candidate with the lowest leave-one-group-out weighted RMS error among those whose "
         "drop in weighted residual sum of squares exceeds the chi-square(p) quantile at alpha/m "
         "(Bonferroni over the m candidates of the step) and whose held-out error is below the "
-        "current model's; report as ambiguous the candidates passing both tests whose residual sum is "
+        "current model's, and which, in sample and held out, gives a value for every row the current model "
+        "predicts; report as ambiguous the candidates passing both tests whose residual sum is "
         "within the chi-square(1) quantile at 1-alpha of the best one's")
 
 
@@ -80,6 +87,12 @@ class _Step:
 
 def _rms(z) -> float:
     return float(np.sqrt(np.mean(np.asarray(z) ** 2)))
+
+
+def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray) -> str:
+    """The data lines (comma-separated; '' if none) that ``current`` predicts and ``trial`` does not."""
+    lost = np.isnan(trial) & ~np.isnan(current)
+    return ", ".join(str(r.line) for r, gone in zip(data.rows, lost) if gone)
 
 
 def choose(steps, heldout: float, margin: float):
@@ -151,11 +164,17 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                     k = model.size
                     x_start = np.concatenate([fit.values, np.array(cand.off_values(), float)])
                     points = settings.scan_points_single if len(cand.parameters) == 1 else settings.scan_points
-                    x_start = step.trial.scan_start(x_start, slice(k, step.trial.size), points)
+                    x_start = step.trial.scan_start(x_start, slice(k, step.trial.size), points,
+                                                    keep=~np.isnan(fit.predicted))
                     step.fit = step.trial.fit(x_start)
             except RsmInputError as exc:
                 step.reason = str(exc)
                 step.fit = None
+                continue
+            lost = _lost_lines(data, fit.predicted, step.fit.predicted)
+            if lost:
+                step.reason = (f"its fit gives no value for line(s) {lost} (no separation or a failed solve), "
+                               "which the current model predicts: a residual it no longer has is not a better fit")
                 continue
             step.lr = max(0.0, fit.cost - step.fit.cost)
             dof = len(cand.parameters)
@@ -171,6 +190,11 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                 step.heldout_pred = heldout_choice(step.options, step.fit.values, groups)
             else:
                 step.heldout_pred = step.trial.heldout(step.fit.values, groups)
+            lost = _lost_lines(data, heldout_pred, step.heldout_pred)
+            if lost:
+                step.reason = (f"held out, it gives no value for line(s) {lost} (no separation or a failed solve), "
+                               "which the current model predicts held out")
+                continue
             step.heldout_rmse = _rms(step.trial.weighted(step.heldout_pred))
             if step.heldout_rmse >= heldout:
                 step.reason = (f"fits better in sample (drop {step.lr:.3g}) but its held-out error does not "

@@ -29,11 +29,12 @@ def markdown(result: dict, title: str = "Calibration") -> str:
     lines += [f"- {', '.join(a)}: explain the residual equally within noise" for a in result["ambiguous"]] or ["None."]
     lines += ["", "## Rejected", ""]
     lines += [f"- {r['effect']}: {r['reason']}" for r in result["rejected"]] or ["None."]
-    lines += ["", "## Error per quantity (before -> after; held-out = leave one group out)", "",
+    lines += ["", "## Error per quantity (before -> after; held-out = leave one group out; rows without a "
+                  "value, if any, are left out of the errors and counted beside the rows)", "",
               "| quantity | rows | RMSE | rel. RMSE | held-out RMSE | held-out rel. RMSE |", "|---|---|---|---|---|---|"]
     for q, b in result["error_before"].items():
         a = result["error_after"][q]
-        lines.append(f"| {q} | {b['rows']} | {_f(b['rmse'])} -> {_f(a['rmse'])} | {_f(b['rel_rmse'])} -> "
+        lines.append(f"| {q} | {_rows(b, a)} | {_f(b['rmse'])} -> {_f(a['rmse'])} | {_f(b['rel_rmse'])} -> "
                      f"{_f(a['rel_rmse'])} | {_f(b['heldout_rmse'])} -> {_f(a['heldout_rmse'])} | "
                      f"{_f(b['heldout_rel_rmse'])} -> {_f(a['heldout_rel_rmse'])} |")
     lines += ["", "## Unexplained residuals", ""]
@@ -88,3 +89,12 @@ def plot_residuals(result: dict, folder: Path) -> list[Path]:
         fig.tight_layout()
         paths.append(save_figure(fig, folder / f"calibrate_{q}_residuals.png", dpi=110))
     return paths
+
+
+def _rows(before: dict, after: dict) -> str:
+    """The row count, with the rows the model gave no value for (before -> after, held out) if any."""
+    counts = (before.get("missing", 0), after.get("missing", 0), before.get("heldout_missing", 0),
+              after.get("heldout_missing", 0))
+    if not any(counts):
+        return str(before["rows"])
+    return f"{before['rows']} (no value: {counts[0]} -> {counts[1]}, held out {counts[2]} -> {counts[3]})"
