@@ -77,6 +77,8 @@ AMBIGUOUS_CONDITION = (90.0, 5.0, 0.0)
 AMBIGUOUS_SPECIMENS = 6
 ANGLE_BANDS_DEG = (20.0, 50.0, 75.0)   # band edges: [0, 20), [20, 50), [50, 75), [75, 90]
 RELATIVE_NOISE = 0.05
+# the data sets' seeds: SEED_BASE[kind] + the seed index
+SEED_BASE = {"planted": 1000, "null": 5000, "ambiguous": 3000}
 
 
 def regroup(data, folds: str):
@@ -222,19 +224,19 @@ def main() -> int:
 
             for seed in range(max(n_seeds, n_null, cfg["n_ambiguous"])):
                 for effect in effects if seed < n_seeds else ():
-                    result = one(PLANTED[effect], 1000 + seed, "planted")
+                    result = one(PLANTED[effect], SEED_BASE["planted"] + seed, "planted")
                     outcomes[effect].append(score(effect, result))
                     print(f"{effect} seed {seed}: added {[(a['effect'], a['parameters']) for a in result.effects_added]}, "
                           f"ambiguous {result.ambiguous}, wall {walls['planted'][-1][0]:.0f} s", flush=True)
                     write(echo=False)
                 if seed < n_null:
-                    result = one({}, 5000 + seed, "null")
+                    result = one({}, SEED_BASE["null"] + seed, "null")
                     nulls.append(bool(result.effects_added))
                     print(f"null seed {seed}: added {[a['effect'] for a in result.effects_added]}, "
                           f"wall {walls['null'][-1][0]:.0f} s", flush=True)
                     write(echo=False)
                 for effect in AMBIGUOUS_PAIR if seed < cfg["n_ambiguous"] else ():
-                    result = one(AMBIGUOUS_PLANTED[effect], 3000 + seed, "ambiguous")
+                    result = one(AMBIGUOUS_PLANTED[effect], SEED_BASE["ambiguous"] + seed, "ambiguous")
                     ambiguous[effect].append(called_ambiguous(result))
                     print(f"ambiguous cell, {effect} seed {seed}: ambiguous {result.ambiguous}, added "
                           f"{[a['effect'] for a in result.effects_added]}, wall {walls['ambiguous'][-1][0]:.0f} s", flush=True)

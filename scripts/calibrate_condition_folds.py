@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_calibrate import PLANTED, RELATIVE_NOISE, regroup, score  # noqa: E402
+from bench_calibrate import PLANTED, RELATIVE_NOISE, SEED_BASE, regroup, score  # noqa: E402
 from rsm.calibrate.effects import from_solver_effect  # noqa: E402
 from rsm.calibrate.loop import Settings, calibrate  # noqa: E402
 from rsm.calibrate.solver_backend import SolverPredictor  # noqa: E402
@@ -31,7 +31,6 @@ from rsm.runs import RunStore  # noqa: E402
 from rsm.runs.executors import make_executor  # noqa: E402
 
 CANDIDATES = ("layer_area", "layer_rate", "fruit_weight", "stalk_eccentricity", "branch_clamp")  # the bench's table
-PLANTED_SEED0, NULL_SEED0 = 1000, 5000  # the bench's seed offsets
 
 
 def parse(arg: str) -> tuple[str, int]:
@@ -58,9 +57,9 @@ def main(argv: list[str]) -> int:
     try:
         with SolverPredictor(store, lambda: make_executor(workers=2), fidelity="coarse") as pr:
             for effect, seed in loops:
-                planted = {} if effect == "null" else PLANTED[effect]
-                base = NULL_SEED0 if effect == "null" else PLANTED_SEED0
-                data = synthetic_measurements(pr, design_conditions(), planted, seed=base + seed,
+                kind = "null" if effect == "null" else "planted"
+                planted = {} if kind == "null" else PLANTED[effect]
+                data = synthetic_measurements(pr, design_conditions(), planted, seed=SEED_BASE[kind] + seed,
                                               relative_noise=RELATIVE_NOISE, resolution=RESOLUTION)
                 for folds in ("angle", "condition"):
                     start, solved0 = time.perf_counter(), pr.solved

@@ -231,7 +231,6 @@ def test_the_floor_leaves_the_relative_noise_draws_as_they_were():
         assert abs(a.value - b.value) < 6 * RESOLUTION[a.quantity]
 
 
-
 def _vanishing_at_90(params, inputs):
     """The double, with an effect that lengthens the 90 deg times up to 1.6x (vanish 0-0.2) and
     beyond 0.2 leaves them without a value (no separation)."""
