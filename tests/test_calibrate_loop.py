@@ -264,6 +264,31 @@ def test_a_candidate_is_not_added_for_making_a_badly_predicted_row_lose_its_valu
     assert any(u["angle_deg"] == 90.0 and u["quantity"] == "time_s" for u in result.unexplained)
 
 
+def _refused_at_90(params, inputs):
+    """``_vanishing_at_90`` as a solver reports it: a status and a reason with the missing value."""
+    out = _vanishing_at_90(params, inputs)
+    if out["time_s"] is None:
+        out.update(status="failed", reason="the solver refuses vanish > 0.2")
+    return out
+
+
+def test_a_refused_candidate_names_each_lost_line_with_the_solvers_reason():
+    from rsm.calibrate.predict import PointwisePredictor
+    data, _, vanishing = _vanishing_case()
+    predictor = PointwisePredictor(_refused_at_90, {"force_N", "time_s", "failure_displacement_mm"})
+    result = calibrate(data, predictor, (vanishing,), settings=Settings(relative_noise=0.02))
+    (rejected,) = result.rejected
+    lines = [str(r.line) for r in data.rows if r.condition.angle_deg == 90.0 and r.quantity == "time_s"]
+    assert f"line(s) {', '.join(lines)} (failed: the solver refuses vanish > 0.2)" in rejected["reason"]
+
+
+def test_a_closed_form_model_without_a_status_is_said_to_give_no_value():
+    data, predictor, vanishing = _vanishing_case()
+    result = calibrate(data, predictor, (vanishing,), settings=Settings(relative_noise=0.02))
+    (rejected,) = result.rejected
+    assert "(no value)" in rejected["reason"] and "failed" not in rejected["reason"]
+
+
 def test_a_fit_starts_from_the_best_grid_point_that_keeps_every_predicted_row():
     from rsm.calibrate.fitting import Problem
     from rsm.calibrate.noise import noise_model
@@ -285,3 +310,22 @@ def test_the_report_counts_the_rows_the_model_gives_no_value_for_beside_the_erro
     assert result.error_before["time_s"]["missing"] == lost > 0
     row = next(line for line in markdown(result.to_json()).splitlines() if line.startswith("| time_s |"))
     assert f"no value: {lost} -> {lost}, held out {lost} -> {lost}" in row
+
+
+def test_a_sweep_row_without_a_value_is_explained_by_the_first_angle_whose_run_has_none():
+    from rsm.calibrate.predict import Evaluator, PointwisePredictor
+    from rsm.calibrate.quantities import SWEEP_ANGLES_DEG
+
+    def refuses_the_steep_angles(params, inputs):
+        out = ad.predict_point(params, inputs)
+        if inputs[0] >= 70.0:
+            out.update(force_N=None, status="no_separation", reason="no separation within 3 s")
+        return out
+    rows = (Measurement(2, Condition(0.0, 3.0, 2.1), "force_argmin_angle_deg", 50.0, 5.0, None, "x", "trend"),
+            Measurement(3, Condition(0.0, 3.0, 2.1), "time_s", 1.0, 0.1, None, "x", "point"))
+    evaluator = Evaluator(MeasurementSet("<x>", rows), PointwisePredictor(refuses_the_steep_angles))
+    predicted = evaluator.predict([{}])[0]
+    assert math.isnan(predicted[0]) and not math.isnan(predicted[1])
+    first = min(a for a in SWEEP_ANGLES_DEG if a >= 70.0)
+    assert evaluator.why({}, 0) == f"no_separation at {first:g} deg: no separation within 3 s"
+    assert evaluator.why({}, 1) == ""

@@ -137,3 +137,18 @@ def test_a_calibration_killed_mid_way_resumes_from_the_store_without_solving_any
     again = json.loads(subprocess.run(command, env=env(), capture_output=True, text=True, timeout=300).stdout)
     assert again["solved"] == 0 and again["result"] == second["result"]
     assert second["result"]["effects_added"][0]["effect"] == "layer_strength"
+
+
+def test_a_run_without_a_pick_is_answered_with_its_status_and_the_solvers_reason(tmp_path):
+    store = RunStore(tmp_path / "runs.sqlite")
+    try:
+        predictor = SolverPredictor(store, solver=FAKE, fidelity="coarse")
+        failed, no_sep = predictor.predict([({"raise_at_angle_deg": 30.0}, (30.0, 10.0, 0.0)),
+                                            ({"no_sep_at_angle_deg": 45.0}, (45.0, 10.0, 0.0))])
+        assert failed["force_N"] is None and failed["status"] == "failed"
+        assert "injected failure at angle 30" in failed["reason"]
+        assert no_sep["status"] == "no_separation" and "did not separate" in no_sep["reason"]
+    finally:
+        store.close()
+        from rsm.runs import host
+        host.close_all()

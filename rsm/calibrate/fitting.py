@@ -63,6 +63,10 @@ class Problem:
     def predict(self, states) -> np.ndarray:
         return self.evaluator.predict([self.overrides(v) for v in states])
 
+    def why(self, values, j: int) -> str:
+        """Why row ``j`` has no value at ``values`` ('' if it has one; see ``Evaluator.why``)."""
+        return self.evaluator.why(self.overrides(values), j)
+
     def weighted(self, predicted: np.ndarray) -> np.ndarray:
         z = (predicted - self.y) / self.sigma
         return np.where(np.isnan(z), MISSING_Z, z)
@@ -119,18 +123,26 @@ class Problem:
     def heldout(self, x_full: np.ndarray, groups: list[np.ndarray]) -> np.ndarray:
         """Each row's prediction by the model refitted without the row's group (leave one group
         out), started from the fit on all rows. Without parameters, the in-sample prediction."""
+        return self.heldout_fits(x_full, groups)[0]
+
+    def heldout_fits(self, x_full: np.ndarray, groups: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """``heldout``'s predictions and, per row, the parameter values that predicted it (the
+        refit without its group; ``len(rows) x size``), so that a missing value can be explained."""
+        n = len(self.y)
+        values = np.tile(np.asarray(x_full, float), (n, 1)) if self.size else np.zeros((n, 0))
         if self.size == 0:
-            return self.predict([np.zeros(0)])[0]
-        out = np.full(len(self.y), np.nan)
+            return self.predict([np.zeros(0)])[0], values
+        out = np.full(n, np.nan)
         for idx in groups:
-            mask = np.ones(len(self.y), bool)
+            mask = np.ones(n, bool)
             mask[idx] = False
             if not mask.any():
                 out[idx] = self.predict([x_full])[0][idx]
                 continue
             fit = self.fit(x_full, mask)
             out[idx] = fit.predicted[idx]
-        return out
+            values[idx] = fit.values
+        return out, values
 
     def interval(self, fit: FitResult, n_rows: int, level_z: float = 1.959963984540054):
         """Wald intervals (``level_z`` standard errors; 95% by default) from (J^T J)^-1, scaled by

@@ -19,6 +19,7 @@ m candidates not yet in it:
    fit, in sample or held out, gives no value for a row that M predicts: else a candidate that
    makes a badly predicted row vanish would gain its residual (seen on the paper's data: a 125 mm
    branch "explained" the lab's 90 deg failure displacement, 53 sd off, by no longer separating).
+   The refusal names the lines, each with its solve's status and reason (``Evaluator.why``).
 4. The candidate that passes both with the smallest held-out error is **added**; the loop then
    repeats from M + C. It stops when no candidate passes (or at ``max_effects``).
 5. **Ambiguous.** When another candidate that passes both tests (noise and held-out) fits within
@@ -89,10 +90,18 @@ def _rms(z) -> float:
     return float(np.sqrt(np.mean(np.asarray(z) ** 2)))
 
 
-def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray) -> str:
-    """The data lines (comma-separated; '' if none) that ``current`` predicts and ``trial`` does not."""
-    lost = np.isnan(trial) & ~np.isnan(current)
-    return ", ".join(str(r.line) for r, gone in zip(data.rows, lost) if gone)
+def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray, why=None) -> str:
+    """The data lines (comma-separated; '' if none) that ``current`` predicts and ``trial`` does
+    not. With ``why`` (row index -> reason), the lines are grouped by the reason, each group
+    followed by it in parentheses; without, by the generic one."""
+    lost = [j for j in np.flatnonzero(np.isnan(trial) & ~np.isnan(current))]
+    if not lost:
+        return ""
+    by_reason: dict[str, list[str]] = {}
+    for j in lost:
+        reason = (why(j) if why is not None else "") or "no separation or a failed solve"
+        by_reason.setdefault(reason, []).append(str(data.rows[j].line))
+    return "; ".join(f"{', '.join(lines)} ({reason})" for reason, lines in by_reason.items())
 
 
 def choose(steps, heldout: float, margin: float):
@@ -171,10 +180,11 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                 step.reason = str(exc)
                 step.fit = None
                 continue
-            lost = _lost_lines(data, fit.predicted, step.fit.predicted)
+            lost = _lost_lines(data, fit.predicted, step.fit.predicted,
+                               lambda j: step.trial.why(step.fit.values, j))
             if lost:
-                step.reason = (f"its fit gives no value for line(s) {lost} (no separation or a failed solve), "
-                               "which the current model predicts: a residual it no longer has is not a better fit")
+                step.reason = (f"its fit gives no value for line(s) {lost}, which the current model "
+                               "predicts: a residual it no longer has is not a better fit")
                 continue
             step.lr = max(0.0, fit.cost - step.fit.cost)
             dof = len(cand.parameters)
@@ -186,14 +196,16 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
                 step.reason = (f"the weighted residual sum drops by {step.lr:.3g}, within noise "
                                f"(chi-square({dof}) threshold {threshold:.3g} at alpha/{m}; p = {step.p_value:.3g})")
                 continue
+            why = None
             if cand.discrete:
                 step.heldout_pred = heldout_choice(step.options, step.fit.values, groups)
             else:
-                step.heldout_pred = step.trial.heldout(step.fit.values, groups)
-            lost = _lost_lines(data, heldout_pred, step.heldout_pred)
+                step.heldout_pred, refits = step.trial.heldout_fits(step.fit.values, groups)
+                why = lambda j, trial=step.trial, refits=refits: trial.why(refits[j], j)  # noqa: E731
+            lost = _lost_lines(data, heldout_pred, step.heldout_pred, why)
             if lost:
-                step.reason = (f"held out, it gives no value for line(s) {lost} (no separation or a failed solve), "
-                               "which the current model predicts held out")
+                step.reason = (f"held out, it gives no value for line(s) {lost}, which the current model "
+                               "predicts held out")
                 continue
             step.heldout_rmse = _rms(step.trial.weighted(step.heldout_pred))
             if step.heldout_rmse >= heldout:

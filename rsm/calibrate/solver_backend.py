@@ -98,7 +98,7 @@ class SolverPredictor:
     def _quantities(self, row: dict) -> dict:
         if row["status"] != "ok":
             return {"force_N": None, "time_s": None, "failure_displacement_mm": None, "peak_torque_Nmm": None,
-                    "status": row["status"]}
+                    "status": row["status"], "reason": row.get("reason") or ""}
         info = self.store.info(row["run_key"])
         out = {"force_N": row["force_N"], "time_s": row["time_s"], "status": "ok"}
         for quantity, name in INFO_QUANTITIES.items():
