@@ -329,3 +329,30 @@ def test_a_sweep_row_without_a_value_is_explained_by_the_first_angle_whose_run_h
     first = min(a for a in SWEEP_ANGLES_DEG if a >= 70.0)
     assert evaluator.why({}, 0) == f"no_separation at {first:g} deg: no separation within 3 s"
     assert evaluator.why({}, 1) == ""
+
+
+def _slower_at_90(params, inputs):
+    """The double, with an effect that lengthens only the 90 deg times (by 1 + 3 slow)."""
+    out = ad.predict_point({k: v for k, v in params.items() if k != "slow"}, inputs)
+    if inputs[0] == 90.0:
+        out["time_s"] = out["time_s"] * (1.0 + 3.0 * params.get("slow", 0.0))
+    return out
+
+
+def test_an_added_effects_record_shows_which_rows_carry_its_drop_and_they_add_up_to_it():
+    from rsm.calibrate.effects import Effect, EffectParameter
+    from rsm.calibrate.predict import PointwisePredictor
+    from rsm.calibrate.report import markdown
+    data = synthetic_measurements(ad.predictor(), conditions(), {}, seed=5, relative_noise=0.02)
+    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (1.5 if r.condition.angle_deg == 90
+                             and r.quantity == "time_s" else 1.0), None, None, r.source, r.group) for r in data.rows)
+    slow = Effect("slow_at_90", "longer 90 deg times", (EffectParameter("slow", 0.0, 1.0, 0.0),))
+    predictor = PointwisePredictor(_slower_at_90, {"force_N", "time_s", "failure_displacement_mm"})
+    result = calibrate(MeasurementSet("<x>", rows), predictor, (slow,), settings=Settings(relative_noise=0.02))
+    (added,) = result.effects_added
+    carried = {d["line"] for d in added["drop_by_line"]}
+    assert carried == {r.line for r in rows if r.condition.angle_deg == 90.0 and r.quantity == "time_s"}
+    assert sum(d["drop"] for d in added["drop_by_line"]) == pytest.approx(added["chi2_drop"], rel=1e-9)
+    page = markdown(result.to_json())
+    first = added["drop_by_line"][0]
+    assert f"{first['line']}: {100 * first['drop'] / added['chi2_drop']:.0f}%" in page

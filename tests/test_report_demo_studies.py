@@ -118,3 +118,16 @@ def test_a_malformed_retention_file_loses_its_tables_not_the_report(tmp_path):
     sec = _section(rep, "retention")
     assert "retention-points" not in [t.key for t in sec.tables]
     assert any("retention" in w for w in rep.warnings)
+
+
+def test_the_calibration_paragraph_names_the_effects_added_as_the_loops_json_records_them():
+    from types import SimpleNamespace
+
+    from rsm.report.sections.calibrated_runs import calibration_paragraphs
+    doc = {"data": "m.csv", "fidelity": "coarse", "candidates": ["grip_slip", "layer_area"],
+           "effects_added": [{"effect": "grip_slip", "parameters": {"grip_slip_torque_Nmm": 97.0},
+                              "drop_by_line": [{"line": 15, "drop": 571.3}]}],
+           "parameters": {"grip_slip_torque_Nmm": 97.0}, "solves": {"solved": 0}}
+    text = calibration_paragraphs(SimpleNamespace(data=doc))[0].text
+    assert "with the candidate effects grip_slip, layer_area: added grip_slip (grip_slip_torque_Nmm = 97" in text
+    assert "drop_by_line" not in text and "{" not in text

@@ -104,6 +104,16 @@ def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray, wh
     return "; ".join(f"{', '.join(lines)} ({reason})" for reason, lines in by_reason.items())
 
 
+def _drop_by_line(data: MeasurementSet, z_before: np.ndarray, z_after: np.ndarray) -> list[dict]:
+    """Each row's share of a candidate's drop in the weighted residual sum (z_before^2 - z_after^2;
+    they add up to the drop), largest change first, rows that did not move left out: which
+    measurements carry the evidence for the effect."""
+    drop = np.asarray(z_before, float) ** 2 - np.asarray(z_after, float) ** 2
+    order = np.argsort(-np.abs(drop), kind="stable")
+    return [{"line": data.rows[j].line, "group": data.rows[j].group, "quantity": data.rows[j].quantity,
+             "drop": float(drop[j])} for j in order if drop[j] != 0.0]
+
+
 def choose(steps, heldout: float, margin: float):
     """The step's decision: (best, rivals, tied). ``eligible`` candidates pass the noise test
     (drop above their threshold) and the held-out test (held-out error below ``heldout``, the
@@ -243,6 +253,7 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
             "refitted": {p.name: float(v) for p, v in zip(model.parameters, best.fit.values[:k])},
             "correlations": {"parameters": [p.name for p in trial.parameters], "matrix": corr.tolist()},
             **best.extra,
+            "drop_by_line": _drop_by_line(data, fit.z, best.fit.z),
         })
         rejected_last.pop(best.effect.name, None)
         current.append(best.effect)

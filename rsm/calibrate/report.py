@@ -8,6 +8,17 @@ def _f(v, digits=4):
     return "—" if v is None else f"{v:.{digits}g}"
 
 
+def _carried_by(drops, shown: int = 3) -> str:
+    """The rows with the largest change in the residual sum, as 'line: share' of the whole drop."""
+    if not drops:
+        return "—"
+    total = sum(d["drop"] for d in drops)
+    if total <= 0:
+        return "—"
+    parts = [f"{d['line']}: {100 * d['drop'] / total:.0f}%" for d in drops[:shown]]
+    return ", ".join(parts) + (f" (+{len(drops) - shown} more)" if len(drops) > shown else "")
+
+
 def markdown(result: dict, title: str = "Calibration") -> str:
     """The page for ``result`` (the JSON of ``CalibrationResult.to_json()`` plus provenance)."""
     lines = [f"# {title}", ""]
@@ -16,13 +27,15 @@ def markdown(result: dict, title: str = "Calibration") -> str:
     lines += [f"Rule: {result['rule']['text']} (alpha = {result['rule']['alpha']}).", "",
               f"Noise: {result['noise']}.", "", "## Effects added", ""]
     if result["effects_added"]:
-        lines += ["| effect | parameters | 95% interval | held-out RMSE before | after | chi-square drop | threshold |",
-                  "|---|---|---|---|---|---|---|"]
+        lines += ["| effect | parameters | 95% interval | held-out RMSE before | after | chi-square drop | threshold "
+                  "| carried by (line: share of the drop) |",
+                  "|---|---|---|---|---|---|---|---|"]
         for a in result["effects_added"]:
             params = ", ".join(f"{k} = {_f(v)}" for k, v in a["parameters"].items())
             ivs = ", ".join(f"[{_f(lo)}, {_f(hi)}]" for lo, hi in a["interval"].values())
             lines.append(f"| {a['effect']} | {params} | {ivs} | {_f(a['heldout_rmse_before'])} | "
-                         f"{_f(a['heldout_rmse_after'])} | {_f(a['chi2_drop'])} | {_f(a['chi2_threshold'])} |")
+                         f"{_f(a['heldout_rmse_after'])} | {_f(a['chi2_drop'])} | {_f(a['chi2_threshold'])} | "
+                         f"{_carried_by(a.get('drop_by_line'))} |")
     else:
         lines.append("None.")
     lines += ["", "## Ambiguous", ""]

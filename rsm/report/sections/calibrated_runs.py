@@ -18,7 +18,7 @@ ORDER = 92
 def calibration_paragraphs(cal) -> list[Paragraph]:
     """What the loop added, found ambiguous and rejected, in words."""
     d = cal.data
-    added = [f"{e.get('name', e)}" if isinstance(e, dict) else str(e) for e in d.get("effects_added") or []]
+    added = [str(e.get("effect") or e.get("name")) if isinstance(e, dict) else str(e) for e in d.get("effects_added") or []]
     ambiguous = [" / ".join(map(str, g)) for g in d.get("ambiguous") or []]
     cands = d.get("candidates") or []
     names = [c.get("name", str(c)) if isinstance(c, dict) else str(c) for c in cands]
