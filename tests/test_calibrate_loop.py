@@ -241,12 +241,13 @@ def _vanishing_at_90(params, inputs):
     return out
 
 
-def _vanishing_case():
+def _vanishing_case(time_factor: float = 3.0):
     from rsm.calibrate.effects import Effect, EffectParameter
     from rsm.calibrate.predict import PointwisePredictor
-    # the 90 deg times are measured 3x the model's, tens of sd off
+    # the 90 deg times are measured time_factor x the model's (3: tens of sd off, beyond what the effect
+    # reaches before it vanishes; 1.5: within it, at vanish = 1/6)
     data = synthetic_measurements(ad.predictor(), conditions(), {}, seed=5, relative_noise=0.02)
-    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (3.0 if r.condition.angle_deg == 90
+    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (time_factor if r.condition.angle_deg == 90
                              and r.quantity == "time_s" else 1.0), None, None, r.source, r.group) for r in data.rows)
     vanishing = Effect("vanishing", "longer, then no separation at 90 deg", (EffectParameter("vanish", 0.0, 1.0, 0.0),))
     predictor = PointwisePredictor(_vanishing_at_90, {"force_N", "time_s", "failure_displacement_mm"})
@@ -331,27 +332,14 @@ def test_a_sweep_row_without_a_value_is_explained_by_the_first_angle_whose_run_h
     assert evaluator.why({}, 1) == ""
 
 
-def _slower_at_90(params, inputs):
-    """The double, with an effect that lengthens only the 90 deg times (by 1 + 3 slow)."""
-    out = ad.predict_point({k: v for k, v in params.items() if k != "slow"}, inputs)
-    if inputs[0] == 90.0:
-        out["time_s"] = out["time_s"] * (1.0 + 3.0 * params.get("slow", 0.0))
-    return out
-
-
 def test_an_added_effects_record_shows_which_rows_carry_its_drop_and_they_add_up_to_it():
-    from rsm.calibrate.effects import Effect, EffectParameter
-    from rsm.calibrate.predict import PointwisePredictor
     from rsm.calibrate.report import markdown
-    data = synthetic_measurements(ad.predictor(), conditions(), {}, seed=5, relative_noise=0.02)
-    rows = tuple(Measurement(r.line, r.condition, r.quantity, r.value * (1.5 if r.condition.angle_deg == 90
-                             and r.quantity == "time_s" else 1.0), None, None, r.source, r.group) for r in data.rows)
-    slow = Effect("slow_at_90", "longer 90 deg times", (EffectParameter("slow", 0.0, 1.0, 0.0),))
-    predictor = PointwisePredictor(_slower_at_90, {"force_N", "time_s", "failure_displacement_mm"})
-    result = calibrate(MeasurementSet("<x>", rows), predictor, (slow,), settings=Settings(relative_noise=0.02))
+    data, predictor, vanishing = _vanishing_case(time_factor=1.5)
+    result = calibrate(data, predictor, (vanishing,), settings=Settings(relative_noise=0.02))
     (added,) = result.effects_added
+    assert added["parameters"]["vanish"] == pytest.approx(1 / 6, rel=0.1)
     carried = {d["line"] for d in added["drop_by_line"]}
-    assert carried == {r.line for r in rows if r.condition.angle_deg == 90.0 and r.quantity == "time_s"}
+    assert carried == {r.line for r in data.rows if r.condition.angle_deg == 90.0 and r.quantity == "time_s"}
     assert sum(d["drop"] for d in added["drop_by_line"]) == pytest.approx(added["chi2_drop"], rel=1e-9)
     page = markdown(result.to_json())
     first = added["drop_by_line"][0]
