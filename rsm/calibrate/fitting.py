@@ -129,9 +129,9 @@ class Problem:
         """``heldout``'s predictions and, per row, the parameter values that predicted it (the
         refit without its group; ``len(rows) x size``), so that a missing value can be explained."""
         n = len(self.y)
-        values = np.tile(np.asarray(x_full, float), (n, 1)) if self.size else np.zeros((n, 0))
         if self.size == 0:
-            return self.predict([np.zeros(0)])[0], values
+            return self.predict([np.zeros(0)])[0], np.zeros((n, 0))
+        values = np.tile(np.asarray(x_full, float), (n, 1))
         out = np.full(n, np.nan)
         for idx in groups:
             mask = np.ones(n, bool)

@@ -94,8 +94,8 @@ def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray, wh
     """The data lines (comma-separated; '' if none) that ``current`` predicts and ``trial`` does
     not. With ``why`` (row index -> reason), the lines are grouped by the reason, each group
     followed by it in parentheses; without, by the generic one."""
-    lost = [j for j in np.flatnonzero(np.isnan(trial) & ~np.isnan(current))]
-    if not lost:
+    lost = np.flatnonzero(np.isnan(trial) & ~np.isnan(current))
+    if not lost.size:
         return ""
     by_reason: dict[str, list[str]] = {}
     for j in lost:
@@ -105,8 +105,8 @@ def _lost_lines(data: MeasurementSet, current: np.ndarray, trial: np.ndarray, wh
 
 
 def _drop_by_line(data: MeasurementSet, z_before: np.ndarray, z_after: np.ndarray) -> list[dict]:
-    """Each row's share of a candidate's drop in the weighted residual sum (z_before^2 - z_after^2;
-    they add up to the drop), largest change first, rows that did not move left out: which
+    """Each row's part of a candidate's drop in the weighted residual sum (z_before^2 - z_after^2;
+    the parts add up to the drop), largest change first, rows that did not move left out: which
     measurements carry the evidence for the effect."""
     drop = np.asarray(z_before, float) ** 2 - np.asarray(z_after, float) ** 2
     order = np.argsort(-np.abs(drop), kind="stable")

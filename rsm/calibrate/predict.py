@@ -117,18 +117,20 @@ class Evaluator:
     def why(self, overrides: Mapping, j: int) -> str:
         """Why row ``j`` has no value in the state ``overrides`` (already predicted): the status and
         reason of the first of its solves that did not end in a pick, or '' if it has a value."""
-        spec = QUANTITIES[self.data.rows[j].quantity]
-        pkey = self._params(overrides, self.data.rows[j].condition.setup)
+        row = self.data.rows[j]
+        spec = QUANTITIES[row.quantity]
+        quantity = spec.of if spec.sweep else row.quantity
+        pkey = self._params(overrides, row.condition.setup)
         for point in self._points[j]:
             answer = self.cache.get((pkey, point))
             if answer is None:
                 return "not predicted"
-            if answer.get(spec.of if spec.sweep else self.data.rows[j].quantity) is None:
+            if answer.get(quantity) is None:
                 status, reason = answer.get("status"), answer.get("reason")
                 at = f" at {point[0]:g} deg" if spec.sweep else ""
                 if status is None:
                     return f"no value{at}"
                 if status == "ok":
-                    return f"the run{at} gives no {spec.of if spec.sweep else self.data.rows[j].quantity}"
+                    return f"the run{at} gives no {quantity}"
                 return f"{status}{at}: {reason}" if reason else f"{status}{at}"
         return ""
