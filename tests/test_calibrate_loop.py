@@ -344,3 +344,31 @@ def test_an_added_effects_record_shows_which_rows_carry_its_drop_and_they_add_up
     page = markdown(result.to_json())
     first = added["drop_by_line"][0]
     assert f"{first['line']}: {100 * first['drop'] / added['chi2_drop']:.0f}%" in page
+
+
+def test_a_sweeps_second_extremum_and_its_gap_are_found():
+    from rsm.calibrate.quantities import sweep_runner_up
+    angles = (0.0, 10.0, 20.0, 30.0, 40.0)
+    assert sweep_runner_up(angles, [5.0, 4.0, 4.5, 4.1, 4.2], "argmin") == {"angle_deg": 30.0, "gap_rel": pytest.approx(0.025)}
+    assert sweep_runner_up(angles, [5.0, 4.0, 3.0, 2.0, 1.0], "argmin") is None
+    assert sweep_runner_up(angles, [1.0, 2.0, 1.5, 3.0, 2.0], "argmax") == {"angle_deg": 10.0, "gap_rel": pytest.approx(1 / 3)}
+    assert sweep_runner_up(angles, [1.0, None, 1.5, 3.0, 2.0], "argmax") is None
+
+
+def test_the_report_shows_how_well_each_sweep_rows_extremum_is_defined():
+    from rsm.calibrate.predict import PointwisePredictor
+    from rsm.calibrate.quantities import SWEEP_ANGLES_DEG
+    from rsm.calibrate.report import markdown
+
+    def two_minima(params, inputs):  # a force curve with minima at 30 deg and 80 deg, 1% apart
+        a = inputs[0]
+        return {"force_N": 10.0 + min((a - 30.0) ** 2, (a - 80.0) ** 2 + 10.0) / 100.0, "time_s": 1.0}
+    rows = (Measurement(2, Condition(0.0, 3.0, 2.1), "force_argmin_angle_deg", 50.0, 5.0, None, "x", "trend"),
+            Measurement(3, Condition(60.0, 3.0, 2.1), "force_N", 10.0, 0.5, None, "x", "point"))
+    result = calibrate(MeasurementSet("<x>", rows), PointwisePredictor(two_minima), (),
+                       settings=Settings(relative_noise=0.05)).to_json()
+    sweep = next(r for r in result["residuals"] if r["line"] == 2)
+    assert sweep["after"] == pytest.approx(30.0) and 80.0 in SWEEP_ANGLES_DEG
+    assert sweep["sweep_runner_up"] == {"angle_deg": 80.0, "gap_rel": pytest.approx(0.1 / 10.0)}
+    assert "| 2 | force_argmin_angle_deg | 50 | 30 | 80° | 1% |" in markdown(result)
+    assert "sweep_runner_up" not in next(r for r in result["residuals"] if r["line"] == 3)

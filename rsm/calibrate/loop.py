@@ -48,7 +48,7 @@ from .fitting import FitResult, Problem, heldout_choice
 from .measurements import MeasurementSet
 from .noise import noise_model
 from .predict import Evaluator, Predictor, predictable
-from .quantities import QUANTITIES
+from .quantities import QUANTITIES, SWEEP_ANGLES_DEG, sweep_runner_up
 from .result import CalibrationResult, quantity_errors, residual_rows
 
 RULE = ("add the candidate with the lowest leave-one-group-out weighted RMS error among those whose "
@@ -270,6 +270,12 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
     z_heldout = model.weighted(heldout_pred)
     z_crit = float(stats.norm.isf(settings.alpha / (2 * n)))
     rows = residual_rows(data, noise, before, after, model)
+    final = model.overrides(fit.values)
+    for j, row in enumerate(data.rows):
+        curve = evaluator.sweep_values(final, j)
+        if curve is not None:
+            spec = QUANTITIES[row.quantity]
+            rows[j]["sweep_runner_up"] = sweep_runner_up(SWEEP_ANGLES_DEG, curve, spec.reduce)
     unexplained = [dict(r, heldout_z=float(z)) for r, z in zip(rows, z_heldout) if abs(z) > z_crit]
     return CalibrationResult(
         effects_added=tuple(added), ambiguous=tuple(tuple(a) for a in ambiguous), rejected=tuple(rejected),

@@ -114,6 +114,16 @@ class Evaluator:
                 out[i, j] = np.nan if value is None else float(value)
         return out
 
+    def sweep_values(self, overrides: Mapping, j: int) -> list | None:
+        """Row ``j``'s curve over ``SWEEP_ANGLES_DEG`` in the state ``overrides`` (already
+        predicted; None for a point row)."""
+        row = self.data.rows[j]
+        spec = QUANTITIES[row.quantity]
+        if not spec.sweep:
+            return None
+        pkey = self._params(overrides, row.condition.setup)
+        return [self.cache[(pkey, point)].get(spec.of) for point in self._points[j]]
+
     def why(self, overrides: Mapping, j: int) -> str:
         """Why row ``j`` has no value in the state ``overrides`` (already predicted): the status and
         reason of the first of its solves that did not end in a pick, or '' if it has a value."""

@@ -62,3 +62,23 @@ def sweep_extremum(angles_deg, values, reduce: str) -> float | None:
     if curvature <= 0 or a[i] - a[i - 1] != h:
         return float(a[i])
     return float(a[i] + 0.5 * h * (y0 - y2) / curvature)
+
+
+def sweep_runner_up(angles_deg, values, reduce: str) -> dict | None:
+    """The sweep's second-best local extremum: {"angle_deg", "gap_rel"}, gap_rel = how much worse its
+    value is than the best one's, relative to the best (0.01: 1%). A grid point is a local minimum
+    ("argmin"; maximum for "argmax") when no neighbour is lower (higher). None when the curve has one
+    local extremum or a value is missing. A small gap means the extremum's angle is ill-conditioned:
+    a small change of the model can move it to the other one."""
+    import numpy as np
+
+    if any(v is None for v in values):
+        return None
+    y = np.asarray(values, float) * (1.0 if reduce == "argmin" else -1.0)
+    best = int(np.argmin(y))
+    local = [k for k in range(len(y)) if k != best and (k == 0 or y[k] <= y[k - 1])
+             and (k == len(y) - 1 or y[k] <= y[k + 1])]
+    if not local:
+        return None
+    k = min(local, key=lambda i: y[i])
+    return {"angle_deg": float(angles_deg[k]), "gap_rel": float((y[k] - y[best]) / abs(y[best]))}

@@ -60,6 +60,17 @@ def markdown(result: dict, title: str = "Calibration") -> str:
                          f"{_f(u['heldout_after'])} | {u['heldout_z']:.2f} |")
     else:
         lines.append("None beyond what noise explains.")
+    sweeps = [r for r in result["residuals"] if "sweep_runner_up" in r]
+    if sweeps:
+        lines += ["", "## Angle sweeps: how well the model's extremum is defined", "",
+                  "| line | quantity | measured | model (after) | second extremum of the model's curve | "
+                  "its value beyond the best |", "|---|---|---|---|---|---|"]
+        for r in sweeps:
+            ru = r["sweep_runner_up"]
+            second, gap = ("none", "—") if ru is None else (f"{_f(ru['angle_deg'])}°", f"{100 * ru['gap_rel']:.2g}%")
+            lines.append(f"| {r['line']} | {r['quantity']} | {_f(r['measured'])} | {_f(r['after'])} | {second} | {gap} |")
+        lines += ["", "A gap within the measurement noise means the extremum's angle is ill-conditioned: a small "
+                      "change of the model moves it to the other extremum, so the residual of that row jumps."]
     if result.get("not_used"):
         lines += ["", f"Rows not used (the model does not predict their quantity): "
                       f"{', '.join(str(r['line']) for r in result['not_used'])}."]
