@@ -364,11 +364,11 @@ def test_the_report_shows_how_well_each_sweep_rows_extremum_is_defined():
         a = inputs[0]
         return {"force_N": 10.0 + min((a - 30.0) ** 2, (a - 80.0) ** 2 + 10.0) / 100.0, "time_s": 1.0}
     rows = (Measurement(2, Condition(0.0, 3.0, 2.1), "force_argmin_angle_deg", 50.0, 5.0, None, "x", "trend"),
-            Measurement(3, Condition(60.0, 3.0, 2.1), "force_N", 10.0, 0.5, None, "x", "point"))
+            Measurement(3, Condition(60.0, 3.0, 2.1), "force_N", 10.0, None, None, "x", "point"))  # relative: 5%
     result = calibrate(MeasurementSet("<x>", rows), PointwisePredictor(two_minima), (),
                        settings=Settings(relative_noise=0.05)).to_json()
     sweep = next(r for r in result["residuals"] if r["line"] == 2)
     assert sweep["after"] == pytest.approx(30.0) and 80.0 in SWEEP_ANGLES_DEG
     assert sweep["sweep_runner_up"] == {"angle_deg": 80.0, "gap_rel": pytest.approx(0.1 / 10.0)}
-    assert "| 2 | force_argmin_angle_deg | 50 | 30 | 80° | 1% |" in markdown(result)
+    assert "| 2 | force_argmin_angle_deg | 50 | 30 | 80° | 1% (within the relative noise) |" in markdown(result)
     assert "sweep_runner_up" not in next(r for r in result["residuals"] if r["line"] == 3)

@@ -65,9 +65,12 @@ def markdown(result: dict, title: str = "Calibration") -> str:
         lines += ["", "## Angle sweeps: how well the model's extremum is defined", "",
                   "| line | quantity | measured | model (after) | second extremum of the model's curve | "
                   "its value beyond the best |", "|---|---|---|---|---|---|"]
+        noise = (result.get("noise") or {}).get("relative_noise")
         for r in sweeps:
             ru = r["sweep_runner_up"]
             second, gap = ("none", "—") if ru is None else (f"{_f(ru['angle_deg'])}°", f"{100 * ru['gap_rel']:.2g}%")
+            if ru is not None and noise is not None and ru["gap_rel"] < noise:
+                gap += " (within the relative noise)"
             lines.append(f"| {r['line']} | {r['quantity']} | {_f(r['measured'])} | {_f(r['after'])} | {second} | {gap} |")
         lines += ["", "A gap within the measurement noise means the extremum's angle is ill-conditioned: a small "
                       "change of the model moves it to the other extremum, so the residual of that row jumps."]
