@@ -14,17 +14,18 @@ the layer's strength force), so a round-off difference can flip a decision insid
   at coarse), energies and the other info values to 1e-6 of their scale (measured <= 5.3e-8 of the
   external work at coarse, 4.6e-7 in run 33 at default: energies sum ~100-280 steps, each
   converged to newton_tol, and the elastic energy left after the snap-back is the most sensitive);
-- a flipped step sequence: force_N and time_s agree to 0.5% (measured <= 0.06%), well inside the
-  step-halving sensitivity of 3% (test_solver_physics); energies are not compared (the energy
-  left after the snap-back depends on where the steps fall). One run exceeds 0.5% and is listed
-  in BEYOND_HALF_PERCENT with its measured difference: run 1 (axial pull at 10 mm/s) at coarse,
-  where the step just before the peak needs 3 Newton iterations instead of the reference's 4
-  (the iterates differ from the first solve of a step restarted from a 9e10-tolerance residual
-  after a failed step), so the next step grows from 0.01 to 0.015 s and the coarse sampling of the
-  viscous peak gives 24.33 N at 0.5934 s against 24.19 N at 0.5891 s (0.59%, 0.72%); at default
-  the same run agrees to 3e-15. The reference's own code (d34ceb3) takes the same 29-step path
-  on an AMD EPYC (AVX2) machine: the reference is one machine's rounding, and
-  scripts/reference_reproducibility.py measures how well its writer reproduces it elsewhere.
+- a flipped step sequence: force_N and time_s agree to 0.5% (measured <= 0.12%, run 13 at coarse, in
+  reports/solver_reference_reproducibility.md), well inside the step-halving sensitivity of 3%
+  (test_solver_physics); energies are not compared (the energy left after the snap-back depends on
+  where the steps fall). One run exceeds 0.5% and is listed in BEYOND_HALF_PERCENT with its measured
+  difference: run 1 (axial pull at 10 mm/s) at coarse, where the step just before the peak needs 3
+  Newton iterations instead of the reference's 4 (the iterates differ from the first solve of a step
+  restarted from a 9e10-tolerance residual after a failed step), so the next step grows from 0.01 to
+  0.015 s and the coarse sampling of the viscous peak gives 24.33 N at 0.5934 s against 24.19 N at
+  0.5891 s (0.59%, 0.72%); at default the same run agrees to 3e-15. The reference's own code
+  (d34ceb3) takes the same 29-step path on an AMD EPYC (AVX2) machine: the reference is one
+  machine's rounding, and scripts/reference_reproducibility.py measures how well its writer
+  reproduces it elsewhere.
 
 In pure torsion the resultant force is round-off (~1e-12 N): forces are compared to 1e-8 of the
 layer's strength force, and the time and travel at that "peak" are not compared; likewise the
