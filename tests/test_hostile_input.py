@@ -403,3 +403,29 @@ def test_diagnose_with_a_candidate_column_too_large_to_square_is_one_line(tmp_pa
     data = _csv(tmp_path, "a,b,y,z\n" + rows)
     _check(tmp_path, ["diagnose", data, "--factors", "a,b", "--response", "y", "--base", "linear", "--cv-folds", "4"],
            "column 'z' reaches 1e+299, too large to square")
+
+
+# ---------------------------------------------------------------- audit s12
+
+def test_augment_of_a_folder_or_a_too_deep_json_is_one_line(tmp_path):
+    _check(tmp_path, ["augment", tmp_path, "--runs", "2", "-o", tmp_path / "x.csv"], "is a folder, not a file")
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000)
+    _check(tmp_path, ["augment", deep, "--runs", "2", "-o", tmp_path / "x.csv"], "nests 100000 levels deep")
+
+
+@pytest.mark.parametrize("command", ["optimise", "diagnose", "augment"])
+def test_a_negative_seed_is_one_line(tmp_path, command):
+    if command == "optimise":
+        argv = _optimise(_fit_json(tmp_path), "--seed", "-1")
+    elif command == "diagnose":
+        argv = ["diagnose", _table(tmp_path), "--factors", FACTORS, "--response", "force_N", "--seed", "-1"]
+    else:
+        argv = ["augment", tmp_path / "diag.json", "--runs", "2", "-o", tmp_path / "x.csv", "--seed", "-1"]
+    _check(tmp_path, argv, "--seed must not be negative, got -1" if command != "optimise"
+           else "--seed must be a whole number from 0 to 4294967295, got -1")
+
+
+def test_an_optimise_seed_beyond_32_bits_is_one_line(tmp_path):
+    _check(tmp_path, _optimise(_fit_json(tmp_path), "--seed", str(2**64)), "from 0 to 4294967295")
+

@@ -1,11 +1,10 @@
 """rsm augment: the next runs that tell apart the candidates of an ambiguous diagnosis."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ...errors import RsmInputError
-from ...io import write_text_atomic
+from ...io import read_json, write_text_atomic
 from ..common import (add_force_option, add_json_option, add_output_option, check_overwrite, json_path, provenance,
                       say, write_json_output)
 
@@ -50,15 +49,12 @@ def run(args) -> int:
 
     if args.runs < 1:
         raise RsmInputError("--runs must be at least 1")
+    if args.seed < 0:
+        raise RsmInputError(f"--seed must not be negative, got {args.seed}")
     out = check_overwrite(args.output, args.force)
     json_path(args)
     path = Path(args.diagnosis)
-    try:
-        doc = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise RsmInputError(f"diagnosis {path} does not exist") from None
-    except ValueError as exc:
-        raise RsmInputError(f"diagnosis {path} is not JSON: {exc}") from None
+    doc = read_json(path, "diagnosis")  # a folder, a missing file, not UTF-8, bad or too deep JSON: one line
     if not isinstance(doc, dict):
         raise RsmInputError(f"{path} is not a diagnosis written by rsm diagnose --json")
     data_path = Path(args.data) if args.data else locate_data(doc, path)

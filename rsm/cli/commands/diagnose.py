@@ -72,6 +72,8 @@ def run(args) -> int:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
     if args.cv_repeats > MAX_CV_REPEATS:
         raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
+    if args.seed < 0:
+        raise RsmInputError(f"--seed must not be negative, got {args.seed}")
     names = factor_names(args)
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]

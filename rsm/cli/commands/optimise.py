@@ -136,6 +136,8 @@ def run(args) -> int:
 
     if args.solutions < 1:
         raise RsmInputError("--solutions must be at least 1")
+    if not 0 <= args.seed < 2**32:  # the search seeds numpy's legacy generator, which takes 32 bits
+        raise RsmInputError(f"--seed must be a whole number from 0 to {2**32 - 1}, got {args.seed}")
     if args.output and args.report_dir:
         raise RsmInputError("give either -o or --report-dir, not both")
     md_path = Path(args.output) if args.output else (
