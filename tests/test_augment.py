@@ -258,3 +258,11 @@ def test_a_covariate_the_diagnosis_added_is_refused_as_unknown_at_new_runs(diagn
 
 def test_a_diagnosis_with_malformed_run_counts_is_refused_in_one_line(diagnosed, rsm_cli, tmp_path):
     _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, lambda d: d.update(n_runs_used="many"), "malformed")
+
+
+@pytest.mark.parametrize("levels, text", [("0", "--candidate-levels must be at least 2"),
+                                          ("100000", "at most 100,000 are searched")])
+def test_zero_or_too_many_candidate_levels_are_refused(diagnosed, rsm_cli, tmp_path, levels, text):
+    _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "2", "-o", tmp_path / "x.csv",
+                             "--candidate-levels", levels), text)
+    assert not (tmp_path / "x.csv").exists()

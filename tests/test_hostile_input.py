@@ -429,3 +429,9 @@ def test_a_negative_seed_is_one_line(tmp_path, command):
 def test_an_optimise_seed_beyond_32_bits_is_one_line(tmp_path):
     _check(tmp_path, _optimise(_fit_json(tmp_path), "--seed", str(2**64)), "from 0 to 4294967295")
 
+
+@pytest.mark.parametrize("levels, expected", [("0", "--candidate-levels must be at least 2"),
+                                              ("100000", "would give 10,000,000,000 candidate points; at most 100,000")])
+def test_optimal_design_candidate_levels_zero_or_huge_are_one_line(tmp_path, levels, expected):
+    _check(tmp_path, ["design", "--type", "optimal", "--factor", "a:0:1", "--factor", "b:0:1", "--runs", "6",
+                      "--model", "quadratic", "--candidate-levels", levels, "-o", tmp_path / "d.csv"], expected)

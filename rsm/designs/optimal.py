@@ -28,6 +28,12 @@ import numpy as np
 from ..errors import RsmInputError
 from ..terms import Term, model_matrix
 
+# The candidate grid is a full factorial of --candidate-levels per factor, and every exchange step
+# scans all of it: 100,000 candidates (as many as a design may have runs) take ~30 s for a 6-run
+# D-optimal design and minutes for rsm augment on two cores; 3 levels on 10 factors are 59,049.
+# --candidate-levels 100000 on 3 factors would have been 1e15 points, an allocation that never ends.
+MAX_CANDIDATES = 100_000
+
 CRITERIA = ("D", "I")
 RIDGE = 1e-8  # regularises a singular start design; the final criterion is computed without it
 
@@ -52,6 +58,11 @@ def candidate_grid(n_factors: int, levels: int, constraints=(), factors=None) ->
 
     if levels < 2:
         raise RsmInputError("--candidate-levels must be at least 2")
+    if levels ** n_factors > MAX_CANDIDATES:
+        size = levels ** n_factors
+        shown = f"{size:,}" if size < 10**15 else f"{float(size):.3g}"
+        raise RsmInputError(f"--candidate-levels {levels} on {n_factors} factors would give {shown} candidate points; "
+                            f"at most {MAX_CANDIDATES:,} are searched")
     grid = pydoe_backend.grid_candidates(n_factors, levels)
     if constraints:
         actual = np.column_stack([f.decode(grid[:, j]) for j, f in enumerate(factors)])

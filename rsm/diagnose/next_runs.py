@@ -249,7 +249,7 @@ def choose_runs(problem: AmbiguityProblem, n_new: int, constraints=(), levels: i
     if starts < 1:
         raise RsmInputError("--starts must be at least 1")
     k = len(problem.factors)
-    grid = candidate_grid(k, levels or (5 if k <= 4 else 3), constraints, problem.factors)
+    grid = candidate_grid(k, (5 if k <= 4 else 3) if levels is None else levels, constraints, problem.factors)
     return discriminating_runs(problem.x_coded, problem.y, problem.base_terms, list(problem.candidate_terms), n_new,
                                grid, starts=starts, seed=seed, extra_old=problem.extra_old,
                                extra_new=problem.extra_new(n_new))

@@ -97,7 +97,7 @@ def generate(factors, options):
         from ...constraints import parse_constraint
         for text in options.constraint:
             constraints += parse_constraint(text, [f.name for f in factors])
-    levels = options.candidate_levels or (5 if k <= 4 else 3)
+    levels = (5 if k <= 4 else 3) if options.candidate_levels is None else options.candidate_levels
     cands = candidate_grid(k, levels, constraints, factors)
     fixed_actual, labels, fixed, fixed_blocks, block_labels = None, (), None, None, ()
     if options.new_block is not None and not options.augment:
