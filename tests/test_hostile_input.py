@@ -435,3 +435,20 @@ def test_an_optimise_seed_beyond_32_bits_is_one_line(tmp_path):
 def test_optimal_design_candidate_levels_zero_or_huge_are_one_line(tmp_path, levels, expected):
     _check(tmp_path, ["design", "--type", "optimal", "--factor", "a:0:1", "--factor", "b:0:1", "--runs", "6",
                       "--model", "quadratic", "--candidate-levels", levels, "-o", tmp_path / "d.csv"], expected)
+
+
+@pytest.mark.parametrize("extra, expected", [
+    (["--step-size", "1e308"], "reach a coded distance of inf; at most 1e+06"),
+    (["--step-size", "inf"], "reach a coded distance of inf"),
+    (["--steps", "100000000"], "--steps 100000000 is more than 1,000")])
+def test_a_path_of_steepest_ascent_too_far_or_too_long_is_one_line(tmp_path, extra, expected):
+    # --step-size 1e308 printed numpy overflow warnings and wrote null points with exit 0; 1e8 steps never ended
+    _check(tmp_path, ["fit", _table(tmp_path), "--factors", FACTORS, "--response", "force_N", "-q", "--path",
+                      "ascent", *extra], expected)
+
+
+@pytest.mark.parametrize("command", ["fit", "diagnose"])
+def test_a_factor_given_two_ranges_is_one_line(tmp_path, command):
+    # the later --range used to win silently
+    _check(tmp_path, [command, _table(tmp_path), "--factors", FACTORS, "--response", "force_N", "--range",
+                      "angle_deg=0:90", "--range", "angle_deg=0:45"], "--range gives angle_deg twice")

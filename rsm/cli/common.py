@@ -62,6 +62,20 @@ def factor_names(args) -> list[str]:
     return names
 
 
+def factor_ranges(args) -> dict:
+    """The ``--range`` options by factor name, each parsed; a factor given two ranges is refused
+    (the later one used to win silently)."""
+    from ..factors import parse_range
+
+    ranges = {}
+    for spec in args.range:
+        r = parse_range(spec)
+        if r.name in ranges:
+            raise RsmInputError(f"--range gives {r.name} twice")
+        ranges[r.name] = r
+    return ranges
+
+
 # ---------------------------------------------------------------- --json
 
 def json_to_stdout(args) -> bool:

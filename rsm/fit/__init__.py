@@ -20,6 +20,12 @@ from ..factors import Factor
 from ..terms import MODEL_ORDERS, model_terms
 from .model import FittedModel, load_models  # noqa: F401
 
+# The path of steepest ascent (--path): every point is a root search, and a point beyond ~1e150
+# coded units squares to an overflow (--step-size 1e308 gave numpy warnings and null points, exit 0).
+# A million times the design's half-range is far past any extrapolation worth reading.
+MAX_PATH_STEPS = 1000
+MAX_PATH_DISTANCE = 1e6
+
 if TYPE_CHECKING:  # statsmodels and pandas load only when a fit is made, not when a fit is read
     import pandas as pd
 
@@ -49,8 +55,13 @@ class FitResult:
             raise RsmInputError("--path must be steepest, ascent or descent")
         if steps < 1:
             raise RsmInputError("--steps must be at least 1")
+        if steps > MAX_PATH_STEPS:
+            raise RsmInputError(f"--steps {steps} is more than {MAX_PATH_STEPS:,}")
         if not step_coded > 0:
             raise RsmInputError("--step-size must be above 0")
+        if not steps * step_coded <= MAX_PATH_DISTANCE:
+            raise RsmInputError(f"--steps {steps} of --step-size {step_coded:g} reach a coded distance of "
+                                f"{steps * step_coded:g}; at most {MAX_PATH_DISTANCE:g} (the design spans -1 to +1)")
         for name, r in self.responses.items():
             try:
                 points = steepest_path(list(r.terms), r.model.coef_coded, r.factors, direction, steps, step_coded)

@@ -5,11 +5,10 @@ import sys
 
 from ... import __version__
 from ...errors import RsmInputError
-from ...factors import parse_range
 from ...io import ensure_writable, make_parent, write_text_atomic
 from ...terms import MODEL_ORDERS
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
-                      factor_names, json_path, json_to_stdout, write_json_output)
+                      factor_names, factor_ranges, json_path, json_to_stdout, write_json_output)
 
 NAME = "diagnose"
 MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
@@ -93,7 +92,7 @@ def run(args) -> int:
     if args.order_column:
         require_columns(df, [args.order_column], "order column")
     require_columns(df, exclude, "excluded column")
-    factors = resolve_factors(df, names, {r.name: r for r in map(parse_range, args.range)}, args.data)
+    factors = resolve_factors(df, names, factor_ranges(args), args.data)
     models = None
     if args.model:
         from ...fit.model import load_models

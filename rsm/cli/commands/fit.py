@@ -4,11 +4,10 @@ from __future__ import annotations
 import sys
 
 from ...errors import RsmInputError
-from ...factors import parse_range
 from ...io import ensure_writable
 from ...terms import MODEL_ORDERS
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, factor_names,
-                      json_path, json_to_stdout, provenance, write_json_output)
+                      factor_ranges, json_path, json_to_stdout, provenance, write_json_output)
 
 NAME = "fit"
 HELP = "fit response-surface models (OLS, coded factors) and write ANOVA reports"
@@ -57,7 +56,7 @@ def run(args) -> int:
         raise RsmInputError(f"{args.data} has no run with status ok")
     require_columns(df, names, "factor")
     require_columns(df, args.response, "response")
-    ranges = {r.name: r for r in map(parse_range, args.range)}
+    ranges = factor_ranges(args)
     factors = resolve_factors(df, names, ranges, args.data)
     if args.block is not None:
         require_columns(df, [args.block], "block column")
