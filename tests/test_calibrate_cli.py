@@ -44,6 +44,19 @@ def test_a_malformed_data_file_is_one_line_and_exit_2_before_any_solve(tmp_path,
     assert not (tmp_path / "s.sqlite").exists()
 
 
+@pytest.mark.parametrize("body, message", [
+    ("lab,g,0,1e6,0,force_N,23,1,\n", "line 3: pull_mm_s = 1e+06 is above the limit of 1000 mm/s"),
+    ("lab,g,,5,5000,force_argmin_angle_deg,40,1,\n", "line 3: twist_rad_s = 5000 is above the limit of 1000 rad/s"),
+])
+def test_a_condition_the_solver_refuses_is_one_line_before_any_solve(tmp_path, rsm_cli, body, message):
+    # the measurements' own checks let a pull of 1e6 mm/s through: the loop started solving the other rows
+    data = write(tmp_path / "d.csv", HEADER + "lab,h,90,5,0,force_N,11,1,\n" + body)
+    done = rsm_cli("calibrate", data, "--store", tmp_path / "s.sqlite", cwd=tmp_path, timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert message in done.stderr, done.stderr
+    assert not (tmp_path / "s.sqlite").exists()
+
+
 def test_an_unknown_setup_in_the_data_is_one_line_and_exit_2(tmp_path, rsm_cli):
     data = write(tmp_path / "d.csv", "source,group,setup,angle_deg,pull_mm_s,twist_rad_s,quantity,value\n"
                                      "lab,g,claw,0,5,0,force_N,23\n")

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from ..errors import RsmInputError
 from ..runs.paramfiles import Setup, default_setups_path, read_setups
-from .quantities import QUANTITIES
+from .quantities import QUANTITIES, SWEEP_ANGLES_DEG
 
 INPUT_COLUMNS = ("angle_deg", "pull_mm_s", "twist_rad_s")
 REQUIRED_COLUMNS = INPUT_COLUMNS + ("quantity", "value", "source", "group")
@@ -152,6 +152,11 @@ def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup]
         if cell["value"] == "":
             raise RsmInputError(f"{where}: the value is missing")
         value = _number(cell["value"], f"{where} value")
+        if not spec.sweep and value < 0:  # every point quantity is a largest magnitude or a time
+            raise RsmInputError(f"{where}: {quantity} = {value:g} is negative")
+        if spec.sweep and not SWEEP_ANGLES_DEG[0] <= value <= SWEEP_ANGLES_DEG[-1]:
+            raise RsmInputError(f"{where}: {quantity} = {value:g} is outside the sweep's angles "
+                                f"{SWEEP_ANGLES_DEG[0]:g}-{SWEEP_ANGLES_DEG[-1]:g}")
         for name in ("pull_mm_s", "twist_rad_s"):
             if cell[name] == "":
                 raise RsmInputError(f"{where}: {name} is missing")

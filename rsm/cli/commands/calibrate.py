@@ -92,6 +92,20 @@ def _candidates(spec: str):
     return tuple(from_solver_effect(known[n]) for n in names)
 
 
+def _check_conditions(data, ref) -> None:
+    """Every measured condition is one the solver takes (its own check of its inputs, e.g. a pull
+    above its speed limit), so that a bad row is refused here and not after hours of solving."""
+    from ...calibrate.quantities import SWEEP_ANGLES_DEG
+
+    for row in data.rows:
+        c = row.condition
+        for angle in ((c.angle_deg,) if c.angle_deg is not None else SWEEP_ANGLES_DEG):
+            try:
+                ref.io.make_inputs(angle_deg=angle, pull_mm_s=c.pull_mm_s, twist_rad_s=c.twist_rad_s)
+            except (ValueError, TypeError) as exc:  # SolverInputError is a ValueError
+                raise RsmInputError(f"measurements {data.path} line {row.line}: {exc}") from None
+
+
 def run(args) -> int:
     from ...calibrate.loop import Settings, calibrate
     from ...calibrate.measurements import load_measurements
@@ -110,6 +124,7 @@ def run(args) -> int:
     base = read_params_file(args.params, defaults) if args.params else {}
     build_params(ref, [], base=base)
     data = load_measurements(args.data, args.setups, defaults)
+    _check_conditions(data, ref)
     for s in data.setups:
         build_params(ref, [], base={**base, **s.as_dict()})
     candidates = _candidates(args.effects)
