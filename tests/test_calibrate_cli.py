@@ -57,6 +57,17 @@ def test_a_condition_the_solver_refuses_is_one_line_before_any_solve(tmp_path, r
     assert not (tmp_path / "s.sqlite").exists()
 
 
+def test_params_out_never_replaces_a_file_it_did_not_write_nor_the_starting_parameters(tmp_path, rsm_cli):
+    # --params-out used to be only checked writable: it replaced any file, even --params itself
+    mine = write(tmp_path / "mine.toml", "stalk_length_mm = 19.3\n")
+    for extra, message in ((["--params-out", mine], "exists and is not a parameter file rsm calibrate wrote; "
+                                                    "pass --force"),
+                           (["--params", mine, "--params-out", mine, "--force"], "must differ from --params")):
+        done = rsm_cli("calibrate", MEASURED, "--store", tmp_path / "s.sqlite", *extra, cwd=tmp_path, timeout=60)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1 and message in done.stderr, done.stderr
+        assert mine.read_text() == "stalk_length_mm = 19.3\n" and not (tmp_path / "s.sqlite").exists()
+
+
 def test_an_unknown_setup_in_the_data_is_one_line_and_exit_2(tmp_path, rsm_cli):
     data = write(tmp_path / "d.csv", "source,group,setup,angle_deg,pull_mm_s,twist_rad_s,quantity,value\n"
                                      "lab,g,claw,0,5,0,force_N,23\n")

@@ -8,8 +8,8 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...io import ensure_writable, write_text_atomic
 from ..argtypes import number, whole
-from ..common import (CampaignProgress, add_force_option, add_json_option, add_report_dir_option, command_line,
-                      json_path, provenance, say, write_json_output)
+from ..common import (CampaignProgress, add_force_option, add_json_option, add_report_dir_option, check_overwrite,
+                      command_line, json_path, provenance, say, write_json_output)
 
 NAME = "calibrate"
 HELP = "calibrate the solver on measurements: add the candidate effects the data support"
@@ -63,7 +63,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout-s", type=_positive, metavar="T", help="stop a solve after T seconds")
     add_json_option(parser, "the result")
     add_report_dir_option(parser, "calibrate.md and residual figures")
-    add_force_option(parser, "an existing --json file that an earlier rsm calibrate did not write")
+    add_force_option(parser, "an existing --json or --params-out file that an earlier rsm calibrate did not write")
     parser.add_argument("--params-out", metavar="FILE.toml",
                         help="write the calibrated parameters as a parameter file (for --params)")
     parser.add_argument("--design-setup", metavar="NAME",
@@ -90,6 +90,15 @@ def _candidates(spec: str):
         if len(set(names)) != len(names):
             raise RsmInputError("--effects: an effect is named twice")
     return tuple(from_solver_effect(known[n]) for n in names)
+
+
+def _earlier_params_out(path: Path) -> bool:
+    """A --params-out file of an earlier rsm calibrate: its first line says so (params_toml's comment)."""
+    try:
+        with path.open(encoding="utf-8") as fh:
+            return fh.readline().startswith("# Written by rsm calibrate")
+    except (OSError, UnicodeDecodeError):
+        return False
 
 
 def _check_conditions(data, ref) -> None:
@@ -137,7 +146,12 @@ def run(args) -> int:
     if args.design_setup and args.params_out is None:
         raise RsmInputError("--design-setup needs --params-out")
     json_file = json_path(args)
-    params_out = ensure_writable(args.params_out) if args.params_out else None
+    params_out = None
+    if args.params_out:
+        if args.params and Path(args.params_out).resolve() == Path(args.params).resolve():
+            raise RsmInputError("--params-out must differ from --params: the starting parameters are never overwritten")
+        params_out = check_overwrite(args.params_out, args.force, _earlier_params_out,
+                                     "a parameter file rsm calibrate wrote")
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:
         ensure_writable(report_dir / "calibrate.md")
