@@ -5,11 +5,10 @@ import sys
 
 from ... import __version__
 from ...errors import RsmInputError
-from ...factors import parse_range
 from ...io import ensure_writable, make_parent, write_text_atomic
 from ...terms import MODEL_ORDERS
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
-                      factor_names, json_path, json_to_stdout, write_json_output)
+                      factor_names, factor_ranges, json_path, json_to_stdout, write_json_output)
 
 NAME = "diagnose"
 MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
@@ -72,6 +71,8 @@ def run(args) -> int:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
     if args.cv_repeats > MAX_CV_REPEATS:
         raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
+    if args.seed < 0:
+        raise RsmInputError(f"--seed must not be negative, got {args.seed}")
     names = factor_names(args)
     responses = list(dict.fromkeys(args.response))
     exclude = [c for group in args.exclude for c in group]
@@ -91,7 +92,7 @@ def run(args) -> int:
     if args.order_column:
         require_columns(df, [args.order_column], "order column")
     require_columns(df, exclude, "excluded column")
-    factors = resolve_factors(df, names, {r.name: r for r in map(parse_range, args.range)}, args.data)
+    factors = resolve_factors(df, names, factor_ranges(args), args.data)
     models = None
     if args.model:
         from ...fit.model import load_models
