@@ -205,6 +205,24 @@ def test_optimise_of_a_folder_is_one_line(tmp_path):
     _check(tmp_path, _optimise(tmp_path / "fit.json"), "fit file")
 
 
+def test_optimise_does_not_replace_a_markdown_file_it_did_not_write(tmp_path):
+    fit = _fit_json(tmp_path)
+    notes = tmp_path / "notes.md"
+    notes.write_text("my notes\n")
+    _check(tmp_path, _optimise(fit, "-o", notes), "notes.md exists and is not an earlier rsm optimise report")
+
+
+def test_optimise_replaces_its_own_earlier_markdown_and_any_file_with_force(tmp_path):
+    fit = _fit_json(tmp_path)
+    report = tmp_path / "optimise.md"
+    assert run_main(_optimise(fit, "-o", report, "-q")).code == 0
+    assert run_main(_optimise(fit, "-o", report, "-q")).code == 0  # a rerun replaces its own report
+    notes = tmp_path / "notes.md"
+    notes.write_text("my notes\n")
+    assert run_main(_optimise(fit, "-o", notes, "--force", "-q")).code == 0
+    assert notes.read_text().startswith("# Desirability optimisation")
+
+
 def test_optimise_of_a_fit_whose_responses_is_a_list_is_refused(tmp_path):
     fit = _fit_json(tmp_path)
     data = json.loads(fit.read_text())

@@ -80,6 +80,15 @@ def test_validate_refuses_a_runs_file_without_the_responses(tmp_path, capsys):
     assert code == 2 and "missing columns" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("suffix", [".md", ".csv"])
+def test_validate_does_not_overwrite_an_unrelated_file_beside_its_json(tmp_path, capsys, suffix):
+    other = tmp_path / f"validation{suffix}"
+    other.write_text("mine\n")
+    code = main(["validate", "-o", str(tmp_path / "validation.json"), "--fidelity", "coarse"])
+    assert code == 2 and "--force" in capsys.readouterr().err
+    assert other.read_text() == "mine\n" and not (tmp_path / "validation.json").exists()
+
+
 def test_validate_does_not_overwrite_an_unrelated_file(tmp_path, capsys):
     other = tmp_path / "notes.json"
     other.write_text('{"mine": 1}')

@@ -139,6 +139,18 @@ def check_overwrite(path, force: bool, earlier_output: Callable[[Path], bool] | 
     return path
 
 
+def starts_with(first_line: str) -> Callable[[Path], bool]:
+    """A test for ``check_overwrite``: the file's first line starts with ``first_line`` (how a
+    Markdown, CSV or TOML output of ours is told from a user's file of the same name)."""
+    def earlier(path: Path) -> bool:
+        try:
+            with Path(path).open(encoding="utf-8") as fh:
+                return fh.readline().startswith(first_line)
+        except (OSError, UnicodeDecodeError):
+            return False
+    return earlier
+
+
 def written_by(path: Path, *commands: str) -> bool:
     """True when ``path`` is a JSON document whose provenance names ``rsm COMMAND``."""
     try:

@@ -95,8 +95,11 @@ def terminal_text(result: OptimisationResult, at: list[tuple[str, Solution]], sw
     return "\n".join(out) + "\n"
 
 
+TITLE = "# Desirability optimisation"  # the first line: how a rerun tells an earlier report from a user's file
+
+
 def markdown_report(result: OptimisationResult, at, sweeps, command: list[str], plot_name: str | None) -> str:
-    out = ["# Desirability optimisation", "", "Command: `" + " ".join(command) + "`", "", "## Goals", ""]
+    out = [TITLE, "", "Command: `" + " ".join(command) + "`", "", "## Goals", ""]
     out += goal_rows(result)
     out += ["", "Bounds: " + ", ".join(f"{b.name} {b.low:g}-{b.high:g}" for b in result.problem.bounds)]
     if result.problem.constraints:

@@ -24,6 +24,9 @@ VISCOSITIES_S = (1e-5, 1e-4, 1e-3)
 HARDENING_MPA = (5.0, 100.0)      # around the default 24.2 (plastic strain 0.1 to failure)
 AZIMUTHS_DEG = (0.0,)             # the pull in the plane of the branch, against the default 90
 TILTS = (0.0, 1.0)                # fruit tilt prescribed / free (the other one than the default is run)
+# The first lines of the Markdown and CSV tables: how a rerun tells its earlier tables from a user's files.
+MARKDOWN_TITLE = "# Solver validation ("
+CSV_HEADER = "section,case,quantity,ours,reference,reference_source,relative_difference,pass"
 
 
 def _reference():
@@ -252,7 +255,7 @@ def _table(columns, rows) -> str:
 def markdown(report: dict) -> str:
     out = io.StringIO()
     w = out.write
-    w(f"# Solver validation (fidelity `{report['fidelity']}`, solver {report['solver_version']})\n\n")
+    w(f"{MARKDOWN_TITLE}fidelity `{report['fidelity']}`, solver {report['solver_version']})\n\n")
     w("## Targets\n\n")
     w(_table(["target", "ours", "reference", "difference", "result"],
              [[t["target"], f"{_fmt(t['ours'])} {t['unit']}", f"{_fmt(t['reference'])} {t['unit']}",
@@ -309,7 +312,7 @@ def _fmt_range(r):
 def table_csv(report: dict) -> str:
     out = io.StringIO()
     wr = csv.writer(out, lineterminator="\n")
-    wr.writerow(["section", "case", "quantity", "ours", "reference", "reference_source", "relative_difference", "pass"])
+    wr.writerow(CSV_HEADER.split(","))
     for t in report["targets"]:
         wr.writerow(["target", t["target"], t["unit"], t["ours"], t["reference"], "lab mean / paper",
                      t["relative_difference"], t["pass"]])

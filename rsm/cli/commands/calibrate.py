@@ -9,7 +9,7 @@ from ...errors import RsmInputError
 from ...io import ensure_writable, write_text_atomic
 from ..argtypes import number, whole
 from ..common import (CampaignProgress, add_force_option, add_json_option, add_report_dir_option, check_overwrite,
-                      command_line, json_path, provenance, say, write_json_output)
+                      command_line, json_path, provenance, say, starts_with, write_json_output)
 
 NAME = "calibrate"
 HELP = "calibrate the solver on measurements: add the candidate effects the data support"
@@ -92,15 +92,6 @@ def _candidates(spec: str):
     return tuple(from_solver_effect(known[n]) for n in names)
 
 
-def _earlier_params_out(path: Path) -> bool:
-    """A --params-out file of an earlier rsm calibrate: its first line says so (params_toml's comment)."""
-    try:
-        with path.open(encoding="utf-8") as fh:
-            return fh.readline().startswith("# Written by rsm calibrate")
-    except (OSError, UnicodeDecodeError):
-        return False
-
-
 def _check_conditions(data, ref) -> None:
     """Every measured condition is one the solver takes (its own check of its inputs, e.g. a pull
     above its speed limit), so that a bad row is refused here and not after hours of solving."""
@@ -150,7 +141,7 @@ def run(args) -> int:
     if args.params_out:
         if args.params and Path(args.params_out).resolve() == Path(args.params).resolve():
             raise RsmInputError("--params-out must differ from --params: the starting parameters are never overwritten")
-        params_out = check_overwrite(args.params_out, args.force, _earlier_params_out,
+        params_out = check_overwrite(args.params_out, args.force, starts_with("# Written by rsm calibrate"),
                                      "a parameter file rsm calibrate wrote")
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:

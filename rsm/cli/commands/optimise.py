@@ -8,7 +8,8 @@ from ...errors import RsmInputError
 from ...format import json_clean
 from ...io import ensure_writable, make_parent, write_text_atomic
 from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, add_report_dir_option,
-                      command_line, json_path, json_to_stdout, provenance, write_json_output)
+                      check_overwrite, command_line, json_path, json_to_stdout, provenance, starts_with,
+                      write_json_output)
 
 NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
@@ -49,7 +50,7 @@ def add_arguments(p):
     add_report_dir_option(p, "NAME.md and NAME_desirability.png")
     p.add_argument("--name", default="optimise", help="base name of report files (default optimise)")
     add_json_option(p, "the machine-readable result")
-    add_force_option(p, "an existing --json file that an earlier rsm optimise did not write")
+    add_force_option(p, "an existing --json or Markdown file that an earlier rsm optimise did not write")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
 
 
@@ -145,9 +146,11 @@ def run(args) -> int:
     plot_path = _plot_path(args)
     # fail on unwritable outputs before any work
     json_path(args)
-    for path in (md_path, plot_path):
-        if path:
-            ensure_writable(path)
+    if md_path:
+        from ...optimise.markdown import TITLE
+        check_overwrite(md_path, args.force, starts_with(TITLE), "an earlier rsm optimise report")
+    if plot_path:
+        ensure_writable(plot_path)
 
     models = load_models(args.fit_json)
     goals = [GoalSpec(*parse_goal(s)) for s in args.goal]

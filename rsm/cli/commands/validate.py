@@ -9,7 +9,7 @@ from ...errors import RsmInputError
 from ...io import write_json_atomic, write_text_atomic
 from ..argtypes import number, whole
 from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, check_overwrite, json_path,
-                      provenance, say, write_json_output, written_by)
+                      provenance, say, starts_with, write_json_output, written_by)
 
 NAME = "validate"
 HELP = "validate the FE solver against the paper's measurements and simulations"
@@ -41,7 +41,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     from ..params_options import add_params_options
     add_params_options(parser)
     add_json_option(parser, "the validation table (the -o document) as well")
-    add_force_option(parser, "an existing -o that is not an earlier validation table")
+    add_force_option(parser, "an existing -o (or its .md and .csv) that is not an earlier validation table")
 
 
 def _earlier_table(path: Path) -> bool:
@@ -94,6 +94,10 @@ def run(args) -> int:
     if out.suffix.lower() != ".json":
         raise RsmInputError(f"-o {out}: the output must be a .json file")
     check_overwrite(out, args.force, _earlier_table, "an earlier validation table")
+    from ...validation.solver import CSV_HEADER, MARKDOWN_TITLE
+    # The Markdown and CSV go beside the JSON under its name: they are guarded the same way.
+    check_overwrite(out.with_suffix(".md"), args.force, starts_with(MARKDOWN_TITLE), "an earlier validation table")
+    check_overwrite(out.with_suffix(".csv"), args.force, starts_with(CSV_HEADER), "an earlier validation table")
     json_path(args)
     from solver.params import load_params
 
