@@ -205,6 +205,17 @@ def test_optimise_of_a_folder_is_one_line(tmp_path):
     _check(tmp_path, _optimise(tmp_path / "fit.json"), "fit file")
 
 
+def test_solve_does_not_replace_an_image_it_did_not_write_but_replaces_its_own(tmp_path):
+    mine = tmp_path / "photo.png"
+    mine.write_bytes(b"\x89PNG not ours")
+    solve = ["solve", "--angle-deg", "60", "--pull-mm-s", "5", "--twist-rad-s", "0", "--fidelity", "coarse", "--plot"]
+    _check(tmp_path, [*solve, mine], "photo.png exists and is not a figure rsm wrote")
+    ours = tmp_path / "history.png"
+    assert run_main([*solve, ours]).code == 0
+    assert run_main([*solve, ours]).code == 0  # a rerun replaces its own figure
+    assert run_main([*solve, mine, "--force"]).code == 0 and mine.read_bytes().startswith(b"\x89PNG\r\n")
+
+
 def test_optimise_does_not_replace_a_markdown_file_it_did_not_write(tmp_path):
     fit = _fit_json(tmp_path)
     notes = tmp_path / "notes.md"

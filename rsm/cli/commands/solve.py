@@ -8,9 +8,9 @@ import signal
 import threading
 
 from ...errors import RsmInputError
-from ...figures import save_figure
-from ...io import ensure_writable, make_parent
-from ..common import add_force_option, add_json_option, json_path, provenance, say, write_json_output
+from ...figures import save_figure, written_by_rsm
+from ...io import make_parent
+from ..common import add_force_option, add_json_option, check_overwrite, json_path, provenance, say, write_json_output
 from .run import DEFAULT_TIMEOUT_S, _timeout
 
 NAME = "solve"
@@ -68,7 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_params_options(parser)
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="mesh and step level")
     add_json_option(parser, "the result")
-    add_force_option(parser, "an existing --json file that an earlier rsm solve did not write")
+    add_force_option(parser, "an existing --json or --plot file that an earlier rsm solve did not write")
     parser.add_argument("--plot", metavar="PATH", help="write the force and torque histories as a PNG")
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop the run after T seconds (status timeout, exit 1; default {DEFAULT_TIMEOUT_S:g}; "
@@ -123,7 +123,7 @@ def run(args) -> int:
     params = load_params({**base, **_overrides(args.param)})
     json_path(args)
     if args.plot:
-        ensure_writable(args.plot)
+        check_overwrite(args.plot, args.force, written_by_rsm, "a figure rsm wrote")
     try:
         with _time_limit(args.timeout_s):
             result = simulate(inputs, params, args.fidelity)
