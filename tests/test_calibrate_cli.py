@@ -57,6 +57,16 @@ def test_a_condition_the_solver_refuses_is_one_line_before_any_solve(tmp_path, r
     assert not (tmp_path / "s.sqlite").exists()
 
 
+def test_data_of_one_group_cannot_test_a_candidate_held_out_and_is_refused_before_any_solve(tmp_path, rsm_cli):
+    # leaving out the only group left no data to refit on: the "held-out" error was the in-sample one
+    data = write(tmp_path / "d.csv", HEADER + "lab,g,90,5,0,force_N,11,1,\n" + "lab,g,0,5,0,force_N,23,1,\n")
+    done = rsm_cli("calibrate", data, "--effects", "layer_area", "--store", tmp_path / "s.sqlite", cwd=tmp_path,
+                   timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert "one group (g)" in done.stderr and "needs at least two" in done.stderr, done.stderr
+    assert not (tmp_path / "s.sqlite").exists()
+
+
 def test_params_out_never_replaces_a_file_it_did_not_write_nor_the_starting_parameters(tmp_path, rsm_cli):
     # --params-out used to be only checked writable: it replaced any file, even --params itself
     mine = write(tmp_path / "mine.toml", "stalk_length_mm = 19.3\n")

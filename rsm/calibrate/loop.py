@@ -131,6 +131,15 @@ def choose(steps, heldout: float, margin: float):
     return best, rivals, tied
 
 
+def require_groups(data: MeasurementSet, candidates) -> None:
+    """Candidates are tested held out, one group left out at a time: that needs two groups (a
+    refit without the only group would have no data, and its 'held-out' error be the in-sample one)."""
+    groups = data.groups()
+    if candidates and len(groups) < 2:
+        raise RsmInputError(f"the measurements have one group ({groups[0]}); the held-out test of a candidate "
+                            "leaves one group out at a time and needs at least two")
+
+
 def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effect, ...],
               base: dict | None = None, settings: Settings = Settings()) -> CalibrationResult:
     """Run the loop on ``data`` with ``predictor``, starting from the parameters ``base``."""
@@ -146,6 +155,7 @@ def calibrate(data: MeasurementSet, predictor: Predictor, candidates: tuple[Effe
     y = np.array([r.value for r in data.rows], float)
     evaluator = Evaluator(data, predictor, base)
     group_names = data.groups()
+    require_groups(data, candidates)
     groups = [np.array([i for i, r in enumerate(data.rows) if r.group == g]) for g in group_names]
     n = len(y)
 

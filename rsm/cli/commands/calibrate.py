@@ -107,7 +107,7 @@ def _check_conditions(data, ref) -> None:
 
 
 def run(args) -> int:
-    from ...calibrate.loop import Settings, calibrate
+    from ...calibrate.loop import Settings, calibrate, require_groups
     from ...calibrate.measurements import load_measurements
     from ...calibrate.noise import noise_model
     from ...calibrate.predict import predictable
@@ -133,6 +133,7 @@ def run(args) -> int:
         raise RsmInputError(f"{args.data}: no row measures a quantity the solver predicts "
                             f"({', '.join(sorted(SolverPredictor.quantities))})")
     noise_model(used, args.relative_noise)
+    require_groups(used, candidates)  # as the loop will see the data
     design_setup = resolve_setup(args.design_setup, args.setups, defaults) if args.design_setup else None
     if args.design_setup and args.params_out is None:
         raise RsmInputError("--design-setup needs --params-out")
