@@ -30,6 +30,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from ..errors import RsmInputError
+from ..io import read_text
 
 DEFAULT_SETUPS = "bao2024"          # the shipped setups: rsm/data/bao2024/bao2024_setups.toml
 _SETUP_NAME = re.compile(r"^[A-Za-z][A-Za-z0-9_-]*$")
@@ -48,12 +49,7 @@ class Setup:
 
 
 def _read_toml(path: Path, what: str) -> dict:
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise RsmInputError(f"{what} {path} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RsmInputError(f"cannot read {what} {path}: {exc}") from None
+    text = read_text(path, what)  # a folder, a missing file, not UTF-8: one line, as for every input
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
