@@ -266,3 +266,10 @@ def test_zero_or_too_many_candidate_levels_are_refused(diagnosed, rsm_cli, tmp_p
     _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "--runs", "2", "-o", tmp_path / "x.csv",
                              "--candidate-levels", levels), text)
     assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.parametrize("extra, text", [(["--runs", "1001"], "--runs 1001 is more than 1,000"),
+                                         (["--runs", "2", "--starts", "100000000"], "--starts 100000000 is more than")])
+def test_unbounded_runs_or_starts_are_refused(diagnosed, rsm_cli, tmp_path, extra, text):
+    _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "-o", tmp_path / "x.csv", *extra), text)
+    assert not (tmp_path / "x.csv").exists()

@@ -466,6 +466,14 @@ def test_optimal_design_candidate_levels_zero_or_huge_are_one_line(tmp_path, lev
                       "--model", "quadratic", "--candidate-levels", levels, "-o", tmp_path / "d.csv"], expected)
 
 
+@pytest.mark.parametrize("option, value, expected", [("--runs", "1001", "--runs 1001 is more than 1,000"),
+                                                     ("--starts", "100000000", "--starts 100000000 is more than 1,000")])
+def test_an_optimal_design_of_unbounded_runs_or_starts_is_one_line(tmp_path, option, value, expected):
+    argv = {"--runs": "6", "--starts": "10", option: value}
+    _check(tmp_path, ["design", "--type", "optimal", "--factor", "a:0:1", "--factor", "b:0:1", "--model", "quadratic",
+                      "--runs", argv["--runs"], "--starts", argv["--starts"], "-o", tmp_path / "d.csv"], expected)
+
+
 @pytest.mark.parametrize("extra, expected", [
     (["--step-size", "1e308"], "reach a coded distance of inf; at most 1e+06"),
     (["--step-size", "inf"], "reach a coded distance of inf"),

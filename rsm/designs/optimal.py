@@ -34,6 +34,12 @@ from ..terms import Term, model_matrix
 # --candidate-levels 100000 on 3 factors would have been 1e15 points, an allocation that never ends.
 MAX_CANDIDATES = 100_000
 
+# The exchange's work grows faster than linearly in the runs (100 / 200 / 400 runs of a quadratic
+# in two factors: 5 / 11 / 33 s on this 2-core machine) and linearly in the starts, each a full
+# exchange: these bounds keep a request at most minutes; RSM designs have tens of runs.
+MAX_EXCHANGE_RUNS = 1000
+MAX_STARTS = 1000
+
 CRITERIA = ("D", "I")
 RIDGE = 1e-8  # regularises a singular start design; the final criterion is computed without it
 
@@ -49,6 +55,19 @@ class OptimalDesign:
     d_efficiency_percent: float
     average_variance: float     # trace(W (F'F)^-1): average prediction variance / sigma^2 over the region
     starts: int
+
+
+def check_exchange_effort(n_runs: int, starts: int) -> None:
+    """The runs and starts an exchange is asked for, each within its bound; one-line RsmInputError."""
+    if n_runs < 1:
+        raise RsmInputError("--runs must be at least 1")
+    if n_runs > MAX_EXCHANGE_RUNS:
+        raise RsmInputError(f"--runs {n_runs} is more than {MAX_EXCHANGE_RUNS:,} (the exchange's work grows "
+                            "faster than the runs)")
+    if starts < 1:
+        raise RsmInputError("--starts must be at least 1")
+    if starts > MAX_STARTS:
+        raise RsmInputError(f"--starts {starts} is more than {MAX_STARTS:,}")
 
 
 def candidate_grid(n_factors: int, levels: int, constraints=(), factors=None) -> np.ndarray:

@@ -242,12 +242,9 @@ def choose_runs(problem: AmbiguityProblem, n_new: int, constraints=(), levels: i
                 starts: int = 5, seed: int = 0):
     """T-optimal new runs inside the factor ranges (and constraints) for the problem's group."""
     from ..designs.discriminate import discriminating_runs
-    from ..designs.optimal import candidate_grid
+    from ..designs.optimal import candidate_grid, check_exchange_effort
 
-    if n_new < 1:
-        raise RsmInputError("--runs must be at least 1")
-    if starts < 1:
-        raise RsmInputError("--starts must be at least 1")
+    check_exchange_effort(n_new, starts)
     k = len(problem.factors)
     grid = candidate_grid(k, (5 if k <= 4 else 3) if levels is None else levels, constraints, problem.factors)
     return discriminating_runs(problem.x_coded, problem.y, problem.base_terms, list(problem.candidate_terms), n_new,

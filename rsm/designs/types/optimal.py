@@ -18,7 +18,7 @@ from ...terms import MODEL_ORDERS, model_terms
 from .. import pydoe_backend
 from ..block_labels import block_label, new_block_label
 from ..generated import Generated
-from ..optimal import candidate_grid, optimal_design
+from ..optimal import candidate_grid, check_exchange_effort, optimal_design
 
 NAME = "optimal"
 HELP = ("D- or I-optimal: --criterion D|I --runs N --model MODEL over the factor box (--constraint, "
@@ -85,10 +85,7 @@ def generate(factors, options):
         raise RsmInputError(f"--criterion {criterion} is for --type lhs; an optimal design takes D or I")
     if options.runs is None:
         raise RsmInputError("--type optimal needs --runs N")
-    if options.runs < 1:
-        raise RsmInputError("--runs must be at least 1")
-    if options.starts < 1:
-        raise RsmInputError("--starts must be at least 1")
+    check_exchange_effort(options.runs, options.starts)
     order = options.model or "quadratic"
     terms = model_terms(k, order)
     constraints = []
