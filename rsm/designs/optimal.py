@@ -70,6 +70,14 @@ def check_exchange_effort(n_runs: int, starts: int) -> None:
         raise RsmInputError(f"--starts {starts} is more than {MAX_STARTS:,}")
 
 
+def candidate_levels(n_factors: int, asked: int | None = None) -> int:
+    """The levels per factor of the candidate grid: ``asked`` (--candidate-levels) when given, else 5
+    up to 4 factors and 3 beyond (the grid grows as levels^factors)."""
+    if asked is not None:
+        return asked
+    return 5 if n_factors <= 4 else 3
+
+
 def candidate_grid(n_factors: int, levels: int, constraints=(), factors=None) -> np.ndarray:
     """The coded factor box as a grid of ``levels`` per factor, minus the points that break a
     linear constraint (``LinearConstraint`` in actual units, so ``factors`` are needed with them)."""

@@ -242,11 +242,11 @@ def choose_runs(problem: AmbiguityProblem, n_new: int, constraints=(), levels: i
                 starts: int = 5, seed: int = 0):
     """T-optimal new runs inside the factor ranges (and constraints) for the problem's group."""
     from ..designs.discriminate import discriminating_runs
-    from ..designs.optimal import candidate_grid, check_exchange_effort
+    from ..designs.optimal import candidate_grid, candidate_levels, check_exchange_effort
 
     check_exchange_effort(n_new, starts)
     k = len(problem.factors)
-    grid = candidate_grid(k, (5 if k <= 4 else 3) if levels is None else levels, constraints, problem.factors)
+    grid = candidate_grid(k, candidate_levels(k, levels), constraints, problem.factors)
     return discriminating_runs(problem.x_coded, problem.y, problem.base_terms, list(problem.candidate_terms), n_new,
                                grid, starts=starts, seed=seed, extra_old=problem.extra_old,
                                extra_new=problem.extra_new(n_new))

@@ -18,7 +18,7 @@ from ...terms import MODEL_ORDERS, model_terms
 from .. import pydoe_backend
 from ..block_labels import block_label, new_block_label
 from ..generated import Generated
-from ..optimal import candidate_grid, check_exchange_effort, optimal_design
+from ..optimal import candidate_grid, candidate_levels, check_exchange_effort, optimal_design
 
 NAME = "optimal"
 HELP = ("D- or I-optimal: --criterion D|I --runs N --model MODEL over the factor box (--constraint, "
@@ -94,7 +94,7 @@ def generate(factors, options):
         from ...constraints import parse_constraint
         for text in options.constraint:
             constraints += parse_constraint(text, [f.name for f in factors])
-    levels = (5 if k <= 4 else 3) if options.candidate_levels is None else options.candidate_levels
+    levels = candidate_levels(k, options.candidate_levels)
     cands = candidate_grid(k, levels, constraints, factors)
     fixed_actual, labels, fixed, fixed_blocks, block_labels = None, (), None, None, ()
     if options.new_block is not None and not options.augment:
