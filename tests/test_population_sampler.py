@@ -147,6 +147,42 @@ def test_the_red_fuji_population_draws_table_1_stalks():
 RED_FUJI_STRENGTHS = RED_FUJI.with_name("population_red_fuji_strengths.toml")
 
 
+@pytest.mark.parametrize("alpha, beta", [(-2, 2), (-1, 30), (-30, 1), (3, 8), (-8, -3), (5, 6), (-0.1, 0.1)])
+def test_truncated_normal_draws_invert_its_cdf_far_into_either_tail(alpha, beta):
+    from rsm.population.distributions.truncnormal import standard_ppf
+
+    u = np.concatenate([np.linspace(1e-12, 1 - 1e-12, 2001), [1e-9, 1 - 1e-9, 0.5]])
+    z = standard_ppf(u, alpha, beta)
+    assert np.all((alpha <= z) & (z <= beta)) and np.all(np.diff(z[:2001]) >= 0)
+    # the quantile to within 8 units in the last place of max(|z|, 1): the residual of each
+    # tail's probability over the density (scipy's own ppf is 5e9 units off at (-1, 30), u = 1 - 1e-12)
+    tail_error = np.where(u < 0.5, stats.truncnorm.cdf(z, alpha, beta) - u, (1 - u) - stats.truncnorm.sf(z, alpha, beta))
+    z_error = tail_error / stats.truncnorm.pdf(z, alpha, beta)
+    assert np.max(np.abs(z_error) / np.spacing(np.maximum(np.abs(z), 1))) < 8
+
+
+def test_the_apples_are_drawn_without_numpys_transcendental_ufuncs(monkeypatch):
+    """numpy's float64 exp/log differ in the last bit between CPUs with and without AVX-512;
+    the draws use only the C library (math, scipy.special), so a seed gives the same apples on both."""
+    from solver import load_params
+
+    pops = [read_population(path, dataclasses.asdict(load_params())) for path in (RED_FUJI, RED_FUJI_STRENGTHS)]
+    before = [draw(pop, seed=3, row=1, n=500) for pop in pops]
+
+    def refused(*args, **kwargs):
+        raise AssertionError("a numpy transcendental ufunc was called while drawing apples")
+
+    for name in ("exp", "expm1", "exp2", "log", "log1p", "log2", "log10", "logaddexp", "power", "sqrt"):
+        monkeypatch.setattr(np, name, refused)
+    after = [draw(pop, seed=3, row=1, n=500) for pop in pops]
+    monkeypatch.undo()
+    for b, a in zip(before, after):
+        assert b.keys() == a.keys() and all(np.array_equal(b[k], a[k]) for k in b)
+        assert len(b) >= 6
+
+
+
+
 def test_a_population_that_extends_another_adds_to_its_draws_and_keeps_its_apples():
     from solver import load_params
 

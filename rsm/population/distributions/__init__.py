@@ -6,6 +6,8 @@ naming ``where``). A ``Distribution`` turns uniforms ``u`` in (0, 1) into draws 
 CDF, ``ppf(u, drawn)``, so a stream of draws is stable under a longer sample (the first N
 apples of N + k are the same) and every kind is sampled the same way. ``drawn`` holds the
 parameters drawn before it (only ``scaled`` uses it; ``needs`` names what it reads).
+A ppf uses exact arithmetic, ``scipy.special`` and ``with_libm``, never numpy's ``exp``/``log``
+ufuncs, so a seed draws the same apples on every x86-64 machine (see ``with_libm``).
 """
 from __future__ import annotations
 
@@ -14,6 +16,8 @@ import math
 import pkgutil
 from dataclasses import dataclass
 from typing import Callable
+
+import numpy as np
 
 from ...errors import RsmInputError
 
@@ -38,6 +42,18 @@ def _modules() -> dict:
         if hasattr(module, "NAME") and hasattr(module, "make"):
             found[module.NAME] = module
     return found
+
+
+def with_libm(func: Callable, values) -> np.ndarray:
+    """``func``, a scalar function of Python's ``math`` (the C library), applied to each value.
+
+    Why not numpy's ufunc: numpy evaluates float64 ``exp`` and ``log`` through its own AVX-512
+    kernels on CPUs that have them and through the C library elsewhere, and the two differ in the
+    last bit, so the same seed would draw different apples on different machines (and a solver
+    step decision can turn on that bit). A population is a few thousand draws, so the loop costs
+    nothing that matters."""
+    values = np.asarray(values, float)
+    return np.fromiter(map(func, values.ravel().tolist()), float, count=values.size).reshape(values.shape)
 
 
 def number(spec: dict, key: str, where: str) -> float:

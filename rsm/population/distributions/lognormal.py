@@ -3,9 +3,9 @@ variable itself (not of its log): log X ~ N(m, s) with s² = ln(1 + (sd/mean)²)
 For a positive quantity reported as mean ± sd whose normal would reach zero."""
 import math
 
-from scipy import stats
+from scipy import special
 
-from . import Distribution, positive
+from . import Distribution, positive, with_libm
 
 NAME = "lognormal"
 FIELDS = ("mean", "sd")
@@ -14,6 +14,7 @@ FIELDS = ("mean", "sd")
 def make(spec, where):
     mean, sd = positive(spec, "mean", where), positive(spec, "sd", where)
     s = math.sqrt(math.log1p((sd / mean) ** 2))
-    m = math.log(mean) - 0.5 * s * s
+    scale = math.exp(math.log(mean) - 0.5 * s * s)
+    # scipy.stats.lognorm.ppf's formula, scale * exp(s * ndtri(u)), with exp from the C library
     return Distribution(NAME, (("mean", mean), ("sd", sd)),
-                        lambda u, drawn: stats.lognorm.ppf(u, s, scale=math.exp(m)), mean, sd)
+                        lambda u, drawn: scale * with_libm(math.exp, s * special.ndtri(u)), mean, sd)
