@@ -112,6 +112,8 @@ def test_a_parameter_draws_the_same_whatever_else_is_declared(tmp_path):
     ("[params.a]\ndist = 'lognormal'\nmean = 1\nsd = -1\n", "sd = -1 must be positive"),
     ("[params.zz]\ndist = 'normal'\nmean = 1\nsd = 1\n", "no parameter 'zz'"),
     ("[params.a]\ndist = 'uniform'\nlow = 2\nhigh = 1\n", "must be below"),
+    ("[params.a]\ndist = 'truncnormal'\nmean = 0\nsd = 1\nlow = 7.5\nhigh = 8\n", "almost none of the normal's mass"),
+    ("[params.a]\ndist = 'truncnormal'\nmean = 0\nsd = 1\nlow = -40\nhigh = -39\n", "almost none of the normal's mass"),
     ("[params.a]\ndist = 'normal'\nmean = 1\n", "needs sd"),
     ("[params.a]\ndist = 'normal'\nmean = 1\nsd = 1\nsigma = 2\n", "not 'sigma'"),
     ("[params.a]\ndist = 'scaled'\nof = 'b'\nfactor = 2\n", "does not draw"),

@@ -47,7 +47,7 @@ def make(spec, where):
     alpha, beta = (lo - mu) / sd, (hi - mu) / sd
     if not mass_between(alpha, beta) > 1e-12:
         raise RsmInputError(f"{where}: [low, high] holds almost none of the normal's mass")
-    parent = stats.truncnorm(alpha, beta, loc=mu, scale=sd)   # only for the draws' mean and sd
+    truncated = stats.truncnorm(alpha, beta, loc=mu, scale=sd)   # only for the draws' mean and sd
     return Distribution(NAME, (("mean", mu), ("sd", sd), ("low", lo), ("high", hi)),
                         lambda u, drawn: np.clip(mu + sd * standard_ppf(u, alpha, beta), lo, hi),
-                        float(parent.mean()), float(parent.std()))
+                        float(truncated.mean()), float(truncated.std()))
