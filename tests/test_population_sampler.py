@@ -1,7 +1,12 @@
 """The population sampler: declared distributions are what is drawn, seeds make the apples
 reproducible, and Table 1's Red Fuji stalks are what the shipped population draws."""
 import dataclasses
+import json
 import math
+import os
+import platform
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -161,6 +166,36 @@ def test_truncated_normal_draws_invert_its_cdf_far_into_either_tail(alpha, beta)
     tail_error = np.where(u < 0.5, stats.truncnorm.cdf(z, alpha, beta) - u, (1 - u) - stats.truncnorm.sf(z, alpha, beta))
     z_error = tail_error / stats.truncnorm.pdf(z, alpha, beta)
     assert np.max(np.abs(z_error) / np.spacing(np.maximum(np.abs(z), 1))) < 8
+
+
+_DRAW_SCRIPT = """
+import dataclasses, json, sys
+from rsm.population import read_population
+from rsm.population.population import draw
+from solver import load_params
+known = dataclasses.asdict(load_params())
+out = [{k: v.tolist() for k, v in draw(read_population(path, known), seed=5, row=2, n=300).items()}
+       for path in sys.argv[1:]]
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"), reason="numpy's x86-64 dispatch")
+def test_a_seed_draws_the_same_apples_without_numpys_simd_kernels():
+    """numpy's AVX-512 exp/log differ from the C library's; a Python restricted to numpy's baseline
+    kernels stands in for a CPU without them (see tests/test_solver_machine_independence.py)."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__
+    from solver import load_params
+
+    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
+    paths = [str(RED_FUJI), str(RED_FUJI_STRENGTHS)]
+    proc = subprocess.run([sys.executable, "-c", _DRAW_SCRIPT, *paths], env=env, capture_output=True,
+                          text=True, timeout=120, check=True)
+    other = json.loads(proc.stdout.strip().splitlines()[-1])
+    known = dataclasses.asdict(load_params())
+    here = [{k: v.tolist() for k, v in draw(read_population(Path(p), known), seed=5, row=2, n=300).items()}
+            for p in paths]
+    assert other == here and all(len(d) >= 6 for d in here)
 
 
 def test_the_apples_are_drawn_without_numpys_transcendental_ufuncs(monkeypatch):

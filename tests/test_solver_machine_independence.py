@@ -4,6 +4,10 @@ numpy's OpenBLAS picks its kernels by CPU, and a 3x3 product or a LAPACK QR thro
 in the last bit from one kernel to the next, which can flip a Newton decision (Table 6 run 33 at
 default: 721 Newton iterations with the Zen kernels, 722 with SkylakeX's, before solver.exact).
 OPENBLAS_CORETYPE=Nehalem (SSE only: it runs on any x86-64) stands in for another machine here.
+numpy also picks its own SIMD kernels by CPU (on AVX-512 its float64 exp/log differ from the C
+library's in the last bit); NPY_DISABLE_CPU_FEATURES with every target numpy dispatches to makes
+it use its baseline kernels, which stands in for a CPU without them (on an AVX-512 machine this
+compares AVX-512 against baseline, here AVX2 against baseline).
 """
 import json
 import os
@@ -50,6 +54,21 @@ def test_a_run_gives_the_same_numbers_with_other_blas_kernels():
     env = {**os.environ, "OPENBLAS_CORETYPE": "Nehalem"}
     proc = subprocess.run([sys.executable, "-c", _SCRIPT, json.dumps(CASES)], env=env, capture_output=True,
                           text=True, timeout=300, check=True)
+    other = json.loads(proc.stdout.strip().splitlines()[-1])
+    here = [json.loads(json.dumps(_numbers(*c))) for c in CASES]
+    assert other == here
+
+
+def numpy_baseline_env() -> dict:
+    """The environment of a Python that uses numpy's baseline kernels only (none of its dispatched SIMD)."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__
+    return {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
+
+
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"), reason="numpy's x86-64 dispatch")
+def test_a_run_gives_the_same_numbers_without_numpys_simd_kernels():
+    proc = subprocess.run([sys.executable, "-c", _SCRIPT, json.dumps(CASES)], env=numpy_baseline_env(),
+                          capture_output=True, text=True, timeout=300, check=True)
     other = json.loads(proc.stdout.strip().splitlines()[-1])
     here = [json.loads(json.dumps(_numbers(*c))) for c in CASES]
     assert other == here
