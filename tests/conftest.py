@@ -19,3 +19,10 @@ def run_cli(*args, cwd=None, env=None, timeout=600):
 @pytest.fixture
 def rsm_cli():
     return run_cli
+
+
+def numpy_baseline_env() -> dict:
+    """The environment of a Python that uses numpy's baseline kernels only (none of its dispatched
+    SIMD): on a CPU with AVX-512 it stands in for one without."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__
+    return {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}

@@ -3,7 +3,6 @@ reproducible, and Table 1's Red Fuji stalks are what the shipped population draw
 import dataclasses
 import json
 import math
-import os
 import platform
 import subprocess
 import sys
@@ -184,10 +183,10 @@ print(json.dumps(out))
 def test_a_seed_draws_the_same_apples_without_numpys_simd_kernels():
     """numpy's AVX-512 exp/log differ from the C library's; a Python restricted to numpy's baseline
     kernels stands in for a CPU without them (see tests/test_solver_machine_independence.py)."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__
+    from conftest import numpy_baseline_env
     from solver import load_params
 
-    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
+    env = numpy_baseline_env()
     paths = [str(RED_FUJI), str(RED_FUJI_STRENGTHS)]
     proc = subprocess.run([sys.executable, "-c", _DRAW_SCRIPT, *paths], env=env, capture_output=True,
                           text=True, timeout=120, check=True)

@@ -59,14 +59,10 @@ def test_a_run_gives_the_same_numbers_with_other_blas_kernels():
     assert other == here
 
 
-def numpy_baseline_env() -> dict:
-    """The environment of a Python that uses numpy's baseline kernels only (none of its dispatched SIMD)."""
-    from numpy._core._multiarray_umath import __cpu_dispatch__
-    return {**os.environ, "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__)}
-
-
 @pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"), reason="numpy's x86-64 dispatch")
 def test_a_run_gives_the_same_numbers_without_numpys_simd_kernels():
+    from conftest import numpy_baseline_env
+
     proc = subprocess.run([sys.executable, "-c", _SCRIPT, json.dumps(CASES)], env=numpy_baseline_env(),
                           capture_output=True, text=True, timeout=300, check=True)
     other = json.loads(proc.stdout.strip().splitlines()[-1])
