@@ -1,8 +1,14 @@
 """Acceptance 1 of issue 12: the compiled solver gives the answers of the solver before it.
 
-tests/data/solver_reference.json holds the outputs of the previous (pure numpy) solver, written
-once by scripts/make_solver_reference.py at commit d34ceb3: the 36 Table 6 runs at coarse and
-default fidelity and three of them at fine.
+tests/data/solver_reference.json holds the outputs of the previous (pure numpy) solver, commit
+d34ceb3, written by scripts/make_solver_reference.py (which runs that commit from a git worktree)
+on an AMD EPYC (AVX2) machine: the 36 Table 6 runs at coarse and default fidelity and three of them
+at fine. The reference first committed (tests/data/solver_reference_first_machine.json) was written
+by the same code on another machine; that code does not reproduce it here to 1e-9 (up to 1.6e-9 on
+the same step sequence, 0.59% / 0.72% on a flipped one, reports/solver_reference_reproducibility.md),
+because the numpy solver rounds as its machine's BLAS kernels and SIMD paths do. The compiled
+solver does not depend on them (test_solver_machine_independence), so its comparison with a
+reference written on one machine is the same on every machine.
 
 The compiled kernels equal the numpy forms to ~1e-15 (test_solver_kernels), but not bit for bit,
 and the residual's round-off at convergence is ~10% of the Newton tolerance (newton_tol = 1e-8 of
@@ -10,24 +16,18 @@ the layer's strength force), so a round-off difference can flip a decision insid
 (tangent reuse, line search) or of the step control. Hence:
 
 - same step sequence (equal step, rejected-step and Newton-iteration counts): force_N and time_s
-  agree to SAME_PATH_RTOL = newton_tol = 1e-8 relative (measured: <= 1.5e-10 at default, <= 2.0e-9
-  at coarse), energies and the other info values to 1e-6 of their scale (measured <= 5.3e-8 of the
-  external work at coarse, 4.6e-7 in run 33 at default: energies sum ~100-280 steps, each
-  converged to newton_tol, and the elastic energy left after the snap-back is the most sensitive);
-- a flipped step sequence: force_N and time_s agree to 0.5% (measured <= 0.12%, run 13 at coarse, in
-  reports/solver_reference_reproducibility.md), well inside the step-halving sensitivity of 3%
-  (test_solver_physics); energies are not compared (the energy left after the snap-back depends on
-  where the steps fall). One run exceeds 0.5% and is listed in BEYOND_HALF_PERCENT with its measured
-  difference: run 1 (axial pull at 10 mm/s) at coarse, where the step just before the peak needs 3
-  Newton iterations instead of the reference's 4 (the iterates differ from the first solve of a step
-  restarted from a 9e10-tolerance residual after a failed step), so the next step grows from 0.01 to
-  0.015 s and the coarse sampling of the viscous peak gives 24.33 N at 0.5934 s against 24.19 N at
-  0.5891 s (0.59%, 0.72%); at default the same run agrees to 3e-15. The reference's own code
-  (d34ceb3) takes the same 29-step path on an AMD EPYC (AVX2) machine: the reference is one
-  machine's rounding, and scripts/reference_reproducibility.py measures how well its writer
-  reproduces it elsewhere.
+  agree to issue 12's 1e-9 relative (measured: <= 9.3e-11 force, 1.5e-10 time); the counts are
+  equal; the energies and the other info values agree to SAME_PATH_OTHER = 1e-7 of their scale
+  (the external work for energies; measured <= 1.05e-8 of it, run 22 at default, 3e-8 of the
+  elastic and viscous energies themselves). Energies are not held to 1e-9: they depend on the
+  internal state after the snap-back, which the Newton tolerance fixes far less tightly than the
+  reaction force (run 25 at default solved with newton_tol 1e-9 instead of 1e-8 keeps its 94 steps
+  and its force to 6e-12, and moves its elastic and viscous energies by 2.5% and 2.8%);
+- a flipped step sequence: force_N and time_s agree to 0.5% (measured <= 0.12%, run 13 at coarse),
+  well inside the step-halving sensitivity of 3% (test_solver_physics); energies are not compared
+  (the energy left after the snap-back depends on where the steps fall).
 
-In pure torsion the resultant force is round-off (~1e-12 N): forces are compared to 1e-8 of the
+In pure torsion the resultant force is round-off (~1e-12 N): forces are compared to 1e-9 of the
 layer's strength force, and the time and travel at that "peak" are not compared; likewise the
 torque of a pure pull is compared to 1e-7 of that force times 1 mm.
 """
@@ -42,14 +42,11 @@ from solver import LoadCase, load_params, simulate
 REFERENCE = json.loads((Path(__file__).parent / "data" / "solver_reference.json").read_text())
 RUNS = REFERENCE["runs"]
 COUNTS = ("steps", "rejected_steps", "newton_iterations")
-SAME_PATH_RTOL = 1e-8      # the Newton tolerance (solver/params.toml newton_tol)
-SAME_PATH_OTHER = 1e-6     # energies (of the external work) and the other info values
+SAME_PATH_RTOL = 1e-9      # force_N and time_s on the same step sequence (issue 12)
+SAME_PATH_OTHER = 1e-7     # energies (of the external work) and the other info values
 FLIPPED_RTOL = 5e-3
 _P = load_params()
 FORCE_SCALE_N = _P.layer_normal_strength_MPa * math.pi * (0.5 * _P.stalk_diameter_mm) ** 2   # Newton's force unit
-# runs beyond the 0.5% of issue 12 (see above): (order, fidelity) -> measured relative difference
-# of force_N and time_s, asserted not to grow
-BEYOND_HALF_PERCENT = {(1, "coarse"): 0.0075}
 AT_PEAK = ("t_peak_s", "displacement_at_peak_mm", "specimen_displacement_at_peak_mm")
 # a fast subset, run on every `make test-fast`: axial pull, torsion, oblique pull and twist
 FAST = {(1, "coarse"), (2, "coarse"), (21, "coarse"), (33, "coarse"), (21, "default")}
@@ -77,7 +74,7 @@ def compare(ref: dict) -> tuple[bool, list[str]]:
         return False, [f"status {res.status} != {ref['status']} ({res.reason})"]
     same = all(res.info.get(k) == ref["info"].get(k) for k in COUNTS)
     scales = {"force_N": FORCE_SCALE_N, "time_s": 0.0}
-    rtol = SAME_PATH_RTOL if same else BEYOND_HALF_PERCENT.get((ref["order"], ref["fidelity"]), FLIPPED_RTOL)
+    rtol = SAME_PATH_RTOL if same else FLIPPED_RTOL
     for key in ("force_N", "time_s"):
         if not _close(getattr(res, key), ref[key], rtol, scales[key] if same else 0.0):
             bad.append(f"{key} {getattr(res, key)!r} vs {ref[key]!r}" + ("" if same else f" (steps flipped, > {rtol:.2%})"))
