@@ -211,7 +211,9 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
               "canonical correlation with the block columns after the base model is at least 0.5 (the "
               "`corr_min` at which candidates are tested against each other; `run-block corr.` is its median). "
               "Rows 'run column not declared': `run` is present but not given as `--order-column`, so it is "
-              "skipped as a column that only numbers the rows (the default) and no drift candidate competes. "
+              "skipped as a column that only numbers the rows (the default) and no drift candidate competes; "
+              "the block's record still lists it as correlated (with both conditional p values and a note that "
+              "it was not a candidate), and `run listed` counts those records. "
               "`oracle power` (an oracle knows the noise-free mean and sigma; rsm.diagnose.simulate."
               "conditional_power, "
               "exact noncentral F on each data set's own block and run columns, averaged over the data sets): "
@@ -246,9 +248,11 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
         key = expected_key(sc, [g.name for g in f])
         outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
         oracle = [conditional_power(sc, 30_000 + s, key, order_column=None, family=True) for s in range(n)]
+        listed = ["covariate:run" in o.correlated for o in outs if o.first == key and o.run_block_corr >= CORR_MIN]
         row = (name, "2", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
                _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs),
-               f"{np.mean(oracle):.3f} (first Holm step)", "-", "-", n)
+               f"{np.mean(oracle):.3f} (first Holm step)", _rate(listed),
+               f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
         table.append(row)
         print(f"blocked {name} undeclared run: {row[3:]}", flush=True)
     lines += _table(["design", "SNR", "basis", "first", "ambiguous", "wrong", "oracle power", "run listed",

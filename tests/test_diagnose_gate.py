@@ -225,6 +225,44 @@ def test_with_the_row_number_column_undeclared_a_two_day_block_shift_is_named_fi
     outs = [trial(sc, 30_000 + s, order_column=None) for s in range(N_BLOCKED)]
     r, (lo, hi) = rate(o.first == "block:block" for o in outs)
     assert r >= 0.95, f"block first {r:.3f} ({lo:.3f}-{hi:.3f})"
+    # the skipped row column is not a candidate, but the block's record says the two go together
+    assert all("covariate:run" in o.correlated for o in outs if o.first == "block:block" and o.run_block_corr >= 0.5)
+
+
+def test_a_skipped_row_number_column_is_listed_as_correlated_with_the_block_by_the_partial_f_tests_of_statsmodels(
+        tmp_path):
+    sc = blocked_scenario("ccd3_2blocks")
+    rng = np.random.default_rng(30_001)
+    df = make_dataset(sc, draw_truth(sc, rng), rng)
+    data = tmp_path / "blocked.csv"
+    df.to_csv(data, index=False)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(data), "--factors", "x1,x2,x3", "--response", "y", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert any(s["label"] == "run" for s in doc["skipped"])                 # not a candidate
+    block = doc["effects"][0]
+    assert block["label"] == "block"
+    (row,) = [c for c in block["correlated"] if c["label"] == "run"]
+    assert "--order-column" in row["note"]
+    # the same numbers from statsmodels: nested OLS fits with and without each column
+    x = df[["x1", "x2", "x3"]].to_numpy(float)
+    X0 = model_matrix(x, model_terms(3, "quadratic"))
+    b = (df["block"] == "B2").to_numpy(float)[:, None]
+    r = df["run"].to_numpy(float)[:, None]
+    y = df["y"].to_numpy(float)
+    fit = lambda *cols: sm.OLS(y, np.hstack((X0,) + cols)).fit()  # noqa: E731
+    assert row["p_effect_given_other"] == pytest.approx(fit(r, b).compare_f_test(fit(r))[1], rel=1e-9)
+    assert row["p_other_given_effect"] == pytest.approx(fit(b, r).compare_f_test(fit(b))[1], rel=1e-9)
+    Q = np.linalg.qr(X0)[0]
+    rb, rr = b[:, 0] - Q @ (Q.T @ b[:, 0]), r[:, 0] - Q @ (Q.T @ r[:, 0])
+    assert row["correlation"] == pytest.approx(abs(rb @ rr) / np.linalg.norm(rb) / np.linalg.norm(rr), rel=1e-9)
+    assert row["correlation"] > 0.9
+
+
+def test_a_declared_order_column_is_not_listed_as_a_skipped_row_number():
+    sc = blocked_scenario("ccd3_2blocks")
+    o = trial(sc, 30_001)                       # run given as the order column: a drift candidate
+    assert "covariate:run" not in o.correlated
 
 
 @pytest.mark.slow

@@ -223,6 +223,18 @@ def correlated_with(scores: StepScores, top: int, corr_min: float, eligible) -> 
     return sorted(out, key=lambda t: (-t[1], t[0]))
 
 
+def pair_scores(z: np.ndarray, X: np.ndarray, a, b, corr_min: float) -> tuple[float, float, float] | None:
+    """(canonical correlation, p of ``a`` given ``b``, p of ``b`` given ``a``) of two candidates'
+    columns after the model ``X``, as the selection compares correlated candidates; None when their
+    correlation is below ``corr_min`` or either cannot be scored."""
+    both = np.ones(2, dtype=bool)
+    sc = score_candidates(z, X, CandidatePack.build([a, b]), both, None, False)
+    pairs = correlated_with(sc, 0, corr_min, both)
+    if not pairs:
+        return None
+    return pairs[0][1], conditional_p(sc, 0, 1), conditional_p(sc, 1, 0)
+
+
 def conditional_p(scores: StepScores, a: int, b: int) -> float:
     """p value of the partial F test of candidate ``a`` added to the current model plus candidate
     ``b``; 1 when ``a`` has nothing left once ``b`` is in (aliased), NaN when too few runs."""

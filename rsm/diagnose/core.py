@@ -14,7 +14,9 @@ from scipy import stats
 from ..errors import RsmInputError
 from ..factors import Factor
 from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to_dict
+from .attribute import pair_scores
 from .candidates import Candidate, LibraryContext, build_library
+from .candidates.covariates import numbers_the_rows
 from .detect import detection_family
 from .result import (EffectCoefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
 from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
@@ -213,6 +215,8 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
     fit_b = _predict(p, base, problem)           # every run, the left-out ones predicted by the fit without them
     fit_a = fit_b if not out.accepted else _predict(p, final, problem)
     effects = tuple(_record(p, cands, s.index, s, out.frequency.get(s.index), final, cfg) for s in out.accepted)
+    effects = tuple(replace(e, correlated=e.correlated + _row_number_pairings(p, cands, out.accepted, k, cfg))
+                    for k, e in enumerate(effects))
     rejected = tuple(_record(p, cands, s.index, s, out.frequency.get(s.index), None, cfg, note=why)
                      for s, why in out.rejected)
     ambiguous = ()
@@ -331,6 +335,36 @@ def _identity(p: DiagnosisProblem, c: Candidate) -> dict:
     return {"kind": c.kind, "label": c.label, "key": c.key,
             "term": term_to_dict(c.term, list(p.factor_names)) if c.term is not None else None,
             "column": c.column, "transform": c.transform}
+
+
+ROW_NUMBER_NOTE = ("not a candidate: it only numbers the rows; if the rows are in run order, give it as "
+                   "--order-column to test a drift against this effect")
+
+
+def _row_number_pairings(p, cands, accepted, k, cfg) -> tuple[CorrelatedRecord, ...]:
+    """The columns skipped because they only number the rows, compared with the ``k``-th added
+    effect as correlated candidates are (canonical correlation at least ``corr_min`` after the
+    model it was added to, both conditional p values), but reported only: the user has not said that
+    the row order is the run order, so such a column does not compete. On a blocked experiment run
+    block by block the row number and the block go together, and the record says so."""
+    c = cands[accepted[k].index]
+    if c.columns is None:
+        return ()
+    st = structure_of(accepted[:k], cands)
+    X = design(p.X0, cands, st)
+    z = p.y - p.offset if st.lam is None else _fwd(p.y, st.lam)
+    out = []
+    for d in cands:
+        if d.kind != "covariate" or d.columns is not None or d.column not in p.extra:
+            continue
+        v = p.extra[d.column]
+        if not (np.asarray(v).dtype.kind in "biuf" and numbers_the_rows(v)):
+            continue
+        row = replace(d, columns=np.asarray(v, dtype=float)[:, None], column_names=(d.column,), skip_reason=None)
+        got = pair_scores(z, X, c, row, cfg.corr_min)
+        if got is not None:
+            out.append(CorrelatedRecord(d.kind, d.label, d.column, *got, note=ROW_NUMBER_NOTE))
+    return tuple(out)
 
 
 def _record(p, cands, i, step, freq, final: Structure | None, cfg, note=""):

@@ -111,7 +111,7 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
                     lines.append(f"- {e.label} is correlated with {c.kind} {c.label} (canonical correlation "
                                  f"{_f(c.correlation, 3)} after the model): p of {e.label} given it "
                                  f"{_f(c.p_effect_given_other, 3)}, p of it given {e.label} "
-                                 f"{_f(c.p_other_given_effect, 3)}.")
+                                 f"{_f(c.p_other_given_effect, 3)}" + (f" ({c.note})." if c.note else "."))
             scale = next((e.label for e in d.effects if e.kind == "transform"), None)
             lines += ["", "Term estimates are in coded units (factors on [-1, +1]); covariates, blocks and run "
                       "order per unit of their column" + (f"; all on the transformed scale ({scale})" if scale else "")

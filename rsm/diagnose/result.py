@@ -84,6 +84,7 @@ class CorrelatedRecord:
     correlation: float
     p_effect_given_other: float
     p_other_given_effect: float
+    note: str = ""      # set for a column that was not a candidate (a row-number column), saying why
 
     def to_dict(self) -> dict:
         d = {"kind": self.kind, "label": self.label}
@@ -91,12 +92,15 @@ class CorrelatedRecord:
             d["column"] = self.column
         d.update({"correlation": finite(self.correlation), "p_effect_given_other": finite(self.p_effect_given_other),
                   "p_other_given_effect": finite(self.p_other_given_effect)})
+        if self.note:
+            d["note"] = self.note
         return d
 
     @classmethod
     def from_dict(cls, d: dict) -> "CorrelatedRecord":
         return cls(str(d["kind"]), str(d["label"]), d.get("column"), float_or_nan(d.get("correlation")),
-                   float_or_nan(d.get("p_effect_given_other")), float_or_nan(d.get("p_other_given_effect")))
+                   float_or_nan(d.get("p_effect_given_other")), float_or_nan(d.get("p_other_given_effect")),
+                   str(d.get("note") or ""))
 
 
 @dataclass(frozen=True)

@@ -313,8 +313,9 @@ def trial(sc: Scenario, seed: int, cfg=None, *, column_tests: bool = True, outli
     keys = {c.label: c.key for c in prob.candidates}
     correlated = tuple(keys[c.label] for c in diag.effects[0].correlated) if diag.effects else ()
     rb = float("nan")
-    if sc.blocks is not None and order_column == "run":
-        rb = run_block_correlation(prob)
+    if sc.blocks is not None:   # the run column's correlation with the block, declared or not
+        rb = run_block_correlation(prob if order_column == "run" else
+                                   build_diagnosis_problem(df, factors, "y", order_column="run"))
     return TrialOutcome(diag.effects[0].key if diag.effects else "", amb, len(diag.effects), before, after, floor,
                         tuple(e.key for e in diag.effects), diag.detected, tuple(o.row for o in diag.outliers),
                         details.get("shifted_row", -1), correlated, rb)
