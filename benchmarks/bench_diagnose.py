@@ -244,17 +244,18 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
             table.append(row)
             print(f"blocked {name} {basis} SNR {snr:g}: {row[3:]}", flush=True)
         # the default: the run column present but not declared, so skipped as a row number
-        sc = Scenario(x, f, "block", 2.0, blocks=b)
-        key = expected_key(sc, [g.name for g in f])
-        outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
-        oracle = [conditional_power(sc, 30_000 + s, key, order_column=None, family=True) for s in range(n)]
-        listed = ["covariate:run" in o.correlated for o in outs if o.first == key and o.run_block_corr >= CORR_MIN]
-        row = (name, "2", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
-               _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs),
-               f"{np.mean(oracle):.3f} (first Holm step)", _rate(listed),
-               f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
-        table.append(row)
-        print(f"blocked {name} undeclared run: {row[3:]}", flush=True)
+        for snr in (1.0, 2.0):
+            sc = Scenario(x, f, "block", snr, blocks=b)
+            key = expected_key(sc, [g.name for g in f])
+            outs = [trial(sc, 30_000 + s, order_column=None) for s in range(n)]
+            oracle = [conditional_power(sc, 30_000 + s, key, order_column=None, family=True) for s in range(n)]
+            listed = ["covariate:run" in o.correlated for o in outs if o.first == key and o.run_block_corr >= CORR_MIN]
+            row = (name, f"{snr:g}", "lacking, run column not declared (skipped)", _rate(o.first == key for o in outs),
+                   _rate(key in o.ambiguous for o in outs), _rate(o.first not in ("", key) for o in outs),
+                   f"{np.mean(oracle):.3f} (first Holm step)", _rate(listed),
+                   f"{np.median([o.run_block_corr for o in outs]):.3f}", n)
+            table.append(row)
+            print(f"blocked {name} undeclared run SNR {snr:g}: {row[3:]}", flush=True)
     lines += _table(["design", "SNR", "basis", "first", "ambiguous", "wrong", "oracle power", "run listed",
                      "run-block corr.", "N"], table)
     lines += ["", "### A planted covariate beside a correlated harmless one", "",
