@@ -18,6 +18,10 @@ import sys
 from pathlib import Path
 
 FACTORS = ("angle_deg", "pull_mm_s", "twist_rad_s")
+# Postures are written to 0.001 of each factor's unit (deg, mm/s, rad/s). That is finer than any
+# picking arm's command, and coarse enough that an optimum's last digits do not matter. Those
+# digits are the optimiser's round-off: on a flat desirability they move from one CPU to another.
+DECIMALS = 3
 NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
@@ -79,7 +83,7 @@ def main(argv=None) -> int:
         w = csv.writer(fh, lineterminator="\n")
         w.writerow(("run",) + FACTORS)
         for name, values in rows:
-            w.writerow((name,) + tuple(repr(round(v, 6)) for v in values))
+            w.writerow((name,) + tuple(repr(round(v, DECIMALS)) for v in values))
     return 0
 
 

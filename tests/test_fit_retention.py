@@ -32,6 +32,26 @@ def test_the_empirical_logit_stays_finite_at_0_and_100_percent():
     assert inverse_logit(np.array([-800.0, 0.0, 800.0])).tolist() == [0.0, 0.5, 1.0]
 
 
+def test_the_logit_and_its_inverse_use_the_c_library_not_numpys_simd_kernels(monkeypatch):
+    """numpy's float64 log/tanh/exp differ in the last bit between CPUs (numpy issue #23523); through
+    the C library a retention fit and its optimum are the same on every machine."""
+    rates, n = np.linspace(0.0, 1.0, 41), np.full(41, 200.0)
+    z = np.linspace(-30.0, 30.0, 61)
+    before = empirical_logit(rates, n), inverse_logit(z)
+
+    def refused(*args, **kwargs):
+        raise AssertionError("a numpy transcendental ufunc was called")
+
+    for name in ("exp", "expm1", "log", "log1p", "tanh", "power"):
+        monkeypatch.setattr(np, name, refused)
+    after = empirical_logit(rates, n), inverse_logit(z)
+    monkeypatch.undo()
+    assert all(np.array_equal(b, a) for b, a in zip(before, after))
+    k = rates * n
+    assert after[0] == pytest.approx(np.log((k + 0.5) / (n - k + 0.5)), rel=1e-15, abs=1e-15)
+    assert after[1] == pytest.approx(1.0 / (1.0 + np.exp(-z)), rel=1e-15)
+
+
 def test_retention_is_fitted_on_the_logit_scale_and_recovers_a_known_logit_surface(tmp_path, capsys):
     data = _summary(tmp_path)
     fit = tmp_path / "fit.json"

@@ -34,6 +34,17 @@ def test_the_best_solution_and_the_fixed_points_become_named_design_rows(tmp_pat
     assert design.inputs[1] == {"angle_deg": 58.402, "pull_mm_s": 3.0, "twist_rad_s": 2.115}
 
 
+def test_an_optimum_is_written_to_a_thousandth_so_its_round_off_does_not_move_the_posture(tmp_path):
+    # the demo's retention optimum on two CPUs: 58.7218466 and 58.7218464 degrees (numpy's SIMD tanh)
+    rows = []
+    for i, angle in enumerate((58.7218466, 58.7218464)):
+        out = tmp_path / f"p{i}.csv"
+        assert posture_design.main(["-o", str(out), "--optimum",
+                                    f"best={_optimum(tmp_path / f'o{i}.json', angle, 9.9999996, 1.4409189)}"]) == 0
+        rows.append(out.read_text())
+    assert rows[0] == rows[1] == "run,angle_deg,pull_mm_s,twist_rad_s\nbest,58.722,10.0,1.441\n"
+
+
 @pytest.mark.parametrize("args, message", [
     (["--point", "a=1,2"], "three numbers"),
     (["--point", "bad name=1,2,3"], "NAME=VALUE"),

@@ -14,18 +14,28 @@ price: equal weights, although the logit's variance 1/(n p (1-p)) grows toward 0
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from scipy.special import expit
 
 LOGIT_RESPONSES = ("retention_rate",)   # responses that are shares of the trials column
 TRIALS_COLUMN = "n_picked"
 
 
+# Both directions go through the C library's log and exp (math.log, scipy's expit), not numpy's
+# float64 log/tanh: numpy evaluates those with its own SIMD kernels where the CPU has them, which
+# differ from the C library in the last bit (numpy issue #23523), and a fit's optimum then moves in
+# its 9th digit from one machine to the next.
+
 def empirical_logit(rate, n) -> np.ndarray:
+    """ln((k + 1/2) / (n - k + 1/2)) with k = rate * n."""
     rate, n = np.asarray(rate, float), np.asarray(n, float)
     k = rate * n
-    return np.log((k + 0.5) / (n - k + 0.5))
+    ratio = (k + 0.5) / (n - k + 0.5)
+    return np.array([math.log(v) for v in ratio.ravel()], dtype=float).reshape(ratio.shape)
 
 
 def inverse_logit(z) -> np.ndarray:
-    z = np.asarray(z, float)
-    return 0.5 * (1.0 + np.tanh(0.5 * z))   # = 1/(1+exp(-z)), without overflow
+    """1 / (1 + exp(-z)), without overflow."""
+    return expit(np.asarray(z, float))

@@ -10,6 +10,7 @@ same function as :mod:`rsm.optimise.desirability` (the tests check one against t
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import expit  # the C library's exp, as rsm.fit.logit: the same on every CPU
 
 from .problem import OptimisationProblem
 
@@ -92,7 +93,7 @@ class Evaluator:
         """Predicted means (n_points, n_responses) at coded points z (n_points, n_factors)."""
         y = self._linear(z)
         if self.logit.any():
-            y[:, self.logit] = 0.5 * (1.0 + np.tanh(0.5 * y[:, self.logit]))
+            y[:, self.logit] = expit(y[:, self.logit])
         return y
 
     def _linear(self, z) -> np.ndarray:
@@ -194,7 +195,7 @@ class Evaluator:
         y = mono @ self.coef
         dy = self.coef.T @ dmono                             # (R, k)
         if self.logit.any():                                 # chain rule: dp/deta = p (1 - p)
-            p = 0.5 * (1.0 + np.tanh(0.5 * y[self.logit]))
+            p = expit(y[self.logit])
             dy[self.logit] *= (p * (1 - p))[:, None]
             y = y.copy()
             y[self.logit] = p
