@@ -2,6 +2,7 @@
 nonsense now ends with exit 2 and one line naming the problem, with no traceback, no file created
 or changed (the whole working folder is hashed before and after), in under 5 s."""
 import json
+import signal
 import sqlite3
 
 import pytest
@@ -72,6 +73,34 @@ def test_solve_whose_parameters_make_the_steps_tiny_stops_at_its_timeout_and_say
     data = json.loads(out.read_text())
     assert data["status"] == "timeout" and "exceeded --timeout-s 1 s" in data["reason"]
     assert res.seconds < 5.0
+
+
+def test_a_timeout_swallowed_where_it_lands_still_stops_the_solve():
+    # CI once saw the alarm land in llvmlite's ObjectRef.__del__, which Python reports as "ignored"
+    # and carries on from: the run then ran past its limit and ended as failed, not timeout
+    import time
+
+    from rsm.cli.commands.solve import _time_limit, _Timeout
+
+    def swallow_once():
+        try:
+            time.sleep(2.0)
+        except _Timeout:
+            pass                       # as a finaliser does
+
+    handler, t0 = signal.getsignal(signal.SIGALRM), time.perf_counter()
+    with pytest.raises(_Timeout):      # the next alarm stops the body
+        with _time_limit(0.05):
+            swallow_once()
+            time.sleep(2.0)
+    with pytest.raises(_Timeout):      # a body that ends after a swallowed alarm still timed out
+        with _time_limit(0.05):
+            swallow_once()
+    assert time.perf_counter() - t0 < 1.0
+    assert signal.getsignal(signal.SIGALRM) is handler and signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
+    with _time_limit(5.0):             # a body within its limit is left alone
+        time.sleep(0.01)
+    assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
 
 def test_run_of_a_design_with_an_absurd_speed_is_refused_before_any_run(tmp_path):

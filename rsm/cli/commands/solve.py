@@ -28,23 +28,43 @@ class _Timeout(BaseException):
     """Raised by the alarm; a BaseException, so the solver's own ``except Exception`` lets it through."""
 
 
+ALARM_REPEAT_S = 0.05  # after the limit, the alarm fires again this often until it stops the body
+
+
 @contextlib.contextmanager
 def _time_limit(seconds: float | None):
-    """SIGALRM after ``seconds`` in the main thread (no limit elsewhere, or with None)."""
+    """Raise _Timeout in the body after ``seconds`` (SIGALRM, main thread only; no limit elsewhere, or
+    with None).
+
+    An exception raised by a signal handler lands in whatever Python code runs at that moment. If
+    that is a finaliser (numba's llvmlite frees compiled objects in ``__del__``), Python prints it
+    as "ignored" and carries on. So the alarm repeats every ALARM_REPEAT_S until one lands in the
+    body. A body that ends after a swallowed alarm still raises _Timeout on the way out."""
     usable = seconds and hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
     if not usable:
         yield
         return
+    expired = False
 
     def alarm(signum, frame):
+        nonlocal expired
+        expired = True
         raise _Timeout
     old = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    signal.setitimer(signal.ITIMER_REAL, seconds, ALARM_REPEAT_S)
     try:
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
+        while True:  # an alarm may still land here, before the timer is off
+            try:
+                signal.signal(signal.SIGALRM, signal.SIG_IGN)
+                signal.setitimer(signal.ITIMER_REAL, 0)
+                break
+            except _Timeout:
+                pass
         signal.signal(signal.SIGALRM, old)
+    if expired:
+        raise _Timeout
 
 
 def _param(text: str):
