@@ -103,6 +103,28 @@ def test_a_timeout_swallowed_where_it_lands_still_stops_the_solve():
     assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
 
 
+def test_a_callers_own_alarm_goes_on_after_the_solves_time_limit():
+    import time
+
+    from rsm.cli.commands.solve import _time_limit
+
+    fired = []
+    old = signal.signal(signal.SIGALRM, lambda signum, frame: fired.append(time.monotonic()))
+    try:
+        t0 = time.monotonic()
+        signal.setitimer(signal.ITIMER_REAL, 0.3)
+        with _time_limit(5.0):
+            time.sleep(0.1)
+        left = signal.getitimer(signal.ITIMER_REAL)[0]
+        assert 0.1 < left <= 0.2 + 1e-3          # the caller's alarm, re-armed with what it had left
+        while not fired and time.monotonic() - t0 < 2.0:
+            time.sleep(0.01)
+        assert fired and 0.25 < fired[0] - t0 < 0.6
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, old)
+
+
 def test_run_of_a_design_with_an_absurd_speed_is_refused_before_any_run(tmp_path):
     design = write_design(tmp_path / "d.csv", [(1, 60, 5, 0), (2, 60, "1e300", 0)])
     _check(tmp_path, ["run", design, "-o", tmp_path / "out" / "r.csv", "--solver", FAKE, "--workers", "1"],

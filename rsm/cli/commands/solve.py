@@ -6,6 +6,7 @@ import contextlib
 import dataclasses
 import signal
 import threading
+import time
 
 from ...errors import RsmInputError
 from ...figures import save_figure, written_by_rsm
@@ -51,6 +52,7 @@ def _time_limit(seconds: float | None):
         expired = True
         raise _Timeout
     old = signal.signal(signal.SIGALRM, alarm)
+    outer, started = signal.getitimer(signal.ITIMER_REAL), time.monotonic()   # a caller's own alarm, if any
     signal.setitimer(signal.ITIMER_REAL, seconds, ALARM_REPEAT_S)
     try:
         yield
@@ -63,6 +65,9 @@ def _time_limit(seconds: float | None):
             except _Timeout:
                 pass
         signal.signal(signal.SIGALRM, old)
+        if outer[0] > 0:   # the caller's alarm goes on with the time it had left (at once if that is gone;
+            # it may come late, by at most this limit: one process has one real-time timer)
+            signal.setitimer(signal.ITIMER_REAL, max(outer[0] - (time.monotonic() - started), 1e-6), outer[1])
     if expired:
         raise _Timeout
 
