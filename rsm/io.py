@@ -143,6 +143,10 @@ def read_csv_table(path: str | Path, what: str = "data file", allow_no_rows: boo
         raise RsmInputError(f"{name} is empty") from None
     except (pd.errors.ParserError, ValueError, OverflowError) as exc:
         raise RsmInputError(f"{name} is not a readable CSV: {str(exc).strip().splitlines()[0]}") from None
+    if not df.index.equals(pd.RangeIndex(len(df))):
+        # rows with more cells than the header: pandas silently makes the first cells an index
+        raise RsmInputError(f"{name}: {_longer_row(text)} has more cells than the header has columns "
+                            f"({len(header_cells(text))})")
     columns = [str(c).strip() for c in df.columns]
     blank = [i + 1 for i, c in enumerate(columns) if not c or c.startswith("Unnamed: ")]
     if blank:
@@ -152,6 +156,19 @@ def read_csv_table(path: str | Path, what: str = "data file", allow_no_rows: boo
     if df.empty and not allow_no_rows:
         raise RsmInputError(f"{name} has a header but no rows")
     return df
+
+
+def _longer_row(text: str) -> str:
+    """'line N' of the first row with more cells than the header (or 'a row')."""
+    rows = csv.reader(io.StringIO(text))
+    width = None
+    for row in rows:
+        if width is None:
+            if any(c.strip() for c in row):
+                width = len(row)
+        elif len(row) > width:
+            return f"line {rows.line_num}"
+    return "a row"
 
 
 def cell_text(value) -> str:

@@ -232,6 +232,18 @@ def test_fit_of_a_file_with_a_repeated_column_name_is_refused(tmp_path):
     _check(tmp_path, _fit(tmp_path, data), "repeats the column name 'force_N'")
 
 
+@pytest.mark.parametrize("tail", [",", ",7", ",seven"])
+def test_rows_with_more_cells_than_the_header_are_refused_not_read_as_an_index(tmp_path, tail):
+    # pandas makes the first cells the index when every row is longer than the header: the columns
+    # shift by one and a factor reads another column's numbers (found by the CLI fuzz tests)
+    data = tmp_path / "long.csv"
+    TABLE6.to_csv(data, index=False)
+    head, *rows = data.read_text().splitlines()
+    data.write_text("\n".join([head] + [r + tail for r in rows]) + "\n")
+    for argv in (_fit(tmp_path, data), _diagnose(tmp_path, data)):
+        _check(tmp_path, argv, f"line 2 has more cells than the header has columns ({head.count(',') + 1})")
+
+
 @pytest.mark.parametrize("cell, shown", [("n/a", "'n/a'"), ("", "an empty cell"), ("NaN", "'NaN'")])
 def test_a_bad_cell_is_reported_by_its_text(tmp_path, cell, shown):
     df = TABLE6.astype({"force_N": object})
