@@ -19,40 +19,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from baseline_tree import BASELINE_COMMIT, baseline_worktree  # noqa: E402
-from baseline_tree import machine_description  # noqa: E402
+from baseline_tree import BASELINE_COMMIT, baseline_worktree, machine_description, solve_cases  # noqa: E402
 REFERENCE = ROOT / "tests" / "data" / "solver_reference.json"
 FIRST_REFERENCE = ROOT / "tests" / "data" / "solver_reference_first_machine.json"
 COUNTS = ("steps", "rejected_steps", "newton_iterations")
 SAME_RTOL, FLIPPED_RTOL = 1e-9, 5e-3  # issue 12, acceptance 1
 
-_WORKER = r'''
-import json, sys
-from solver import LoadCase, load_params, simulate
-runs = json.load(open(sys.argv[1]))["runs"]
-p = load_params()
-out = []
-for r in runs:
-    res = simulate(LoadCase(**r["inputs"]), p, r["fidelity"])
-    out.append({"force_N": res.force_N, "time_s": res.time_s, "energies_Nmm": res.energies_Nmm,
-                **{k: res.info[k] for k in ("steps", "rejected_steps", "newton_iterations")}})
-json.dump(out, sys.stdout)
-'''
-
-
-def solve_all(tree: Path) -> list[dict]:
-    env = {**os.environ, "PYTHONPATH": str(tree)}
-    done = subprocess.run([sys.executable, "-c", _WORKER, str(REFERENCE)], env=env, cwd=tree,
-                          capture_output=True, text=True, check=True)
-    return json.loads(done.stdout)
+def solve_all(tree: Path, runs: list[dict]) -> list[dict]:
+    return solve_cases(tree, [{k: r[k] for k in ("order", "inputs", "fidelity")} for r in runs])["runs"]
 
 
 def relative(a, b) -> float:
@@ -66,7 +46,7 @@ def compare(runs: list[dict], got: list[dict], force_scale_N: float) -> dict:
         cell = table.setdefault(ref["fidelity"], {"n": 0, "same": 0, "max_same": 0.0, "max_energy": 0.0,
                                                   "over": [], "flipped": []})
         cell["n"] += 1
-        same = all(res[k] == ref["info"][k] for k in COUNTS)
+        same = all(res["info"][k] == ref["info"][k] for k in COUNTS)
         # a pure twist's "peak force" is round-off (~1e-12 N): compared on the layer's strength force
         d_force = abs(res["force_N"] - ref["force_N"]) / max(abs(ref["force_N"]), force_scale_N if same else 0.0)
         diff = (d_force, relative(res["time_s"], ref["time_s"]))
@@ -136,9 +116,9 @@ def main(argv=None) -> int:
     assert [(r["order"], r["fidelity"]) for r in runs] == [(r["order"], r["fidelity"]) for r in first]
     with tempfile.TemporaryDirectory() as tmp, baseline_worktree(Path(tmp)) as tree:
         print(f"solving {len(runs)} runs with {BASELINE_COMMIT}'s solver ...", file=sys.stderr, flush=True)
-        old = solve_all(tree)
+        old = solve_all(tree, runs)
     print("solving them with this checkout's solver ...", file=sys.stderr, flush=True)
-    new = solve_all(ROOT)
+    new = solve_all(ROOT, runs)
     text = report({(BASELINE_COMMIT, "first machine's"): compare(first, old, force_scale_N),
                    ("this checkout", "first machine's"): compare(first, new, force_scale_N),
                    (BASELINE_COMMIT, "committed"): compare(runs, old, force_scale_N),
