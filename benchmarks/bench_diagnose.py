@@ -24,6 +24,7 @@ sys.path.insert(0, str(ROOT))
 from pydoe import bbdesign, ccdesign  # noqa: E402
 from scipy import stats  # noqa: E402
 
+from rsm.diagnose.detect import PLAIN_SHARE  # noqa: E402
 from rsm.diagnose.select import SelectConfig  # noqa: E402
 from rsm.diagnose.simulate import (LOG_AMPLITUDE, LOG_SIGMA, Scenario, blocked_design, clopper_pearson,  # noqa: E402
                                    conditional_power, draw_truth, expected_key, make_dataset, trial)
@@ -178,9 +179,13 @@ def gate_cells(n: int, n_null: int, timing: list) -> list[str]:
     blocked = blocked_designs()
     lines = ["## Detection gate (issue 15)", "",
              "The detection family: omnibus tests, a partial F test of each candidate outside the factor space "
-             "(covariates, blocks, run-order drift) added to the base model, and one externally studentised "
+             "(covariates, blocks, run-order drift) added to the base model (its p value the weighted Bonferroni "
+             f"combination, {PLAIN_SHARE:g} : {1 - PLAIN_SHARE:g}, of the test on all runs and the tests with each run left out in turn, so "
+             "one bad run cannot mask it), and one externally studentised "
              "residual test per run, Holm-adjusted together (the adjustment of statsmodels' multipletests, method 'holm', computed by rsm.diagnose.attribute.holm, which a test checks equal); runs "
-             "whose outlier test rejects are left out of the search. 'Without the new tests' is the gate of "
+             "whose outlier test rejects are left out of the search, and so are runs that reject once the effect "
+             "found (the selection's first, or else the family's candidate outside the factor space) is in the "
+             "model (Bonferroni over the family). 'Without the new tests' is the gate of "
              "issue 6 (omnibus tests only, no run left out). Blocked designs (rsm/diagnose/simulate.py "
              "`blocked_design`, seed 0): centre points dealt across the blocks, the other runs dealt so the "
              "block columns are as close to orthogonal to the quadratic as an exchange search finds; rows in "

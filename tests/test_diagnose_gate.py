@@ -15,8 +15,8 @@ from statsmodels.stats.multitest import multipletests
 from rsm.cli import main
 from rsm.diagnose import SelectConfig, build_diagnosis_problem, run
 from rsm.diagnose.attribute import CandidatePack, conditional_p, score_candidates
-from rsm.diagnose.detect import detection_family, studentised_residuals
-from rsm.diagnose.linalg import hat_diagonal
+from rsm.diagnose.detect import PLAIN_SHARE, candidate_tests, detection_family, run_deleted_f, studentised_residuals
+from rsm.diagnose.linalg import hat_diagonal, orthonormal_basis, residualise
 from rsm.diagnose.simulate import (Scenario, blocked_design, clopper_pearson, conditional_power, draw_truth,
                                    expected_key, lacking_part, make_dataset, trial)
 from rsm.factors import Factor
@@ -85,6 +85,49 @@ def test_the_gate_is_one_holm_family_of_effect_tests_and_one_test_per_run():
     adj = multipletests(np.concatenate([[t.p for t in effect], p_runs]), method="holm")[1]
     assert np.allclose([t.p_adjusted for t in effect], adj[: len(effect)])
     assert outliers == () and keep.all()
+
+
+def test_a_candidates_f_with_one_run_left_out_is_statsmodels_f_test_on_the_other_runs():
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 4)
+    Z = np.random.default_rng(4).normal(size=(len(y), 2))
+    Q = orthonormal_basis(X0)
+    f_i, df2 = run_deleted_f(residualise(Q, y[:, None])[:, 0], Q, orthonormal_basis(residualise(Q, Z)),
+                             len(y) - X0.shape[1] - 2)
+    for i in (0, 7, 35):
+        rows = np.arange(len(y)) != i
+        full = sm.OLS(y[rows], np.hstack([X0[rows], Z[rows]])).fit()
+        f, _, dfs = full.compare_f_test(sm.OLS(y[rows], X0[rows]).fit())
+        assert f_i[i] == pytest.approx(f, rel=1e-9) and df2 == full.df_resid
+
+
+def test_a_candidates_p_is_the_weighted_bonferroni_of_all_runs_and_each_run_left_out():
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 5)
+    n = len(y)
+    df = pd.DataFrame(x, columns=["x1", "x2", "x3"])
+    df["aux"], df["y"] = np.random.default_rng(5).normal(size=n), y
+    prob = build_diagnosis_problem(df, list(CODED), "y")
+    (test,) = [t for t in candidate_tests(prob.y, prob.X0, prob.candidates) if t.name == "partial_f[covariate:aux]"]
+    aux = np.column_stack([np.ones(n), df["aux"]])
+    p_all = sm.OLS(y, np.hstack([X0, aux[:, 1:]])).fit().compare_f_test(sm.OLS(y, X0).fit())[1]
+    p_left = [sm.OLS(y[r], np.hstack([X0, aux[:, 1:]])[r]).fit().compare_f_test(sm.OLS(y[r], X0[r]).fit())[1]
+              for r in (np.arange(n) != i for i in range(n))]
+    assert test.p == pytest.approx(min(1.0, p_all / PLAIN_SHARE, n * min(p_left) / (1 - PLAIN_SHARE)), rel=1e-8)
+
+
+def test_a_bad_run_that_masks_a_planted_covariate_on_a_22_run_ccd_is_left_out_and_the_covariate_added():
+    # bench data set 50_005 of the outlier cell: run 20 shifted by -7.9 sd hides behind the covariate's
+    # lack of fit (the base model's largest studentised residual is run 4's), and it hides the covariate
+    # from the selection; before the second look fell back on the family's finding, nothing was added
+    sc = Scenario(ccdesign(3), CODED, "covariate", 2.0, outlier_sd=(5.0, 8.0))
+    rng = np.random.default_rng(50_005)
+    details = {}
+    df = make_dataset(sc, draw_truth(sc, rng), rng, details=details)
+    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    assert details["shifted_row"] == 19
+    assert [e.key for e in diag.effects] == ["covariate:aux"]
+    assert [(o.run, o.note) for o in diag.outliers] == [(20, "covariate aux")]
 
 
 def test_a_block_shift_hidden_in_pure_error_is_seen_by_its_partial_f_test():

@@ -189,7 +189,7 @@ def run(problem: DiagnosisProblem, cfg: SelectConfig = SelectConfig(), *, with_t
             tests, outliers, keep, m = detection_family(p.y, p.X0, p.x_coded, p.order, p.candidates, p.offset,
                                                         run_labels=p.run_labels, not_outlying=explained, **gate)
         if gate["outlier_tests"]:
-            hidden = _hidden_outliers(problem, keep, m, cfg)
+            hidden = _hidden_outliers(problem, keep, m, cfg, tests)
             if hidden:
                 outliers = outliers + hidden
                 keep = keep.copy()
@@ -266,15 +266,21 @@ def _studentised_with(p: DiagnosisProblem, c: Candidate):
     return studentised_residuals(p.y, np.hstack([p.X0, c.columns]), p.offset)
 
 
-def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: int, cfg: SelectConfig):
+def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: int, cfg: SelectConfig,
+                     tests=()):
     """A real effect's lack of fit inflates the base model's residual sd and can hide a bad run from
     the outlier tests. So, once, with the candidate the selection would add first on the runs kept
     in the model, the kept runs' externally studentised residuals are tested again (Bonferroni over
-    the detection family); runs that now reject are left out too. Nothing happens unless some
-    candidate is significant after Holm, so under the null this second look rarely runs."""
+    the detection family); runs that now reject are left out too. When the selection would add
+    nothing, the candidate is the one outside the factor space that the detection family found
+    (``tests``, its partial F rejecting after Holm): the bad run that masks the effect from the
+    selection is then left out. Nothing happens unless some candidate is significant after Holm,
+    so under the null this second look rarely runs."""
     from .result import OutlierRecord
     sub = problem.subset(keep) if not keep.all() else problem
     c, _, _ = _first_candidate(sub, cfg)
+    if c is None:   # the selection adds nothing (a bad run can mask it too): the family's own finding
+        c = _rejected_outside_candidate(sub, tests, cfg)
     if c is None:
         return ()
     stud = _studentised_with(sub, c)
@@ -286,6 +292,15 @@ def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: i
     labels = np.arange(1, len(keep) + 1) if problem.run_labels is None else problem.run_labels
     return tuple(OutlierRecord(int(labels[rows[j]]), float(t[j]), float(min(1.0, pv[j] * family_size)), int(rows[j]),
                                note=f"{c.kind} {c.label}") for j in hit)
+
+
+def _rejected_outside_candidate(p: DiagnosisProblem, tests, cfg: SelectConfig):
+    """The candidate outside the factor space whose partial F test rejects in the detection family
+    with the smallest adjusted p (None if none does)."""
+    hits = sorted((t.p_adjusted, t.name[len("partial_f["):-1]) for t in tests
+                  if t.name.startswith("partial_f[") and t.p_adjusted < cfg.alpha)
+    keys = {c.key: c for c in p.candidates}
+    return next((keys[k] for _, k in hits if k in keys), None)
 
 
 def _explained_outliers(p: DiagnosisProblem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):

@@ -11,7 +11,9 @@
 
 - a partial F test of each candidate outside the factor space (covariates, blocks, run-order
   drift: every column candidate that is not a polynomial term) added to the base model, so an
-  effect that the design's replicates absorb into pure error is still seen;
+  effect that the design's replicates absorb into pure error is still seen; its p value is the
+  weighted Bonferroni combination of the test on all runs and with each run left out in turn, so
+  one bad run cannot mask it (``candidate_tests``);
 - one test per run of the base model's externally studentised residual (two-sided, t with
   n - p - 1 df), so an outlying run is a finding of its own.
 
@@ -35,6 +37,7 @@ from .result import OutlierRecord, TestResult
 
 OUTSIDE_KINDS = ("covariate", "block", "run_order")  # candidates that lie outside the factor space
 MIN_OUTLIER_DF = 3  # residual df the base model must leave for studentised residuals to be tested
+PLAIN_SHARE = 0.8  # share of a candidate's level for its test on all runs; the rest to its run-deleted tests
 
 
 def _f_test(r: np.ndarray, Q: np.ndarray, Z: np.ndarray, n: int):
@@ -104,9 +107,38 @@ def omnibus_tests(z: np.ndarray, X: np.ndarray, x_coded: np.ndarray, order: np.n
     return [TestResult(t.name, t.statistic, t.df, t.p, float(a), t.note) for t, a in zip(out, adj)]
 
 
-def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray | None = None) -> list[TestResult]:
-    """Partial F test of each estimable candidate outside the factor space added to the base model."""
+def run_deleted_f(r: np.ndarray, Q: np.ndarray, U: np.ndarray, dfr: int) -> tuple[np.ndarray, int]:
+    """The partial F of the orthonormal columns ``U`` (already orthogonal to the base basis ``Q``)
+    with each run left out in turn: (F per run, NaN where leaving it out changes a rank; denominator
+    df). ``r`` is the base model's residual and ``dfr`` the residual df with ``U`` in, on all runs.
+
+    Leaving run i out is adding its indicator column, so each RSS drops by r_i^2 / (1 - h_i) of its
+    own model (base, or base plus ``U``): two fits give all n tests exactly."""
+    r1 = r - U @ (U.T @ r)
+    h0 = np.einsum("ij,ij->i", Q, Q)
+    h1 = h0 + np.einsum("ij,ij->i", U, U)
+    ok = h1 < 1 - 1e-10
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rss0 = float(r @ r) - np.where(ok, r**2 / (1 - h0), np.nan)
+        rss1 = float(r1 @ r1) - np.where(ok, r1**2 / (1 - h1), np.nan)
+        df2 = dfr - 1
+        f = np.where(rss1 > 0, ((rss0 - rss1) / U.shape[1]) / (rss1 / df2), np.inf)
+    return np.where(ok, np.maximum(f, 0.0), np.nan), df2
+
+
+def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray | None = None,
+                    run_labels=None) -> list[TestResult]:
+    """Partial F test of each estimable candidate outside the factor space added to the base model.
+
+    One bad run inflates the residual sd and can mask a real effect (on a 22-run CCD a run shifted
+    by 5-8 sd left a planted covariate undetected in 1 data set in 6). So each candidate's p value
+    is the weighted Bonferroni combination of its test on all runs (a share PLAIN_SHARE of the
+    level) and of the n tests with one run left out each (the rest, split evenly): p = min(1,
+    p_all / PLAIN_SHARE, n_tests min_i p_i / (1 - PLAIN_SHARE)). Each test is exact under the
+    null, so the combined p is valid and the family's Holm step is unchanged. ``run_labels`` name the
+    runs in notes (default 1..n)."""
     n = len(z)
+    labels = np.arange(1, n + 1) if run_labels is None else np.asarray(run_labels)
     off = np.zeros(n) if offset is None else offset
     Q = orthonormal_basis(X)
     r = residualise(Q, (z - off)[:, None])[:, 0]
@@ -122,8 +154,18 @@ def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray
         if res is None:
             continue
         f, k, df2, p = res
-        out.append(TestResult(f"partial_f[{c.key}]", f, f"{k},{df2}", p,
-                              note=f"{c.kind} {c.label} added to the base model"))
+        note = f"{c.kind} {c.label} added to the base model"
+        if df2 >= 2:
+            f_i, df2_i = run_deleted_f(r, Q, orthonormal_basis(residualise(Q, Z / norm)), df2)
+            p_i = stats.f.sf(f_i, k, df2_i)
+            if np.isfinite(p_i).any():
+                j = int(np.nanargmin(p_i))
+                p_left = float(np.isfinite(p_i).sum() * p_i[j] / (1 - PLAIN_SHARE))
+                note += "; p also with each run left out (weighted Bonferroni)"
+                if p_left < p / PLAIN_SHARE:
+                    note += f", smallest without run {labels[j]} (F {float(f_i[j]):.4g} on {k},{df2_i})"
+                p = min(1.0, p / PLAIN_SHARE, p_left)
+        out.append(TestResult(f"partial_f[{c.key}]", f, f"{k},{df2}", p, note=note))
     return out
 
 
@@ -160,7 +202,7 @@ def detection_family(z, X, x_coded, order, candidates, offset=None, *, alpha=0.0
         t = omnibus_tests(z[rows], X[rows], x_coded[rows], None if order is None else order[rows], off[rows],
                           adjust=False)
         if column_tests:
-            t += candidate_tests(z[rows], X[rows], [_rows(c, rows) for c in candidates], off[rows])
+            t += candidate_tests(z[rows], X[rows], [_rows(c, rows) for c in candidates], off[rows], labels[rows])
         return t
 
     everything = np.ones(n, dtype=bool)
