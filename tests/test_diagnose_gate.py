@@ -101,6 +101,23 @@ def test_a_candidates_f_with_one_run_left_out_is_statsmodels_f_test_on_the_other
         assert f_i[i] == pytest.approx(f, rel=1e-9) and df2 == full.df_resid
 
 
+def test_a_typo_a_billion_times_the_noise_gets_the_left_out_statistics_of_a_refit_without_it():
+    # the RSS-minus-r_i^2/(1-h_i) shortcut cancels when one run carries nearly all of the RSS
+    x, _ = bao2024_design()
+    X0, y = _quadratic_data(x, 1)
+    y[7] += 1e9
+    Z = np.random.default_rng(0).normal(size=(len(y), 1))
+    rows = np.arange(len(y)) != 7
+    without = sm.OLS(y[rows], X0[rows]).fit()
+    t, _, _ = studentised_residuals(y, X0)
+    assert t[7] == pytest.approx(sm.OLS(y, X0).fit().outlier_test()[7, 0], rel=1e-6)
+    Q = orthonormal_basis(X0)
+    f_i, _ = run_deleted_f(residualise(Q, y[:, None])[:, 0], Q, orthonormal_basis(residualise(Q, Z)),
+                           len(y) - X0.shape[1] - 1)
+    assert f_i[7] == pytest.approx(sm.OLS(y[rows], np.hstack([X0, Z])[rows]).fit().compare_f_test(without)[0],
+                                   rel=1e-6)
+
+
 def test_a_candidates_p_is_the_weighted_bonferroni_of_all_runs_and_each_run_left_out():
     x, _ = bao2024_design()
     X0, y = _quadratic_data(x, 5)

@@ -32,7 +32,7 @@ from statsmodels.stats.stattools import durbin_watson
 
 from ..fit.lack_of_fit import lack_of_fit
 from .attribute import holm
-from .linalg import orthonormal_basis, residualise, spans_constant
+from .linalg import orthonormal_basis, residualise, rss_without_each_run, spans_constant
 from .result import OutlierRecord, TestResult
 
 OUTSIDE_KINDS = ("covariate", "block", "run_order")  # candidates that lie outside the factor space
@@ -118,10 +118,10 @@ def run_deleted_f(r: np.ndarray, Q: np.ndarray, U: np.ndarray, dfr: int) -> tupl
     h0 = np.einsum("ij,ij->i", Q, Q)
     h1 = h0 + np.einsum("ij,ij->i", U, U)
     ok = h1 < 1 - 1e-10
+    rss0 = np.where(ok, rss_without_each_run(Q, r, h0), np.nan)
+    rss1 = rss_without_each_run(np.hstack([Q, U]), r1, h1)
+    df2 = dfr - 1
     with np.errstate(divide="ignore", invalid="ignore"):
-        rss0 = float(r @ r) - np.where(ok, r**2 / (1 - h0), np.nan)
-        rss1 = float(r1 @ r1) - np.where(ok, r1**2 / (1 - h1), np.nan)
-        df2 = dfr - 1
         f = np.where(rss1 > 0, ((rss0 - rss1) / U.shape[1]) / (rss1 / df2), np.inf)
     return np.where(ok, np.maximum(f, 0.0), np.nan), df2
 
@@ -181,8 +181,8 @@ def studentised_residuals(z: np.ndarray, X: np.ndarray, offset: np.ndarray | Non
     r = residualise(Q, (z - off)[:, None])[:, 0]
     h = np.einsum("ij,ij->i", Q, Q)
     ok = h < 1 - 1e-10
+    s2 = rss_without_each_run(Q, r, h) / (dfr - 1)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s2 = (float(r @ r) - np.where(ok, r**2 / (1 - h), np.nan)) / (dfr - 1)
         t = np.where(ok & (s2 > 0), r / np.sqrt(s2 * (1 - h)), np.nan)
     p = np.where(np.isfinite(t), 2 * stats.t.sf(np.abs(t), dfr - 1), np.nan)
     return t, p, dfr - 1

@@ -65,3 +65,24 @@ def hat_diagonal(X: np.ndarray) -> np.ndarray:
         return np.zeros(X.shape[0])
     Q = orthonormal_basis(X)
     return np.einsum("ij,ij->i", Q, Q)
+
+
+CANCELLATION = 1e-6  # a left-out RSS below this share of the total is refitted: the subtraction lost its digits
+
+
+def rss_without_each_run(B: np.ndarray, r: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Residual sum of squares of the fit on the columns ``B`` with each run left out in turn, given
+    the residual ``r`` and leverages ``h`` of the fit on all runs (NaN where h_i is 1).
+
+    RSS minus r_i^2 / (1 - h_i); where one run carries nearly all of the RSS (a typo a million times
+    the noise) that subtraction cancels, and those runs are refitted without the run (the residual
+    of ``r`` on the other rows is that of the response, ``B``'s fitted part lying in their span)."""
+    ok = h < 1 - 1e-10
+    total = float(r @ r)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(ok, total - r**2 / (1 - h), np.nan)
+    for i in np.flatnonzero(ok & ~(out > CANCELLATION * total)):
+        rows = np.arange(len(r)) != i
+        left = residualise(orthonormal_basis(B[rows]), r[rows][:, None])[:, 0]
+        out[i] = float(left @ left)
+    return out
