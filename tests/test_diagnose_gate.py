@@ -147,6 +147,21 @@ def test_a_bad_run_that_masks_a_planted_covariate_on_a_22_run_ccd_is_left_out_an
     assert [(o.run, o.note) for o in diag.outliers] == [(20, "covariate aux")]
 
 
+def test_a_bad_run_is_looked_for_with_the_familys_drift_when_the_selection_would_first_take_a_covariate():
+    # bench data set 50_160 of the outlier cell (drift planted): with run 12 (-7.8 sd) in the data
+    # the selection's first is the harmless covariate aux, the family's finding the drift; with the
+    # drift in the model run 12 is the most outlying run by far, and without it the drift is added
+    sc = Scenario(ccdesign(3), CODED, "drift", 2.0, outlier_sd=(5.0, 8.0))
+    rng = np.random.default_rng(50_160)
+    details = {}
+    df = make_dataset(sc, draw_truth(sc, rng), rng, details=details)
+    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    assert details["shifted_row"] == 11
+    assert [e.key for e in diag.effects] == ["run_order:run (linear drift)"]
+    assert [(o.run, o.note) for o in diag.outliers] == [(12, "run_order run (linear drift)")]
+    assert "outlying run(s) 12 (externally" not in diag.conclusion and "run(s) 12 stand out once" in diag.conclusion
+
+
 def test_a_block_shift_hidden_in_pure_error_is_seen_by_its_partial_f_test():
     # centre points split across the blocks: the shift inflates pure error, so lack of fit cannot see it
     x = ccdesign(3)

@@ -17,7 +17,7 @@ from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to
 from .attribute import pair_scores
 from .candidates import Candidate, LibraryContext, build_library
 from .candidates.covariates import numbers_the_rows
-from .detect import detection_family
+from .detect import OUTSIDE_KINDS, detection_family
 from .result import (EffectCoefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
 from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
                      structure_of)
@@ -269,18 +269,20 @@ def _studentised_with(p: DiagnosisProblem, c: Candidate):
 def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: int, cfg: SelectConfig,
                      tests=()):
     """A real effect's lack of fit inflates the base model's residual sd and can hide a bad run from
-    the outlier tests. So, once, with the candidate the selection would add first on the runs kept
-    in the model, the kept runs' externally studentised residuals are tested again (Bonferroni over
-    the detection family); runs that now reject are left out too. When the selection would add
-    nothing, the candidate is the one outside the factor space that the detection family found
-    (``tests``, its partial F rejecting after Holm): the bad run that masks the effect from the
-    selection is then left out. Nothing happens unless some candidate is significant after Holm,
-    so under the null this second look rarely runs."""
+    the outlier tests. So, once, with the effect found in the model, the kept runs' externally
+    studentised residuals are tested again (Bonferroni over the detection family); runs that now
+    reject are left out too. The effect is the candidate the selection would add first on the runs
+    kept, unless a bad run can have misled the selection: when it would add nothing, or a
+    candidate outside the factor space whose own test in the detection family does not reject
+    while another's does, the effect is the family's finding (``tests``: the candidate outside the
+    factor space whose partial F rejects after Holm). Nothing happens unless some candidate is
+    significant after Holm, so under the null this second look rarely runs."""
     from .result import OutlierRecord
     sub = problem.subset(keep) if not keep.all() else problem
     c, _, _ = _first_candidate(sub, cfg)
-    if c is None:   # the selection adds nothing (a bad run can mask it too): the family's own finding
-        c = _rejected_outside_candidate(sub, tests, cfg)
+    found = _rejected_outside_candidate(sub, tests, cfg)
+    if found is not None and (c is None or (c.kind in OUTSIDE_KINDS and not _rejects(c, tests, cfg))):
+        c = found
     if c is None:
         return ()
     stud = _studentised_with(sub, c)
@@ -292,6 +294,11 @@ def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: i
     labels = np.arange(1, len(keep) + 1) if problem.run_labels is None else problem.run_labels
     return tuple(OutlierRecord(int(labels[rows[j]]), float(t[j]), float(min(1.0, pv[j] * family_size)), int(rows[j]),
                                note=f"{c.kind} {c.label}") for j in hit)
+
+
+def _rejects(c: Candidate, tests, cfg: SelectConfig) -> bool:
+    """Whether ``c``'s partial F test rejects after Holm in the detection family."""
+    return any(t.name == f"partial_f[{c.key}]" and t.p_adjusted < cfg.alpha for t in tests)
 
 
 def _rejected_outside_candidate(p: DiagnosisProblem, tests, cfg: SelectConfig):
@@ -413,8 +420,9 @@ def _conclusion(detected, effects, ambiguous, rejected, tests, cfg, outliers=())
     rej = [t.name for t in tests if t.p_adjusted < cfg.alpha and t.name != "outlier"]
     head = (f"detection tests reject after Holm ({', '.join(rej)})" if detected
             else "no detection test rejects after Holm")
-    if outliers:
-        head += ("; outlying run(s) " + ", ".join(str(o.run) for o in outliers)
+    in_family = [o for o in outliers if not o.note]   # the second look's runs are named in its own note
+    if in_family:
+        head += ("; outlying run(s) " + ", ".join(str(o.run) for o in in_family)
                  + " (externally studentised residual, same Holm family) left out of the search")
     if effects:
         return head + "; added " + ", ".join(f"{e.kind} {e.label}" for e in effects) + "."

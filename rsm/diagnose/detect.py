@@ -13,7 +13,7 @@
   drift: every column candidate that is not a polynomial term) added to the base model, so an
   effect that the design's replicates absorb into pure error is still seen; its p value is the
   weighted Bonferroni combination of the test on all runs and with each run left out in turn, so
-  one bad run cannot mask it (``candidate_tests``);
+  one bad run masks it less (``candidate_tests``);
 - one test per run of the base model's externally studentised residual (two-sided, t with
   n - p - 1 df), so an outlying run is a finding of its own.
 
