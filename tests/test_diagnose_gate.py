@@ -133,15 +133,22 @@ def test_a_candidates_p_is_the_weighted_bonferroni_of_all_runs_and_each_run_left
     assert test.p == pytest.approx(min(1.0, p_all / PLAIN_SHARE, n * min(p_left) / (1 - PLAIN_SHARE)), rel=1e-8)
 
 
+def _outlier_cell_on_the_ccd(kind, seed):
+    """The bench's data set ``seed`` of the one-outlying-run cell on the 22-run CCD, diagnosed:
+    (diagnosis, the generator's details: the shifted row)."""
+    sc = Scenario(ccdesign(3), CODED, kind, 2.0, outlier_sd=(5.0, 8.0))
+    rng = np.random.default_rng(seed)
+    details = {}
+    df = make_dataset(sc, draw_truth(sc, rng), rng, details=details)
+    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    return diag, details
+
+
 def test_a_bad_run_that_masks_a_planted_covariate_on_a_22_run_ccd_is_left_out_and_the_covariate_added():
     # bench data set 50_005 of the outlier cell: run 20 shifted by -7.9 sd hides behind the covariate's
     # lack of fit (the base model's largest studentised residual is run 4's), and it hides the covariate
     # from the selection; before the second look fell back on the family's finding, nothing was added
-    sc = Scenario(ccdesign(3), CODED, "covariate", 2.0, outlier_sd=(5.0, 8.0))
-    rng = np.random.default_rng(50_005)
-    details = {}
-    df = make_dataset(sc, draw_truth(sc, rng), rng, details=details)
-    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    diag, details = _outlier_cell_on_the_ccd("covariate", 50_005)
     assert details["shifted_row"] == 19
     assert [e.key for e in diag.effects] == ["covariate:aux"]
     assert [(o.run, o.note) for o in diag.outliers] == [(20, "covariate aux")]
@@ -151,11 +158,7 @@ def test_a_bad_run_is_looked_for_with_the_familys_drift_when_the_selection_would
     # bench data set 50_160 of the outlier cell (drift planted): with run 12 (-7.8 sd) in the data
     # the selection's first is the harmless covariate aux, the family's finding the drift; with the
     # drift in the model run 12 is the most outlying run by far, and without it the drift is added
-    sc = Scenario(ccdesign(3), CODED, "drift", 2.0, outlier_sd=(5.0, 8.0))
-    rng = np.random.default_rng(50_160)
-    details = {}
-    df = make_dataset(sc, draw_truth(sc, rng), rng, details=details)
-    diag, _ = run(build_diagnosis_problem(df, list(CODED), "y", order_column="run"), SelectConfig())
+    diag, details = _outlier_cell_on_the_ccd("drift", 50_160)
     assert details["shifted_row"] == 11
     assert [e.key for e in diag.effects] == ["run_order:run (linear drift)"]
     assert [(o.run, o.note) for o in diag.outliers] == [(12, "run_order run (linear drift)")]
