@@ -17,7 +17,7 @@ from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to
 from .attribute import pair_scores
 from .candidates import Candidate, LibraryContext, build_library
 from .candidates.covariates import numbers_the_rows
-from .detect import OUTSIDE_KINDS, detection_family
+from .detect import OUTSIDE_KINDS, detection_family, partial_f_name
 from .result import (EffectCoefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
 from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
                      structure_of)
@@ -298,16 +298,16 @@ def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: i
 
 def _rejects(c: Candidate, tests, cfg: SelectConfig) -> bool:
     """Whether ``c``'s partial F test rejects after Holm in the detection family."""
-    return any(t.name == f"partial_f[{c.key}]" and t.p_adjusted < cfg.alpha for t in tests)
+    return any(t.name == partial_f_name(c.key) and t.p_adjusted < cfg.alpha for t in tests)
 
 
 def _rejected_outside_candidate(p: DiagnosisProblem, tests, cfg: SelectConfig):
     """The candidate outside the factor space whose partial F test rejects in the detection family
     with the smallest adjusted p (None if none does)."""
-    hits = sorted((t.p_adjusted, t.name[len("partial_f["):-1]) for t in tests
-                  if t.name.startswith("partial_f[") and t.p_adjusted < cfg.alpha)
-    keys = {c.key: c for c in p.candidates}
-    return next((keys[k] for _, k in hits if k in keys), None)
+    adjusted = {t.name: t.p_adjusted for t in tests}
+    hits = [(adjusted[partial_f_name(c.key)], i) for i, c in enumerate(p.candidates)
+            if adjusted.get(partial_f_name(c.key), 1.0) < cfg.alpha]
+    return p.candidates[min(hits)[1]] if hits else None
 
 
 def _explained_outliers(p: DiagnosisProblem, outliers, keep: np.ndarray, family_size: int, cfg: SelectConfig):

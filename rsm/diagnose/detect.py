@@ -40,6 +40,11 @@ MIN_OUTLIER_DF = 3  # residual df the base model must leave for studentised resi
 PLAIN_SHARE = 0.8  # share of a candidate's level for its test on all runs; the rest to its run-deleted tests
 
 
+def partial_f_name(key: str) -> str:
+    """The detection family's name for the partial F test of the candidate ``key``."""
+    return f"partial_f[{key}]"
+
+
 def _f_test(r: np.ndarray, Q: np.ndarray, Z: np.ndarray, n: int):
     rss0 = float(r @ r)
     U = orthonormal_basis(residualise(Q, Z))
@@ -165,7 +170,7 @@ def candidate_tests(z: np.ndarray, X: np.ndarray, candidates, offset: np.ndarray
                 if p_left < p / PLAIN_SHARE:
                     note += f", smallest without run {labels[j]} (F {float(f_i[j]):.4g} on {k},{df2_i})"
                 p = min(1.0, p / PLAIN_SHARE, p_left)
-        out.append(TestResult(f"partial_f[{c.key}]", f, f"{k},{df2}", p, note=note))
+        out.append(TestResult(partial_f_name(c.key), f, f"{k},{df2}", p, note=note))
     return out
 
 
