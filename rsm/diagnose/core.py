@@ -296,17 +296,20 @@ def _hidden_outliers(problem: DiagnosisProblem, keep: np.ndarray, family_size: i
                                note=f"{c.kind} {c.label}") for j in hit)
 
 
+def _family_p(c: Candidate, tests) -> float:
+    """``c``'s Holm-adjusted p value in the detection family (1 when the family has no test of it)."""
+    return next((t.p_adjusted for t in tests if t.name == partial_f_name(c.key)), 1.0)
+
+
 def _rejects(c: Candidate, tests, cfg: SelectConfig) -> bool:
     """Whether ``c``'s partial F test rejects after Holm in the detection family."""
-    return any(t.name == partial_f_name(c.key) and t.p_adjusted < cfg.alpha for t in tests)
+    return _family_p(c, tests) < cfg.alpha
 
 
 def _rejected_outside_candidate(p: DiagnosisProblem, tests, cfg: SelectConfig):
     """The candidate outside the factor space whose partial F test rejects in the detection family
     with the smallest adjusted p (None if none does)."""
-    adjusted = {t.name: t.p_adjusted for t in tests}
-    hits = [(adjusted[partial_f_name(c.key)], i) for i, c in enumerate(p.candidates)
-            if adjusted.get(partial_f_name(c.key), 1.0) < cfg.alpha]
+    hits = [(_family_p(c, tests), i) for i, c in enumerate(p.candidates) if _rejects(c, tests, cfg)]
     return p.candidates[min(hits)[1]] if hits else None
 
 
