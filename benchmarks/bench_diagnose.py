@@ -4,8 +4,9 @@ Clopper-Pearson 95% intervals, on the 36-run bao2024 design and pydoe's default 
 Then the detection gate's cells (issue 15): the null control with harmless extra columns with and
 without the new tests, block shifts in blocked CCDs and Box-Behnken designs, a planted covariate
 beside a correlated harmless one, and one outlying run (with and without a planted effect).
-Writes reports/diagnose_rates.md; timing (median ms per diagnosed data set, against a plain
-OLS fit of the base model measured in the same process) goes to reports/bench_diagnose.md.
+Writes reports/diagnose_rates.md; timing (mean ms per diagnosed data set over each cell, against a
+plain OLS fit of the base model measured in the same process before and after the cells) goes to
+reports/bench_diagnose.md.
 
 Environment: DIAGNOSE_BENCH_N (default 200) data sets per cell, DIAGNOSE_BENCH_NULL (default 500),
 DIAGNOSE_BENCH_OUTLIER (default 600) per cell of the outlier table: its planted-first rates lie
@@ -70,7 +71,24 @@ def _ci(k, n):
     return f"{k / n:.3f} [{lo:.3f}, {hi:.3f}]"
 
 
+def ols_baseline_reps_ms(reps: int = 21, fits: int = 200) -> list[float]:
+    """ms per np.linalg.lstsq fit of the quadratic base on the 36-run design, one value per repeat."""
+    x = next(iter(designs().values()))[0]
+    X0 = model_matrix(x, model_terms(3, "quadratic"))
+    y = np.random.default_rng(0).normal(size=len(x))
+    out = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        for _ in range(fits):
+            np.linalg.lstsq(X0, y, rcond=None)
+        out.append(1000 * (time.perf_counter() - t0) / fits)
+    return out
+
+
 def main() -> int:
+    # the baseline is timed before and after the cells: a single short measurement at the end
+    # once read 2.6x its fresh-process value, which would have scaled every ratio
+    base_before = ols_baseline_reps_ms()
     n = int(os.environ.get("DIAGNOSE_BENCH_N", 200))
     n_null = int(os.environ.get("DIAGNOSE_BENCH_NULL", 500))
     n_outlier = int(os.environ.get("DIAGNOSE_BENCH_OUTLIER", 600))
@@ -133,18 +151,13 @@ def main() -> int:
     out.mkdir(exist_ok=True)
     (out / "diagnose_rates.md").write_text("\n".join(lines) + "\n")
     # timing against a plain OLS fit of the base model on the same design (same process)
-    x = next(iter(designs().values()))[0]
-    X0 = model_matrix(x, model_terms(3, "quadratic"))
-    y = np.random.default_rng(0).normal(size=len(x))
-    reps = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        for _ in range(200):
-            np.linalg.lstsq(X0, y, rcond=None)
-        reps.append(1000 * (time.perf_counter() - t0) / 200)
-    base_ms = float(np.median(reps))
-    tl = ["# bench: diagnose", "", f"Baseline: one OLS fit of the quadratic base (36 runs): {base_ms:.4f} ms (median of 5).",
-          ""]
+    base_after = ols_baseline_reps_ms()
+    base_ms = float(np.median(base_before + base_after))
+    tl = ["# bench: diagnose", "",
+          f"Baseline: one OLS fit of the quadratic base (36 runs, np.linalg.lstsq): {base_ms:.4f} ms, the median of "
+          f"{len(base_before)} repeats of 200 fits before the cells and {len(base_after)} after (medians "
+          f"{np.median(base_before):.4f} ms before, {np.median(base_after):.4f} ms after). Each cell's time is the "
+          "mean over its data sets; ratios are against the pooled baseline.", ""]
     tl += _table(["design", "planted", "SNR", "ms per data set (generate + diagnose + held-out)", "ratio to baseline"],
                  [[d, k, f"{s:g}", f"{m:.1f}", f"{m / base_ms:.0f}"] for d, k, s, m in timing])
     (out / "bench_diagnose.md").write_text("\n".join(tl) + "\n")
