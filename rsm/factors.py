@@ -121,10 +121,17 @@ def load_factors_toml(path: str | Path) -> list[Factor]:
     table = data.get("factors")
     if not isinstance(table, dict) or not table:
         raise RsmInputError(f"factor file {path} has no [factors.NAME] tables")
+    extra = sorted(set(data) - {"factors"})
+    if extra:  # a misspelt table would otherwise be read as nothing
+        raise RsmInputError(f"factor file {path}: unknown table or key {extra[0]!r} (only [factors.NAME] tables)")
     factors = []
     for name, spec in table.items():
         if not isinstance(spec, dict) or "low" not in spec or "high" not in spec:
             raise RsmInputError(f"factor file {path}: factor {name} needs low and high")
+        unknown = sorted(set(spec) - {"low", "high"})
+        if unknown:
+            raise RsmInputError(f"factor file {path}: factor {name} has unknown key {unknown[0]!r} "
+                                f"(a factor has low and high)")
         low, high = (_toml_number(spec[k], f"factor file {path}: factor {name} {k}") for k in ("low", "high"))
         factors.append(Factor(name, low, high))
     return factors

@@ -24,6 +24,8 @@ from .errors import RsmInputError
 MAX_JSON_DEPTH = 64
 # A text file larger than this is not one of ours (a 100,000-run results CSV is about 10 MB).
 MAX_INPUT_BYTES = 256 * 1024 * 1024
+# An error quotes at most this much of a cell.
+MAX_QUOTED_CHARS = 60
 
 
 def _describe(what: str, path: Path) -> str:
@@ -65,7 +67,9 @@ def read_text(path: str | Path, what: str = "", encoding: str = "utf-8-sig") -> 
                             f"save it as UTF-8") from None
     if "\x00" in text:
         raise RsmInputError(f"{name} is not a text file (it contains NUL bytes)")
-    return text
+    # universal newlines, as Python's text mode reads them: a spreadsheet's "CSV (Macintosh)"
+    # ends its lines with a bare CR, which the csv module would take for a cell's content
+    return text.replace("\r\n", "\n").replace("\r", "\n")
 
 
 _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
@@ -103,11 +107,27 @@ def read_json(path: str | Path, what: str = "", max_depth: int = MAX_JSON_DEPTH)
     return parse_json(read_text(path, what), _describe(what, path), max_depth)
 
 
-def header_cells(text: str) -> list[str]:
+def _nonblank_rows(text: str, name: str):
+    """The non-blank rows of the CSV ``text``, one at a time; the csv module's own errors (a
+    cell over its field limit, a stray quote) become one line naming ``name``."""
+    reader = csv.reader(io.StringIO(text))
+    try:
+        for row in reader:
+            if any(c.strip() for c in row):
+                yield row
+    except csv.Error as exc:
+        raise RsmInputError(f"{name} is not a readable CSV (line {reader.line_num}: {exc})") from None
+
+
+def csv_rows(text: str, name: str) -> list[list[str]]:
+    """The non-blank rows of the CSV ``text``; ``name`` says where it came from in an error."""
+    return list(_nonblank_rows(text, name))
+
+
+def header_cells(text: str, name: str = "the CSV text") -> list[str]:
     """The first non-blank CSV row of ``text``, cells stripped (pandas would rename a repeated name)."""
-    for row in csv.reader(io.StringIO(text)):
-        if any(c.strip() for c in row):
-            return [c.strip() for c in row]
+    for row in _nonblank_rows(text, name):
+        return [c.strip() for c in row]
     return []
 
 
@@ -136,7 +156,7 @@ def read_csv_table(path: str | Path, what: str = "data file", allow_no_rows: boo
     text = read_text(path, what)
     if not text.strip():
         raise RsmInputError(f"{name} is empty")
-    check_unique_columns(header_cells(text), name)
+    check_unique_columns(header_cells(text, name), name)
     try:
         df = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=[""], skip_blank_lines=True)
     except pd.errors.EmptyDataError:
@@ -146,7 +166,7 @@ def read_csv_table(path: str | Path, what: str = "data file", allow_no_rows: boo
     if not df.index.equals(pd.RangeIndex(len(df))):
         # rows with more cells than the header: pandas silently makes the first cells an index
         raise RsmInputError(f"{name}: {_longer_row(text)} has more cells than the header has columns "
-                            f"({len(header_cells(text))})")
+                            f"({len(header_cells(text, name))})")
     columns = [str(c).strip() for c in df.columns]
     blank = [i + 1 for i, c in enumerate(columns) if not c or c.startswith("Unnamed: ")]
     if blank:
@@ -176,6 +196,8 @@ def cell_text(value) -> str:
     if value is None:
         return "an empty cell"
     if isinstance(value, str):
+        if len(value) > MAX_QUOTED_CHARS:  # an error stays a readable line, whatever the cell holds
+            return repr(value[:MAX_QUOTED_CHARS]) + f"... ({len(value):,} characters)"
         return repr(value)
     try:
         number = float(value)

@@ -33,6 +33,13 @@ class SolverInputError(ValueError):
     """A physically impossible or unknown input; the message is one line naming the value."""
 
 
+def shown(value: float) -> str:
+    """A number for an error message: as ``:g`` writes it unless that rounds it (1000.0001 would
+    read 1000 beside a limit of 1000), then every digit it has."""
+    short = f"{value:g}"
+    return short if float(short) == value else repr(float(value))
+
+
 @dataclass(frozen=True)
 class LoadCase:
     """One picking motion: the end-effector axis at ``angle_deg`` to the fruit axis,
@@ -54,9 +61,9 @@ class LoadCase:
         if self.twist_rad_s < 0:
             raise SolverInputError(f"twist_rad_s = {self.twist_rad_s:g} is negative")
         if self.pull_mm_s > MAX_PULL_MM_S:
-            raise SolverInputError(f"pull_mm_s = {self.pull_mm_s:g} is above the limit of {MAX_PULL_MM_S:g} mm/s")
+            raise SolverInputError(f"pull_mm_s = {shown(self.pull_mm_s)} is above the limit of {MAX_PULL_MM_S:g} mm/s")
         if self.twist_rad_s > MAX_TWIST_RAD_S:
-            raise SolverInputError(f"twist_rad_s = {self.twist_rad_s:g} is above the limit of "
+            raise SolverInputError(f"twist_rad_s = {shown(self.twist_rad_s)} is above the limit of "
                                    f"{MAX_TWIST_RAD_S:g} rad/s")
 
 

@@ -18,7 +18,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from . import effects
-from .interface import SolverInputError
+from .interface import SolverInputError, shown
 
 MIXED_MODE_LAWS = ("power", "bk")
 
@@ -124,7 +124,7 @@ def _check(values: dict) -> None:
         value = values[spec.field]
         if not spec.low <= value <= spec.high or (spec.choices and value not in spec.choices):
             unit = f" {spec.unit}" if spec.unit else ""
-            raise SolverInputError(f"{spec.field} = {value:g} is outside its physical bounds "
+            raise SolverInputError(f"{spec.field} = {shown(value)} is outside its physical bounds "
                                    f"[{spec.low:g}, {spec.high:g}]{unit} (solver/effects)")
 
 

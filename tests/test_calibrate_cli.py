@@ -18,7 +18,8 @@ def write(path, text):
     (["--effects", "no_such_effect"], "unknown effect 'no_such_effect'"),
     (["--effects", "fruit_tilt,fruit_tilt"], "named twice"),
     (["--alpha", "1.5"], "must be between 0 and 1"),
-    (["--relative-noise", "-0.1"], "must be a positive number"),
+    (["--relative-noise", "-0.1"], "must be a fraction in (0, 1]"),
+    (["--relative-noise", "5"], "must be a fraction in (0, 1] (0.05 for 5%)"),   # 5 meant as 5 %
     (["--design-setup", "claw", "--params-out", "p.toml"], "no such setup"),
     (["--design-setup", "chuck"], "--design-setup needs --params-out"),
 ])

@@ -24,19 +24,23 @@ malformed cell is a one-line ``RsmInputError`` naming the file, the line and the
 """
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from ..errors import RsmInputError
+from ..io import csv_rows, read_text
 from ..runs.paramfiles import Setup, default_setups_path, read_setups
 from .quantities import QUANTITIES, SWEEP_ANGLES_DEG
 
 INPUT_COLUMNS = ("angle_deg", "pull_mm_s", "twist_rad_s")
 REQUIRED_COLUMNS = INPUT_COLUMNS + ("quantity", "value", "source", "group")
 OPTIONAL_COLUMNS = ("sd", "n", "setup", "unit", "note")
+# Every quantity is in N, s, mm, MPa or deg. A magnitude above LARGEST_VALUE or a standard error
+# below SMALLEST_STANDARD_ERROR of the unit is a unit slip or a typo, and beyond them the
+# weighted residual sums overflow a double.
+LARGEST_VALUE = 1e12
+SMALLEST_STANDARD_ERROR = 1e-12
 
 
 @dataclass(frozen=True)
@@ -121,7 +125,7 @@ def _whole(text: str, where: str) -> int:
 
 def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup] | None = None) -> MeasurementSet:
     """Parse the CSV ``text``; ``setups`` (name -> Setup) are the setups the ``setup`` column may name."""
-    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+    rows = csv_rows(text, f"measurements {path}")
     if not rows:
         raise RsmInputError(f"measurements {path} are empty")
     header = [c.strip() for c in rows[0]]
@@ -152,6 +156,9 @@ def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup]
         if cell["value"] == "":
             raise RsmInputError(f"{where}: the value is missing")
         value = _number(cell["value"], f"{where} value")
+        if abs(value) > LARGEST_VALUE:
+            raise RsmInputError(f"{where}: {quantity} = {value:g} is out of range (at most {LARGEST_VALUE:g} "
+                                f"{spec.unit}; a unit slip?)")
         if not spec.sweep and value < 0:  # every point quantity is a largest magnitude or a time
             raise RsmInputError(f"{where}: {quantity} = {value:g} is negative")
         if spec.sweep and not SWEEP_ANGLES_DEG[0] <= value <= SWEEP_ANGLES_DEG[-1]:
@@ -206,14 +213,9 @@ def load_measurements(path: str | Path, setups_path: str | Path | None = None,
     ``rsm/data/bao2024/bao2024_setups.toml``), checked against the solver's ``defaults``
     (default: ``solver.load_params()``), and are read only when the file names any."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except FileNotFoundError:
-        raise RsmInputError(f"measurements {path} do not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RsmInputError(f"cannot read measurements {path}: {exc}") from None
+    text = read_text(path, "measurements")  # a folder, a missing file, not UTF-8: one line, as for every input
     setups = None
-    if _names_setups(text) or setups_path is not None:
+    if _names_setups(text, f"measurements {path}") or setups_path is not None:
         if defaults is None:
             import dataclasses
 
@@ -223,8 +225,8 @@ def load_measurements(path: str | Path, setups_path: str | Path | None = None,
     return parse_measurements(text, str(path), setups)
 
 
-def _names_setups(text: str) -> bool:
-    rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
+def _names_setups(text: str, name: str) -> bool:
+    rows = csv_rows(text, name)
     if not rows or "setup" not in [c.strip() for c in rows[0]]:
         return False
     i = [c.strip() for c in rows[0]].index("setup")

@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RsmInputError
-from .measurements import MeasurementSet
+from .measurements import SMALLEST_STANDARD_ERROR, MeasurementSet
+from .quantities import QUANTITIES
 
 
 @dataclass(frozen=True)
@@ -45,8 +46,8 @@ def replicate_relative_sd(data: MeasurementSet) -> tuple[float | None, int]:
 
 
 def noise_model(data: MeasurementSet, relative_noise: float | None = None) -> NoiseModel:
-    if relative_noise is not None and not (math.isfinite(relative_noise) and relative_noise > 0):
-        raise RsmInputError(f"relative noise {relative_noise!r} must be a positive number")
+    if relative_noise is not None and not (math.isfinite(relative_noise) and 0 < relative_noise <= 1):
+        raise RsmInputError(f"relative noise {relative_noise!r} must be a fraction in (0, 1] (0.05 for 5%)")
     needs_relative = any(r.sd is None for r in data.rows)
     source = "unused"
     if needs_relative:
@@ -65,8 +66,13 @@ def noise_model(data: MeasurementSet, relative_noise: float | None = None) -> No
             weighting.append("sd")
         else:
             if r.value == 0:
-                raise RsmInputError(f"measurements line {r.line}: a value of 0 without sd cannot be weighted "
-                                    "relatively; give its sd")
+                raise RsmInputError(f"measurements {data.path} line {r.line}: a value of 0 without sd cannot be "
+                                    "weighted relatively; give its sd")
             sigma.append(relative_noise * abs(r.value) / math.sqrt(r.n or 1))
             weighting.append("relative")
+        if not sigma[-1] >= SMALLEST_STANDARD_ERROR:
+            unit = QUANTITIES[r.quantity].unit
+            origin = "its sd and n" if weighting[-1] == "sd" else "its value and the relative noise"
+            raise RsmInputError(f"measurements {data.path} line {r.line}: the standard error {sigma[-1]:.3g} {unit} "
+                                f"(from {origin}) is below {SMALLEST_STANDARD_ERROR:g} {unit}; a unit slip?")
     return NoiseModel(np.asarray(sigma), tuple(weighting), relative_noise if needs_relative else None, source)

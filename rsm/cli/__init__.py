@@ -1,7 +1,9 @@
 """The ``rsm`` command line: one entry point that discovers its subcommands.
 
 Each module in ``rsm.cli.commands`` is one subcommand and declares ``NAME``, ``HELP``,
-``add_arguments(parser)`` and ``run(args) -> int``. Adding a command is adding a file.
+``add_arguments(parser)`` and ``run(args) -> int``, and ``files(args) -> (inputs, outputs)`` when
+it reads or writes files (checked before ``run``: see ``common.check_distinct_files``). Adding a
+command is adding a file.
 The CLI only parses arguments and reads and writes files; the work is in the Python API.
 """
 from __future__ import annotations
@@ -34,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _discover():
         p = sub.add_parser(module.NAME, help=module.HELP, description=getattr(module, "DESCRIPTION", module.HELP))
         module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+        p.set_defaults(_run=module.run, _files=getattr(module, "files", None))
     return parser
 
 
@@ -63,17 +65,30 @@ def one_line(text: str) -> str:
     return "".join(out)
 
 
+MAX_ERROR_CHARS = 2000
+
+
+def _shortened(text: str) -> str:
+    """An error longer than a few lines of a terminal (a name quoted from a huge cell) is cut."""
+    if len(text) <= MAX_ERROR_CHARS:
+        return text
+    return f"{text[:MAX_ERROR_CHARS]}... ({len(text):,} characters in all)"
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     args._argv = ["rsm", *argv]  # the command line, for provenance in JSON outputs
     try:
+        if args._files is not None:
+            from .common import check_distinct_files
+            check_distinct_files(*args._files(args))
         code = int(args._run(args) or 0)
         sys.stdout.flush()  # here, so that a reader that went away is seen below, not at exit
         return code
     except _input_error_types() as exc:
-        print(f"rsm {args.command}: error: {one_line(str(exc))}", file=sys.stderr)
+        print(f"rsm {args.command}: error: {_shortened(one_line(str(exc)))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"rsm {args.command}: interrupted", file=sys.stderr)

@@ -3,6 +3,7 @@ parse or is out of range is argparse's usage line plus one error naming the valu
 from __future__ import annotations
 
 import argparse
+import re
 
 
 def number(accept, requirement: str):
@@ -31,3 +32,15 @@ def whole(minimum: int, requirement: str | None = None):
             raise argparse.ArgumentTypeError(f"{text!r} must {requirement}")
         return value
     return parse
+
+
+_FILE_STEM = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
+
+
+def file_stem(text: str) -> str:
+    """A base name for files inside ``--report-dir``: letters, digits, ``.``, ``_`` and ``-``, not
+    starting with a dot, so that it cannot name a folder, climb out (``../x``) or hide the file."""
+    if not _FILE_STEM.fullmatch(text):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a plain file name (letters, digits, '.', '_', '-'; "
+                                         f"not starting with '.' or '-')")
+    return text

@@ -8,11 +8,14 @@
   provenance). ``rsm design`` and ``rsm augment`` refuse any existing -o without ``--force``.
 - Provenance: every JSON document says which command line and which rsm version wrote it.
 - Progress: a bar on stderr for long work, only when stderr is a terminal.
-- Every output path is checked before any work, so a rejected command leaves nothing behind.
+- Every output path is checked before any work, so a rejected command leaves nothing behind;
+  a command's ``files(args)`` names its inputs and outputs, and ``rsm.cli.main`` refuses an
+  output that is an input or another output (``check_distinct_files``).
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 from typing import Callable
@@ -54,9 +57,11 @@ def add_data_options(parser, data: str, response: str, range_default: str) -> No
 
 def factor_names(args) -> list[str]:
     """The ``--factors`` list: at least one name, none twice."""
-    names = [n.strip() for n in args.factors.split(",") if n.strip()]
-    if not names:
+    names = [n.strip() for n in args.factors.split(",")]
+    if not any(names):
         raise RsmInputError("--factors needs at least one column name")
+    if not all(names):  # "a,,b" or a trailing comma: a name left out by a slip
+        raise RsmInputError(f"--factors has an empty name: {args.factors!r}")
     if len(set(names)) != len(names):
         raise RsmInputError(f"--factors repeats a name: {args.factors}")
     return names
@@ -137,6 +142,29 @@ def check_overwrite(path, force: bool, earlier_output: Callable[[Path], bool] | 
         kind = f" and is not {what}" if what else ""
         raise RsmInputError(f"{path} exists{kind}; pass --force to replace it")
     return path
+
+
+def check_distinct_files(inputs: dict, outputs: dict) -> None:
+    """Before any work: no output of a command is one of its inputs (not even with ``--force``: an
+    input is never overwritten), no two outputs name the same file (the second would replace the
+    first), and only ``--json`` takes ``-`` for stdout. ``inputs`` and ``outputs`` map the option as
+    the user writes it (``-o``, ``--json``, ``DATA``) to its path, or None when not given."""
+    def same(value) -> str:
+        return os.path.realpath(os.fspath(value))   # a link or ./x is the file it names
+
+    given_inputs = {same(v): label for label, v in inputs.items() if v is not None and v != STDOUT}
+    taken: dict[str, str] = {}
+    for label, value in outputs.items():
+        if value is None or (value == STDOUT and label == "--json"):
+            continue
+        if value == STDOUT:
+            raise RsmInputError(f"{label} -: only --json writes to stdout ('-'); give {label} a file path")
+        key = same(value)
+        if key in given_inputs:
+            raise RsmInputError(f"{label} {value} must differ from {given_inputs[key]}: an input is never overwritten")
+        if key in taken:
+            raise RsmInputError(f"{taken[key]} and {label} name the same file {value}; give each output its own path")
+        taken[key] = label
 
 
 def starts_with(first_line: str) -> Callable[[Path], bool]:

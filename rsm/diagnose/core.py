@@ -13,7 +13,7 @@ from scipy import stats
 
 from ..errors import RsmInputError
 from ..factors import Factor
-from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_label, term_to_dict
+from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_to_dict
 from .attribute import pair_scores
 from .candidates import Candidate, LibraryContext, build_library
 from .candidates.covariates import numbers_the_rows

@@ -82,8 +82,11 @@ def swept_problem(problem: OptimisationProblem, spec: SweepSpec, value: float) -
     """The problem with the swept parameter set to ``value`` (checked like any problem)."""
     goal = next((g for g in problem.goals if g.name == spec.name), None)
     if goal is None:
-        known = ", ".join(g.name for g in problem.goals)
-        raise RsmInputError(f"sweep {spec.label}: {spec.name!r} has no goal (goals: {known})")
+        responses = [g.name for g in problem.goals if g.name not in problem.default_goals]
+        known = f"goals: {', '.join(responses) or 'none'}"
+        if problem.default_goals:  # a factor without its own goal can still have its bound swept
+            known += f"; factors: {', '.join(problem.default_goals)}"
+        raise RsmInputError(f"sweep {spec.label}: {spec.name!r} has no goal ({known})")
     if spec.name in problem.default_goals:
         # a factor without its own goal: its limits are its search bound
         if spec.param not in ("lower", "upper"):

@@ -135,6 +135,11 @@ def _json_safe_load(path: Path):
     return read_json(path)
 
 
+def absence(path: Path) -> str:
+    """Why a study file is not read: a folder where the file should be, or nothing there."""
+    return "a folder, not a file" if path.is_dir() else "not found"
+
+
 def _locate(root: Path, piece: str, missing: list[Missing], preferred: Path | None = None) -> Path | None:
     default, pattern, hint = LAYOUT[piece]
     candidates = [preferred] if preferred is not None else []
@@ -146,7 +151,7 @@ def _locate(root: Path, piece: str, missing: list[Missing], preferred: Path | No
         found = sorted(p for p in root.glob(pattern) if p.is_file())
         if len(found) == 1:
             return found[0]
-    missing.append(Missing(piece, default, "not found", hint))
+    missing.append(Missing(piece, default, absence(root / default), hint))
     return None
 
 

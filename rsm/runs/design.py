@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..errors import RsmInputError
 from ..factors import parse_number
-from ..io import check_unique_columns, read_text
+from ..io import check_unique_columns, csv_rows, read_text
 from .solvers import DEFAULT_SOLVER, SolverIO, solver_io
 
 LABEL_COLUMN = "run"
@@ -44,10 +44,7 @@ def read_design(path: str | Path, solver: SolverIO | None = None) -> DesignFile:
     input_names = solver.input_names
     path = Path(path)
     text = read_text(path, "design")  # UTF-8; a spreadsheet may start the file with a BOM
-    try:
-        rows = [r for r in csv.reader(io.StringIO(text)) if any(c.strip() for c in r)]
-    except csv.Error as exc:
-        raise RsmInputError(f"design {path} is not a readable CSV: {exc}") from None
+    rows = csv_rows(text, f"design {path}")
     if not rows:
         raise RsmInputError(f"design {path} is empty")
     header = tuple(c.strip() for c in rows[0])

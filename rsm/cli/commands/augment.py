@@ -42,6 +42,13 @@ def add_arguments(p):
     add_json_option(p)
 
 
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``: the new runs keep a factor sidecar beside them."""
+    from ...factors import sidecar_path
+    return ({"DIAGNOSIS": args.diagnosis, "--data": args.data},
+            {"-o": args.output, "the sidecar of -o": sidecar_path(args.output), "--json": args.json})
+
+
 def run(args) -> int:
     from ...diagnose.next_runs import ambiguity_problem, choose_runs, locate_data
     from ...factors import write_sidecar

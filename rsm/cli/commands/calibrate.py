@@ -34,6 +34,7 @@ Exit status: 0 when the loop finished, 1 when solves failed, 2 for bad input (be
 
 _probability = number(lambda v: 0 < v < 1, "be between 0 and 1")
 _positive = number(lambda v: v > 0 and v != float("inf"), "be a positive number")
+_fraction = number(lambda v: 0 < v <= 1, "be a fraction in (0, 1] (0.05 for 5%)")
 _count = whole(1)
 
 
@@ -57,7 +58,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--setups", metavar="FILE.toml",
                         help="setups named by the data's setup column (default: rsm/data/bao2024/bao2024_setups.toml)")
     parser.add_argument("--alpha", type=_probability, default=0.05, help="significance level of the rule (0.05)")
-    parser.add_argument("--relative-noise", type=_positive, metavar="R",
+    parser.add_argument("--relative-noise", type=_fraction, metavar="R",
                         help="relative sd of rows without sd (default: estimated from the data's replicates)")
     parser.add_argument("--max-effects", type=_count, metavar="K", help="add at most K effects")
     parser.add_argument("--timeout-s", type=_positive, metavar="T", help="stop a solve after T seconds")
@@ -106,6 +107,14 @@ def _check_conditions(data, ref) -> None:
                 raise RsmInputError(f"measurements {data.path} line {row.line}: {exc}") from None
 
 
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files`` (the store is written as well as read)."""
+    report = Path(args.report_dir) / "calibrate.md" if args.report_dir else None
+    return ({"DATA": args.data, "--params": args.params, "--setups": args.setups},
+            {"--json": args.json, "--params-out": args.params_out, "--store": args.store,
+             "--report-dir's calibrate.md": report})
+
+
 def run(args) -> int:
     from ...calibrate.loop import Settings, calibrate, require_groups
     from ...calibrate.measurements import load_measurements
@@ -140,8 +149,6 @@ def run(args) -> int:
     json_file = json_path(args)
     params_out = None
     if args.params_out:
-        if args.params and Path(args.params_out).resolve() == Path(args.params).resolve():
-            raise RsmInputError("--params-out must differ from --params: the starting parameters are never overwritten")
         params_out = check_overwrite(args.params_out, args.force, starts_with("# Written by rsm calibrate"),
                                      "a parameter file rsm calibrate wrote")
     report_dir = Path(args.report_dir) if args.report_dir else None

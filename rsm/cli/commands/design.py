@@ -1,8 +1,6 @@
 """rsm design: write a design CSV (actual units) and its factor-range sidecar."""
 from __future__ import annotations
 
-from pathlib import Path
-
 from ...designs import DESIGN_OPTIONS, DESIGN_TYPES, PRESETS, make_design, preset_design
 from ...errors import RsmInputError
 from ...factors import load_factors_toml, parse_factor
@@ -13,6 +11,36 @@ NAME = "design"
 HELP = "make a design: a paper's preset or a standard type through pydoe"
 DESCRIPTION = ("Write a design as CSV in actual units, with the factor ranges in a sidecar NAME.factors.json "
                "that rsm fit and rsm run read. Types: " + "; ".join(f"{k}: {m.HELP}" for k, m in DESIGN_TYPES.items()))
+
+
+# type name -> the argparse actions of its own options (filled as the parser is built)
+TYPE_OPTIONS: dict[str, tuple] = {}
+# the types the shared --criterion means something to
+CRITERION_TYPES = ("lhs", "optimal")
+
+
+class _OptionsOf:
+    """An argument group that records the options a design type adds to it."""
+
+    def __init__(self, group):
+        self.group, self.actions = group, []
+
+    def add_argument(self, *args, **kwargs):
+        action = self.group.add_argument(*args, **kwargs)
+        self.actions.append(action)
+        return action
+
+
+def _check_type_options(args) -> None:
+    """An option of another design type, or --criterion where it means nothing, would be ignored."""
+    if args.criterion and args.type not in CRITERION_TYPES:
+        raise RsmInputError(f"--criterion applies to --type {' or '.join(CRITERION_TYPES)}, not to {args.type}")
+    own = {a.dest for a in TYPE_OPTIONS.get(args.type, ())}
+    for kind, actions in TYPE_OPTIONS.items():
+        for action in actions:
+            if action.dest not in own and getattr(args, action.dest, action.default) != action.default:
+                raise RsmInputError(f"{action.option_strings[0]} is an option of --type {kind}, "
+                                    f"not of --type {args.type}")
 
 
 def add_arguments(p):
@@ -29,10 +57,21 @@ def add_arguments(p):
                    help="optimal: D or I (default D); lhs: center|maximin|centermaximin|correlation (default none)")
     for module in DESIGN_TYPES.values():
         if hasattr(module, "add_arguments"):  # a type without options of its own has none
-            module.add_arguments(p.add_argument_group(module.NAME))
+            recorder = _OptionsOf(p.add_argument_group(module.NAME))
+            module.add_arguments(recorder)
+            TYPE_OPTIONS[module.NAME] = tuple(recorder.actions)
     add_output_option(p, "design CSV to write", required=True)
     add_force_option(p)
     add_json_option(p)
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``: a design keeps its factor sidecar beside it."""
+    from ...factors import sidecar_path
+    augment = getattr(args, "augment", None)
+    return ({"--factors-file": args.factors_file, "--augment": augment,
+             "the sidecar of --augment": sidecar_path(augment) if augment else None},
+            {"-o": args.output, "the sidecar of -o": sidecar_path(args.output), "--json": args.json})
 
 
 def run(args) -> int:
@@ -41,6 +80,10 @@ def run(args) -> int:
     if args.preset:
         if args.factor or args.factors_file:
             raise RsmInputError("--preset defines its own factors; drop --factor/--factors-file")
+        given = [k for k, default in DESIGN_OPTIONS.items() if getattr(args, k, None) not in (None, default)]
+        if given:  # a preset is a published design, run for run: a seed or centre points would be ignored
+            raise RsmInputError(f"--preset {args.preset} is the published design as printed; "
+                                f"--{given[0].replace('_', '-')} does not apply to it")
         design = preset_design(args.preset)
     else:
         factors = [parse_factor(s) for s in args.factor]
@@ -52,8 +95,7 @@ def run(args) -> int:
             raise RsmInputError("--runs, --model and --constraint apply to --type optimal")
         if args.augment and args.type != "optimal":
             raise RsmInputError("--augment works with --type optimal (D-optimal runs added to the existing design)")
-        if args.augment and Path(args.augment).resolve() == out.resolve():
-            raise RsmInputError("-o must differ from --augment: the existing design is never overwritten")
+        _check_type_options(args)
         design = make_design(args.type, factors, **{k: getattr(args, k) for k in DESIGN_OPTIONS if hasattr(args, k)})
     design.write(out)
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),

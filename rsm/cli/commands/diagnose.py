@@ -7,6 +7,7 @@ from ... import __version__
 from ...errors import RsmInputError
 from ...io import ensure_writable, make_parent, write_text_atomic
 from ...terms import MODEL_ORDERS
+from ..argtypes import file_stem
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
                       factor_names, factor_ranges, json_path, json_to_stdout, write_json_output)
 
@@ -50,7 +51,12 @@ def add_arguments(p):
     add_json_option(p, "the machine-readable result")
     add_report_dir_option(p, "NAME.md and residual PNGs")
     add_force_option(p, "an existing --json file that an earlier rsm diagnose did not write")
-    p.add_argument("--name", default="diagnose", help="base name of the report files (diagnose)")
+    p.add_argument("--name", type=file_stem, default="diagnose", help="base name of the report files (diagnose)")
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``."""
+    return {"DATA": args.data, "--model": args.model}, {"--json": args.json}
 
 
 def run(args) -> int:

@@ -6,6 +6,7 @@ import sys
 from ...errors import RsmInputError
 from ...io import ensure_writable
 from ...terms import MODEL_ORDERS
+from ..argtypes import file_stem
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, factor_names,
                       factor_ranges, json_path, json_to_stdout, provenance, write_json_output)
 
@@ -34,8 +35,14 @@ def add_arguments(p):
     add_json_option(p, "the machine-readable fit (read by rsm optimise)")
     add_report_dir_option(p, "Markdown and CSV tables")
     add_force_option(p, "an existing --json file that an earlier rsm fit did not write")
-    p.add_argument("--name", default="fit", help="file-name prefix of the tables in --report-dir (default fit)")
+    p.add_argument("--name", type=file_stem, default="fit",
+                   help="file-name prefix of the tables in --report-dir (default fit)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``."""
+    return {"DATA": args.data}, {"--json": args.json}
 
 
 def run(args) -> int:

@@ -7,6 +7,7 @@ from pathlib import Path
 from ...errors import RsmInputError
 from ...format import json_clean
 from ...io import ensure_writable, make_parent, write_text_atomic
+from ..argtypes import file_stem
 from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, add_report_dir_option,
                       check_overwrite, command_line, json_path, json_to_stdout, provenance, starts_with,
                       write_json_output)
@@ -48,7 +49,7 @@ def add_arguments(p):
     p.add_argument("--no-plot", action="store_true", help="write no contour plot")
     add_output_option(p, "write a Markdown report here (the plot beside it)", metavar="MD")
     add_report_dir_option(p, "NAME.md and NAME_desirability.png")
-    p.add_argument("--name", default="optimise", help="base name of report files (default optimise)")
+    p.add_argument("--name", type=file_stem, default="optimise", help="base name of report files (default optimise)")
     add_json_option(p, "the machine-readable result")
     add_force_option(p, "an existing --json or Markdown file that an earlier rsm optimise did not write")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
@@ -124,6 +125,15 @@ def _plot_path(args) -> Path | None:
         j = Path(args.json)
         return j.with_name(j.stem + "_desirability.png")
     return None
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``: the Markdown report and the contour plot
+    go where ``-o``/``--report-dir`` and ``--plot`` say."""
+    report = Path(args.report_dir) / f"{args.name}.md" if args.report_dir else None
+    return ({"FIT_JSON": args.fit_json, "--design": args.design},
+            {"-o": args.output, "--report-dir's report": report,
+             "--plot" if args.plot else "the contour plot": _plot_path(args), "--json": args.json})
 
 
 def run(args) -> int:

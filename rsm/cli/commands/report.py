@@ -26,6 +26,12 @@ def add_arguments(p):
     p.add_argument("--no-figures", action="store_true", help="tables only (much faster)")
 
 
+def files(args):
+    """Outputs, for ``check_distinct_files``: the Markdown goes beside the HTML."""
+    out = Path(args.output) if args.output else Path(args.study) / "reports" / "index.html"
+    return {}, {"-o": out, "the Markdown beside -o": out.with_suffix(".md"), "--json": args.json}
+
+
 def run(args) -> int:
     from ...report import write_report
     from ...report.sections import registry

@@ -99,9 +99,7 @@ def _is_run_result(path: Path) -> bool:
     return ("run_key" in header and "status" in header) or "retention_rate" in header
 
 
-def _check_output(output: Path, design_path: Path, force: bool) -> Path:
-    if output.exists() and output.resolve() == design_path.resolve():
-        raise RsmInputError(f"-o {output} is the design itself")
+def _check_output(output: Path, force: bool) -> Path:
     return check_overwrite(output, force, _is_run_result, "an rsm run result")
 
 
@@ -128,6 +126,19 @@ def _population_args(args):
     return args.population, samples, seed
 
 
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``: the store defaults to runs.sqlite beside
+    -o, a population's apples go to NAME.apples.csv and a design's factor sidecar is copied."""
+    from ...factors import sidecar_path
+    out = Path(args.output)
+    design_sidecar = sidecar_path(args.design)
+    return ({"DESIGN": args.design, "the sidecar of DESIGN": design_sidecar, "--params": args.params,
+             "--setups": args.setups, "--population": args.population},
+            {"-o": args.output, "the apples of -o": apples_path(out) if args.population else None,
+             "the sidecar of -o": sidecar_path(out) if design_sidecar.exists() else None, "--json": args.json,
+             "--store": args.store or out.with_name("runs.sqlite")})
+
+
 def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
@@ -141,7 +152,7 @@ def run(args) -> int:
     base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
     design = read_design(args.design, ref.io)
-    output = _check_output(Path(args.output), design.path, args.force)
+    output = _check_output(Path(args.output), args.force)
     population = None
     if pop_args is not None:
         from ...population import read_population
@@ -152,15 +163,13 @@ def run(args) -> int:
         population = read_population(pop_args[0], params)
         explicit = {p.split("=", 1)[0].strip() for p in args.param}    # --params/--setup values yield to draws
         drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader, explicit)
-        _check_output(apples_path(output), design.path, args.force)
+        _check_output(apples_path(output), args.force)
     factors = read_sidecar(design.path)
     if factors is not None:
         ensure_writable(sidecar_path(output))
     json_file = json_path(args)
     store_path = Path(args.store) if args.store else output.with_name("runs.sqlite")
     ensure_writable(store_path)
-    if store_path.resolve() in (output.resolve(), design.path.resolve()):
-        raise RsmInputError(f"--store {store_path} must be a file of its own")
 
     config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity=args.fidelity,
                             timeout_s=args.timeout_s, retries=args.retries)

@@ -53,8 +53,10 @@ def _time_limit(seconds: float | None):
         raise _Timeout
     old = signal.signal(signal.SIGALRM, alarm)
     outer, started = signal.getitimer(signal.ITIMER_REAL), time.monotonic()   # a caller's own alarm, if any
-    signal.setitimer(signal.ITIMER_REAL, seconds, ALARM_REPEAT_S)
     try:
+        # set inside the try: a limit of a microsecond fires before the next statement, and the
+        # finally must still turn the repeating timer off
+        signal.setitimer(signal.ITIMER_REAL, seconds, ALARM_REPEAT_S)
         yield
     finally:
         while True:  # an alarm may still land here, before the timer is off
@@ -103,6 +105,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _overrides(pairs):
     out = {}
     for key, value in pairs:
+        if key in out:  # as rsm run and a params file refuse it: the later one would win silently
+            raise RsmInputError(f"--param {key} is given twice")
         if key == "mixed_mode_law":
             out[key] = value
             continue
@@ -136,6 +140,11 @@ def result_dict(result, inputs, params, fidelity) -> dict:
             "energies_Nmm": result.energies_Nmm, "info": result.info,
             "t_s": list(result.t_s), "force_history_N": list(result.force_history_N),
             "torque_history_Nmm": list(result.torque_history_Nmm), "params": dataclasses.asdict(params)}
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``."""
+    return {"--params": args.params, "--setups": args.setups}, {"--json": args.json, "--plot": args.plot}
 
 
 def run(args) -> int:

@@ -23,7 +23,8 @@ every target passes: the table says which miss), 2 for bad input. An existing -o
 earlier validation table is replaced; any other file needs --force."""
 
 
-_step = number(lambda v: 0 < v <= 90, "be in (0, 90]")
+# a finer step than 0.1 deg resolves nothing the curves show and asks for thousands of solves
+_step = number(lambda v: 0.1 <= v <= 90, "be between 0.1 and 90")
 _limit = whole(0, "not be negative")
 
 
@@ -75,16 +76,24 @@ def _read_runs(path):
             raise RsmInputError(f"--runs {path}: {exc}") from None
     for name in ("force_N", "time_s"):  # empty where a run did not end ok
         values = pd.to_numeric(df[name], errors="coerce")
-        bad = values.isna() & df[name].notna()
+        bad = (values.isna() & df[name].notna()) | values.isin([float("inf"), float("-inf")])
         if bad.any():
             row = int(bad.to_numpy().nonzero()[0][0])
             raise RsmInputError(f"--runs {path}: column {name!r} row {row + 1}: {cell_text(df[name].iloc[row])} "
-                                f"is not a number")
+                                f"is not a finite number")
         df[name] = values.astype(float)
     if "status" not in df.columns:
         df["status"] = "ok"
     df["status"] = df["status"].astype(str)
     return df
+
+
+def files(args):
+    """Inputs and outputs, for ``check_distinct_files``: the Markdown and CSV go beside -o."""
+    out = Path(args.output)
+    return ({"--runs": args.runs, "--params": args.params, "--setups": args.setups},
+            {"-o": out, "its Markdown": out.with_suffix(".md"), "its CSV": out.with_suffix(".csv"),
+             "--json": args.json})
 
 
 def run(args) -> int:

@@ -55,12 +55,9 @@ def default_factors(options):
 
 def _existing_runs(path, factors):
     import pandas as pd
-    try:
-        df = pd.read_csv(path)
-    except FileNotFoundError:
-        raise RsmInputError(f"--augment {path} does not exist") from None
-    except (pd.errors.EmptyDataError, pd.errors.ParserError, UnicodeDecodeError) as exc:
-        raise RsmInputError(f"--augment {path} is not a readable CSV: {str(exc).splitlines()[0]}") from None
+
+    from ...io import read_csv_table
+    df = read_csv_table(path, "--augment")  # a folder, repeated columns, no rows: one line, as for every input
     missing = [f.name for f in factors if f.name not in df.columns]
     if missing:
         raise RsmInputError(f"--augment {path} has no column {missing[0]!r}")
@@ -69,13 +66,22 @@ def _existing_runs(path, factors):
     actual = df[[f.name for f in factors]].apply(pd.to_numeric, errors="coerce").to_numpy(dtype=float)
     if not np.all(np.isfinite(actual)):
         raise RsmInputError(f"--augment {path}: a factor cell is empty or not a number")
-    labels = tuple(int(v) if float(v).is_integer() else v for v in df["run"]) if "run" in df.columns else ()
+    labels = tuple(_run_label(v) for v in df["run"]) if "run" in df.columns else ()
     blocks = None
     if "block" in df.columns:
         if df["block"].isna().any():
             raise RsmInputError(f"--augment {path}: a block cell is empty")
         blocks = tuple(block_label(v) for v in df["block"])
     return actual, labels, blocks
+
+
+def _run_label(value):
+    """A run label as written: a whole number as an int (``3.0`` read from a CSV is run 3), else as is."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return value
+    return int(number) if number.is_integer() else value
 
 
 def generate(factors, options):

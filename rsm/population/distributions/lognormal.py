@@ -13,7 +13,10 @@ FIELDS = ("mean", "sd")
 
 def make(spec, where):
     mean, sd = positive(spec, "mean", where), positive(spec, "sd", where)
-    s = math.sqrt(math.log1p((sd / mean) ** 2))
+    try:
+        s = math.sqrt(math.log1p((sd / mean) ** 2))
+    except OverflowError:  # sd/mean above 1e154: ln(1 + r²) = 2 ln r to double precision
+        s = math.sqrt(2 * math.log(sd / mean))
     scale = math.exp(math.log(mean) - 0.5 * s * s)
     # scipy.stats.lognorm.ppf's formula, scale * exp(s * ndtri(u)), with exp from the C library
     return Distribution(NAME, (("mean", mean), ("sd", sd)),

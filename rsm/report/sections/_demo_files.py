@@ -6,7 +6,7 @@ from __future__ import annotations
 import pandas as pd
 
 from ..blocks import Paragraph
-from ..load import READERS, JsonPiece
+from ..load import READERS, JsonPiece, absence
 
 _CAL = "results/bao2024_calibrated.toml"
 _POP = "--population rsm/data/bao2024/population_red_fuji_strengths.toml"
@@ -59,7 +59,7 @@ def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Para
 
     path = study.root / FILES[name][0]
     if not path.is_file():
-        return None, _missing(name, what, "not found")
+        return None, _missing(name, what, absence(path))
     try:
         data = read_json(path)
     except (OSError, ValueError) as exc:
@@ -80,7 +80,7 @@ def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragr
     """The CSV file ``name`` of FILES as a DataFrame, or None and the paragraph saying why."""
     path = study.root / FILES[name][0]
     if not path.is_file():
-        return None, _missing(name, what, "not found")
+        return None, _missing(name, what, absence(path))
     try:
         return pd.read_csv(path), []
     except (OSError, ValueError, pd.errors.ParserError) as exc:
