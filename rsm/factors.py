@@ -150,9 +150,22 @@ def sidecar_path(csv_path: str | Path) -> Path:
 
 
 def write_sidecar(csv_path: str | Path, factors: list[Factor]) -> Path:
-    path = sidecar_path(csv_path)
-    path.write_text(json.dumps({"factors": [f.to_dict() for f in factors]}, indent=2) + "\n")
-    return path
+    """Write the sidecar in one rename, as every output (a link at its path is replaced, not
+    written through: a hard link to an input stays the input)."""
+    from .io import write_text_atomic
+
+    return write_text_atomic(sidecar_path(csv_path),
+                             json.dumps({"factors": [f.to_dict() for f in factors]}, indent=2) + "\n")
+
+
+def is_sidecar(path: str | Path) -> bool:
+    """True when ``path`` holds a factor sidecar as ``write_sidecar`` writes it (so a rerun may
+    replace it; any other file at a sidecar's path needs --force)."""
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(data, dict) and set(data) == {"factors"} and isinstance(data["factors"], list)
 
 
 def read_sidecar(csv_path: str | Path) -> list[Factor] | None:

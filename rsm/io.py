@@ -214,6 +214,13 @@ def ensure_writable(path: str | Path) -> Path:
     """Fail early, with one line, when ``path`` cannot be written. Creates nothing: the folders
     a path needs are made by the write itself (``write_text_atomic``, ``make_parent``)."""
     path = Path(path)
+    try:
+        return _check_writable(path)
+    except OSError as exc:  # a name too long, a loop of links: the path itself cannot be looked up
+        raise RsmInputError(f"cannot write {path}: {exc.strerror or exc}") from None
+
+
+def _check_writable(path: Path) -> Path:
     if path.is_dir():
         raise RsmInputError(f"cannot write {path}: it is a folder")
     parent = path.parent if str(path.parent) else Path(".")

@@ -37,7 +37,27 @@ def _cache_dir() -> str:
     except OSError:
         pass
     import tempfile
-    return os.path.join(tempfile.gettempdir(), f"rsm-apple-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}")
+    shared = os.path.join(tempfile.gettempdir(), f"rsm-apple-numba-{os.getuid() if hasattr(os, 'getuid') else 'user'}")
+    # numba loads pickled index files from its cache: in a shared temporary folder, reuse only a
+    # folder this user owns and no one else can write, else compile into a private new one
+    return shared if _private_folder(shared) else tempfile.mkdtemp(prefix="rsm-apple-numba-")
+
+
+def _private_folder(path: str) -> bool:
+    """True when ``path`` is (or is now made) a real folder of this user's, writable by no one else."""
+    import stat
+    try:
+        os.mkdir(path, 0o700)
+    except FileExistsError:
+        pass
+    except OSError:
+        return False
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return False
+    mine = not hasattr(os, "getuid") or st.st_uid == os.getuid()
+    return stat.S_ISDIR(st.st_mode) and mine and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
 
 
 if "NUMBA_CACHE_DIR" not in os.environ:

@@ -251,3 +251,96 @@ def test_report_says_a_folder_stands_where_a_study_file_should_be(tmp_path):
 def test_a_design_option_of_another_type_is_refused_not_ignored(tmp_path, kind, option, expected):
     _check(tmp_path, ["design", "--type", kind, "--factor", "a:0:1", "--factor", "b:0:1", "--factor", "c:0:1",
                       *option, "-o", tmp_path / "d.csv"], expected)
+
+
+# ---------------------------------------------------------------- second probe: sidecars, interrupts, paths
+
+def test_a_sidecar_beside_o_that_rsm_did_not_write_needs_force(tmp_path):
+    mine = tmp_path / "d.factors.json"
+    mine.write_text('{"note": "my own notes"}\n')
+    _check(tmp_path, ["design", "--preset", "bao2024", "-o", tmp_path / "d.csv"],
+           f"{mine} exists and is not a factor sidecar rsm wrote; pass --force to replace it")
+    res = run_main(["design", "--preset", "bao2024", "-o", tmp_path / "d.csv", "--force"])
+    assert res.code == 0, res.err
+    res = run_main(["design", "--preset", "bao2024", "-o", tmp_path / "d.csv", "--force"])   # a rerun: ours now
+    assert res.code == 0 and json.loads(mine.read_text())["factors"]
+
+
+def test_a_sidecar_hard_linked_to_the_design_is_replaced_not_written_through(tmp_path):
+    import os
+
+    design = tmp_path / "design.csv"
+    assert run_main(["design", "--preset", "bao2024", "-o", design]).code == 0
+    before = design.read_bytes()
+    os.link(design, tmp_path / "copy.factors.json")
+    res = run_main(["design", "--preset", "bao2024", "-o", tmp_path / "copy.csv", "--force"])
+    assert res.code == 0, res.err
+    assert design.read_bytes() == before
+
+
+def test_a_store_interrupted_inside_begin_is_left_without_a_transaction(tmp_path):
+    from rsm.runs.store import RunStore
+
+    store = RunStore(tmp_path / "s.sqlite")
+    real = store._db
+
+    class InterruptedAfterBegin:   # Ctrl-C lands after SQLite began the transaction
+        def execute(self, sql, *args):
+            result = real.execute(sql, *args)
+            if sql == "BEGIN IMMEDIATE":
+                raise KeyboardInterrupt
+            return result
+
+        def __getattr__(self, name):
+            return getattr(real, name)
+
+    store._db = InterruptedAfterBegin()  # the real connection's execute cannot be patched
+    with pytest.raises(KeyboardInterrupt):
+        store.release()
+    store._db = real
+    assert not real.in_transaction
+    store.release()   # the campaign's finally: no "cannot start a transaction within a transaction"
+    store.close()
+
+
+def test_solver_hosts_run_in_a_session_of_their_own(tmp_path):
+    import os
+
+    from rsm.runs.host import SolverHost
+
+    host = SolverHost("doubles.fake_solver:simulate", "doubles.fake_solver:load_params")
+    host.start()
+    try:   # a terminal's Ctrl-C reaches the dispatcher's process group only
+        assert os.getsid(host.proc.pid) == host.proc.pid != os.getsid(0)
+    finally:
+        host.kill()
+
+
+@pytest.mark.parametrize("argv", [
+    ["design", "--preset", "bao2024", "-o", "{long}.csv"],
+    ["run", "{design}", "-o", "{long}.csv"],
+    ["run", "{design}", "-o", "r.csv", "--store", "{long}.sqlite"],
+    ["run", "{long}.csv", "-o", "r.csv"],
+    ["solve", "--angle-deg", "0", "--pull-mm-s", "5", "--twist-rad-s", "0", "--json", "{long}.json"],
+])
+def test_a_file_name_too_long_for_the_system_is_one_line(tmp_path, monkeypatch, argv):
+    (tmp_path / "in").mkdir()
+    design = tmp_path / "in" / "d.csv"
+    assert run_main(["design", "--preset", "bao2024", "-o", design]).code == 0
+    monkeypatch.chdir(tmp_path)
+    line = _check(tmp_path, [a.format(long="a" * 300, design=design) for a in argv], "File name too long")
+    assert "Traceback" not in line
+
+
+def test_a_shared_compile_cache_folder_others_can_write_or_a_link_is_not_used(tmp_path):
+    from solver.kernels import _private_folder
+
+    fresh = tmp_path / "fresh"
+    assert _private_folder(str(fresh)) and (fresh.stat().st_mode & 0o777) == 0o700
+    open_to_all = tmp_path / "open"
+    open_to_all.mkdir()
+    open_to_all.chmod(0o777)
+    assert not _private_folder(str(open_to_all))
+    (tmp_path / "elsewhere").mkdir(mode=0o700)
+    (tmp_path / "link").symlink_to(tmp_path / "elsewhere")
+    assert not _private_folder(str(tmp_path / "link"))

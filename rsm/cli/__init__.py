@@ -9,6 +9,7 @@ The CLI only parses arguments and reads and writes files; the work is in the Pyt
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
 import pkgutil
 import sys
@@ -66,6 +67,7 @@ def one_line(text: str) -> str:
 
 
 MAX_ERROR_CHARS = 2000
+_BAD_PATH_ERRNOS = (errno.ENAMETOOLONG, errno.ELOOP)
 
 
 def _shortened(text: str) -> str:
@@ -95,6 +97,13 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:
         return _stdout_closed()
+    except OSError as exc:  # after BrokenPipeError, which is one
+        if exc.errno not in _BAD_PATH_ERRNOS:
+            raise
+        # a path the system cannot even look up is bad input, wherever the command first touched it
+        print(f"rsm {args.command}: error: {_shortened(one_line(f'{exc.filename}: {exc.strerror}'))}",
+              file=sys.stderr)
+        return 2
 
 
 def _stdout_closed() -> int:

@@ -119,9 +119,12 @@ class SolverHost:
 
     def start(self) -> None:
         self.kill()
+        # A session of its own: a terminal's Ctrl-C goes to the dispatcher alone, which stops its
+        # hosts; one that reached a host still starting up (before main ignores SIGINT) printed a
+        # KeyboardInterrupt traceback. A host whose dispatcher dies exits by itself (_exit_with_parent).
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "rsm.runs.host_main", self.solver_spec, self.loader_spec],
-            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=host_env(), close_fds=True)
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=host_env(), close_fds=True, start_new_session=True)
         try:
             kind, info = recv(self.proc.stdout.fileno(), time.monotonic() + STARTUP_TIMEOUT_S)
         except (TimeoutError, EOFError):

@@ -266,13 +266,14 @@ class RunStore:
     @contextmanager
     def _write(self):
         """One write transaction, taken immediately so concurrent writers queue instead of deadlocking."""
-        self._db.execute("BEGIN IMMEDIATE")
-        try:
+        try:  # BEGIN and COMMIT inside: a Ctrl-C can land in either, and must not leave it open
+            self._db.execute("BEGIN IMMEDIATE")
             yield
+            self._db.execute("COMMIT")
         except BaseException:
-            self._db.execute("ROLLBACK")
+            if self._db.in_transaction:
+                self._db.execute("ROLLBACK")
             raise
-        self._db.execute("COMMIT")
 
     # ---------------------------------------------------------------- reading
     @staticmethod

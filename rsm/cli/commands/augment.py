@@ -51,7 +51,7 @@ def files(args):
 
 def run(args) -> int:
     from ...diagnose.next_runs import ambiguity_problem, choose_runs, locate_data
-    from ...factors import write_sidecar
+    from ...factors import is_sidecar, sidecar_path, write_sidecar
     from ...fit.data import read_csv
 
     if args.runs < 1:
@@ -59,6 +59,7 @@ def run(args) -> int:
     if args.seed < 0:
         raise RsmInputError(f"--seed must not be negative, got {args.seed}")
     out = check_overwrite(args.output, args.force)
+    check_overwrite(sidecar_path(out), args.force, is_sidecar, "a factor sidecar rsm wrote")
     json_path(args)
     path = Path(args.diagnosis)
     doc = read_json(path, "diagnosis")  # a folder, a missing file, not UTF-8, bad or too deep JSON: one line

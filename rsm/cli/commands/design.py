@@ -75,7 +75,10 @@ def files(args):
 
 
 def run(args) -> int:
+    from ...factors import is_sidecar, sidecar_path
+
     out = check_overwrite(args.output, args.force)
+    check_overwrite(sidecar_path(out), args.force, is_sidecar, "a factor sidecar rsm wrote")
     json_path(args)
     if args.preset:
         if args.factor or args.factors_file:

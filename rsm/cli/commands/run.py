@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from ...errors import RsmInputError
-from ...factors import read_sidecar, sidecar_path, write_sidecar
+from ...factors import is_sidecar, read_sidecar, sidecar_path, write_sidecar
 from ...io import ensure_writable, write_text_atomic
 from ..argtypes import whole
 from ..common import (CampaignProgress, add_force_option, add_json_option, add_output_option, check_overwrite,
@@ -135,7 +136,7 @@ def files(args):
     return ({"DESIGN": args.design, "the sidecar of DESIGN": design_sidecar, "--params": args.params,
              "--setups": args.setups, "--population": args.population},
             {"-o": args.output, "the apples of -o": apples_path(out) if args.population else None,
-             "the sidecar of -o": sidecar_path(out) if design_sidecar.exists() else None, "--json": args.json,
+             "the sidecar of -o": sidecar_path(out) if os.path.exists(design_sidecar) else None, "--json": args.json,
              "--store": args.store or out.with_name("runs.sqlite")})
 
 
@@ -166,7 +167,7 @@ def run(args) -> int:
         _check_output(apples_path(output), args.force)
     factors = read_sidecar(design.path)
     if factors is not None:
-        ensure_writable(sidecar_path(output))
+        check_overwrite(sidecar_path(output), args.force, is_sidecar, "a factor sidecar rsm wrote")
     json_file = json_path(args)
     store_path = Path(args.store) if args.store else output.with_name("runs.sqlite")
     ensure_writable(store_path)
