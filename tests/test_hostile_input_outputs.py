@@ -344,3 +344,12 @@ def test_a_shared_compile_cache_folder_others_can_write_or_a_link_is_not_used(tm
     (tmp_path / "elsewhere").mkdir(mode=0o700)
     (tmp_path / "link").symlink_to(tmp_path / "elsewhere")
     assert not _private_folder(str(tmp_path / "link"))
+
+
+def test_an_output_hard_linked_to_an_input_is_refused(tmp_path):
+    import os
+
+    data = _table(tmp_path)
+    os.link(data, tmp_path / "fit.json")
+    _check(tmp_path, ["fit", data, *FIT, "--json", tmp_path / "fit.json", "--force"],
+           "must differ from DATA: an input is never overwritten")

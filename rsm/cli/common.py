@@ -149,8 +149,13 @@ def check_distinct_files(inputs: dict, outputs: dict) -> None:
     input is never overwritten), no two outputs name the same file (the second would replace the
     first), and only ``--json`` takes ``-`` for stdout. ``inputs`` and ``outputs`` map the option as
     the user writes it (``-o``, ``--json``, ``DATA``) to its path, or None when not given."""
-    def same(value) -> str:
-        return os.path.realpath(os.fspath(value))   # a link or ./x is the file it names
+    def same(value):
+        path = os.path.realpath(os.fspath(value))   # a symbolic link or ./x is the file it names
+        try:
+            found = os.stat(path)
+        except OSError:
+            return path
+        return found.st_dev, found.st_ino           # and a hard link is the same file too
 
     given_inputs = {same(v): label for label, v in inputs.items() if v is not None and v != STDOUT}
     taken: dict[str, str] = {}
