@@ -92,13 +92,7 @@ def run(args) -> int:
         factors = [parse_factor(s) for s in args.factor]
         if args.factors_file:
             factors += load_factors_toml(args.factors_file)
-        if args.blocks is not None and args.type != "ccd":
-            raise RsmInputError("--blocks applies to --type ccd (orthogonally blocked central composite)")
-        if (args.constraint or args.runs is not None or args.model) and args.type != "optimal":
-            raise RsmInputError("--runs, --model and --constraint apply to --type optimal")
-        if args.augment and args.type != "optimal":
-            raise RsmInputError("--augment works with --type optimal (D-optimal runs added to the existing design)")
-        _check_type_options(args)
+        _check_type_options(args)   # e.g. --blocks (ccd's) or --augment (optimal's) on another type
         design = make_design(args.type, factors, **{k: getattr(args, k) for k in DESIGN_OPTIONS if hasattr(args, k)})
     design.write(out)
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),
