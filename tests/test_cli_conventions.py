@@ -27,6 +27,24 @@ def _option(command: str, flag: str):
 
 
 @pytest.mark.parametrize("command", COMMANDS)
+def test_a_malformed_command_line_is_told_with_the_commands_own_usage(command, capsys):
+    with pytest.raises(SystemExit) as stop:
+        main([command, "--no-such-option", "1"])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2
+    assert err.startswith(f"usage: rsm {command} ") and f"\nrsm {command}: error: " in err
+
+
+def test_an_unknown_option_is_named_by_the_command_it_was_given_to(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["solve", "--angle-deg", "0", "--pull-mm-s", "5", "--twist-rad-s", "0", "--bogus", "1"])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2
+    assert err.startswith("usage: rsm solve ")
+    assert err.rstrip().endswith("rsm solve: error: unrecognized arguments: --bogus 1")
+
+
+@pytest.mark.parametrize("command", COMMANDS)
 def test_every_command_takes_json_path_with_dash_for_stdout_and_force(command):
     option = _option(command, "--json")
     assert option is not None and option.nargs is None and option.metavar == "PATH"   # a value, always

@@ -71,3 +71,13 @@ def test_the_retention_region_is_described_from_the_design_record():
                          "constraints": ["3.14*pull_mm_s + 10*twist_rad_s >= 15.7"]})
     assert text == "angle (°) 0–90, pull (mm/s) 2.5–10 with `3.14*pull_mm_s + 10*twist_rad_s >= 15.7`"
     assert _region_text({}) == "the design's region"
+
+
+def test_a_section_whose_key_is_taken_is_refused_naming_both_modules(tmp_path, extra_section_dir):
+    (extra_section_dir / "twin_section.py").write_text(THROWAWAY.replace('"throwaway-count"', '"twin-count"'))
+    try:
+        with pytest.raises(TypeError, match=r"throwaway and rsm\.report\.sections\.twin_section both have the key "
+                                            r"'throwaway'"):
+            build_report(load_study(make_study(tmp_path / "study")), figures=False)
+    finally:
+        sys.modules.pop("rsm.report.sections.twin_section", None)

@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     for module in _discover():
         p = sub.add_parser(module.NAME, help=module.HELP, description=getattr(module, "DESCRIPTION", module.HELP))
         module.add_arguments(p)
-        p.set_defaults(_run=module.run, _files=getattr(module, "files", None))
+        p.set_defaults(_run=module.run, _files=getattr(module, "files", None), _parser=p)
     return parser
 
 
@@ -80,7 +80,9 @@ def _shortened(text: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # told by the command's own parser, so the usage shown is the command's (exit 2)
+        args._parser.error(f"unrecognized arguments: {' '.join(unknown)}")
     args._argv = ["rsm", *argv]  # the command line, for provenance in JSON outputs
     try:
         if args._files is not None:

@@ -37,9 +37,14 @@ def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = 
     ctx = ReportStudy(study, figures=figures, generated=now.strftime("%Y-%m-%d %H:%M UTC"))
     tick = progress or (lambda title: None)
     sections = []
+    built_by = {}  # section key -> the module that built it: a key is an HTML anchor, so it is unique
     for module in registry():
         section = ctx.safe(module.build, ctx, what=f"section {module.__name__.rsplit('.', 1)[-1]}")
         if section is not None:
+            if section.key in built_by:
+                raise TypeError(f"report sections {built_by[section.key]} and {module.__name__} both have the key "
+                                f"{section.key!r}; a section's key is its HTML anchor and must be unique")
+            built_by[section.key] = module.__name__
             sections.append(section)
             tick(section.title)
     if ctx.warnings and sections:
