@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import RsmInputError
+from .format import brief, is_finite_number
 
 # Beyond 1e15 float64 cannot tell neighbouring whole numbers apart (2**53 ~ 9e15), and the cubes in
 # a model's actual-unit coefficients would overflow long before any real factor needed such values.
@@ -41,13 +42,12 @@ class Factor:
                 raise RsmInputError(f"factor {self.name}: low and high must be numbers, not {value!r}")
         if not self.name or not self.name.replace("_", "a").isalnum() or self.name[0].isdigit():
             raise RsmInputError(f"factor name {self.name!r} must be an identifier such as angle_deg")
-        if not (math.isfinite(self.low) and math.isfinite(self.high)):
-            raise RsmInputError(f"factor {self.name}: low and high must be finite numbers")
+        if not (is_finite_number(self.low) and is_finite_number(self.high)):
+            raise RsmInputError(f"factor {self.name}: low and high must be finite numbers, not "
+                                f"{brief(self.low)} and {brief(self.high)}")
         if not self.low < self.high:
             raise RsmInputError(f"factor {self.name}: low ({self.low:g}) must be below high ({self.high:g})")
-        if max(abs(self.low), abs(self.high)) > MAX_FACTOR_MAGNITUDE:
-            raise RsmInputError(f"factor {self.name}: {self.low:g}:{self.high:g} reaches beyond "
-                                f"+-{MAX_FACTOR_MAGNITUDE:g}; rescale it (choose other units)")
+        check_magnitude(f"factor {self.name}: {self.low:g}:{self.high:g}", self.low, self.high)
         if not self.high - self.low >= MIN_RANGE:
             raise RsmInputError(f"factor {self.name}: the range {self.low!r}:{self.high!r} is narrower than "
                                 f"{MIN_RANGE:g}; rescale it (choose other units)")
@@ -75,13 +75,21 @@ class Factor:
         return {"name": self.name, "low": self.low, "high": self.high}
 
 
+def check_magnitude(what: str, *values: float, hint: str = "rescale it (choose other units)") -> None:
+    """One line when a factor value reaches beyond +-MAX_FACTOR_MAGNITUDE (see there why)."""
+    if max(map(abs, values)) > MAX_FACTOR_MAGNITUDE:
+        raise RsmInputError(f"{what} reaches beyond +-{MAX_FACTOR_MAGNITUDE:g}; {hint}")
+
+
 def parse_number(text: str, what: str) -> float:
     try:
         value = float(text)
     except (TypeError, ValueError):
-        raise RsmInputError(f"{what}: {text!r} is not a number") from None
+        raise RsmInputError(f"{what}: {brief(text)} is not a number") from None
+    except OverflowError:  # an int read from JSON or TOML that no float holds
+        value = math.inf
     if not math.isfinite(value):
-        raise RsmInputError(f"{what}: {text!r} is not a finite number")
+        raise RsmInputError(f"{what}: {brief(text)} is not a finite number")
     return value
 
 

@@ -2,7 +2,8 @@
 ``rsm optimise``, ``rsm diagnose`` and ``rsm validate``, and the benchmarks' tables.
 
 - :func:`finite` — a value as a float when it is a finite number, else None (the one "float or None"),
-  and :func:`float_or_nan` its inverse for reading JSON back;
+  and :func:`float_or_nan` its inverse for reading JSON back; :func:`is_finite_number` the same test
+  for a value read from TOML or JSON, and :func:`brief` such a value quoted in an error;
 - :func:`number` — the report's significant-digit form ('—' when missing, scientific below 1e-3);
 - :func:`general` — ``format(x, ".4g")`` with a chosen text for a missing value;
 - :func:`p_value` — p-values as ANOVA tables print them ('< 0.0001');
@@ -29,9 +30,23 @@ def finite(value) -> float | None:
         return None
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an integer beyond any float
         return None
     return v if math.isfinite(v) else None
+
+
+def is_finite_number(value) -> bool:
+    """True for an int or float (not a bool) that a float holds finitely. TOML and JSON read a number
+    written in digits as an exact int, so ``1000...0`` (400 zeros) is an int no float can hold: not
+    finite here, where ``math.isfinite`` would raise OverflowError."""
+    return not isinstance(value, bool) and isinstance(value, (int, float)) and finite(value) is not None
+
+
+def brief(value, limit: int = 60) -> str:
+    """``repr(value)`` for an error message, cut to ``limit`` characters with its length beyond that
+    (a 400-digit integer from a file stays a readable line)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit]}... ({len(text):,} characters)"
 
 
 def float_or_nan(value) -> float:

@@ -353,3 +353,59 @@ def test_an_output_hard_linked_to_an_input_is_refused(tmp_path):
     os.link(data, tmp_path / "fit.json")
     _check(tmp_path, ["fit", data, *FIT, "--json", tmp_path / "fit.json", "--force"],
            "must differ from DATA: an input is never overwritten")
+
+
+# ---------------------------------------------------------------- third probe (session 22)
+
+HUGE = int("1" + "0" * 400)   # TOML and JSON read these digits as an exact int that no float holds
+
+
+def test_an_integer_no_float_holds_in_a_parameter_file_is_one_short_line(tmp_path):
+    params = tmp_path / "p.toml"
+    params.write_text(f"stalk_length_mm = {HUGE}\n")
+    line = _check(tmp_path, ["solve", "--angle-deg", "60", "--pull-mm-s", "5", "--twist-rad-s", "0",
+                             "--params", params], "stalk_length_mm = 1000")
+    assert "is not a finite number" in line and "(401 characters)" in line and len(line) < 300
+
+
+def test_an_integer_no_float_holds_in_a_factor_sidecar_is_one_line(tmp_path):
+    data = _table(tmp_path, "d.csv")
+    factors = [{"name": "angle_deg", "low": 0, "high": HUGE}, {"name": "pull_mm_s", "low": 0, "high": 10},
+               {"name": "twist_rad_s", "low": 0, "high": 3.14}]
+    (tmp_path / "d.factors.json").write_text(json.dumps({"factors": factors}))
+    _check(tmp_path, ["fit", data, *FIT], "factor angle_deg high: 1000")
+
+
+def test_residual_degrees_of_freedom_no_float_counts_are_refused_in_a_fit_file(tmp_path):
+    fit = _fit_json(tmp_path)
+    doc = json.loads(fit.read_text())
+    doc["responses"]["force_N"]["model"]["df_resid"] = HUGE
+    fit.write_text(json.dumps(doc))
+    _check(tmp_path, ["optimise", fit, "--goal", "force_N=min:5:15"], "df_resid must be a whole number 0-")
+
+
+def test_a_point_beyond_any_factor_range_is_refused_not_evaluated_to_inf(tmp_path):
+    fit = _fit_json(tmp_path)
+    _check(tmp_path, ["optimise", fit, "--goal", "force_N=min:5:15", "--at", "angle_deg=1e300,pull_mm_s=5,twist_rad_s=1"],
+           "point angle_deg = 1e+300 reaches beyond +-1e+15")
+
+
+def test_a_response_that_varies_only_by_round_off_has_nothing_to_fit(tmp_path):
+    data = _table(tmp_path, "flat.csv", force_N=[5.0, 5.000000000000001] * 18)
+    for command in ("fit", "diagnose"):
+        _check(tmp_path, [command, data, *FIT], "response 'force_N' varies only in its last digits (from 5.0 to "
+                                                "5.000000000000001")
+
+
+def test_a_response_that_varies_at_a_millionth_of_its_size_still_fits(tmp_path):
+    data = _table(tmp_path, "fine.csv", force_N=[5.0 + 5e-6 * (i % 7) for i in range(36)])
+    res = run_main(["fit", data, *FIT, "--json", tmp_path / "f.json", "-q"])
+    assert res.code == 0, res.err
+
+
+@pytest.mark.parametrize("argv, typo", [
+    (["calibrate", MEASURED, "--setup", "chuck"], "--setup chuck"),      # calibrate has --setups, not --setup
+    (["validate", "--param", "newton_tol=1e-8"], "--param newton_tol=1e-8"),  # validate has --params only
+])
+def test_an_option_is_never_read_as_the_abbreviation_of_another(tmp_path, argv, typo):
+    _check_argument(tmp_path, argv, f"unrecognized arguments: {typo}")

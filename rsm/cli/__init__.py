@@ -31,11 +31,14 @@ def _discover():
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="rsm", description="Design of experiments and response surfaces around an FE surrogate solver.")
+        prog="rsm", description="Design of experiments and response surfaces around an FE surrogate solver.",
+        allow_abbrev=False)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for module in _discover():
-        p = sub.add_parser(module.NAME, help=module.HELP, description=getattr(module, "DESCRIPTION", module.HELP))
+        # no abbreviations: a mistyped --setup must not become --setups (or --param become --params)
+        p = sub.add_parser(module.NAME, help=module.HELP, description=getattr(module, "DESCRIPTION", module.HELP),
+                           allow_abbrev=False)
         module.add_arguments(p)
         p.set_defaults(_run=module.run, _files=getattr(module, "files", None), _parser=p)
     return parser

@@ -39,6 +39,10 @@ def numeric_column(df: pd.DataFrame, name: str) -> np.ndarray:
 # The largest magnitude whose square, summed over a few thousand runs, stays finite in float64
 # (sqrt(1.8e308 / 1e4) ~ 1e152): beyond it sums of squares overflow and every statistic is inf.
 MAX_RESPONSE_MAGNITUDE = 1e150
+# A response whose spread is this small beside its size varies by round-off: the least-squares
+# solve's own error (~1e-14 of the values times the design's condition) would be most of its
+# variation, and the sums of squares come out inconsistent (residual above total).
+MIN_RELATIVE_VARIATION = 1e-12
 
 
 def check_response(y: np.ndarray, name: str) -> None:
@@ -52,6 +56,11 @@ def check_response(y: np.ndarray, name: str) -> None:
     if not ss > 0:
         value = f" (all runs at {y[0]:g})" if len(y) and np.ptp(y) == 0 else " (its variation underflows)"
         raise RsmInputError(f"response {name!r} has no variation{value}; there is nothing to fit")
+    spread = float(np.ptp(y))
+    if spread <= MIN_RELATIVE_VARIATION * big:
+        raise RsmInputError(f"response {name!r} varies only in its last digits (from {float(y.min())!r} to {float(y.max())!r}, "
+                            f"{spread / big:.1e} of its size, at most {MIN_RELATIVE_VARIATION:g} is round-off); "
+                            f"there is nothing to fit")
 
 
 def resolve_factors(df: pd.DataFrame, names: list[str], ranges: dict[str, Factor],

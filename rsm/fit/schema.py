@@ -13,10 +13,12 @@ from __future__ import annotations
 import math
 
 from ..errors import RsmInputError
+from ..format import brief, is_finite_number
 from ..io import check_unique_columns
 
 MAX_POWER = 6          # rsm fit writes at most cubic terms; diagnose's candidates stay below this
 MAX_TERMS = 1000
+MAX_DF = 2**53         # residual degrees of freedom: a float still counts them exactly (the t quantiles take floats)
 
 
 class _Bad(Exception):
@@ -26,8 +28,8 @@ class _Bad(Exception):
 def _number(value, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _Bad(f"{where} must be a number, not {_kind(value)}")
-    if not math.isfinite(value):
-        raise _Bad(f"{where} = {value!r} is not a finite number")
+    if not is_finite_number(value):
+        raise _Bad(f"{where} = {brief(value)} is not a finite number")
     return float(value)
 
 
@@ -84,8 +86,8 @@ def _check_model(model: dict, names: list[str], where: str) -> None:
     if sigma < 0 or sigma > 1e150:
         raise _Bad(f"{where}.sigma = {sigma:g} must be between 0 and 1e150")
     df = model.get("df_resid")
-    if isinstance(df, bool) or not isinstance(df, int) or df < 0:
-        raise _Bad(f"{where}.df_resid must be a whole number >= 0, not {df!r}")
+    if isinstance(df, bool) or not isinstance(df, int) or not 0 <= df <= MAX_DF:
+        raise _Bad(f"{where}.df_resid must be a whole number 0-{MAX_DF:,}, not {brief(df)}")
 
 
 def check_fit_document(data, name: str) -> None:

@@ -13,7 +13,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import RsmInputError
-from ..factors import parse_number
+from ..factors import check_magnitude, parse_number
+from ..format import brief
 from . import desirability as dfun
 
 KINDS = ("minimize", "maximize", "target", "in_range")
@@ -215,11 +216,13 @@ def parse_point(spec: str, factor_names: list[str]) -> dict[str, float]:
             continue
         name, rest = _split_assignment(item, "point", "angle_deg=58.4,pull_mm_s=3,twist_rad_s=2.115")
         if name not in factor_names:
-            raise RsmInputError(f"point {spec!r}: unknown factor {name!r} (factors: {', '.join(factor_names)})")
+            raise RsmInputError(f"point {brief(spec)}: unknown factor {name!r} (factors: {', '.join(factor_names)})")
         if name in values:
-            raise RsmInputError(f"point {spec!r}: factor {name} is given twice")
+            raise RsmInputError(f"point {brief(spec)}: factor {name} is given twice")
         values[name] = parse_number(rest, f"point {name}")
+        check_magnitude(f"point {name} = {values[name]:g}", values[name],  # no factor range reaches there
+                        hint="no factor's range can reach there")
     missing = [n for n in factor_names if n not in values]
     if missing:
-        raise RsmInputError(f"point {spec!r}: missing factor(s) {', '.join(missing)}")
+        raise RsmInputError(f"point {brief(spec)}: missing factor(s) {', '.join(missing)}")
     return values

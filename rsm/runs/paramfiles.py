@@ -19,7 +19,6 @@ set it produces (``rsm.runs.keys``), so different parameters never share a store
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +29,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 from ..errors import RsmInputError
+from ..format import brief, is_finite_number
 from ..io import read_text
 
 DEFAULT_SETUPS = "bao2024"          # the shipped setups: rsm/data/bao2024/bao2024_setups.toml
@@ -66,9 +66,9 @@ def check_value(name: str, value, defaults: dict, where: str):
             raise RsmInputError(f"{where}: {name} = {value!r} must be a string")
         return value
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise RsmInputError(f"{where}: {name} = {value!r} is not a number")
-    if not math.isfinite(value):
-        raise RsmInputError(f"{where}: {name} = {value!r} is not a finite number")
+        raise RsmInputError(f"{where}: {name} = {brief(value)} is not a number")
+    if not is_finite_number(value):
+        raise RsmInputError(f"{where}: {name} = {brief(value)} is not a finite number")
     return float(value) if isinstance(default, float) else value
 
 
