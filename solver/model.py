@@ -434,6 +434,7 @@ class _Bookkeeping:
             "max_plastic_strain": float(np.abs(ep).max()),
             "n_section_points": int(sysm.layer.w_mm2.size), "n_dofs": sysm.ndof,
         }
+        _check_finite(energies, info, hf, hm)
         common = dict(t_s=tuple(float(ht[i]) for i in idx), force_history_N=tuple(float(hf[i]) for i in idx),
                       torque_history_Nmm=tuple(float(hm[i]) for i in idx), energies_Nmm=energies, info=info)
         if status == "ok":
@@ -442,6 +443,17 @@ class _Bookkeeping:
             return RunResult("ok", force_N=float(self.f_peak), time_s=float(t), outcome=outcome, **common)
         return RunResult(status, outcome="no_separation", reason=f"the layer has not separated within t_max_s = {p.t_max_s:g} s "
                                         f"(largest damage {dv.max():.3f})", **common)
+
+
+def _check_finite(energies: dict, info: dict, forces, torques) -> None:
+    """A result with a NaN or an infinity in it is no result: parameters far outside their physical
+    range (a penalty_alpha of 1e-300, a modulus of 1e-300 MPa) make 0/0 in the layer's energies while
+    the run still ends; it would pass for a pick that did not separate."""
+    bad = [f"energies_Nmm.{k}" for k, x in energies.items() if not math.isfinite(x)]
+    bad += [f"info.{k}" for k, x in info.items() if isinstance(x, float) and not math.isfinite(x)]
+    bad += [name for name, h in (("the force", forces), ("the torque", torques)) if not np.all(np.isfinite(h))]
+    if bad:
+        raise _Fail(f"the solution is not finite ({', '.join(bad)}): the parameters make the model singular")
 
 
 def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:

@@ -51,3 +51,10 @@ def test_no_outcome_but_no_separation_when_nothing_separates():
 def test_an_unloaded_run_has_no_outcome():
     res = simulate(LoadCase(0.0, 0.0, 0.0), load_params(), "coarse")
     assert (res.status, res.outcome) == ("no_load", "")
+
+
+@pytest.mark.parametrize("override", [{"penalty_alpha": 1e-300}, {"stalk_elastic_modulus_MPa": 1e-300}])
+def test_a_run_whose_solution_is_not_finite_fails_instead_of_passing_for_no_separation(override):
+    res = simulate(LoadCase(60, 5, 1), load_params(override), "coarse")
+    assert res.status == "failed" and not res.outcome and res.force_N is None
+    assert res.reason.startswith("the solution is not finite (energies_Nmm.dissipated")
