@@ -409,3 +409,14 @@ def test_a_response_that_varies_at_a_millionth_of_its_size_still_fits(tmp_path):
 ])
 def test_an_option_is_never_read_as_the_abbreviation_of_another(tmp_path, argv, typo):
     _check_argument(tmp_path, argv, f"unrecognized arguments: {typo}")
+
+
+def test_a_semicolon_separated_csv_is_told_to_be_saved_with_commas(tmp_path):
+    data = tmp_path / "semi.csv"
+    data.write_text("angle_deg;pull_mm_s;twist_rad_s;force_N\n0;1;2;3\n10;2;1;4\n")
+    _check(tmp_path, ["fit", data, *FIT], "one column whose name holds ';' or tabs: save it as comma-separated CSV")
+
+
+def test_an_unknown_design_setup_is_named_by_its_own_option(tmp_path):
+    _check(tmp_path, ["calibrate", MEASURED, "--design-setup", "nope", "--params-out", tmp_path / "c.toml",
+                      "--store", tmp_path / "s.sqlite"], "--design-setup nope: no such setup")

@@ -23,6 +23,9 @@ def require_columns(df: pd.DataFrame, names: list[str], what: str = "column") ->
         if name not in df.columns:
             close = difflib.get_close_matches(name, [str(c) for c in df.columns], n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else f" (columns: {', '.join(map(str, df.columns))})"
+            if len(df.columns) == 1 and any(sep in str(df.columns[0]) for sep in ";\t"):
+                # a European spreadsheet's CSV (";") or a tab-separated file read as one column
+                hint = " (the file has one column whose name holds ';' or tabs: save it as comma-separated CSV)"
             raise RsmInputError(f"{what} {name!r} is not in the data{hint}")
 
 

@@ -139,8 +139,10 @@ def compose_overrides(file_overrides: dict | None = None, setup: Setup | None = 
     return out
 
 
-def resolve_setup(name: str | None, setups_path: str | Path | None, defaults: dict) -> Setup | None:
-    """The setup called ``name`` in ``setups_path`` (default: the shipped file), or None."""
+def resolve_setup(name: str | None, setups_path: str | Path | None, defaults: dict,
+                  option: str = "--setup") -> Setup | None:
+    """The setup called ``name`` in ``setups_path`` (default: the shipped file), or None; ``option``
+    is how the user named it, for the error."""
     if name is None:
         if setups_path is not None:
             raise RsmInputError("--setups FILE needs --setup NAME")
@@ -148,7 +150,7 @@ def resolve_setup(name: str | None, setups_path: str | Path | None, defaults: di
     path = Path(setups_path) if setups_path is not None else default_setups_path()
     setups = read_setups(path, defaults)
     if name not in setups:
-        raise RsmInputError(f"--setup {name}: no such setup in {path} (it has {', '.join(sorted(setups))})")
+        raise RsmInputError(f"{option} {name}: no such setup in {path} (it has {', '.join(sorted(setups))})")
     return setups[name]
 
 

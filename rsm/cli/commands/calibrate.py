@@ -143,7 +143,7 @@ def run(args) -> int:
                             f"({', '.join(sorted(SolverPredictor.quantities))})")
     noise_model(used, args.relative_noise)
     require_groups(used, candidates)  # as the loop will see the data
-    design_setup = resolve_setup(args.design_setup, args.setups, defaults) if args.design_setup else None
+    design_setup = resolve_setup(args.design_setup, args.setups, defaults, "--design-setup") if args.design_setup else None
     if args.design_setup and args.params_out is None:
         raise RsmInputError("--design-setup needs --params-out")
     json_file = json_path(args)
