@@ -273,3 +273,56 @@ def test_zero_or_too_many_candidate_levels_are_refused(diagnosed, rsm_cli, tmp_p
 def test_unbounded_runs_or_starts_are_refused(diagnosed, rsm_cli, tmp_path, extra, text):
     _one_line_exit_2(rsm_cli("augment", diagnosed / "diag.json", "-o", tmp_path / "x.csv", *extra), text)
     assert not (tmp_path / "x.csv").exists()
+
+
+def _first_candidate_term(term):
+    return lambda d: d["ambiguous"][0][0].update(term=term)
+
+
+@pytest.mark.parametrize("edit, text", [
+    (lambda d: d.update(ambiguous="x"), "ambiguous must be a list of groups of candidates, not text"),
+    (lambda d: d.update(ambiguous=[[]]), "ambiguous[0] is an empty group"),
+    (lambda d: d.update(ambiguous=[["x1"]]), "ambiguous[0][0] must be an object"),
+    (_first_candidate_term("x1"), "ambiguous[0][0].term must be an object, not text"),
+    (_first_candidate_term({"Z": 1}), "ambiguous[0][0].term names 'Z', which is not a factor (x1, x2, x3)"),
+    (_first_candidate_term({"x1": 99}), "ambiguous[0][0].term.x1 must be a whole power 1-6, not 99"),
+    (_first_candidate_term({"x1": 1.5}), "ambiguous[0][0].term.x1 must be a whole power 1-6, not 1.5"),
+    (lambda d: d["inputs"].update(factors=d["inputs"]["factors"][:2]), "names 'x3', which is not a factor (x1, x2)"),
+    (lambda d: d["inputs"].update(factors="x1,x2,x3"), "inputs.factors must be a list, not text"),
+    (lambda d: d.update(effects=[{"kind": "term", "label": "x9", "term": {"x9": 1}}]), "effects[0].term names 'x9'"),
+])
+def test_a_hand_edited_diagnosis_is_refused_naming_the_json_path_of_the_bad_part(diagnosed, rsm_cli, tmp_path,
+                                                                                 edit, text):
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path, edit, text)
+
+
+def test_a_group_with_a_repeated_candidate_is_refused_as_inseparable_by_any_run(diagnosed, rsm_cli, tmp_path):
+    import copy
+    _edited_diagnosis_is_refused(diagnosed, rsm_cli, tmp_path,
+                                 lambda d: d["ambiguous"][0].append(copy.deepcopy(d["ambiguous"][0][0])),
+                                 "ambiguous[0][3] is the same term as ambiguous[0][0]")
+    rng = np.random.default_rng(3)
+    df = make_dataset(SC, draw_truth(SC, rng), rng)
+    with pytest.raises(ValueError, match="identical candidates cannot be told apart"):
+        discriminating_runs(df[["x1", "x2", "x3"]].to_numpy(), df["y"].to_numpy(), model_terms(3, "quadratic"),
+                            [A2B, BC2, A2B], 2, candidate_grid(3, 3), starts=1)
+
+
+def test_the_power_at_non_centrality_zero_is_alpha_never_negative():
+    from rsm.designs.discriminate import f_test_power
+    assert f_test_power(0.0, 1, 10, 0.05) == 0.05      # scipy's ncf.sf gives -0.95 here
+    assert f_test_power(1e-14, 1, 10, 0.05) == pytest.approx(0.05)
+    assert 0.05 < f_test_power(3.0, 1, 10, 0.05) < f_test_power(30.0, 1, 10, 0.05) <= 1.0
+
+
+def test_runs_that_separate_nothing_are_written_with_a_warning_that_the_power_is_alpha(diagnosed, rsm_cli, tmp_path):
+    """On a 2-level grid every run is a corner, where x1^2 x2 = x2 x3^2 = x2^3 = x2: no pair is separated."""
+    out = tmp_path / "corners.csv"
+    res = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", out, "--candidate-levels", "2",
+                  "--json", "-")
+    assert res.returncode == 0 and out.exists(), res.stderr
+    assert all(p["power_after"] == pytest.approx(0.05) for p in json.loads(res.stdout)["pairs"])
+    assert res.stderr.count("\n") == 1 and "warning: the best runs found cannot separate 6 of 6" in res.stderr
+    assert "no more than the 0.05 level" in res.stderr and "exit 0" in res.stderr
+    good = rsm_cli("augment", diagnosed / "diag.json", "--runs", "4", "-o", tmp_path / "good.csv")
+    assert good.returncode == 0 and "warning" not in good.stderr, good.stderr

@@ -91,6 +91,19 @@ def canonical_correlations(X0: np.ndarray, Z: np.ndarray) -> np.ndarray:
     return np.abs(U.T @ U)
 
 
+def f_test_power(lam: float, df_num: int, df_den: int, alpha: float) -> float:
+    """Power of the F test at level ``alpha`` when its non-centrality is ``lam``: alpha at lam = 0 (the
+    central F), rising to 1. scipy's ncf.sf gives 1 - alpha - 1 = -0.95 at a non-centrality of exactly 0
+    (scipy 1.17), which rsm augment printed as "power -0.95"; so lam <= 0 is the central F, and the
+    result is kept in [alpha, 1], where the power of a level-alpha F test lies."""
+    from scipy import stats
+
+    if not lam > 0:
+        return float(alpha)
+    crit = stats.f.isf(alpha, df_num, df_den)
+    return float(min(max(stats.ncf.sf(crit, df_num, df_den, lam), alpha), 1.0))
+
+
 def _criterion(lam: np.ndarray) -> float:
     off = lam[~np.isnan(lam)]
     return float(off.min() + 1e-6 * off.mean())  # the mean breaks ties between equal minima
@@ -129,12 +142,12 @@ def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Ter
                         ) -> DiscriminationDesign:
     """``n_new`` runs from ``grid`` (coded) maximising min lambda_ij over the candidates ``cand_terms``;
     ``extra_old`` (n_old, e) and ``extra_new`` (n_new, e): further base columns, given."""
-    from scipy import stats
-
     if n_new < 1:
         raise RsmInputError("--runs must be at least 1")
     if len(cand_terms) < 2:
         raise RsmInputError("an ambiguous group needs at least two candidate terms to tell apart")
+    if len(set(map(tuple, cand_terms))) < len(cand_terms):   # same columns at every run, any run
+        raise RsmInputError("the candidate terms repeat a term: identical candidates cannot be told apart by any run")
     if len(grid) == 0:
         raise RsmInputError("no candidate point lies inside the bounds and constraints")
     if (extra_old is None) != (extra_new is None):
@@ -192,10 +205,7 @@ def discriminating_runs(x_coded: np.ndarray, y: np.ndarray, base_terms: list[Ter
         for j in range(m):
             if i == j:
                 continue
-            power = float("nan")
-            if df2 >= 1:
-                crit = stats.f.ppf(1 - alpha, 1, df2)
-                power = float(stats.ncf.sf(crit, 1, df2, lam_after[i, j]))
+            power = f_test_power(lam_after[i, j], 1, df2, alpha) if df2 >= 1 else float("nan")
             pairs.append(PairSeparation(i, j, float(lam_before[i, j]), float(lam_after[i, j]), power, int(df2)))
     off = ~np.isnan(lam_after)
     return DiscriminationDesign(new, sizes, sigma, tuple(pairs), float(np.nanmin(lam_before)),

@@ -330,7 +330,7 @@ def conditional_power(sc: Scenario, seed: int, key: str, given: str | None = Non
     central because the truth lies in the model with the candidate. With ``family`` the level is
     alpha / m, m the number of tests in the selection's first Holm family on that data set (what
     the candidate needs when it has the smallest p value). An oracle: it knows mu and sigma."""
-    from scipy import stats
+    from ..designs.discriminate import f_test_power
     from .attribute import CandidatePack, score_candidates
     from .core import build_diagnosis_problem
     from .linalg import orthonormal_basis, residualise
@@ -352,7 +352,7 @@ def conditional_power(sc: Scenario, seed: int, key: str, given: str | None = Non
         is_tr = np.array([c.kind == "transform" for c in prob.candidates])
         finite = np.isfinite(s0.p)
         level = alpha / int(finite[~is_tr].sum() + finite[is_tr].any())  # the transforms are one test
-    return float(stats.ncf.sf(stats.f.isf(level, k, df2), k, df2, lam))
+    return f_test_power(lam, k, df2, level)  # alpha at lam = 0, where scipy's ncf.sf is negative
 
 
 def run_block_correlation(prob) -> float:

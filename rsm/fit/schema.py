@@ -46,18 +46,24 @@ def _require(obj, key: str, typ, where: str):
     return value
 
 
+def check_term(term, names: list[str], where: str) -> None:
+    """A term as rsm writes it, {FACTOR: power}: over ``names``, whole powers 1-MAX_POWER (raises _Bad).
+    Shared with the diagnosis check (rsm.diagnose.schema), whose candidate terms have the same form."""
+    if not isinstance(term, dict) or not term:
+        raise _Bad(f"{where} must map factor names to powers, e.g. {{\"{names[0]}\": 2}}")
+    for factor, power in term.items():
+        if factor not in names:
+            raise _Bad(f"{where} names {factor!r}, which is not a factor ({', '.join(names)})")
+        if isinstance(power, bool) or not isinstance(power, int) or not 1 <= power <= MAX_POWER:
+            raise _Bad(f"{where}.{factor} must be a whole power 1-{MAX_POWER}, not {power!r}")
+
+
 def _check_model(model: dict, names: list[str], where: str) -> None:
     terms = _require(model, "terms", list, where)
     if len(terms) > MAX_TERMS:
         raise _Bad(f"{where}.terms has {len(terms)} terms (at most {MAX_TERMS})")
     for i, term in enumerate(terms):
-        if not isinstance(term, dict) or not term:
-            raise _Bad(f"{where}.terms[{i}] must map factor names to powers, e.g. {{\"{names[0]}\": 2}}")
-        for factor, power in term.items():
-            if factor not in names:
-                raise _Bad(f"{where}.terms[{i}] names {factor!r}, which is not a factor ({', '.join(names)})")
-            if isinstance(power, bool) or not isinstance(power, int) or not 1 <= power <= MAX_POWER:
-                raise _Bad(f"{where}.terms[{i}].{factor} must be a whole power 1-{MAX_POWER}, not {power!r}")
+        check_term(term, names, f"{where}.terms[{i}]")
     p = len(terms) + 1
     coef = _require(model, "coef_coded", list, where)
     if len(coef) != p:

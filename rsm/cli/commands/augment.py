@@ -1,6 +1,7 @@
 """rsm augment: the next runs that tell apart the candidates of an ambiguous diagnosis."""
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ...errors import RsmInputError
@@ -51,6 +52,7 @@ def files(args):
 
 def run(args) -> int:
     from ...diagnose.next_runs import ambiguity_problem, choose_runs, locate_data
+    from ...diagnose.schema import check_diagnosis_document
     from ...factors import is_sidecar, sidecar_path, write_sidecar
     from ...fit.data import read_csv
 
@@ -63,8 +65,7 @@ def run(args) -> int:
     json_path(args)
     path = Path(args.diagnosis)
     doc = read_json(path, "diagnosis")  # a folder, a missing file, not UTF-8, bad or too deep JSON: one line
-    if not isinstance(doc, dict):
-        raise RsmInputError(f"{path} is not a diagnosis written by rsm diagnose --json")
+    check_diagnosis_document(doc, str(path))  # a hand-edited group, term or factor list: one line naming it
     data_path = Path(args.data) if args.data else locate_data(doc, path)
     if data_path.resolve() == out.resolve():
         raise RsmInputError("-o must differ from the data file: existing runs are never overwritten")
@@ -115,10 +116,29 @@ def run(args) -> int:
         say(args, f"  run(s) {', '.join(map(str, problem.left_out_runs))} left out, as the diagnosis left them out")
     for p in summary["pairs"]:
         say(args, f"  if {p['true']} is true, against {p['rival']}: non-centrality {p['noncentrality_before']:.3g} -> "
-                  f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at 0.05)")
+                  f"{p['noncentrality_after']:.3g} (power {p['power_after']:.2f} at {ALPHA})")
     say(args, f"  largest correlation between candidates after the base model: "
               f"{summary['max_correlation_before']:.3f} -> {summary['max_correlation_after']:.3f}")
+    _warn_if_inseparable(result.pairs, labels)
     return 0
+
+
+ALPHA = 0.05          # the level of the F test whose power is reported (discriminating_runs' default)
+
+
+def _warn_if_inseparable(pairs, labels) -> None:
+    """A warning on stderr when the best runs found leave a pair at power alpha (non-centrality 0, up to
+    round-off): on a coarse --candidate-levels grid every run can lie where two candidates coincide, and
+    the runs written then separate nothing although the command succeeds."""
+    import math
+    stuck = [p for p in pairs if math.isfinite(p.power_after) and p.power_after <= ALPHA + 1e-6]
+    if not stuck:
+        return
+    p = stuck[0]
+    print(f"rsm augment: warning: the best runs found cannot separate {len(stuck)} of {len(pairs)} candidate pair(s) "
+          f"(e.g. {labels[p.true_index]} against {labels[p.rival_index]}: power {p.power_after:.2f}, no more than "
+          f"the {ALPHA} level): the runs were written (exit 0) but will not tell these apart; try more --runs or "
+          "--candidate-levels", file=sys.stderr)
 
 
 def _max_off(c):
