@@ -448,3 +448,84 @@ def test_force_angle_curves_are_read_from_the_validation_file(study_dir):
     curves = our_curves(load_study(study_dir).validation.result)
     assert [c["label"] for c in curves] == ["pull only at pull (mm/s) 5", "twist only at twist (rad/s) 1.57"]
     assert curves[0]["force_N"][:2] == [20.0, 19.0] and curves[0]["torque_Nmm"][0] == 40.0
+
+
+# --- broken files of the calibrated and retention studies, and a results CSV cut short ------------------
+
+@pytest.fixture(scope="module")
+def demo_study_dir(tmp_path_factory) -> Path:
+    from demo_extras import add_demo_studies
+    return add_demo_studies(make_study(tmp_path_factory.mktemp("demo_study")))
+
+
+def _broken_copy(demo_study_dir: Path, tmp_path: Path, edit) -> Path:
+    root = tmp_path / "study"
+    shutil.copytree(demo_study_dir, root)
+    edit(root)
+    return root
+
+
+def _paragraphs(rep, key: str) -> str:
+    return " ".join(b.text for b in rep.section(key).blocks if getattr(b, "kind", "") == "paragraph")
+
+
+def test_an_empty_calibrated_fit_is_a_missing_paragraph_and_in_the_missing_list(demo_study_dir, tmp_path):
+    root = _broken_copy(demo_study_dir, tmp_path, lambda r: (r / "reports" / "calibrated_fit.json").write_text(""))
+    rep = build_report(load_study(root), figures=False)
+    entry = next(m for m in rep.missing if m.piece == "calibrated_fit")
+    assert entry.path == "reports/calibrated_fit.json" and entry.reason.startswith("unreadable")
+    assert "rsm fit results/bao2024_calibrated.csv" in entry.hint
+    assert "Missing: the calibrated fit" in _paragraphs(rep, "calibrated_optima")
+
+
+@pytest.mark.parametrize("target, piece", [("optimise.json", "optimise"),
+                                           ("calibrated_optimise.json", "calibrated_optimise")])
+def test_another_commands_json_in_place_of_an_optimisation_is_named_as_its_output(demo_study_dir, tmp_path, target,
+                                                                                 piece):
+    root = _broken_copy(demo_study_dir, tmp_path, lambda r: shutil.copy(r / "reports" / "solver_validation.json",
+                                                                      r / "reports" / target))
+    rep = build_report(load_study(root), figures=False)
+    entry = next(m for m in rep.missing if m.piece == piece)
+    assert entry.reason == "written by 'rsm validate', not by 'rsm optimise'"
+    words = _paragraphs(rep, "calibrated_optima")
+    assert f"reports/{target}: written by 'rsm validate', not by 'rsm optimise'" in words
+    assert "lists no solution" not in words
+
+
+def _drop_force(root: Path):
+    res = root / "results" / "bao2024.csv"
+    pd.read_csv(res).drop(columns="force_N").to_csv(res, index=False)
+
+
+def test_a_results_csv_without_a_response_column_is_flagged_missing_that_column(demo_study_dir, tmp_path):
+    rep = build_report(load_study(_broken_copy(demo_study_dir, tmp_path, _drop_force)), figures=False)
+    entry = next(m for m in rep.missing if m.piece == "results")
+    assert entry.reason == "no force_N column (of force_N, time_s)"
+    assert "results/bao2024.csv: no force_N column" in _paragraphs(rep, "design")
+
+
+def _keep_lines(path: str, n: int):
+    def edit(root: Path):
+        f = root / path
+        f.write_text("".join(f.read_text().splitlines(keepends=True)[:n]))
+    return edit
+
+
+@pytest.mark.parametrize("edit, piece, reason", [
+    (_keep_lines("results/bao2024.csv", 1), "results", "no rows (only a header)"),
+    (_keep_lines("results/bao2024.csv", 16), "results", "15 runs for the design's 36 (cut short?)"),
+    (_keep_lines("results/bao2024_calibrated.csv", 1), "calibrated_results", "no rows (only a header)"),
+    (lambda r: (r / "results" / "retention.csv").write_text("run,angle_deg\n1,45\n"), "retention",
+     "no n_picked, retention_rate columns (of n_picked, retention_rate)"),
+])
+def test_a_header_only_or_cut_short_results_csv_is_named_missing_not_shrunk(demo_study_dir, tmp_path, edit, piece,
+                                                                           reason):
+    rep = build_report(load_study(_broken_copy(demo_study_dir, tmp_path, edit)), figures=False)
+    assert [m.reason for m in rep.missing if m.piece == piece] == [reason]
+
+
+def test_the_json_summary_lists_a_broken_demo_file_as_missing(demo_study_dir, tmp_path):
+    root = _broken_copy(demo_study_dir, tmp_path, lambda r: (r / "reports" / "calibrated_fit.json").write_text(""))
+    assert rsm_main(["report", "--study", str(root), "--no-figures", "--json", str(tmp_path / "s.json")]) == 0
+    summary = json.loads((tmp_path / "s.json").read_text())
+    assert [m["piece"] for m in summary["missing"]] == ["calibrated_fit"]

@@ -50,5 +50,5 @@ def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = 
     if ctx.warnings and sections:
         first = sections[0]
         sections[0] = Section(first.key, first.title, first.blocks + tuple(Paragraph(w, "missing") for w in ctx.warnings))
-    return Report(bao2024.TITLE, ctx.generated, tuple(sections), study.missing, str(study.root.resolve()),
-                  tuple(ctx.warnings))
+    return Report(bao2024.TITLE, ctx.generated, tuple(sections), study.missing + tuple(ctx.broken),
+                  str(study.root.resolve()), tuple(ctx.warnings))

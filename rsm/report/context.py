@@ -16,7 +16,7 @@ from pathlib import Path
 
 from . import bao2024
 from .blocks import Paragraph
-from .load import JsonPiece, Study
+from .load import JsonPiece, Missing, Study
 
 
 @dataclass(eq=False)
@@ -25,6 +25,7 @@ class ReportStudy:
     figures: bool = True           # False: tables only, no drawn figures
     generated: str = ""            # "YYYY-MM-DD HH:MM UTC", when this report is built
     warnings: list[str] = field(default_factory=list)
+    broken: list[Missing] = field(default_factory=list)   # files the sections found unusable (note_missing)
     profile = bao2024              # the paper's names, labels, figure map and layout
 
     @property
@@ -50,6 +51,12 @@ class ReportStudy:
             hint = f" Make it with `{m.hint}`." if m.hint else ""
             out.append(Paragraph(f"Missing: {what} ({m.path}: {m.reason}).{hint}", "missing"))
         return out
+
+    def note_missing(self, entry: Missing) -> None:
+        """Add a file a section found there but unusable to the report's missing list (once: several
+        parts read the same file), so it is not only a paragraph in the section."""
+        if entry not in self.broken:
+            self.broken.append(entry)
 
     def resolve(self, path_text, piece: JsonPiece | None = None) -> Path | None:
         """A path a command recorded, as an existing file: as written, under the study, beside

@@ -23,7 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..factors import Factor, read_sidecar
-from .bao2024 import LAYOUT
+from .bao2024 import LAYOUT, RESPONSES
 
 
 @dataclass(frozen=True)
@@ -135,9 +135,46 @@ def _json_safe_load(path: Path):
     return read_json(path)
 
 
+def _relative(path: Path, root: Path) -> str:
+    try:
+        return str(path.relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 def absence(path: Path) -> str:
     """Why a study file is not read: a folder where the file should be, or nothing there."""
     return "a folder, not a file" if path.is_dir() else "not found"
+
+
+def command_mismatch(data: dict, hint: str) -> str | None:
+    """Why ``data`` is not the output of the command ``hint`` names ("rsm optimise ..."), from the command
+    line it records (provenance); None when it matches or records none. Another command's JSON can read
+    as this one's: a solver validation copied over optimise.json read as an optimisation with no
+    solution, and the report said so instead of naming the wrong file."""
+    words = hint.split()
+    want = words[1] if len(words) > 1 and words[0] == "rsm" else None
+    cmd = data.get("command")
+    if isinstance(cmd, str):
+        cmd = cmd.split()
+    if want is None or not isinstance(cmd, list) or len(cmd) < 2 or not all(isinstance(c, str) for c in cmd[:2]):
+        return None
+    got = cmd[1]
+    if Path(cmd[0]).name != "rsm" or got == want:
+        return None
+    return f"written by 'rsm {got}', not by 'rsm {want}'"
+
+
+def table_problems(frame: pd.DataFrame, needed: tuple[str, ...]) -> tuple[str | None, str | None]:
+    """(why the table cannot be used at all, why part of it cannot) for a CSV whose sections need the
+    columns ``needed``: a header-only file, or one without a response column, made sections shrink
+    silently. A table without rows is unusable; one without a needed column keeps its other columns."""
+    if len(frame) == 0:
+        return "no rows (only a header)", None
+    absent = [c for c in needed if c not in frame.columns]
+    if absent:
+        return None, f"no {', '.join(absent)} column{'s' if len(absent) > 1 else ''} (of {', '.join(needed)})"
+    return None, None
 
 
 def _locate(root: Path, piece: str, missing: list[Missing], preferred: Path | None = None) -> Path | None:
@@ -167,6 +204,10 @@ def _load_json(root: Path, piece: str, missing: list[Missing]) -> JsonPiece | No
     if not isinstance(data, dict):
         missing.append(Missing(piece, str(path.relative_to(root)), "not a JSON object", LAYOUT[piece][2]))
         return None
+    wrong = command_mismatch(data, LAYOUT[piece][2])
+    if wrong:
+        missing.append(Missing(piece, str(path.relative_to(root)), wrong, LAYOUT[piece][2]))
+        return None
     result = None
     if piece in READERS:
         what, reader = READERS[piece]
@@ -180,6 +221,25 @@ def _load_json(root: Path, piece: str, missing: list[Missing]) -> JsonPiece | No
     return JsonPiece(path, data, result)
 
 
+# piece -> the columns its sections need: the responses rsm run writes
+NEEDED_COLUMNS = {"results": RESPONSES}
+
+
+def _runs_short(root: Path, results: TablePiece | None, design: TablePiece | None, missing: list[Missing]) -> None:
+    """A results file with fewer runs than the design, or a run without a status, was cut short (a
+    truncated copy): its sections showed fewer runs without saying so."""
+    if results is None or design is None:
+        return
+    frame = results.frame
+    reason = None
+    if len(frame) < len(design.frame):
+        reason = f"{len(frame)} runs for the design's {len(design.frame)} (cut short?)"
+    elif "status" in frame.columns and frame["status"].isna().any():
+        reason = f"{int(frame['status'].isna().sum())} run(s) without a status (cut short?)"
+    if reason:
+        missing.append(Missing("results", _relative(results.path, root), reason, LAYOUT["results"][2]))
+
+
 def _load_csv(root: Path, piece: str, missing: list[Missing], preferred: Path | None = None) -> TablePiece | None:
     path = _locate(root, piece, missing, preferred)
     if path is None:
@@ -189,6 +249,11 @@ def _load_csv(root: Path, piece: str, missing: list[Missing], preferred: Path | 
     except (OSError, ValueError, pd.errors.ParserError) as exc:
         missing.append(Missing(piece, str(path), f"unreadable CSV: {exc}".splitlines()[0], LAYOUT[piece][2]))
         return None
+    unusable, partial = table_problems(frame, NEEDED_COLUMNS.get(piece, ()))
+    if unusable or partial:
+        missing.append(Missing(piece, _relative(path, root), unusable or partial, LAYOUT[piece][2]))
+        if unusable:
+            return None
     try:
         factors = tuple(read_sidecar(path) or ())
     except Exception:  # a broken sidecar only loses the ranges, not the table
@@ -219,9 +284,11 @@ def load_study(root: str | Path) -> Study:
     if preferred is not None and root.resolve() not in preferred.resolve().parents:
         preferred = None
     results = _load_csv(root, "results", missing, preferred)
+    design = _load_csv(root, "design", missing)
+    _runs_short(root, results, design, missing)
     study = Study(
         root=root,
-        design=_load_csv(root, "design", missing),
+        design=design,
         results=results,
         validation=_load_json(root, "validation", missing),
         run=_load_json(root, "run", missing),

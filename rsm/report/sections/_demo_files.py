@@ -1,12 +1,15 @@
 """The files of the calibrated study and the retention study (scripts/demo.sh steps 7-10), for
 the sections that show them. Each is optional and read tolerantly: an absent or unreadable file
-is a 'Missing:' paragraph naming the command that makes it, like the study's own files."""
+is a 'Missing:' paragraph naming the command that makes it, like the study's own files. A file
+that is there but unusable (unreadable, another command's output, a CSV without rows or without a
+column its sections need) is also listed in the report's missing list (``study.note_missing``),
+as the study's own files are: the calibrated study is optional, a broken file of it is not."""
 from __future__ import annotations
 
 import pandas as pd
 
 from ..blocks import Paragraph
-from ..load import READERS, JsonPiece, absence
+from ..load import READERS, JsonPiece, Missing, absence, command_mismatch, table_problems
 
 _CAL = "results/bao2024_calibrated.toml"
 _POP = "--population rsm/data/bao2024/population_red_fuji_strengths.toml"
@@ -48,9 +51,22 @@ TYPED = {"calibrated_fit": "fit", "retention_fit": "fit", "calibrated_optimise":
          "calibrated_diagnose": "diagnose"}
 
 
+# name -> the columns its sections need (the responses of the runs, the population summary's counts)
+NEEDED = {"calibrated_results": ("force_N", "time_s"), "retention": ("n_picked", "retention_rate"),
+          "retention_postures": ("n_picked", "retention_rate"),
+          "retention_point_to_point": ("n_picked", "retention_rate")}
+
+
 def _missing(name: str, what: str, reason: str) -> list[Paragraph]:
     path, command = FILES[name]
     return [Paragraph(f"Missing: {what} ({path}: {reason}). Make it with `{command}` (scripts/demo.sh).", "missing")]
+
+
+def _broken(study, name: str, what: str, reason: str) -> list[Paragraph]:
+    """A file that is there but unusable: its paragraph, and an entry in the report's missing list."""
+    path, command = FILES[name]
+    study.note_missing(Missing(name, path, reason, command))
+    return _missing(name, what, reason)
 
 
 def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Paragraph]]:
@@ -63,9 +79,12 @@ def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Para
     try:
         data = read_json(path)
     except (OSError, ValueError) as exc:
-        return None, _missing(name, what, f"unreadable: {str(exc).splitlines()[0]}")
+        return None, _broken(study, name, what, f"unreadable: {str(exc).splitlines()[0]}")
     if not isinstance(data, dict):
-        return None, _missing(name, what, "not a JSON object")
+        return None, _broken(study, name, what, "not a JSON object")
+    wrong = command_mismatch(data, FILES[name][1])
+    if wrong:
+        return None, _broken(study, name, what, wrong)
     reader = READERS.get(TYPED.get(name))
     if reader is None:
         return JsonPiece(path, data), []
@@ -73,7 +92,8 @@ def json_piece(study, name: str, what: str) -> tuple[JsonPiece | None, list[Para
     try:
         return JsonPiece(path, data, read(data)), []
     except (KeyError, TypeError, ValueError, AttributeError, IndexError) as exc:
-        return None, _missing(name, what, f"not a {kind} rsm wrote ({type(exc).__name__}: {exc})".splitlines()[0])
+        return None, _broken(study, name, what,
+                             f"not a {kind} rsm wrote ({type(exc).__name__}: {exc})".splitlines()[0])
 
 
 def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragraph]]:
@@ -82,6 +102,10 @@ def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragr
     if not path.is_file():
         return None, _missing(name, what, absence(path))
     try:
-        return pd.read_csv(path), []
+        table = pd.read_csv(path)
     except (OSError, ValueError, pd.errors.ParserError) as exc:
-        return None, _missing(name, what, f"unreadable CSV: {str(exc).splitlines()[0]}")
+        return None, _broken(study, name, what, f"unreadable CSV: {str(exc).splitlines()[0]}")
+    unusable, partial = table_problems(table, NEEDED.get(name, ()))
+    if unusable:
+        return None, _broken(study, name, what, unusable)
+    return table, (_broken(study, name, what, partial) if partial else [])

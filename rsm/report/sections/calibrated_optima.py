@@ -210,6 +210,8 @@ def build(study: ReportStudy) -> Section:
         found.append(piece is not None)
     if not any(found):   # the calibrated study is not in this folder: nothing to set beside Table 10
         return Section("calibrated_optima", "Optima: uncalibrated, calibrated and Table 10", tuple(blocks))
+    # the models table's calibrated rows come from the calibrated fit: say so when it is not usable
+    blocks += json_piece(study, "calibrated_fit", "the calibrated fit (its rows of the models table)")[1]
     for fn, what in ((optima_table, "optima table"), (points_table, "models at Table 10 and 60°")):
         t = study.safe(fn, study, what=what)
         if t is not None:
