@@ -123,6 +123,8 @@ def test_a_parameter_draws_the_same_whatever_else_is_declared(tmp_path):
     ("[params.a]\ndist = 'scaled'\nof = 'b'\nfactor = 2\n", "does not draw"),
     ("[params.a]\ndist = 'histogram'\nedges = [1, 2]\nweights = [0.5, 0.5]\n", "need 1 weights"),
     ("[popluation]\nname = 'x'\n", "unknown table"),
+    ("[params.a]\ndist = ['normal']\nmean = 1\nsd = 1\n", r"unknown distribution \['normal'\]"),
+    ("[params.a]\ndist = {normal = 1}\nmean = 1\nsd = 1\n", "unknown distribution {'normal': 1}"),
 ])
 def test_bad_population_is_a_one_line_error(tmp_path, text, message):
     with pytest.raises(RsmInputError, match=message) as err:
@@ -244,6 +246,17 @@ def test_a_variant_replaces_the_base_parameter_of_the_same_name(tmp_path):
     pop = _population(tmp_path, '[population]\nextends = "base.toml"\n[params.f]\ndist = "fixed"\nvalue = 2.5\n')
     assert set(pop.names) == set(NAMES)
     assert np.all(draw(pop, seed=0, row=0, n=5)["f"] == 2.5)
+
+
+def test_an_unknown_population_key_or_top_level_value_is_refused_naming_the_known_ones(tmp_path):
+    (tmp_path / "base.toml").write_text(DECLARED)
+    with pytest.raises(RsmInputError, match=r"\[population\] has no key 'extend' \(known: name, source, note, "
+                                            r"extends\)"):
+        _population(tmp_path, '[population]\nextend = "base.toml"\n[params.f]\ndist = "fixed"\nvalue = 2.5\n')
+    with pytest.raises(RsmInputError, match="population must be a \\[population\\] table, not 5"):
+        _population(tmp_path, 'population = 5\n[params.f]\ndist = "fixed"\nvalue = 2.5\n')
+    with pytest.raises(RsmInputError, match="unknown table 'name'"):
+        _population(tmp_path, 'name = "x"\n[params.f]\ndist = "fixed"\nvalue = 2.5\n')
 
 
 @pytest.mark.parametrize("text, message", [

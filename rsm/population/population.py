@@ -1,6 +1,7 @@
 """A population file and the apples drawn from it.
 
-A population TOML has an optional ``[population]`` table (``name``, ``source``) and one table
+A population TOML has an optional ``[population]`` table (``name``, ``source``, ``note``, ``extends``;
+any other key is refused) and one table
 ``[params.NAME]`` per solver parameter it varies, with ``dist = KIND`` and that kind's fields
 (``rsm.population.distributions``); ``source`` and ``note`` are free text. Parameters it does not
 name keep their value (the solver's default or ``--param``). ``[population] extends = "BASE.toml"``
@@ -77,8 +78,28 @@ def read_population(path, known_params) -> Population:
         if name not in known:
             raise RsmInputError(f"{where}: the solver has no parameter {name!r}")
         dists[name] = distributions.make(spec, where)
-    name = head.get("name", path.stem) if isinstance(head, dict) else path.stem
+    name = head.get("name", path.stem)
     return Population(str(name), str(path), _order(dists, f"population {path}"))
+
+
+TOP_TABLES = ("population", "params")
+HEAD_KEYS = ("name", "source", "note", "extends")   # of [population]
+
+
+def _head(data: dict, path: Path) -> dict:
+    """The file's [population] table, checked: a misspelt key (``extend``) would be ignored, and
+    the base population it meant silently dropped, so an unknown name is refused like a table's."""
+    unknown = sorted(set(data) - set(TOP_TABLES))
+    if unknown:
+        raise RsmInputError(f"population {path}: unknown table {unknown[0]!r} (expected {', '.join(TOP_TABLES)})")
+    head = data.get("population", {})
+    if not isinstance(head, dict):
+        raise RsmInputError(f"population {path}: population must be a [population] table, not {head!r}")
+    unknown = sorted(set(head) - set(HEAD_KEYS))
+    if unknown:
+        raise RsmInputError(f"population {path}: [population] has no key {unknown[0]!r} "
+                            f"(known: {', '.join(HEAD_KEYS)})")
+    return head
 
 
 def _read_specs(path: Path, chain: tuple) -> tuple:
@@ -93,11 +114,8 @@ def _read_specs(path: Path, chain: tuple) -> tuple:
         raise RsmInputError(f"cannot read population {path}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise RsmInputError(f"population {path} is not valid TOML: {str(exc).splitlines()[0]}") from None
-    unknown = sorted(set(data) - {"population", "params"})
-    if unknown:
-        raise RsmInputError(f"population {path}: unknown table {unknown[0]!r} (expected population, params)")
-    head = data.get("population", {})
-    base = head.get("extends") if isinstance(head, dict) else None
+    head = _head(data, path)
+    base = head.get("extends")
     specs = {}
     if base is not None:
         if not isinstance(base, str) or not base:

@@ -75,7 +75,7 @@ def make(spec: dict, where: str) -> Distribution:
     if not isinstance(spec, dict):
         raise RsmInputError(f"{where} must be a table with dist = one of {', '.join(sorted(KINDS))}")
     kind = spec.get("dist")
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:   # a list or table is not hashable: test the type first
         raise RsmInputError(f"{where}: unknown distribution {kind!r} (known: {', '.join(sorted(KINDS))})")
     module = KINDS[kind]
     allowed = set(module.FIELDS) | set(getattr(module, "OPTIONAL", ())) | {"dist", *COMMENT_KEYS}
