@@ -144,3 +144,10 @@ def test_a_parameter_files_value_yields_to_the_populations_draws(files, tmp_path
     assert rsm_pop(design, pop, out, "--params", params) == 0
     strengths = {json.loads(r["params_json"])["strength_N"] for r in store_rows(tmp_path / "runs.sqlite")}
     assert len(strengths) == 18 and 99.0 not in strengths
+
+
+def test_run_help_says_the_population_replaces_the_params_and_setup_values_it_draws(capsys):
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    help_text = " ".join(capsys.readouterr().out.split())
+    assert "its draws replace the --params/--setup values of the parameters it draws" in help_text

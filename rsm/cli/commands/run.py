@@ -82,7 +82,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_force_option(parser, "an existing -o that is not an rsm run result")
     add_json_option(parser)
     parser.add_argument("--population", metavar="FILE.toml",
-                        help="draw --samples apples per design row from this population file and report retention")
+                        help="draw --samples apples per design row from this population file and report retention; "
+                             "its draws replace the --params/--setup values of the parameters it draws "
+                             "(a --param of a drawn name is refused)")
     parser.add_argument("--samples", type=int, metavar="N", help="apples per design row with --population (default 200)")
     parser.add_argument("--seed", type=int, metavar="S", help="seed of the population's draws (default 0)")
     parser.add_argument("--solver", default=DEFAULT_SOLVER, metavar="MODULE:FUNCTION",
