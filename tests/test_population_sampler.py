@@ -87,6 +87,17 @@ def test_a_histogram_draws_its_class_shares_uniformly_within_each_class(tmp_path
     assert stats.kstest(inner, stats.uniform(15, 10).cdf).pvalue > 1e-3
 
 
+def test_histogram_weights_whose_sum_overflows_draw_as_their_ratios_without_a_warning(tmp_path, recwarn):
+    huge = _population(tmp_path, "[params.e]\ndist = 'histogram'\nedges = [1, 2, 3]\nweights = [1e308, 1e308]\n")
+    even = _population(tmp_path, "[params.e]\ndist = 'histogram'\nedges = [1, 2, 3]\nweights = [1, 1]\n")
+    assert np.array_equal(draw(huge, seed=7, row=0, n=200)["e"], draw(even, seed=7, row=0, n=200)["e"])
+    assert dict(huge.params)["e"].mean == pytest.approx(2.0)
+    far = _population(tmp_path, "[params.e]\ndist = 'histogram'\nedges = [1e300, 1.5e300, 2e300]\nweights = [1, 1]\n")
+    assert dict(far.params)["e"].mean == pytest.approx(1.5e300)
+    assert dict(far.params)["e"].sd == pytest.approx(1e300 / math.sqrt(12))
+    assert not recwarn.list
+
+
 def test_fixed_is_constant_and_scaled_follows_its_parameter(tmp_path):
     d = draw(_population(tmp_path), seed=7, row=0, n=100)
     assert np.all(d["f"] == 1.25)
@@ -124,6 +135,10 @@ def test_a_parameter_draws_the_same_whatever_else_is_declared(tmp_path):
     ("[params.a]\ndist = 'histogram'\nedges = [1, 2]\nweights = [0.5, 0.5]\n", "need 1 weights"),
     ("[popluation]\nname = 'x'\n", "unknown table"),
     ("[params.a]\ndist = ['normal']\nmean = 1\nsd = 1\n", r"unknown distribution \['normal'\]"),
+    ("[params.a]\ndist = 'fixed'\nvalue = 1" + "0" * 400 + "\n", r"value = 1000000000\S*\.\.\. is not a finite number"),
+    ("[params.a]\ndist = 'histogram'\nedges = [1, 1" + "0" * 400 + "]\nweights = [1]\n",
+     "edges must be a list of finite numbers"),
+    ("[params.a]\ndist = 'histogram'\nedges = [-1e308, 1e308]\nweights = [1]\n", "wider than a float holds"),
     ("[params.a]\ndist = {normal = 1}\nmean = 1\nsd = 1\n", "unknown distribution {'normal': 1}"),
 ])
 def test_bad_population_is_a_one_line_error(tmp_path, text, message):

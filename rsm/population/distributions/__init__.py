@@ -56,11 +56,29 @@ def with_libm(func: Callable, values) -> np.ndarray:
     return np.fromiter(map(func, values.ravel().tolist()), float, count=values.size).reshape(values.shape)
 
 
+def finite(value) -> float | None:
+    """``value`` as a finite float, or None: not a number, a bool, inf/nan, or an int too large
+    for a float (TOML integers are unbounded: ``float(10**400)`` raises OverflowError)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        value = float(value)
+    except OverflowError:
+        return None
+    return value if math.isfinite(value) else None
+
+
 def number(spec: dict, key: str, where: str) -> float:
-    value = spec.get(key)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise RsmInputError(f"{where}: {key} = {value!r} is not a finite number")
-    return float(value)
+    value = finite(spec.get(key))
+    if value is None:
+        raise RsmInputError(f"{where}: {key} = {_shown(spec.get(key))} is not a finite number")
+    return value
+
+
+def _shown(value, limit: int = 40) -> str:
+    """repr of a value, cut to ``limit`` characters (a 400-digit integer stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def positive(spec: dict, key: str, where: str) -> float:
