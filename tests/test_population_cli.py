@@ -151,3 +151,21 @@ def test_run_help_says_the_population_replaces_the_params_and_setup_values_it_dr
         main(["run", "--help"])
     help_text = " ".join(capsys.readouterr().out.split())
     assert "its draws replace the --params/--setup values of the parameters it draws" in help_text
+
+
+@pytest.mark.parametrize("samples, message", [
+    ("33334", "--samples 33,334 x 3 design rows would be 100,002 runs; at most 100,000 are solved"),
+    ("99999999999999999999", "would be 3e+20 runs; at most 100,000 are solved"),
+])
+def test_samples_times_design_rows_beyond_the_design_run_limit_is_refused_before_any_draw(
+        files, tmp_path, capsys, monkeypatch, samples, message):
+    import rsm.population.study as study
+
+    def no_draw(*args):
+        raise AssertionError("drew apples")
+    monkeypatch.setattr(study, "sample_apples", no_draw)
+    design, pop = files
+    assert rsm_pop(design, pop, tmp_path / "r.csv", samples=samples) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["design.csv", "pop.toml"]

@@ -7,6 +7,7 @@ import io
 import math
 from dataclasses import dataclass
 
+from ..designs.pydoe_backend import MAX_DESIGN_RUNS
 from ..errors import RsmInputError
 from ..runs.campaign import CampaignSummary, run_campaign
 from ..runs.design import DesignFile
@@ -25,6 +26,18 @@ class PopulationRuns:
     summaries: tuple               # per design row: summarise_point(...)
 
 
+def check_total_runs(design: DesignFile, samples: int) -> None:
+    """One-line RsmInputError when the apples (design rows x samples) would be more runs than a
+    design may have: the same bound, so a population cannot bypass it, and checked before any
+    draw (``--samples 100000000`` tried to allocate every apple's parameters at once)."""
+    rows = len(design.inputs)
+    total = rows * samples
+    if total > MAX_DESIGN_RUNS:
+        shown = f"{total:,}" if total < 10**15 else f"{float(total):.3g}"
+        raise RsmInputError(f"--samples {samples:,} x {rows} design rows would be {shown} runs; "
+                            f"at most {MAX_DESIGN_RUNS:,} are solved")
+
+
 def apple_params(population: Population, design: DesignFile, samples: int, seed: int, overrides: dict, loader,
                  explicit=None):
     """Per design row, its apples; and per apple (row-major) the campaign's (overrides, params).
@@ -37,6 +50,7 @@ def apple_params(population: Population, design: DesignFile, samples: int, seed:
     clash = sorted(set(overrides if explicit is None else explicit) & set(population.names))
     if clash:
         raise RsmInputError(f"--param {clash[0]} is also drawn by the population {population.path}")
+    check_total_runs(design, samples)
     apples, row_params = [], []
     for i in range(len(design.inputs)):
         drawn = sample_apples(population, seed, i, samples)
