@@ -128,3 +128,30 @@ def test_dask_info_logs_and_their_tracebacks_stay_off_the_terminal_until_the_loc
     assert "while running" not in done.stderr
     assert "Batched Comm Closed" not in done.stderr and "Traceback" not in done.stderr
     assert "after shutdown" in done.stderr  # Dask's logging is put back as it was
+
+
+@pytest.mark.parametrize("option, value, bound", [
+    ("--workers", "10000", "256"), ("--dask-local", "10000", "256"), ("--retries", "1000000000", "100"),
+])
+def test_workers_dask_local_and_retries_beyond_their_bound_are_refused_before_anything_starts(
+        tmp_path, capsys, option, value, bound):
+    design = write_design(tmp_path / "d.csv", grid_rows(2))
+    with pytest.raises(SystemExit) as stop:
+        main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", FAKE, option, value])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err.startswith(f"rsm run: error: argument {option}: {value!r} must be at most {bound} (")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]
+
+
+def test_an_executor_never_starts_more_local_workers_than_the_campaign_has_runs(monkeypatch):
+    from rsm.runs import executors
+
+    assert executors.make_executor(workers=8, runs=3).describe() == {"kind": "local-pool", "workers": 3}
+    assert executors.make_executor(workers=8, runs=1).describe() == {"kind": "serial", "workers": 1}
+    asked = {}
+    monkeypatch.setattr(executors, "DaskExecutor", lambda **kw: asked.update(kw))
+    executors.make_executor(dask_local=200, runs=5)
+    assert asked == {"local_workers": 5}
+    with pytest.raises(executors.RsmInputError, match="--workers must be from 1 to 256"):
+        executors.make_executor(workers=257, runs=3)

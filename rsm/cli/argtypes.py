@@ -19,8 +19,9 @@ def number(accept, requirement: str):
     return parse
 
 
-def whole(minimum: int, requirement: str | None = None):
-    """An int of at least ``minimum``; else "'TEXT' must be at least MINIMUM" (or REQUIREMENT)."""
+def whole(minimum: int, requirement: str | None = None, maximum: int | None = None, why: str = ""):
+    """An int of at least ``minimum`` (and at most ``maximum``); else "'TEXT' must be at least
+    MINIMUM" (or REQUIREMENT), or "'TEXT' must be at most MAXIMUM (WHY)"."""
     requirement = requirement or f"be at least {minimum}"
 
     def parse(text: str) -> int:
@@ -30,6 +31,8 @@ def whole(minimum: int, requirement: str | None = None):
             raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
         if value < minimum:
             raise argparse.ArgumentTypeError(f"{text!r} must {requirement}")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be at most {maximum:,}" + (f" ({why})" if why else ""))
         return value
     return parse
 

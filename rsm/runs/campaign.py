@@ -23,6 +23,9 @@ from .store import LEASE_S, REUSABLE, RETRYABLE, RunMeta, RunStore
 from .task import execute, make_task
 
 KNOWN_STATUSES = tuple(STATUSES) + ("timeout",)
+# --retries: the solver is deterministic, so a retry helps only a lost worker or a timeout on a
+# loaded machine, and each may take the whole --timeout-s; --retries 1000000000 retried for good.
+MAX_RETRIES = 100
 HEARTBEAT_S = 10.0
 POLL_S = 0.5
 

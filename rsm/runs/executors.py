@@ -32,6 +32,13 @@ from . import host
 
 CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long to wait for the scheduler to answer
 
+# --workers / --dask-local: each worker drives its own solver host process (~190 MB: 36 hosts took
+# 6.9 GB), and a LocalCluster starts all its workers before the first run; more than this is a
+# typing error on any machine this runs on (--workers 10000 started a host per run, --dask-local
+# 10000 never finished starting).
+MAX_WORKERS = 256
+WORKERS_WHY = "each worker drives a solver process of ~190 MB"
+
 # Dask's monitors, tuned for a LocalCluster whose tasks wait minutes on a solver process: the
 # statistical profiler samples every worker thread 100 times a second and the event-loop, memory
 # and system monitors tick every 20-500 ms; none of it is needed to dispatch solver runs.
@@ -73,10 +80,14 @@ class SerialExecutor:
         return {"kind": "serial", "workers": 1}
 
 
+def check_workers(option: str, n: int) -> None:
+    if not 1 <= n <= MAX_WORKERS:
+        raise RsmInputError(f"{option} must be from 1 to {MAX_WORKERS} ({WORKERS_WHY}), got {n}")
+
+
 class LocalPoolExecutor:
     def __init__(self, workers: int):
-        if workers < 1:
-            raise RsmInputError(f"--workers must be at least 1, got {workers}")
+        check_workers("--workers", workers)
         self.slots = self.window = workers
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rsm-run")
 
@@ -101,8 +112,8 @@ class DaskExecutor:
         except ImportError:  # pragma: no cover - dask[distributed] is a dependency
             raise RsmInputError("Dask distributed is not installed (pip install 'dask[distributed]')") from None
 
-        if local_workers is not None and local_workers < 1:
-            raise RsmInputError(f"--dask-local must be at least 1, got {local_workers}")
+        if local_workers is not None:
+            check_workers("--dask-local", local_workers)
         self._cluster = None
         self.address = scheduler
         # Dask logs routine events at INFO, some with a traceback (a comm closing while the
@@ -164,11 +175,20 @@ class DaskExecutor:
         return {"kind": kind, "workers": self.workers, "threads": self.slots, "scheduler": self.address}
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None):
-    """The executor the options ask for (default: a local pool with one worker per core)."""
-    if scheduler is not None or dask_local is not None:
-        return DaskExecutor(scheduler=scheduler, local_workers=dask_local)
+def make_executor(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
+                  runs: int | None = None):
+    """The executor the options ask for (default: a local pool with one worker per core); with
+    ``runs`` (how many runs the campaign has), never more local workers than that: an idle
+    worker is a thread (and for Dask a worker started up front) that can only cost."""
+    def fewer(n: int) -> int:
+        return n if runs is None else max(1, min(n, runs))
+
+    if dask_local is not None:
+        check_workers("--dask-local", dask_local)
+        return DaskExecutor(local_workers=fewer(dask_local))
+    if scheduler is not None:
+        return DaskExecutor(scheduler=scheduler)
     workers = default_workers() if workers is None else workers
-    if workers < 1:
-        raise RsmInputError(f"--workers must be at least 1, got {workers}")
+    check_workers("--workers", workers)
+    workers = fewer(workers)
     return SerialExecutor() if workers == 1 else LocalPoolExecutor(workers)

@@ -38,6 +38,11 @@ _fraction = number(lambda v: 0 < v <= 1, "be a fraction in (0, 1] (0.05 for 5%)"
 _count = whole(1)
 
 
+def _workers(text: str) -> int:
+    from ...runs.executors import MAX_WORKERS, WORKERS_WHY
+    return whole(1, maximum=MAX_WORKERS, why=WORKERS_WHY)(text)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
@@ -49,9 +54,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="candidate effects: all registered (auto, default) or a comma-separated list")
     parser.add_argument("--fidelity", choices=FIDELITIES, default="coarse", help="solver fidelity (default coarse)")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_count, metavar="N", help="local solver processes (default 1)")
+    where.add_argument("--workers", type=_workers, metavar="N", help="local solver processes (default 1)")
     where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786")
-    where.add_argument("--dask-local", type=_count, metavar="N", help="a Dask LocalCluster of N one-thread workers")
+    where.add_argument("--dask-local", type=_workers, metavar="N", help="a Dask LocalCluster of N one-thread workers")
     parser.add_argument("--store", metavar="PATH", default="calibrate.sqlite",
                         help="SQLite result store of the solves (default calibrate.sqlite)")
     parser.add_argument("--params", metavar="FILE.toml", help="starting parameters (format of solver/params.toml)")

@@ -54,18 +54,22 @@ def _timeout(text: str) -> float | None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
+    from ...runs.campaign import MAX_RETRIES
+    from ...runs.executors import MAX_WORKERS, WORKERS_WHY
     from ...runs.solvers import DEFAULT_SOLVER
     from ..params_options import add_params_options
+
+    workers = whole(1, maximum=MAX_WORKERS, why=WORKERS_WHY)
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: one column per solver input (this project's "
                         "solver: angle_deg, pull_mm_s, twist_rad_s), and optionally run and block")
     add_output_option(parser, "results CSV to write", required=True, metavar="RESULTS.csv")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=whole(1), metavar="N",
+    where.add_argument("--workers", type=workers, metavar="N",
                        help="local solver processes (default: one per core); 1 = serial, one run at a time")
     where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler to use, e.g. tcp://HOST:8786")
-    where.add_argument("--dask-local", type=whole(1), metavar="N",
+    where.add_argument("--dask-local", type=workers, metavar="N",
                        help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
     add_params_options(parser)
@@ -75,8 +79,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop a run after T seconds of solving and record it as timeout (all executors; "
                              f"default {DEFAULT_TIMEOUT_S:g}; none: no limit)")
-    parser.add_argument("--retries", type=whole(0), default=0, metavar="K",
-                        help="attempt failed or timed-out runs up to K more times in this command (default 0); "
+    parser.add_argument("--retries", type=whole(0, maximum=MAX_RETRIES, why="a solve is deterministic"), default=0,
+                        metavar="K",
+                        help=f"attempt failed or timed-out runs up to K (at most {MAX_RETRIES}) more times in this "
+                             "command (default 0); "
                              "a rerun of the command attempts them again anyway")
     parser.add_argument("--allow-failures", action="store_true", help="exit 0 even if some runs failed")
     add_force_option(parser, "an existing -o that is not an rsm run result")
@@ -178,7 +184,9 @@ def run(args) -> int:
                             timeout_s=args.timeout_s, retries=args.retries)
     store = RunStore(store_path)
     try:
-        executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local)
+        runs = len(design.inputs) * (1 if population is None else pop_args[1])
+        executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local,
+                                 runs=runs)
         described = executor.describe()
         with CampaignProgress("rsm run") as progress:
             if population is None:
