@@ -22,6 +22,9 @@ def write(path, text):
     (["--relative-noise", "5"], "must be a fraction in (0, 1] (0.05 for 5%)"),   # 5 meant as 5 %
     (["--design-setup", "claw", "--params-out", "p.toml"], "no such setup"),
     (["--design-setup", "chuck"], "--design-setup needs --params-out"),
+    (["--scheduler", "not-a-url"], "--scheduler 'not-a-url' is not a Dask scheduler address"),
+    (["--workers", "10000"], "'10000' must be at most 256"),
+    (["--dask-local", "10000"], "'10000' must be at most 256"),
 ])
 def test_bad_options_are_one_line_and_exit_2_before_any_solve(tmp_path, rsm_cli, extra, message):
     done = rsm_cli("calibrate", MEASURED, "--store", tmp_path / "s.sqlite", *extra, cwd=tmp_path)

@@ -40,7 +40,75 @@ def test_a_dask_scheduler_address_that_does_not_answer_is_a_one_line_error(tmp_p
                  "--scheduler", "tcp://127.0.0.1:9"])
     assert code == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith("rsm run: error: cannot connect to Dask scheduler") and "\n" not in err
+    assert err.startswith("rsm run: error: could not connect to the Dask scheduler at tcp://127.0.0.1:9: ")
+    assert "\n" not in err and not (tmp_path / "runs.sqlite").exists()
+
+
+@pytest.mark.parametrize("address, message", [
+    ("not-a-url", "missing port number"), ("http://host:8786", "unknown address scheme 'http'"),
+    ("tcp://host", "missing port number"), ("tcp://host:99999", "PORT must be 1 to 65535"),
+])
+def test_a_scheduler_address_of_the_wrong_form_is_refused_before_the_store_is_created(
+        tmp_path, capsys, address, message):
+    design = write_design(tmp_path / "d.csv", grid_rows(2))
+    code = main(["run", str(design), "-o", str(tmp_path / "lo.csv"), "--store", str(tmp_path / "lo.sqlite"),
+                 "--solver", FAKE, "--scheduler", address])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"rsm run: error: --scheduler {address!r} is not a Dask scheduler address")
+    assert message in err and "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]
+
+
+@pytest.fixture
+def not_dask_server():
+    """A TCP server on 127.0.0.1 that accepts, then sends REPLY (b"": never answers)."""
+    import socket
+    import threading
+
+    servers = []
+
+    def start(reply: bytes) -> str:
+        sock = socket.socket()
+        sock.bind(("127.0.0.1", 0))
+        sock.listen(5)
+        servers.append(sock)
+
+        def serve():
+            conns = []
+            while True:
+                try:
+                    conn, _ = sock.accept()
+                except OSError:
+                    return
+                conns.append(conn)
+                if reply:
+                    conn.sendall(reply)
+        threading.Thread(target=serve, daemon=True).start()
+        return f"tcp://127.0.0.1:{sock.getsockname()[1]}"
+    yield start
+    for sock in servers:
+        sock.close()
+
+
+@pytest.mark.parametrize("reply, reason", [
+    (b"", "no answer within 1 s"),
+    (b"HTTP/1.0 400 Bad Request\r\n\r\n", "its reply is not Dask's protocol (MemoryError: Unable to allocate"),
+])
+def test_a_server_that_never_answers_or_is_not_dask_is_one_line_within_the_connect_timeout(
+        tmp_path, capsys, monkeypatch, not_dask_server, reply, reason):
+    import time
+
+    monkeypatch.setattr("rsm.runs.executors.CONNECT_TIMEOUT_S", 1.0)
+    address = not_dask_server(reply)
+    design = write_design(tmp_path / "d.csv", grid_rows(2))
+    start = time.monotonic()
+    code = main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", FAKE, "--scheduler", address])
+    assert code == 2 and time.monotonic() - start < 8
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"rsm run: error: could not connect to the Dask scheduler at {address}: {reason}")
+    assert "\n" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]
 
 
 def _real_solver_available() -> bool:

@@ -25,12 +25,13 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
 from ..errors import RsmInputError
 from . import host
 
-CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long to wait for the scheduler to answer
+CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long connecting and Dask's handshake may take in all
 
 # --workers / --dask-local: each worker drives its own solver host process (~190 MB: 36 hosts took
 # 6.9 GB), and a LocalCluster starts all its workers before the first run; more than this is a
@@ -78,6 +79,71 @@ class SerialExecutor:
 
     def describe(self) -> dict:
         return {"kind": "serial", "workers": 1}
+
+
+def check_scheduler_address(address: str) -> None:
+    """One-line RsmInputError unless ``address`` has the form Dask connects to (``tcp://HOST:PORT``
+    or another scheme Dask knows, or ``HOST:PORT``); checked before the store is created, so a
+    refused command leaves nothing behind. ``inproc://`` names a scheduler inside one process."""
+    from distributed.comm import registry
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme == "inproc":
+            raise ValueError("an inproc:// scheduler lives inside another process")
+        registry.get_backend(scheme)
+        host_name, port = parse_host_port(location)
+        if not host_name or not 0 < port < 65536:
+            raise ValueError("HOST must not be empty and PORT must be 1 to 65535")
+    except (ValueError, TypeError) as exc:
+        raise RsmInputError(f"--scheduler {address!r} is not a Dask scheduler address such as tcp://HOST:8786: "
+                            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """Why a connection failed, in one line; an error that is not the network's means the server
+    answered something other than Dask (its bytes read as a frame length: 'Unable to allocate 3 EiB')."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, (OSError, TimeoutError)):
+        return text or type(exc).__name__
+    return f"its reply is not Dask's protocol ({type(exc).__name__}: {text})" if text else \
+        f"its reply is not Dask's protocol ({type(exc).__name__})"
+
+
+def connect_client(address: str, timeout_s: float):
+    """A Dask ``Client`` of the scheduler at ``address``, connected within ``timeout_s`` in all.
+
+    Why a thread: Client's own timeout covers opening the connection, not every step of Dask's
+    handshake, so a server that accepts and never answers hung the command for good; the thread is
+    abandoned after ``timeout_s`` (a daemon, it does not keep the process alive; a client it makes
+    later is closed). Whatever Client raises (a server speaking HTTP made it try to allocate
+    3 EiB) is one line: could not connect ..."""
+    from distributed import Client
+
+    done, lock, box = threading.Event(), threading.Lock(), {}
+
+    def connect():
+        try:
+            client = Client(address, timeout=f"{timeout_s}s")
+        except BaseException as exc:       # MemoryError included: the reply was not Dask's
+            box["error"] = exc
+        else:
+            with lock:
+                abandoned = box.setdefault("client", client) is not client
+            if abandoned:
+                client.close()
+        finally:
+            done.set()
+
+    threading.Thread(target=connect, name="rsm-dask-connect", daemon=True).start()
+    done.wait(timeout_s)
+    with lock:
+        client = box.setdefault("client", None)   # from here on, a late client is closed by the thread
+    if client is not None:
+        return client
+    reason = _reason(box["error"]) if "error" in box else f"no answer within {timeout_s:g} s"
+    raise RsmInputError(f"could not connect to the Dask scheduler at {address}: {reason}")
 
 
 def check_workers(option: str, n: int) -> None:
@@ -141,10 +207,8 @@ class DaskExecutor:
                 self._client = Client(self._cluster)
             self.address = self._cluster.scheduler_address
         else:
-            try:
-                self._client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise RsmInputError(f"cannot connect to Dask scheduler {scheduler}: {exc}") from None
+            check_scheduler_address(scheduler)
+            self._client = connect_client(scheduler, CONNECT_TIMEOUT_S)
         # pure=False: a retried run must be computed again, not served from Dask's cache.
         self._executor = self._client.get_executor(pure=False)
         workers = self._client.scheduler_info().get("workers", {})

@@ -128,11 +128,13 @@ def run(args) -> int:
     from ...calibrate.report import markdown, plot_residuals
     from ...calibrate.solver_backend import SolverPredictor
     from ...runs import RunStore
-    from ...runs.executors import make_executor
+    from ...runs.executors import check_scheduler_address, make_executor
     from ...runs.paramfiles import params_toml, read_params_file, resolve_setup
     from ...runs.solvers import build_params, resolve_solver, solver_defaults
 
     # Everything that can be wrong with the input is checked before any solve.
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     ref = resolve_solver(args.solver)
     defaults = solver_defaults(ref)
     base = read_params_file(args.params, defaults) if args.params else {}

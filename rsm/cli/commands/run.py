@@ -151,12 +151,14 @@ def files(args):
 def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
-    from ...runs.executors import make_executor
+    from ...runs.executors import check_scheduler_address, make_executor
     from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
     from ..params_options import base_overrides
 
     # Everything that can be wrong with the input is checked before any run starts.
     pop_args = _population_args(args)
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     ref = resolve_solver(args.solver)
     base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
@@ -182,11 +184,15 @@ def run(args) -> int:
 
     config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity=args.fidelity,
                             timeout_s=args.timeout_s, retries=args.retries)
-    store = RunStore(store_path)
+    # The executor before the store: a scheduler that cannot be reached leaves no store behind.
+    runs = len(design.inputs) * (1 if population is None else pop_args[1])
+    executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local, runs=runs)
     try:
-        runs = len(design.inputs) * (1 if population is None else pop_args[1])
-        executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local,
-                                 runs=runs)
+        store = RunStore(store_path)
+    except BaseException:
+        executor.shutdown(cancel=True)
+        raise
+    try:
         described = executor.describe()
         with CampaignProgress("rsm run") as progress:
             if population is None:
