@@ -25,12 +25,20 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
 from ..errors import RsmInputError
 from . import host
 
-CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long to wait for the scheduler to answer
+CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long connecting and Dask's handshake may take in all
+
+# --workers / --dask-local: each worker drives its own solver host process (~190 MB: 36 hosts took
+# 6.9 GB), and a LocalCluster starts all its workers before the first run; more than this is a
+# typing error on any machine this runs on (--workers 10000 started a host per run, --dask-local
+# 10000 never finished starting).
+MAX_WORKERS = 256
+WORKERS_WHY = "each worker drives a solver process of ~190 MB"
 
 # Dask's monitors, tuned for a LocalCluster whose tasks wait minutes on a solver process: the
 # statistical profiler samples every worker thread 100 times a second and the event-loop, memory
@@ -73,10 +81,79 @@ class SerialExecutor:
         return {"kind": "serial", "workers": 1}
 
 
+def check_scheduler_address(address: str) -> None:
+    """One-line RsmInputError unless ``address`` has the form Dask connects to (``tcp://HOST:PORT``
+    or another scheme Dask knows, or ``HOST:PORT``); checked before the store is created, so a
+    refused command leaves nothing behind. ``inproc://`` names a scheduler inside one process."""
+    from distributed.comm import registry
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme == "inproc":
+            raise ValueError("an inproc:// scheduler lives inside another process")
+        registry.get_backend(scheme)
+        host_name, port = parse_host_port(location)
+        if not host_name or not 0 < port < 65536:
+            raise ValueError("HOST must not be empty and PORT must be 1 to 65535")
+    except (ValueError, TypeError) as exc:
+        raise RsmInputError(f"--scheduler {address!r} is not a Dask scheduler address such as tcp://HOST:8786: "
+                            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+
+
+def _reason(exc: BaseException) -> str:
+    """Why a connection failed, in one line; an error that is not the network's means the server
+    answered something other than Dask (its bytes read as a frame length: 'Unable to allocate 3 EiB')."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+    if isinstance(exc, (OSError, TimeoutError)):
+        return text or type(exc).__name__
+    return f"its reply is not Dask's protocol ({type(exc).__name__}: {text})" if text else \
+        f"its reply is not Dask's protocol ({type(exc).__name__})"
+
+
+def connect_client(address: str, timeout_s: float):
+    """A Dask ``Client`` of the scheduler at ``address``, connected within ``timeout_s`` in all.
+
+    Why a thread: Client's own timeout covers opening the connection, not every step of Dask's
+    handshake, so a server that accepts and never answers hung the command for good; the thread is
+    abandoned after ``timeout_s`` (a daemon, it does not keep the process alive; a client it makes
+    later is closed). Whatever Client raises (a server speaking HTTP made it try to allocate
+    3 EiB) is one line: could not connect ..."""
+    from distributed import Client
+
+    done, lock, box = threading.Event(), threading.Lock(), {}
+
+    def connect():
+        try:
+            client = Client(address, timeout=f"{timeout_s}s")
+        except BaseException as exc:       # MemoryError included: the reply was not Dask's
+            box["error"] = exc
+        else:
+            with lock:
+                abandoned = box.setdefault("client", client) is not client
+            if abandoned:
+                client.close()
+        finally:
+            done.set()
+
+    threading.Thread(target=connect, name="rsm-dask-connect", daemon=True).start()
+    done.wait(timeout_s)
+    with lock:
+        client = box.setdefault("client", None)   # from here on, a late client is closed by the thread
+    if client is not None:
+        return client
+    reason = _reason(box["error"]) if "error" in box else f"no answer within {timeout_s:g} s"
+    raise RsmInputError(f"could not connect to the Dask scheduler at {address}: {reason}")
+
+
+def check_workers(option: str, n: int) -> None:
+    if not 1 <= n <= MAX_WORKERS:
+        raise RsmInputError(f"{option} must be from 1 to {MAX_WORKERS} ({WORKERS_WHY}), got {n}")
+
+
 class LocalPoolExecutor:
     def __init__(self, workers: int):
-        if workers < 1:
-            raise RsmInputError(f"--workers must be at least 1, got {workers}")
+        check_workers("--workers", workers)
         self.slots = self.window = workers
         self._pool = ThreadPoolExecutor(max_workers=workers, thread_name_prefix="rsm-run")
 
@@ -101,8 +178,8 @@ class DaskExecutor:
         except ImportError:  # pragma: no cover - dask[distributed] is a dependency
             raise RsmInputError("Dask distributed is not installed (pip install 'dask[distributed]')") from None
 
-        if local_workers is not None and local_workers < 1:
-            raise RsmInputError(f"--dask-local must be at least 1, got {local_workers}")
+        if local_workers is not None:
+            check_workers("--dask-local", local_workers)
         self._cluster = None
         self.address = scheduler
         # Dask logs routine events at INFO, some with a traceback (a comm closing while the
@@ -130,10 +207,8 @@ class DaskExecutor:
                 self._client = Client(self._cluster)
             self.address = self._cluster.scheduler_address
         else:
-            try:
-                self._client = Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise RsmInputError(f"cannot connect to Dask scheduler {scheduler}: {exc}") from None
+            check_scheduler_address(scheduler)
+            self._client = connect_client(scheduler, CONNECT_TIMEOUT_S)
         # pure=False: a retried run must be computed again, not served from Dask's cache.
         self._executor = self._client.get_executor(pure=False)
         workers = self._client.scheduler_info().get("workers", {})
@@ -164,11 +239,20 @@ class DaskExecutor:
         return {"kind": kind, "workers": self.workers, "threads": self.slots, "scheduler": self.address}
 
 
-def make_executor(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None):
-    """The executor the options ask for (default: a local pool with one worker per core)."""
-    if scheduler is not None or dask_local is not None:
-        return DaskExecutor(scheduler=scheduler, local_workers=dask_local)
+def make_executor(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
+                  runs: int | None = None):
+    """The executor the options ask for (default: a local pool with one worker per core); with
+    ``runs`` (how many runs the campaign has), never more local workers than that: an idle
+    worker is a thread (and for Dask a worker started up front) that can only cost."""
+    def fewer(n: int) -> int:
+        return n if runs is None else max(1, min(n, runs))
+
+    if dask_local is not None:
+        check_workers("--dask-local", dask_local)
+        return DaskExecutor(local_workers=fewer(dask_local))
+    if scheduler is not None:
+        return DaskExecutor(scheduler=scheduler)
     workers = default_workers() if workers is None else workers
-    if workers < 1:
-        raise RsmInputError(f"--workers must be at least 1, got {workers}")
+    check_workers("--workers", workers)
+    workers = fewer(workers)
     return SerialExecutor() if workers == 1 else LocalPoolExecutor(workers)

@@ -54,18 +54,22 @@ def _timeout(text: str) -> float | None:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from solver.interface import FIDELITIES
 
+    from ...runs.campaign import MAX_RETRIES
+    from ...runs.executors import MAX_WORKERS, WORKERS_WHY
     from ...runs.solvers import DEFAULT_SOLVER
     from ..params_options import add_params_options
+
+    workers = whole(1, maximum=MAX_WORKERS, why=WORKERS_WHY)
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: one column per solver input (this project's "
                         "solver: angle_deg, pull_mm_s, twist_rad_s), and optionally run and block")
     add_output_option(parser, "results CSV to write", required=True, metavar="RESULTS.csv")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=whole(1), metavar="N",
+    where.add_argument("--workers", type=workers, metavar="N",
                        help="local solver processes (default: one per core); 1 = serial, one run at a time")
     where.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler to use, e.g. tcp://HOST:8786")
-    where.add_argument("--dask-local", type=whole(1), metavar="N",
+    where.add_argument("--dask-local", type=workers, metavar="N",
                        help="start a Dask LocalCluster of N one-thread workers (threads of this process) on 127.0.0.1")
     parser.add_argument("--store", metavar="PATH", help="SQLite result store (default: runs.sqlite beside -o)")
     add_params_options(parser)
@@ -75,14 +79,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop a run after T seconds of solving and record it as timeout (all executors; "
                              f"default {DEFAULT_TIMEOUT_S:g}; none: no limit)")
-    parser.add_argument("--retries", type=whole(0), default=0, metavar="K",
-                        help="attempt failed or timed-out runs up to K more times in this command (default 0); "
+    parser.add_argument("--retries", type=whole(0, maximum=MAX_RETRIES, why="a solve is deterministic"), default=0,
+                        metavar="K",
+                        help=f"attempt failed or timed-out runs up to K (at most {MAX_RETRIES}) more times in this "
+                             "command (default 0); "
                              "a rerun of the command attempts them again anyway")
     parser.add_argument("--allow-failures", action="store_true", help="exit 0 even if some runs failed")
     add_force_option(parser, "an existing -o that is not an rsm run result")
     add_json_option(parser)
     parser.add_argument("--population", metavar="FILE.toml",
-                        help="draw --samples apples per design row from this population file and report retention")
+                        help="draw --samples apples per design row from this population file and report retention; "
+                             "its draws replace the --params/--setup values of the parameters it draws "
+                             "(a --param of a drawn name is refused)")
     parser.add_argument("--samples", type=int, metavar="N", help="apples per design row with --population (default 200)")
     parser.add_argument("--seed", type=int, metavar="S", help="seed of the population's draws (default 0)")
     parser.add_argument("--solver", default=DEFAULT_SOLVER, metavar="MODULE:FUNCTION",
@@ -143,12 +151,14 @@ def files(args):
 def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
-    from ...runs.executors import make_executor
+    from ...runs.executors import check_scheduler_address, make_executor
     from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
     from ..params_options import base_overrides
 
     # Everything that can be wrong with the input is checked before any run starts.
     pop_args = _population_args(args)
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     ref = resolve_solver(args.solver)
     base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
@@ -174,9 +184,15 @@ def run(args) -> int:
 
     config = CampaignConfig(solver=ref, params=params, overrides=overrides, fidelity=args.fidelity,
                             timeout_s=args.timeout_s, retries=args.retries)
-    store = RunStore(store_path)
+    # The executor before the store: a scheduler that cannot be reached leaves no store behind.
+    runs = len(design.inputs) * (1 if population is None else pop_args[1])
+    executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local, runs=runs)
     try:
-        executor = make_executor(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local)
+        store = RunStore(store_path)
+    except BaseException:
+        executor.shutdown(cancel=True)
+        raise
+    try:
         described = executor.describe()
         with CampaignProgress("rsm run") as progress:
             if population is None:
