@@ -135,7 +135,7 @@ def test_a_parameter_draws_the_same_whatever_else_is_declared(tmp_path):
     ("[params.a]\ndist = 'histogram'\nedges = [1, 2]\nweights = [0.5, 0.5]\n", "need 1 weights"),
     ("[popluation]\nname = 'x'\n", "unknown table"),
     ("[params.a]\ndist = ['normal']\nmean = 1\nsd = 1\n", r"unknown distribution \['normal'\]"),
-    ("[params.a]\ndist = 'fixed'\nvalue = 1" + "0" * 400 + "\n", r"value = 1000000000\S*\.\.\. is not a finite number"),
+    ("[params.a]\ndist = 'fixed'\nvalue = 1" + "0" * 400 + "\n", r"value = 1000000000\d*\.\.\. \(401 characters\) is not a finite number"),
     ("[params.a]\ndist = 'histogram'\nedges = [1, 1" + "0" * 400 + "]\nweights = [1]\n",
      "edges must be a list of finite numbers"),
     ("[params.a]\ndist = 'histogram'\nedges = [-1e308, 1e308]\nweights = [1]\n", "wider than a float holds"),

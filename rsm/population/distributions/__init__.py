@@ -12,7 +12,6 @@ ufuncs, so a seed draws the same apples on every x86-64 machine (see ``with_libm
 from __future__ import annotations
 
 import importlib
-import math
 import pkgutil
 from dataclasses import dataclass
 from typing import Callable
@@ -20,6 +19,7 @@ from typing import Callable
 import numpy as np
 
 from ...errors import RsmInputError
+from ...format import brief, is_finite_number
 
 # keys any parameter table may carry for people reading the file
 COMMENT_KEYS = ("source", "note")
@@ -56,29 +56,11 @@ def with_libm(func: Callable, values) -> np.ndarray:
     return np.fromiter(map(func, values.ravel().tolist()), float, count=values.size).reshape(values.shape)
 
 
-def finite(value) -> float | None:
-    """``value`` as a finite float, or None: not a number, a bool, inf/nan, or an int too large
-    for a float (TOML integers are unbounded: ``float(10**400)`` raises OverflowError)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        return None
-    try:
-        value = float(value)
-    except OverflowError:
-        return None
-    return value if math.isfinite(value) else None
-
-
 def number(spec: dict, key: str, where: str) -> float:
-    value = finite(spec.get(key))
-    if value is None:
-        raise RsmInputError(f"{where}: {key} = {_shown(spec.get(key))} is not a finite number")
-    return value
-
-
-def _shown(value, limit: int = 40) -> str:
-    """repr of a value, cut to ``limit`` characters (a 400-digit integer stays one short line)."""
-    text = repr(value)
-    return text if len(text) <= limit else text[:limit] + "..."
+    value = spec.get(key)
+    if not is_finite_number(value):   # TOML integers are unbounded: 10**400 is no float
+        raise RsmInputError(f"{where}: {key} = {brief(value)} is not a finite number")
+    return float(value)
 
 
 def positive(spec: dict, key: str, where: str) -> float:

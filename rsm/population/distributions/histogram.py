@@ -5,7 +5,8 @@ import math
 import numpy as np
 
 from ...errors import RsmInputError
-from . import Distribution, finite
+from ...format import is_finite_number
+from . import Distribution
 
 NAME = "histogram"
 FIELDS = ("edges", "weights")
@@ -13,10 +14,9 @@ FIELDS = ("edges", "weights")
 
 def _numbers(spec, key, where):
     value = spec.get(key)
-    numbers = [finite(v) for v in value] if isinstance(value, list) else []
-    if not numbers or None in numbers:
+    if not isinstance(value, list) or not value or not all(map(is_finite_number, value)):
         raise RsmInputError(f"{where}: {key} must be a list of finite numbers")
-    return np.array(numbers, float)
+    return np.array(value, float)
 
 
 def make(spec, where):
