@@ -107,6 +107,17 @@ def read_json(path: str | Path, what: str = "", max_depth: int = MAX_JSON_DEPTH)
     return parse_json(read_text(path, what), _describe(what, path), max_depth)
 
 
+def recorded_command(data) -> str | None:
+    """The rsm command ('fit', 'diagnose', ...) whose output a parsed JSON document says it is: its
+    provenance ``command`` (the command line as a list, or its text) starts with rsm; else None."""
+    cmd = data.get("command") if isinstance(data, dict) else None
+    if isinstance(cmd, str):
+        cmd = cmd.split()
+    if not isinstance(cmd, list) or len(cmd) < 2 or not all(isinstance(c, str) for c in cmd[:2]):
+        return None
+    return cmd[1] if Path(cmd[0]).name == "rsm" else None
+
+
 def _nonblank_rows(text: str, name: str):
     """The non-blank rows of the CSV ``text``, one at a time; the csv module's own errors (a
     cell over its field limit, a stray quote) become one line naming ``name``."""

@@ -420,3 +420,9 @@ def test_a_semicolon_separated_csv_is_told_to_be_saved_with_commas(tmp_path):
 def test_an_unknown_design_setup_is_named_by_its_own_option(tmp_path):
     _check(tmp_path, ["calibrate", MEASURED, "--design-setup", "nope", "--params-out", tmp_path / "c.toml",
                       "--store", tmp_path / "s.sqlite"], "--design-setup nope: no such setup")
+
+
+def test_a_fit_given_to_augment_is_named_as_the_output_of_rsm_fit(tmp_path):
+    fit = _fit_json(tmp_path)
+    _check(tmp_path, ["augment", fit, "--runs", "4", "-o", tmp_path / "next.csv"],
+           "is not a diagnosis written by 'rsm diagnose --json': it is the output of 'rsm fit'")

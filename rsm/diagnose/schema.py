@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from ..errors import RsmInputError
 from ..fit.schema import _Bad, _kind, _number, _require, check_term
-from ..io import check_unique_columns
+from ..io import check_unique_columns, recorded_command
 
 
 def check_diagnosis_document(doc, name: str) -> None:
@@ -22,6 +22,9 @@ def check_diagnosis_document(doc, name: str) -> None:
     try:
         if not isinstance(doc, dict):
             raise _Bad(f"the file holds {_kind(doc)}, not an object")
+        other = recorded_command(doc)
+        if other not in (None, "diagnose"):   # a fit's JSON read as a diagnosis 'records no data'
+            raise _Bad(f"it is the output of 'rsm {other}'")
         names = _factor_names(doc)
         if names is None:
             return

@@ -23,6 +23,7 @@ from pathlib import Path
 import pandas as pd
 
 from ..factors import Factor, read_sidecar
+from ..io import recorded_command
 from .bao2024 import LAYOUT, RESPONSES
 
 
@@ -154,13 +155,8 @@ def command_mismatch(data: dict, hint: str) -> str | None:
     solution, and the report said so instead of naming the wrong file."""
     words = hint.split()
     want = words[1] if len(words) > 1 and words[0] == "rsm" else None
-    cmd = data.get("command")
-    if isinstance(cmd, str):
-        cmd = cmd.split()
-    if want is None or not isinstance(cmd, list) or len(cmd) < 2 or not all(isinstance(c, str) for c in cmd[:2]):
-        return None
-    got = cmd[1]
-    if Path(cmd[0]).name != "rsm" or got == want:
+    got = recorded_command(data)
+    if want is None or got is None or got == want:
         return None
     return f"written by 'rsm {got}', not by 'rsm {want}'"
 
