@@ -110,3 +110,14 @@ def test_a_calibration_with_the_solver_writes_its_outputs_and_a_rerun_solves_not
     done = rsm_cli("solve", "--angle-deg", 60, "--pull-mm-s", 3, "--twist-rad-s", 2.115, "--fidelity", "coarse",
                    "--params", tmp_path / "cal.toml", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
+
+
+def test_a_scheduler_that_cannot_be_reached_leaves_no_calibration_store(tmp_path, monkeypatch, capsys):
+    from rsm.cli import main
+
+    monkeypatch.setattr("rsm.runs.executors.CONNECT_TIMEOUT_S", 0.5)
+    store = tmp_path / "cal.sqlite"
+    code = main(["calibrate", str(MEASURED), "--scheduler", "tcp://127.0.0.1:1", "--store", str(store)])
+    assert code == 2
+    assert capsys.readouterr().err.startswith("rsm calibrate: error: could not connect to the Dask scheduler")
+    assert not store.exists()

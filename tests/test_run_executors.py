@@ -92,7 +92,7 @@ def not_dask_server():
 
 
 @pytest.mark.parametrize("reply, reason", [
-    (b"", "no answer within 1 s"),
+    (b"", "no answer within 3 s"),   # CONNECT_TIMEOUT_S (1 s here) and CONNECT_GRACE_S
     (b"HTTP/1.0 400 Bad Request\r\n\r\n", "its reply is not Dask's protocol (MemoryError: Unable to allocate"),
 ])
 def test_a_server_that_never_answers_or_is_not_dask_is_one_line_within_the_connect_timeout(

@@ -32,6 +32,9 @@ from ..errors import RsmInputError
 from . import host
 
 CONNECT_TIMEOUT_S = 10.0  # for --scheduler: how long connecting and Dask's handshake may take in all
+# ... and a little more, so that where Dask's Client times out itself (a closed port, retried for
+# CONNECT_TIMEOUT_S), its reason is the one told rather than "no answer"
+CONNECT_GRACE_S = 2.0
 
 # --workers / --dask-local: each worker drives its own solver host process (~190 MB: 36 hosts took
 # 6.9 GB), and a LocalCluster starts all its workers before the first run; more than this is a
@@ -137,12 +140,12 @@ def connect_client(address: str, timeout_s: float):
             done.set()
 
     threading.Thread(target=connect, name="rsm-dask-connect", daemon=True).start()
-    done.wait(timeout_s)
+    done.wait(timeout_s + CONNECT_GRACE_S)
     with lock:
         client = box.setdefault("client", None)   # from here on, a late client is closed by the thread
     if client is not None:
         return client
-    reason = _reason(box["error"]) if "error" in box else f"no answer within {timeout_s:g} s"
+    reason = _reason(box["error"]) if "error" in box else f"no answer within {timeout_s + CONNECT_GRACE_S:g} s"
     raise RsmInputError(f"could not connect to the Dask scheduler at {address}: {reason}")
 
 

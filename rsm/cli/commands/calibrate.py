@@ -164,12 +164,24 @@ def run(args) -> int:
     store_path = ensure_writable(args.store)
 
     settings = Settings(alpha=args.alpha, relative_noise=args.relative_noise, max_effects=args.max_effects)
-    store = RunStore(store_path)
     workers = args.workers if (args.workers or args.scheduler or args.dask_local) else 1
+
+    def executor():
+        return make_executor(workers=workers, scheduler=args.scheduler, dask_local=args.dask_local)
+
+    # Local workers start at the first solve (a calibration whose solves are all in the store starts
+    # none); a remote scheduler is connected to before the store is made, so one that cannot be
+    # reached leaves no store behind.
+    remote = executor() if args.scheduler is not None else None
+    try:
+        store = RunStore(store_path)
+    except BaseException:
+        if remote is not None:
+            remote.shutdown(cancel=True)
+        raise
     try:
         with CampaignProgress("rsm calibrate", "solve", done="solved") as progress, \
-                SolverPredictor(store, lambda: make_executor(workers=workers, scheduler=args.scheduler,
-                                                             dask_local=args.dask_local),
+                SolverPredictor(store, executor if remote is None else (lambda: remote),
                                 solver=ref.spec, fidelity=args.fidelity, timeout_s=args.timeout_s,
                                 progress=progress) as predictor:
             result = calibrate(data, predictor, candidates, base, settings)
