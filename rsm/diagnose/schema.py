@@ -13,7 +13,7 @@ A diagnosis without ``inputs`` (an older rsm diagnose) is left to rsm augment's 
 from __future__ import annotations
 
 from ..errors import RsmInputError
-from ..fit.schema import _Bad, _kind, _number, _require, check_term
+from ..fit.schema import _Bad, _kind, _require, check_term, factor_names
 from ..io import check_unique_columns, recorded_command
 
 
@@ -43,16 +43,7 @@ def _factor_names(doc: dict) -> list[str] | None:
     inputs = _require(doc, "inputs", dict, "the file")
     if "factors" not in inputs:
         return None
-    factors = _require(inputs, "factors", list, "inputs")
-    if not factors:
-        raise _Bad("inputs.factors is empty")
-    names = []
-    for i, f in enumerate(factors):
-        where = f"inputs.factors[{i}]"
-        names.append(_require(f, "name", str, where))
-        _number(f.get("low"), f"{where}.low")
-        _number(f.get("high"), f"{where}.high")
-    return names
+    return factor_names(_require(inputs, "factors", list, "inputs"), "inputs.factors")
 
 
 def _bodies(doc: dict) -> list[tuple[str, dict]]:

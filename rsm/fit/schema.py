@@ -96,21 +96,25 @@ def _check_model(model: dict, names: list[str], where: str) -> None:
         raise _Bad(f"{where}.df_resid must be a whole number 0-{MAX_DF:,}, not {brief(df)}")
 
 
+def factor_names(factors: list, where: str) -> list[str]:
+    """The names of a JSON list of factors, [{"name": str, "low": number, "high": number}, ...] (raises
+    _Bad); shared with the diagnosis check (rsm.diagnose.schema), whose inputs.factors are the same."""
+    if not factors:
+        raise _Bad(f"{where} is empty")
+    names = []
+    for i, f in enumerate(factors):
+        names.append(_require(f, "name", str, f"{where}[{i}]"))
+        _number(f.get("low"), f"{where}[{i}].low")
+        _number(f.get("high"), f"{where}[{i}].high")
+    return names
+
+
 def check_fit_document(data, name: str) -> None:
     """Raise a one-line RsmInputError unless ``data`` (a parsed fit JSON) is usable by load_models."""
     try:
         if not isinstance(data, dict):
             raise _Bad(f"the file holds {_kind(data)}, not an object")
-        factors = _require(data, "factors", list, "the file")
-        if not factors:
-            raise _Bad("factors is empty")
-        names = []
-        for i, f in enumerate(factors):
-            where = f"factors[{i}]"
-            fname = _require(f, "name", str, where)
-            _number(f.get("low"), f"{where}.low")
-            _number(f.get("high"), f"{where}.high")
-            names.append(fname)
+        names = factor_names(_require(data, "factors", list, "the file"), "factors")
         if "data_path" in data and data["data_path"] is not None and not isinstance(data["data_path"], str):
             raise _Bad(f"data_path must be text, not {_kind(data['data_path'])}")
         responses = _require(data, "responses", dict, "the file")
