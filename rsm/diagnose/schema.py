@@ -13,7 +13,7 @@ A diagnosis without ``inputs`` (an older rsm diagnose) is left to rsm augment's 
 from __future__ import annotations
 
 from ..errors import RsmInputError
-from ..fit.schema import _Bad, _kind, _require, check_term, factor_names
+from ..fit.schema import SchemaProblem, check_term, factor_names, kind_of, require
 from ..io import check_unique_columns, recorded_command
 
 
@@ -21,17 +21,17 @@ def check_diagnosis_document(doc, name: str) -> None:
     """Raise a one-line RsmInputError unless ``doc`` (a parsed diagnosis JSON) is usable by rsm augment."""
     try:
         if not isinstance(doc, dict):
-            raise _Bad(f"the file holds {_kind(doc)}, not an object")
+            raise SchemaProblem(f"the file holds {kind_of(doc)}, not an object")
         other = recorded_command(doc)
         if other not in (None, "diagnose"):   # a fit's JSON read as a diagnosis 'records no data'
-            raise _Bad(f"it is the output of 'rsm {other}'")
+            raise SchemaProblem(f"it is the output of 'rsm {other}'")
         names = _factor_names(doc)
         if names is None:
             return
         for where, body in _bodies(doc):
             _check_groups(body, names, where)
             _check_effects(body, names, where)
-    except _Bad as exc:
+    except SchemaProblem as exc:
         raise RsmInputError(f"{name} is not a diagnosis written by 'rsm diagnose --json': {exc}") from None
     check_unique_columns(names, name, "factor name")
 
@@ -40,10 +40,10 @@ def _factor_names(doc: dict) -> list[str] | None:
     """inputs.factors' names; None when the diagnosis records no inputs (refused later, with its own advice)."""
     if "inputs" not in doc or doc["inputs"] is None:
         return None
-    inputs = _require(doc, "inputs", dict, "the file")
+    inputs = require(doc, "inputs", dict, "the file")
     if "factors" not in inputs:
         return None
-    return factor_names(_require(inputs, "factors", list, "inputs"), "inputs.factors")
+    return factor_names(require(inputs, "factors", list, "inputs"), "inputs.factors")
 
 
 def _bodies(doc: dict) -> list[tuple[str, dict]]:
@@ -53,7 +53,7 @@ def _bodies(doc: dict) -> list[tuple[str, dict]]:
     out = []
     for rname, body in doc["responses"].items():
         if not isinstance(body, dict):
-            raise _Bad(f"responses.{rname} must be an object, not {_kind(body)}")
+            raise SchemaProblem(f"responses.{rname} must be an object, not {kind_of(body)}")
         out.append((f"responses.{rname}.", body))
     return out
 
@@ -63,13 +63,13 @@ def _check_groups(body: dict, names: list[str], prefix: str) -> None:
     if groups is None:
         return                      # no group: rsm augment says there is nothing to tell apart
     if not isinstance(groups, list):
-        raise _Bad(f"{prefix}ambiguous must be a list of groups of candidates, not {_kind(groups)}")
+        raise SchemaProblem(f"{prefix}ambiguous must be a list of groups of candidates, not {kind_of(groups)}")
     for g, group in enumerate(groups):
         where = f"{prefix}ambiguous[{g}]"
         if not isinstance(group, list):
-            raise _Bad(f"{where} must be a list of candidates, not {_kind(group)}")
+            raise SchemaProblem(f"{where} must be a list of candidates, not {kind_of(group)}")
         if not group:
-            raise _Bad(f"{where} is an empty group (a group lists the candidates that cannot be told apart)")
+            raise SchemaProblem(f"{where} is an empty group (a group lists the candidates that cannot be told apart)")
         for c, cand in enumerate(group):
             _check_effect(cand, names, f"{where}[{c}]")
         _check_distinct(group, where)
@@ -83,7 +83,7 @@ def _check_distinct(group: list, where: str) -> None:
             continue
         key = frozenset(cand["term"].items())
         if key in seen:
-            raise _Bad(f"{where}[{c}] is the same term as {where}[{seen[key]}] ({cand.get('label', '?')}): "
+            raise SchemaProblem(f"{where}[{c}] is the same term as {where}[{seen[key]}] ({cand.get('label', '?')}): "
                        "identical candidates cannot be told apart by any run")
         seen[key] = c
 
@@ -93,7 +93,7 @@ def _check_effects(body: dict, names: list[str], prefix: str) -> None:
     if effects is None:
         return
     if not isinstance(effects, list):
-        raise _Bad(f"{prefix}effects must be a list, not {_kind(effects)}")
+        raise SchemaProblem(f"{prefix}effects must be a list, not {kind_of(effects)}")
     for i, e in enumerate(effects):
         _check_effect(e, names, f"{prefix}effects[{i}]")
 
@@ -101,9 +101,9 @@ def _check_effects(body: dict, names: list[str], prefix: str) -> None:
 def _check_effect(item, names: list[str], where: str) -> None:
     """A candidate or an added effect: an object with a kind (and a label); a term's powers as rsm writes them."""
     if not isinstance(item, dict):
-        raise _Bad(f"{where} must be an object with a kind and a label, not {_kind(item)}")
-    kind = _require(item, "kind", str, where)
+        raise SchemaProblem(f"{where} must be an object with a kind and a label, not {kind_of(item)}")
+    kind = require(item, "kind", str, where)
     if "label" in item and not isinstance(item["label"], str):
-        raise _Bad(f"{where}.label must be text, not {_kind(item['label'])}")
+        raise SchemaProblem(f"{where}.label must be text, not {kind_of(item['label'])}")
     if kind == "term":
-        check_term(_require(item, "term", dict, where), names, f"{where}.term")
+        check_term(require(item, "term", dict, where), names, f"{where}.term")
