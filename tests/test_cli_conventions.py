@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+import rsm
 from doubles.harness import FAKE, env, rsm_argv, write_design
 from rsm.cli import _discover, build_parser, main
 from rsm.cli.common import CampaignProgress, ProgressBar, check_overwrite, written_by
@@ -138,3 +139,24 @@ def test_a_closed_stdout_ends_diagnose_quietly_with_the_sigpipe_status(tmp_path)
 def test_a_closed_stdout_ends_json_to_stdout_quietly(tmp_path):
     res = _into_a_closed_pipe("design", "--preset", "bao2024", "-o", tmp_path / "d.csv", "--json", "-")
     assert res.stderr == "" and res.returncode == 141
+
+
+def test_a_fit_written_by_a_newer_rsm_is_read_with_one_warning_line(tmp_path, capsys):
+    fit = tmp_path / "fit.json"
+    assert main(["fit", str(TABLE6), "--factors", FACTORS, "--response", "force_N", "--json", str(fit), "-q"]) == 0
+    doc = json.loads(fit.read_text())
+    doc["rsm_version"] = "99.0.0"
+    fit.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["optimise", str(fit), "--goal", "force_N=min:5:15", "-q"]) == 0
+    warnings = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert warnings == [f"rsm optimise: warning: {fit} was written by rsm 99.0.0, newer than this rsm "
+                        f"{rsm.__version__}; it is read as this version understands it"]
+
+
+@pytest.mark.parametrize("version", ["0.1.0", "0.0.9", "0.1.0.dev3", None, 7])
+def test_no_warning_for_a_file_of_this_or_an_older_rsm_or_an_unreadable_version(version, capsys):
+    from rsm.cli.common import warn_if_newer
+
+    warn_if_newer({"rsm_version": version}, "f.json", "optimise")
+    assert capsys.readouterr().err == ""

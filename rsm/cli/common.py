@@ -184,6 +184,22 @@ def starts_with(first_line: str) -> Callable[[Path], bool]:
     return earlier
 
 
+def _release(version: str) -> tuple[int, ...] | None:
+    """'0.1.0' -> (0, 1, 0); None for text that is not a plain dotted release number."""
+    parts = version.split(".")
+    return tuple(int(p) for p in parts) if all(p.isdigit() for p in parts) else None
+
+
+def warn_if_newer(data, path, command: str) -> None:
+    """One warning line on stderr when a JSON input records an rsm newer than this one: it is read as
+    this version understands it, which may not be what its fields mean."""
+    version = data.get("rsm_version") if isinstance(data, dict) else None
+    theirs, ours = (_release(version) if isinstance(version, str) else None), _release(__version__)
+    if theirs is not None and ours is not None and theirs > ours:
+        print(f"rsm {command}: warning: {path} was written by rsm {version}, newer than this rsm {__version__}; "
+              f"it is read as this version understands it", file=sys.stderr)
+
+
 def written_by(path: Path, *commands: str) -> bool:
     """True when ``path`` is a JSON document whose provenance names ``rsm COMMAND``."""
     try:

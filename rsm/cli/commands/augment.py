@@ -7,7 +7,7 @@ from pathlib import Path
 from ...errors import RsmInputError
 from ...io import read_json, write_text_atomic
 from ..common import (add_force_option, add_json_option, add_output_option, check_overwrite, json_path, provenance,
-                      say, write_json_output)
+                      say, warn_if_newer, write_json_output)
 
 NAME = "augment"
 HELP = "choose the next runs that tell apart the candidates of an ambiguous rsm diagnose result"
@@ -66,6 +66,7 @@ def run(args) -> int:
     path = Path(args.diagnosis)
     doc = read_json(path, "diagnosis")  # a folder, a missing file, not UTF-8, bad or too deep JSON: one line
     check_diagnosis_document(doc, str(path))  # a hand-edited group, term or factor list: one line naming it
+    warn_if_newer(doc, path, "augment")
     data_path = Path(args.data) if args.data else locate_data(doc, path)
     if data_path.resolve() == out.resolve():
         raise RsmInputError("-o must differ from the data file: existing runs are never overwritten")

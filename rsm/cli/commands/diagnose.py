@@ -5,11 +5,12 @@ import sys
 
 from ... import __version__
 from ...errors import RsmInputError
-from ...io import ensure_writable, make_parent, write_text_atomic
+from ...io import ensure_writable, make_parent, read_json, write_text_atomic
 from ...terms import MODEL_ORDERS
 from ..argtypes import file_stem
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
-                      factor_names, factor_ranges, json_path, json_to_stdout, write_json_output)
+                      factor_names, factor_ranges, json_path, json_to_stdout, warn_if_newer,
+                      write_json_output)
 
 NAME = "diagnose"
 MAX_CV_REPEATS = 100  # each repeat reruns the whole selection in every fold: the work grows with it
@@ -103,6 +104,7 @@ def run(args) -> int:
     if args.model:
         from ...fit.model import load_models
         models = load_models(args.model)
+        warn_if_newer(read_json(args.model, "fit file"), args.model, "diagnose")
         missing = [r for r in responses if r not in models]
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")

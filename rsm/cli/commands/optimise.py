@@ -6,11 +6,11 @@ from pathlib import Path
 
 from ...errors import RsmInputError
 from ...format import json_clean
-from ...io import ensure_writable, make_parent, write_text_atomic
+from ...io import ensure_writable, make_parent, read_json, write_text_atomic
 from ..argtypes import file_stem
 from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, add_report_dir_option,
                       check_overwrite, command_line, json_path, json_to_stdout, provenance, starts_with,
-                      write_json_output)
+                      warn_if_newer, write_json_output)
 
 NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
@@ -82,7 +82,7 @@ def _design_points(args, factor_names):
     import numpy as np
     import pandas as pd
 
-    from ...io import read_csv_table, read_json
+    from ...io import read_csv_table
     path = args.design
     if path is None:
         data = read_json(args.fit_json, "fit file")  # already checked by load_models
@@ -163,6 +163,7 @@ def run(args) -> int:
         ensure_writable(plot_path)
 
     models = load_models(args.fit_json)
+    warn_if_newer(read_json(args.fit_json, "fit file"), args.fit_json, "optimise")
     goals = [GoalSpec(*parse_goal(s)) for s in args.goal]
     if not goals:
         raise RsmInputError("give at least one --goal, e.g. --goal force_N=min:5:15")
