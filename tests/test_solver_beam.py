@@ -10,10 +10,10 @@ EI, EA, GJ, GA = 368.0, 809.0, 263.0, 260.0
 FRAME_X = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])  # e3 along global x
 
 
-def cantilever(n, length):
+def cantilever(n, length, c_gamma=(GA, GA, EA)):
     grp = beam.BeamGroup(nodes=np.stack([np.arange(n), np.arange(1, n + 1)], 1),
                          frame=np.broadcast_to(FRAME_X, (n, 3, 3)).copy(), length_mm=np.full(n, length / n),
-                         c_gamma=np.array([GA, GA, EA]), c_kappa=np.array([EI, EI, GJ]))
+                         c_gamma=np.array(c_gamma, dtype=float), c_kappa=np.array([EI, EI, GJ]))
     x = np.stack([np.linspace(0, length, n + 1), np.zeros(n + 1), np.zeros(n + 1)], 1)
     r = np.broadcast_to(np.eye(3), (n + 1, 3, 3)).copy()
     return grp, x, r
@@ -35,19 +35,21 @@ def forces(grp, x, r, tangent=True):
     return f, k
 
 
-def solve_tip_moment(n, length, moment, steps):
-    grp, x, r = cantilever(n, length)
-    free = np.arange(6, 6 * (n + 1))
+def solve_tip_load(grp, x, r, tip_dof, load, steps, rtol=1e-9):
+    """Clamped at node 0, a dead load (N or N mm, global axes) on the tip's dof ``tip_dof`` (0-5:
+    force x, y, z, moment x, y, z) in ``steps`` equal increments, each solved by Newton."""
+    n_nodes = len(x)
+    free = np.arange(6, 6 * n_nodes)
     for s in range(1, steps + 1):
-        fext = np.zeros(6 * (n + 1))
-        fext[-2] = moment * s / steps           # moment about global y at the tip
+        fext = np.zeros(6 * n_nodes)
+        fext[6 * (n_nodes - 1) + tip_dof] = load * s / steps
         for _ in range(30):
             f, k = forces(grp, x, r)
             res = (f - fext)[free]
-            if np.abs(res).max() < 1e-9 * max(1.0, abs(moment)):
+            if np.abs(res).max() < rtol * max(1.0, abs(load)):
                 break
             du = np.linalg.solve(k[np.ix_(free, free)], -res)
-            inc = np.zeros(6 * (n + 1))
+            inc = np.zeros(6 * n_nodes)
             inc[free] = du
             inc = inc.reshape(-1, 6)
             x = x + inc[:, :3]
@@ -55,6 +57,25 @@ def solve_tip_moment(n, length, moment, steps):
         else:
             raise AssertionError("Newton did not converge")
     return x, r
+
+
+def solve_tip_moment(n, length, moment, steps):
+    return solve_tip_load(*cantilever(n, length), tip_dof=4, load=moment, steps=steps)  # about global y
+
+
+def elastica_tip(load_parameter):
+    """Tip position (x/L, z/L) of the inextensible, unshearable cantilever (the elastica) under a dead
+    tip load P across its axis, load_parameter = P L^2 / EI: EI theta'' = -P cos(theta), theta(0) = 0,
+    theta'(L) = 0, shot on theta'(0)."""
+    from scipy.integrate import solve_ivp
+    from scipy.optimize import brentq
+
+    def ends(curvature_at_clamp):
+        sol = solve_ivp(lambda s, y: [y[1], -load_parameter * np.cos(y[0]), np.cos(y[0]), np.sin(y[0])],
+                        (0.0, 1.0), [0.0, curvature_at_clamp, 0.0, 0.0], rtol=1e-12, atol=1e-14)
+        return sol.y[:, -1]
+    _, _, x_tip, z_tip = ends(brentq(lambda c: ends(c)[1], 0.0, load_parameter))
+    return x_tip, z_tip
 
 
 def test_end_moment_2pi_EI_over_L_rolls_the_cantilever_into_a_circle():
@@ -73,6 +94,30 @@ def test_small_end_moment_matches_linear_theory():
     length, n, m = 20.0, 16, 0.01
     x, _ = solve_tip_moment(n, length, m, steps=1)
     assert abs(x[-1, 2]) == pytest.approx(m * length ** 2 / (2 * EI), rel=1e-3)
+
+
+def test_the_elastica_reference_is_bisshopp_and_druckers():
+    # Bisshopp & Drucker (1945), Q. Appl. Math. 3: P L^2/EI = 1 gives a tip deflection of 0.30172 L
+    # and a tip drawn in by 0.05643 L
+    x_tip, z_tip = elastica_tip(1.0)
+    assert z_tip == pytest.approx(0.30172, abs=1e-5)
+    assert 1 - x_tip == pytest.approx(0.05643, abs=1e-5)
+
+
+def test_large_tip_deflection_converges_to_the_elastica_at_second_order_in_the_element_length():
+    # P L^2/EI = 2: the tip swings through half the length, far outside linear theory. The axial and
+    # shear stiffnesses are raised 1000-fold so that the beam is the elastica's (their compliance
+    # would move the tip by ~1e-3 L, above the finest mesh's error)
+    length, load_parameter = 20.0, 2.0
+    x_ref, z_ref = elastica_tip(load_parameter)
+    errors = []
+    for n in (4, 8, 16):
+        grp, x, r = cantilever(n, length, c_gamma=(1e3 * EI,) * 3)
+        x, _ = solve_tip_load(grp, x, r, tip_dof=2, load=load_parameter * EI / length ** 2, steps=8, rtol=1e-7)
+        errors.append(np.hypot(x[-1, 0] / length - x_ref, x[-1, 2] / length - z_ref))
+    rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((rates > 1.8) & (rates < 2.2)), rates
+    assert errors[-1] < 5e-4
 
 
 def test_axial_and_torsional_stiffness_are_EA_over_L_and_GJ_over_L():

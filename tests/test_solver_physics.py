@@ -1,15 +1,33 @@
 """Verification 3-5: section benchmarks, energy balance, step and mesh convergence."""
 import math
 
+import numpy as np
 import pytest
 
 from solver import LoadCase, load_params, simulate
+from solver.section import disk_quadrature
 
 ELASTIC_STALK = {"stalk_yield_stress_MPa": 1000.0, "stalk_failure_stress_MPa": 1000.0}
 
 
 def _radius():
     return 0.5 * load_params().stalk_diameter_mm
+
+
+def test_section_area_and_polar_moment_converge_at_fourth_order_in_the_mesh_size():
+    # quadratic isoparametric triangles: the boundary is exact to h^3 per edge, so the disk's area
+    # and its polar moment (what sets the axial and the torsional response) err by O(h^4); each
+    # refinement halves h
+    radius = 1.35
+    errors = []
+    for refine in range(4):
+        q = disk_quadrature(radius, refine)
+        polar = float(q.w_mm2 @ (q.y_mm ** 2).sum(axis=1))
+        errors.append((abs(q.area_mm2 / (math.pi * radius ** 2) - 1),
+                       abs(polar / (math.pi * radius ** 4 / 2) - 1)))
+    rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((rates > 3.8) & (rates < 4.2)), rates
+    assert max(errors[1]) < 3e-3   # refine=1, the default and fine fidelities' section
 
 
 def test_pure_axial_pull_peaks_at_normal_strength_times_area():
