@@ -120,7 +120,7 @@ def make_study(root: Path, n_failed: int = 0, with_diagnosis: bool = True, real_
         (reports / "diagnose.json").write_text(json.dumps(doc))
     if real_commands:  # a cheap validation: coarse, 3 angles, 2 Table 6 runs, no sensitivity runs
         assert rsm_main(["validate", "-o", str(reports / "solver_validation.json"), "--fidelity", "coarse",
-                         "--no-sensitivity", "--angle-step", "45", "--table6-limit", "2"]) == 0
+                         "--no-sensitivity", "--no-verification", "--angle-step", "45", "--table6-limit", "2"]) == 0
         return root
     angles = list(range(0, 91, 10))
     curve = lambda f, t: [{"angle_deg": float(a), "status": "ok", "force_N": f(a), "peak_torque_Nmm": t(a)}
@@ -140,6 +140,10 @@ def make_study(root: Path, n_failed: int = 0, with_diagnosis: bool = True, real_
                                                                            "signed_at_max": -2.0, "max_at_order": 3}}},
            "sensitivity": [{"parameter": "viscosity_s", "value": 0.001, "angle_deg": 0, "force_N": 24.0}],
            "notes": ["MISS: minimum of the pull-only force-angle curve between 50 and 70 deg."],
+           "verification": {"analytic": [{"check": "energy balance", "ours": 0.004, "low": 0.0, "high": 0.01,
+                                          "unit": "of the work", "pass": True}],
+                            "summary": [{"angle_deg": 0.0, "pull_mm_s": 5.0, "twist_rad_s": 0.0, "fidelity": "coarse",
+                                         "force_N": 24.3, "step_change_force": 0.0007, "mesh_change_force": 0.0114}]},
            "params": {"viscosity_s": 1e-4, "mixed_mode_law": "power"}}
     (reports / "solver_validation.json").write_text(json.dumps(val))
     return root
@@ -348,6 +352,13 @@ def test_validation_targets_show_paper_ours_difference_and_result(report):
     row = t.rows[0]
     assert [c.text for c in row[1:4]] == ["24.6", "23", f"{100 * (23.0 / 24.6 - 1):+.1f}%"]
     assert row[-1].text == "pass" and t.rows[1][-1].text == "MISS"
+
+
+def test_validation_shows_the_verification_checks_and_the_mesh_and_step_convergence(report):
+    tables = {t.key: t for t in report.section("validation").tables}
+    checks, convergence = tables["validation-verification"], tables["validation-convergence"]
+    assert "energy balance" in [c.text for c in checks.rows[0]]
+    assert "mesh_change_force" in convergence.columns and len(convergence.rows) == 1
 
 
 def test_provenance_has_versions_commands_and_run_keys(report, study_dir):

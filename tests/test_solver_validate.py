@@ -40,7 +40,8 @@ def test_every_target_has_a_pass_or_miss_against_the_lab_means(report):
     assert t0["pass"] == (abs(t0["ours"] / lab0 - 1) <= 0.10)
     assert all(isinstance(t["pass"], bool) for t in targets.values())
     md = report.with_suffix(".md").read_text()
-    assert len(re.findall(r"\|\s*(?:pass|\*\*miss\*\*)\s*\|$", md, re.M)) == 5
+    targets_section = md.split("## Targets")[1].split("\n## ")[0]
+    assert len(re.findall(r"\|\s*(?:pass|\*\*miss\*\*)\s*\|$", targets_section, re.M)) == 5
     for t in targets.values():
         if not t["pass"]:
             assert f"MISS: {t['target']}" in md
@@ -59,13 +60,48 @@ def test_table6_rows_sit_beside_the_papers_with_rms_and_largest_difference(repor
     assert {"target", "pull_only", "twist_only", "table6"} <= set(csv.section)
 
 
+def test_verification_solves_every_case_at_every_fidelity_and_step_scale(report):
+    from rsm.validation.verification import CASES, STEP_SCALES
+    from solver.interface import FIDELITIES
+
+    ver = json.loads(report.read_text())["verification"]
+    assert len(ver["runs"]) == len(CASES) * len(FIDELITIES) * len(STEP_SCALES)
+    assert all(r["status"] == "ok" for r in ver["runs"])
+    assert len(ver["summary"]) == len(CASES) * len(FIDELITIES)
+    assert [c["pass"] for c in ver["analytic"]] == [True] * 4
+
+
+def test_halving_the_step_moves_force_and_time_by_under_half_a_percent(report):
+    # the step sensitivity the README and the same-answers regression rely on
+    for row in json.loads(report.read_text())["verification"]["summary"]:
+        assert row["step_change_force"] < 0.005 and row["step_change_time"] < 0.005, row
+
+
+def test_the_energy_balance_error_shrinks_with_the_step(report):
+    # second order in the step: each halving about quarters it (from 0.03% to 0.7% at s = 1)
+    runs = json.loads(report.read_text())["verification"]["runs"]
+    for case in {(r["angle_deg"], r["pull_mm_s"], r["twist_rad_s"]) for r in runs}:
+        for fid in ("default", "fine"):
+            err = [r["relative_balance_error"] for r in runs if (r["angle_deg"], r["pull_mm_s"], r["twist_rad_s"]) == case
+                   and r["fidelity"] == fid]
+            assert err[-1] < err[0] / 4, (case, fid, err)
+
+
+def test_the_markdown_names_the_finest_mesh_as_the_reference(report):
+    md = report.with_suffix(".md").read_text()
+    section = md.split("## Verification")[1].split("## Notes")[0]
+    fine_rows = [line for line in section.splitlines() if "| fine " in line]
+    assert len(fine_rows) == 4 and all(line.count("| reference") == 2 for line in fine_rows)
+    assert section.count("| reference") == 8 and "**miss**" not in section
+
+
 def test_validate_can_take_table6_results_from_rsm_run(tmp_path):
     runs = tmp_path / "results.csv"
     pd.DataFrame({"angle_deg": [0, 0], "pull_mm_s": [10, 0], "twist_rad_s": [0, 3.14], "force_N": [25.0, None],
                   "time_s": [0.6, None], "status": ["ok", "failed"]}).to_csv(runs, index=False)
     out = tmp_path / "v.json"
     code = main(["validate", "-o", str(out), "--fidelity", "coarse", "--angle-step", "90", "--runs", str(runs),
-                 "--no-sensitivity"])
+                 "--no-sensitivity", "--no-verification"])
     assert code == 0
     t6 = json.loads(out.read_text())["table6"]
     assert t6["source"] == "rsm run results" and len(t6["rows"]) == 36

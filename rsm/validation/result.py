@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from ..format import finite
 
 MOTIONS = ("pull_only", "twist_only")
+VERIFICATION_TABLES = ("analytic", "summary", "runs")   # the keys of the JSON's "verification"
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,8 @@ class SolverValidation:
     sensitivity: tuple[dict, ...]
     notes: tuple[str, ...]
     params: dict
+    # analytic checks, and the runs and summary of mesh and step convergence (empty when skipped)
+    verification: dict = field(default_factory=dict)
     document: dict = field(default_factory=dict, repr=False)   # the JSON as read (what to_dict gives back)
 
     @classmethod
@@ -74,17 +77,23 @@ class SolverValidation:
                    tuple(dict(r) for r in d.get("pure_pull") or ()), tuple(curves), str(t6.get("source", "")),
                    {str(k): dict(v) for k, v in (t6.get("summary") or {}).items()},
                    tuple(dict(r) for r in d.get("sensitivity") or ()), tuple(str(n) for n in d.get("notes") or ()),
-                   dict(d.get("params") or {}), dict(d))
+                   dict(d.get("params") or {}),
+                   dict(d["verification"]) if isinstance(d.get("verification"), dict) else {}, dict(d))
 
     def to_dict(self) -> dict:
         return dict(self.document)
 
-    TABLES = ("targets", "pure_pull", "table6", "sensitivity", *MOTIONS)
+    TABLES = ("targets", "pure_pull", "table6", "sensitivity", *MOTIONS, *VERIFICATION_TABLES)
 
     def to_frame(self, table: str = "targets"):
-        """``targets``, ``pure_pull``, ``table6`` (the summary per response), ``sensitivity``, or a
-        force-angle curve (``pull_only``, ``twist_only``) as a DataFrame."""
+        """``targets``, ``pure_pull``, ``table6`` (the summary per response), ``sensitivity``, a
+        force-angle curve (``pull_only``, ``twist_only``), or the verification's ``analytic`` checks,
+        convergence ``summary`` (per case and fidelity) and ``runs`` (every solve) as a DataFrame."""
         import pandas as pd
+
+        if table in VERIFICATION_TABLES:
+            rows = self.verification.get(table)
+            return pd.DataFrame([dict(r) for r in rows] if isinstance(rows, list) else [])
 
         if table == "targets":
             return pd.DataFrame([t.to_dict() for t in self.targets])

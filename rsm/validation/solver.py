@@ -85,7 +85,7 @@ def _summary(res):
             "reason": res.reason}
 
 
-def count_runs(angle_step_deg=10, table6_limit=None, runs=None, sensitivity=True):
+def count_runs(angle_step_deg=10, table6_limit=None, runs=None, sensitivity=True, verification=True):
     """How many solver runs ``run_validation`` needs (for a progress bar)."""
     angles = len(np.arange(0, 90 + 1e-9, angle_step_deg))
     n = 2 * angles + 2
@@ -93,12 +93,16 @@ def count_runs(angle_step_deg=10, table6_limit=None, runs=None, sensitivity=True
         n += 36 if table6_limit is None else min(table6_limit, 36)
     if sensitivity:
         n += 2 * (len(VISCOSITIES_S) - 1) + 2 * len(HARDENING_MPA) + 3 * len(AZIMUTHS_DEG) + 3
+    if verification:
+        from .verification import count_runs as verification_runs
+        n += verification_runs()
     return n
 
 
 def run_validation(fidelity="default", angle_step_deg=10, table6_limit=None, runs=None,
-                   sensitivity=True, params=None, progress=None) -> dict:
-    """The validation table as a dict (see module docstring).
+                   sensitivity=True, params=None, progress=None, verification=True) -> dict:
+    """The validation table as a dict (see module docstring); ``verification``: with the mesh and
+    step convergence, energy balance and analytic checks of ``rsm.validation.verification``.
 
     ``runs``: a DataFrame of earlier results (columns angle_deg, pull_mm_s, twist_rad_s,
     force_N, time_s, status) used for the Table 6 comparison instead of solving again.
@@ -193,9 +197,15 @@ def run_validation(fidelity="default", angle_step_deg=10, table6_limit=None, run
                     res = solve(LoadCase(angle, PULL_MM_S, 0.0), None if value == getattr(p, name) else pa)
                     sens.append({"parameter": name, "value": value, "angle_deg": angle, **_summary(res)})
 
+    checks = None
+    if verification:
+        from .verification import run_verification
+        checks = run_verification(p, fidelity, progress)
+
     return {"solver_version": SOLVER_VERSION, "fidelity": fidelity, "params": dataclasses.asdict(p),
             "targets": targets, "pure_pull": pure, "force_angle": curves, "table6": table6,
-            "sensitivity": sens, "notes": _notes(targets, pure, curves, table6, p)}
+            "sensitivity": sens, **({"verification": checks} if checks is not None else {}),
+            "notes": _notes(targets, pure, curves, table6, p)}
 
 
 def _diff_summary(rows, ref, ours):
@@ -299,9 +309,37 @@ def markdown(report: dict) -> str:
         w(_table(["parameter", "value", "angle", "force (N)", "time (s)", "status"],
                  [[r["parameter"], f"{r['value']:g}", r["angle_deg"], _fmt(r["force_N"]), _fmt(r["time_s"]),
                    r["status"]] for r in report["sensitivity"]]))
+    if report.get("verification"):
+        w(verification_markdown(report["verification"]))
     w("\n## Notes\n\n")
     for n in report["notes"]:
         w(f"- {n}\n")
+    return out.getvalue()
+
+
+def _percent(v):
+    return "—" if v is None else f"{v:.2%}"
+
+
+def verification_markdown(ver: dict) -> str:
+    """The verification section: the analytic checks, then mesh and step convergence per case."""
+    out = io.StringIO()
+    w = out.write
+    w("\n## Verification: analytic checks, energy balance, mesh and step convergence\n\n")
+    w(_table(["check", "ours", "bounds", "unit", "result"],
+             [[c["check"], _fmt(c["ours"]), f"{_fmt(c['low'])} to {_fmt(c['high'])}", c["unit"],
+               "pass" if c["pass"] else "**miss**"] for c in ver["analytic"]]))
+    scales = ", ".join(f"{s:g}" for s in ver["step_scales"])
+    w(f"\nEach case at every fidelity and step scale ({scales} x the parameters' step_scale). "
+      "Step change: s = 1 against the finest step; mesh change: each fidelity against `fine`, both at the "
+      "finest step; balance: the largest |energy balance error| / external work over the step scales.\n\n")
+    w(_table(["angle", "pull", "twist", "fidelity", "force (N)", "time (s)", "step change: force", "time",
+              "mesh change: force", "time", "balance"],
+             [[f"{r['angle_deg']:g}", f"{r['pull_mm_s']:g}", f"{r['twist_rad_s']:g}", r["fidelity"],
+               _fmt(r["force_N"]), _fmt(r["time_s"]), _percent(r["step_change_force"]),
+               _percent(r["step_change_time"]), *(("reference",) * 2 if r["fidelity"] == ver["fidelities"][-1] else
+                                                  (_percent(r["mesh_change_force"]), _percent(r["mesh_change_time"]))),
+               _percent(r["max_relative_balance_error"])] for r in ver["summary"]]))
     return out.getvalue()
 
 

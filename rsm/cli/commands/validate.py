@@ -15,7 +15,8 @@ NAME = "validate"
 HELP = "validate the FE solver against the paper's measurements and simulations"
 DESCRIPTION = """\
 Solve the validation cases (pure pull at 0 and 90 deg, pull-only and twist-only force-angle
-curves, the paper's 36 Table 6 runs, and the viscosity/azimuth sensitivity) and write the
+curves, the paper's 36 Table 6 runs, the viscosity/azimuth sensitivity, and the verification:
+analytic checks, energy balance, mesh and step convergence) and write the
 table as JSON (-o), Markdown and CSV beside it (same stem), and the force-angle curves as PNG
 files in the same folder. --runs takes the Table 6 results from an `rsm run` results CSV
 instead of solving them again. Exit status 0 when the table was written (whether or not
@@ -39,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--angle-step", type=_step, default=10.0, metavar="DEG", help="force-angle step (default 10)")
     parser.add_argument("--table6-limit", type=_limit, metavar="N", help="compare only the first N Table 6 runs")
     parser.add_argument("--no-sensitivity", action="store_true", help="skip the viscosity/azimuth runs")
+    parser.add_argument("--no-verification", action="store_true",
+                        help="skip the verification runs (mesh and step convergence, analytic checks)")
     from ..params_options import add_params_options
     add_params_options(parser)
     add_json_option(parser, "the validation table (the -o document) as well")
@@ -114,10 +117,11 @@ def run(args) -> int:
     base, params_provenance = base_overrides(args, dataclasses.asdict(load_params()), load_params)
     params = load_params(base) if base else None  # --params file and --setup; None: the defaults
     runs = _read_runs(args.runs) if args.runs else None
-    total = count_runs(args.angle_step, args.table6_limit, runs, not args.no_sensitivity)
+    total = count_runs(args.angle_step, args.table6_limit, runs, not args.no_sensitivity, not args.no_verification)
     with ProgressBar("rsm validate", "run", total) as bar:
         report = run_validation(args.fidelity, args.angle_step, args.table6_limit, runs,
-                                not args.no_sensitivity, params=params, progress=bar.update)
+                                not args.no_sensitivity, params=params, progress=bar.update,
+                                verification=not args.no_verification)
     report = {**provenance(args), **params_provenance, **report}
     write_json_atomic(out, report)
     write_text_atomic(out.with_suffix(".md"), markdown(report))

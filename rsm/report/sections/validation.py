@@ -27,6 +27,8 @@ def build(study: ReportStudy) -> Section:
         if v.sensitivity:
             blocks.append(frame_table(v.to_frame("sensitivity"), "Sensitivity to the uncertain parameters",
                                       "validation-sensitivity"))
+        if v.verification:
+            blocks += _verification_tables(v)
         blocks += [Paragraph(n) for n in v.notes]
         if v.params:
             blocks.append(Table("Solver parameters used", ("parameter", "value"),
@@ -45,3 +47,18 @@ def build(study: ReportStudy) -> Section:
         blocks.append(Paragraph("The validation file has no force–angle curve records "
                                 "(angle_deg with force_N); only the paper's values are drawn.", "missing"))
     return Section("validation", "Solver validation (Figures 25 and 27)", tuple(blocks))
+
+
+def _verification_tables(v) -> list:
+    """The analytic checks and the mesh and step convergence, as ``rsm validate`` recorded them."""
+    blocks = []
+    checks = v.to_frame("analytic")
+    if len(checks):
+        blocks.append(frame_table(checks, "Verification: analytic single-point checks and the energy balance",
+                                  "validation-verification"))
+    summary = v.to_frame("summary")
+    if len(summary):
+        blocks.append(frame_table(summary, "Verification: mesh and step convergence (relative changes; step: "
+                                  "step_scale 1 against 1/4; mesh: each fidelity against fine at step 1/4; "
+                                  "balance: largest |energy error| / external work)", "validation-convergence"))
+    return blocks
