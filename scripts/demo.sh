@@ -15,10 +15,15 @@ PAPER_POINT=angle_deg=58.402,pull_mm_s=3,twist_rad_s=2.115   # Table 10, evaluat
 PRINTED_TWIST=(--bound twist_rad_s=0:1.57)                    # Table 9 as printed (the runs go to 3.14)
 MEASURED=rsm/data/bao2024/bao2024_measured.csv                 # lab, orchard and chuck measurements
 # The calibration's candidate effect: the fruit slipping in the chuck's jaws (calib13's
-# recommendation, reports/calibrate_bao2024_runs.md; ~1,300 coarse solves, ~30 s now that its
-# slip joint is compiled). Not fruit_weight: every row's setup names the fruit's mass (0 on the
-# tensile machine, Table 1's mean in the orchard and the chuck), so it can change no prediction.
+# recommendation, reports/calibrate_bao2024_runs.md; ~1,600 solves, ~2 min). Not fruit_weight:
+# every row's setup names the fruit's mass (0 on the tensile machine, Table 1's mean in the
+# orchard and the chuck), so it can change no prediction.
 CAL_EFFECTS=grip_slip
+# Every solve of the calibrated solver, the calibration's own included, at one fidelity: a fitted
+# value absorbs its fidelity's discretisation error (the slip torque is 97.0 N mm at coarse, 105.1
+# at default), and the validation's verification table shows coarse 20% from fine in a combined
+# pull and twist against 3% for default.
+CAL_FIDELITY=default
 CALIBRATED=results/bao2024_calibrated.toml
 POPULATION=rsm/data/bao2024/population_red_fuji_strengths.toml
 APPLES=200                                                     # apples per design point
@@ -55,11 +60,11 @@ $RSM diagnose $PAPER --factors $FACTORS --response force_N --response time_s --o
     --at $PAPER_POINT --json reports/diagnose.json --report-dir reports --name diagnose
 
 step "7. calibrate the solver on the measurements (the calibration sees only measurements)"
-$RSM calibrate $MEASURED --effects $CAL_EFFECTS --fidelity coarse --workers 2 --store results/calibrate.sqlite \
+$RSM calibrate $MEASURED --effects $CAL_EFFECTS --fidelity $CAL_FIDELITY --workers 2 --store results/calibrate.sqlite \
     --design-setup chuck --params-out $CALIBRATED --json reports/calibrate.json --report-dir reports/calibrate
 
 step "8. the 36 runs on the calibrated solver: fit, diagnose, optimise (twist 0-3.14 and 0-1.57)"
-$RSM run designs/bao2024.csv --params $CALIBRATED -o results/bao2024_calibrated.csv --store results/runs.sqlite \
+$RSM run designs/bao2024.csv --params $CALIBRATED --fidelity $CAL_FIDELITY -o results/bao2024_calibrated.csv --store results/runs.sqlite \
     --json reports/calibrated_run.json --allow-failures
 $RSM fit results/bao2024_calibrated.csv --factors $FACTORS --response force_N --response time_s \
     --json reports/calibrated_fit.json --report-dir reports --name calibrated_fit -q
@@ -83,7 +88,7 @@ RETENTION_PULL=(--bound pull_mm_s=2.5:10)
 $RSM design --type optimal --criterion D --runs 16 --model quadratic --factor angle_deg:0:90 \
     --factor pull_mm_s:2.5:10 --factor twist_rad_s:0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
     --seed 0 -o designs/retention.csv --force --json reports/retention_design.json
-$RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed 0 --fidelity coarse \
+$RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed 0 --fidelity $CAL_FIDELITY \
     --params $CALIBRATED -o results/retention.csv --store results/runs.sqlite --json reports/retention_run.json \
     --allow-failures
 RETENTION_OPTIMUM=()
@@ -104,12 +109,12 @@ step "10. retention at the postures compared with Table 11 (simulated, $APPLES a
 # of 15 deg, 34 apples each), at 5 mm/s, the slowest pure pull of Table 6 and inside the fitted region.
 $PY scripts/posture_design.py -o designs/retention_postures.csv \
     "${RETENTION_OPTIMUM[@]}" --optimum calibrated_optimum=reports/calibrated_optimise.json --point table10=58.402,3,2.115
-$RSM run designs/retention_postures.csv --population $POPULATION --samples $APPLES --seed 1 --fidelity coarse \
+$RSM run designs/retention_postures.csv --population $POPULATION --samples $APPLES --seed 1 --fidelity $CAL_FIDELITY \
     --params $CALIBRATED -o results/retention_postures.csv --store results/runs.sqlite \
     --json reports/retention_postures_run.json --allow-failures
 $PY scripts/posture_design.py -o designs/retention_point_to_point.csv \
     $(for a in 7.5 22.5 37.5 52.5 67.5 82.5; do printf -- '--point p2p_%s=%s,5,0 ' "$a" "$a"; done)
-$RSM run designs/retention_point_to_point.csv --population $POPULATION --samples 34 --seed 2 --fidelity coarse \
+$RSM run designs/retention_point_to_point.csv --population $POPULATION --samples 34 --seed 2 --fidelity $CAL_FIDELITY \
     --params $CALIBRATED -o results/retention_point_to_point.csv --store results/runs.sqlite \
     --json reports/retention_point_to_point_run.json --allow-failures
 

@@ -106,3 +106,30 @@ def test_solve_and_validate_answer_a_bad_params_file_or_setup_with_one_line_and_
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "must be positive" in done.stderr
     done = rsm_cli(*command, "--setup", "claw", cwd=tmp_path)
     assert done.returncode == 2 and "no such setup" in done.stderr and done.stderr.count("\n") == 1
+
+
+def _calibrated_file(tmp_path, fidelity):
+    return write(tmp_path / "cal.toml", f"# Written by rsm calibrate m.csv --fidelity {fidelity}\n"
+                                        f"# rsm 0.1.0, solver 0.1.0+src.x, fidelity {fidelity}\n"
+                                        "# Effects added: none\n[calibrated]\nviscosity_s = 2e-4\n")
+
+
+def test_a_file_calibrated_at_another_fidelity_is_used_with_one_warning_line(tmp_path, rsm_cli):
+    cal = _calibrated_file(tmp_path, "default")
+    done = rsm_cli("solve", "--angle-deg", 0, "--pull-mm-s", 5, "--twist-rad-s", 0, "--fidelity", "coarse",
+                   "--params", cal, "--json", tmp_path / "s.json")
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("\n") == 1
+    assert done.stderr.startswith("rsm solve: warning: ") and "calibrated at fidelity default, this uses coarse" in done.stderr
+    assert json.loads((tmp_path / "s.json").read_text())["params"]["viscosity_s"] == 2e-4
+
+
+def test_a_file_calibrated_at_the_same_fidelity_or_written_by_hand_gives_no_warning(tmp_path, rsm_cli):
+    from rsm.runs.paramfiles import calibrated_fidelity
+
+    by_hand = write(tmp_path / "p.toml", "# fidelity default\n# rsm 0.1.0, fidelity default\nviscosity_s = 2e-4\n")
+    assert calibrated_fidelity(by_hand) is None and calibrated_fidelity(tmp_path / "missing.toml") is None
+    for params in (_calibrated_file(tmp_path, "coarse"), by_hand):
+        done = rsm_cli("solve", "--angle-deg", 0, "--pull-mm-s", 5, "--twist-rad-s", 0, "--fidelity", "coarse",
+                       "--params", params, "--json", tmp_path / "s.json", "--force")
+        assert done.returncode == 0 and done.stderr == "", done.stderr

@@ -29,6 +29,8 @@ def base_overrides(args, defaults: dict, load=None) -> tuple[dict, dict]:
     from ..runs.paramfiles import compose_overrides, read_params_file, resolve_setup
 
     file_overrides = read_params_file(args.params, defaults) if args.params else {}
+    if args.params:
+        warn_if_other_fidelity(args.params, getattr(args, "fidelity", None), getattr(args, "command", None))
     setup = resolve_setup(args.setup, args.setups, defaults)
     if load is not None:
         for what, values in ((f"--params {args.params}", file_overrides),
@@ -40,3 +42,19 @@ def base_overrides(args, defaults: dict, load=None) -> tuple[dict, dict]:
     provenance = {"params_file": args.params, "setup": setup.name if setup else None,
                   "setup_overrides": setup.as_dict() if setup else {}}
     return compose_overrides(file_overrides, setup), provenance
+
+
+def warn_if_other_fidelity(path, fidelity: str | None, command: str | None) -> None:
+    """One warning line on stderr when ``path`` was calibrated (``rsm calibrate --params-out``) at
+    another fidelity than the one asked for: a fitted value absorbs that fidelity's discretisation
+    error, so it holds at the fidelity it was fitted at (the shipped data's slip torque moves by 8%
+    between coarse and default)."""
+    import sys
+
+    from ..runs.paramfiles import calibrated_fidelity
+
+    fitted_at = calibrated_fidelity(path)
+    if fitted_at is not None and fidelity is not None and fitted_at != fidelity:
+        print(f"rsm {command or 'rsm'}: warning: {path} was calibrated at fidelity {fitted_at}, this uses {fidelity}; "
+              f"calibrated values depend on the fidelity (pass --fidelity {fitted_at}, or calibrate at {fidelity})",
+              file=sys.stderr)

@@ -154,6 +154,23 @@ def resolve_setup(name: str | None, setups_path: str | Path | None, defaults: di
     return setups[name]
 
 
+CALIBRATED_BY = "# Written by rsm calibrate"   # the first line of a file rsm calibrate --params-out wrote
+
+
+def calibrated_fidelity(path: str | Path) -> str | None:
+    """The fidelity a parameter file was calibrated at, when ``rsm calibrate --params-out`` wrote
+    it (its header's ``fidelity NAME``); None for any other file."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            header = [fh.readline() for _ in range(2)]
+    except (OSError, UnicodeDecodeError):
+        return None
+    if not header[0].startswith(CALIBRATED_BY):
+        return None
+    match = re.search(r"\bfidelity (\w+)\s*$", header[1])
+    return match.group(1) if match else None
+
+
 def params_toml(overrides: dict, comment: str = "") -> str:
     """A parameter file (the format ``read_params_file`` reads) holding ``overrides``."""
     import json

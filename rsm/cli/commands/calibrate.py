@@ -28,7 +28,9 @@ solver/effects (grip compliance, stalk eccentricity, fruit weight, layer area an
 clamp, ...). Each candidate costs about 2,000 coarse solves per step on the paper's data (a
 two-parameter one more), so --effects auto solves tens of thousands of runs: start with
 --fidelity coarse and a few effects. A setup wins over an effect: a candidate cannot change
-what a row's setup names (--setups chooses the rigs' reading).
+what a row's setup names (--setups chooses the rigs' reading). A fitted value holds at the
+fidelity it was fitted at: calibrate the --params-out file at the fidelity the study runs at
+(rsm run's default is default); rsm solve, run and validate warn when it differs.
 Exit status: 0 when the loop finished, 1 when solves failed, 2 for bad input (before any solve)."""
 
 
@@ -129,7 +131,7 @@ def run(args) -> int:
     from ...calibrate.solver_backend import SolverPredictor
     from ...runs import RunStore
     from ...runs.executors import check_scheduler_address, make_executor
-    from ...runs.paramfiles import params_toml, read_params_file, resolve_setup
+    from ...runs.paramfiles import CALIBRATED_BY, params_toml, read_params_file, resolve_setup
     from ...runs.solvers import build_params, resolve_solver, solver_defaults
 
     # Everything that can be wrong with the input is checked before any solve.
@@ -156,7 +158,7 @@ def run(args) -> int:
     json_file = json_path(args)
     params_out = None
     if args.params_out:
-        params_out = check_overwrite(args.params_out, args.force, starts_with("# Written by rsm calibrate"),
+        params_out = check_overwrite(args.params_out, args.force, starts_with(CALIBRATED_BY),
                                      "a parameter file rsm calibrate wrote")
     report_dir = Path(args.report_dir) if args.report_dir else None
     if report_dir is not None:
