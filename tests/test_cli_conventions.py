@@ -160,3 +160,17 @@ def test_no_warning_for_a_file_of_this_or_an_older_rsm_or_an_unreadable_version(
 
     warn_if_newer({"rsm_version": version}, "f.json", "optimise")
     assert capsys.readouterr().err == ""
+
+
+def test_a_broken_extension_module_is_one_line_naming_its_file_and_exit_2_not_a_silent_skip(tmp_path):
+    """A command file without run(args) used to be skipped: the command was simply missing from rsm."""
+    folder = tmp_path / "more_commands"
+    folder.mkdir()
+    (folder / "half_done.py").write_text('NAME = "half-done"\nHELP = "a command without run"\n\n\n'
+                                         'def add_arguments(p):\n    pass\n')
+    code = ("import sys, rsm.cli.commands as c; c.__path__.append(sys.argv[1]); "
+            "from rsm.cli import main; sys.exit(main(['fit', '--help']))")
+    res = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True, text=True,
+                         cwd=Path(rsm.__file__).parents[1])
+    assert res.returncode == 2, res.stdout
+    assert res.stderr.splitlines() == [f"rsm: error: command {folder / 'half_done.py'} defines no run(args) -> int"]

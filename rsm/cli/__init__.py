@@ -10,23 +10,20 @@ from __future__ import annotations
 
 import argparse
 import errno
-import importlib
-import pkgutil
 import sys
 
-from ..errors import RsmInputError
+from ..errors import ExtensionError, RsmInputError
+from ..registry import discover, is_text, need
 from . import commands
 
 
+_COMMAND_NEEDS = (need("NAME", is_text, "NAME (the command's name, text)"), need("HELP", is_text, "HELP (text)"),
+                  need("add_arguments", callable, "add_arguments(parser)"), need("run", callable, "run(args) -> int"))
+
+
 def _discover():
-    found = []
-    for info in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        if info.name.startswith("_"):
-            continue
-        module = importlib.import_module(f"{commands.__name__}.{info.name}")
-        if hasattr(module, "NAME") and hasattr(module, "run"):
-            found.append(module)
-    return found
+    """Every command module, in name order; one lacking what a command needs is refused in one line."""
+    return discover(commands, "command", _COMMAND_NEEDS, key="NAME")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -81,7 +78,11 @@ def _shortened(text: str) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except ExtensionError as exc:  # a broken extension module: one line naming its file, for every command
+        print(f"rsm: error: {_shortened(one_line(str(exc)))}", file=sys.stderr)
+        return 2
     argv = list(sys.argv[1:] if argv is None else argv)
     args, unknown = parser.parse_known_args(argv)
     if unknown:  # told by the command's own parser, so the usage shown is the command's (exit 2)
