@@ -306,3 +306,106 @@ def test_no_single_exchange_improves_the_optimal_design(criterion):
             trial[i] = c
             if np.linalg.matrix_rank(model_matrix(trial, terms)) == len(terms) + 1:
                 assert value(trial) <= best + 1e-9 * max(1.0, abs(best))
+
+
+# --- a design type is one new file: its own options, and what a malformed one is told ---
+
+FOLDOVER_TYPE = '''
+"""A two-level screening type with an option of its own (the registry tests' fixture)."""
+import numpy as np
+
+NAME = "screen-foldover"
+HELP = "four runs of a two-level screen; --foldover adds their mirror image"
+
+
+def add_arguments(group):
+    group.add_argument("--foldover", action="store_true", help="screen-foldover: add the mirror-image runs")
+
+
+def coded(n_factors, options):
+    runs = np.array([[1, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]], float)[:, :n_factors]
+    return np.vstack([runs, -runs]) if options.foldover else runs
+'''
+
+
+def _type_module(tmp_path, source, name="screen_foldover"):
+    """A design type module loaded from its own file (as discovery would import it)."""
+    import importlib.util
+
+    path = tmp_path / f"{name}.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location(f"rsm_test_types.{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture()
+def with_type(monkeypatch):
+    """Register a design type module for one test, as if it were a file in rsm/designs/types/."""
+    import rsm.cli.commands.design as command
+    import rsm.designs as designs
+
+    def add(module):
+        monkeypatch.setitem(designs.DESIGN_TYPES, module.NAME, module)
+        options = designs._type_options()
+        monkeypatch.setattr(designs, "DESIGN_OPTIONS", options)
+        monkeypatch.setattr(command, "DESIGN_OPTIONS", options)
+        monkeypatch.setattr(command, "TYPE_OPTIONS", {})
+    return add
+
+
+def test_an_option_a_design_type_declares_in_its_own_file_is_a_keyword_and_a_cli_option(tmp_path, with_type, capsys):
+    from rsm.cli import main
+
+    with_type(_type_module(tmp_path, FOLDOVER_TYPE))
+    assert len(make_design("screen-foldover", F).table) == 4
+    assert len(make_design("screen-foldover", F, foldover=True).table) == 8
+    out = tmp_path / "d.csv"
+    assert main(["design", "--type", "screen-foldover", *sum((["--factor", f"{f.name}:0:1"] for f in F), []),
+                 "--foldover", "-o", str(out)]) == 0
+    assert len(pd.read_csv(out)) == 8
+    assert main(["design", "--type", "ccd", "--factor", "a:0:1", "--factor", "b:0:1", "--foldover",
+                 "-o", str(tmp_path / "c.csv")]) == 2
+    assert "--foldover is an option of --type screen-foldover, not of --type ccd" in capsys.readouterr().err
+
+
+def test_a_design_type_reusing_another_types_option_is_refused_naming_both(tmp_path, with_type):
+    from rsm.errors import ExtensionError
+
+    source = FOLDOVER_TYPE.replace('"--foldover", action="store_true"', '"--runs", type=int')
+    with pytest.raises(ExtensionError, match=r"design type .*clash\.py declares --runs, which design type optimal "
+                                             r"declares too"):
+        with_type(_type_module(tmp_path, source, "clash"))
+
+
+def test_a_design_type_returning_the_wrong_number_of_columns_is_told_so(tmp_path, with_type):
+    from rsm.errors import ExtensionError
+
+    with_type(_type_module(tmp_path, FOLDOVER_TYPE.replace("[:, :n_factors]", ""), "three_always"))
+    with pytest.raises(ExtensionError, match=r"three_always\.py returned coded runs of shape 4x3; it must return "
+                                             r"finite \(runs, 2\) values"):
+        make_design("screen-foldover", F[:2])
+
+
+def test_a_design_type_module_lacking_a_required_name_is_refused_in_one_line_naming_its_file(tmp_path, monkeypatch):
+    import importlib
+
+    from rsm.designs import _TYPE_NEEDS
+    from rsm.errors import ExtensionError
+    from rsm.registry import discover
+
+    package = tmp_path / "plugin_types"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "no_runs.py").write_text(FOLDOVER_TYPE.replace("def coded(", "def codd("))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    types = importlib.import_module("plugin_types")
+    with pytest.raises(ExtensionError) as err:
+        discover(types, "design type", _TYPE_NEEDS, key="NAME")
+    assert str(err.value) == (f"design type {package / 'no_runs.py'} defines no coded(n_factors, options) or "
+                              "generate(factors, options)")
+    (package / "no_runs.py").unlink()
+    (package / "typo.py").write_text("NAME = 'x'\nHELP = 'y'\ndef coded(n, o):\n    return [[0] * n\n")
+    with pytest.raises(ExtensionError, match=r"^design type .*typo\.py cannot be imported \(line \d\): SyntaxError"):
+        discover(types, "design type", _TYPE_NEEDS, key="NAME")

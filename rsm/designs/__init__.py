@@ -6,30 +6,26 @@ New design types are new modules in ``rsm.designs.types``; presets in ``rsm.desi
 """
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
-from ..errors import RsmInputError
+from ..errors import ExtensionError, RsmInputError
 from ..factors import Factor, write_sidecar
+from ..registry import discover, file_of, is_text, need
 from . import presets, types
 from .generated import Generated
 
 
-def _modules(package) -> dict:
-    found = {}
-    for info in sorted(pkgutil.iter_modules(package.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{package.__name__}.{info.name}")
-        found[module.NAME] = module
-    return found
+_TYPE_NEEDS = (need("NAME", is_text, "NAME (the --type name, text)"), need("HELP", is_text, "HELP (one line of text)"),
+               need("coded|generate", callable, "coded(n_factors, options) or generate(factors, options)"))
+_PRESET_NEEDS = (need("NAME", is_text, "NAME (the --preset name, text)"), need("HELP", is_text, "HELP (text)"),
+                 need("design", callable, "design() -> (factors, rows)"))
 
-
-DESIGN_TYPES = _modules(types)
-PRESETS = _modules(presets)
+DESIGN_TYPES = {m.NAME: m for m in discover(types, "design type", _TYPE_NEEDS, key="NAME")}
+PRESETS = {m.NAME: m for m in discover(presets, "design preset", _PRESET_NEEDS, key="NAME")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -58,11 +54,50 @@ class Design:
         return path
 
 
-# every option make_design takes, with its default (None: the type's own default or "not used")
-DESIGN_OPTIONS = {"levels": 2, "generator": None, "resolution": None, "face": "circumscribed", "alpha": "rotatable",
-                  "samples": None, "criterion": None, "seed": None, "center": 0, "replicates": 1, "blocks": None,
-                  "runs": None, "model": "quadratic", "constraint": [], "candidate_levels": None, "augment": None,
-                  "new_block": None, "starts": 10}
+# the options every type takes (rsm design declares them once; --criterion is lhs's and optimal's)
+SHARED_OPTIONS = {"criterion": None, "seed": None, "center": 0, "replicates": 1}
+
+
+class _Recorder:
+    """Stands in for the argument group a type's add_arguments(group) is given, keeping its actions."""
+
+    def __init__(self):
+        import argparse  # the standard library's; rsm design passes a group of its real parser
+
+        self.parser, self.actions = argparse.ArgumentParser(add_help=False), []
+
+    def add_argument(self, *args, **kwargs):
+        action = self.parser.add_argument(*args, **kwargs)
+        self.actions.append(action)
+        return action
+
+
+def _type_options() -> dict:
+    """Every option make_design takes, with its default (None: the type's own default or "not
+    used"): the shared ones, then each type's, read from its own add_arguments (the option's
+    ``dest`` and argparse default), so a type's options are declared in its module only."""
+    options, owner = dict(SHARED_OPTIONS), {dest: "rsm design" for dest in SHARED_OPTIONS}
+    for module in DESIGN_TYPES.values():
+        if not hasattr(module, "add_arguments"):
+            continue
+        recorder = _Recorder()
+        try:
+            module.add_arguments(recorder)
+        except Exception as exc:  # noqa: BLE001 - a broken declaration is told in one line
+            raise ExtensionError(f"design type {file_of(module)}: add_arguments(group) failed: "
+                                 f"{type(exc).__name__}: {exc}") from exc
+        for action in recorder.actions:
+            flag = action.option_strings[0] if action.option_strings else action.dest
+            if action.dest in owner:
+                raise ExtensionError(f"design type {file_of(module)} declares {flag}, which {owner[action.dest]} "
+                                     "declares too; an option two types share is declared once, in "
+                                     "rsm/cli/commands/design.py (as --criterion is)")
+            owner[action.dest] = f"design type {module.NAME}"
+            options[action.dest] = action.default
+    return options
+
+
+DESIGN_OPTIONS = _type_options()
 
 
 def _options(options: dict) -> SimpleNamespace:
@@ -102,6 +137,11 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
     out = module.generate(list(factors), opts) if hasattr(module, "generate") else module.coded(len(factors), opts)
     gen = out if isinstance(out, Generated) else Generated(np.asarray(out, dtype=float))
     coded, blocks = gen.coded, gen.blocks
+    if coded.ndim != 2 or coded.shape[1] != len(factors) or not np.all(np.isfinite(coded)):
+        shape = "x".join(map(str, coded.shape))
+        raise ExtensionError(f"design type {file_of(module)} returned coded runs of shape {shape}"
+                             f"{'' if np.all(np.isfinite(coded)) else ' with non-finite values'}; "
+                             f"it must return finite (runs, {len(factors)}) values, one column per factor")
     check_design_runs((len(coded) + opts.center) * opts.replicates, f"this {kind} design")
     n_fixed = 0 if gen.fixed_actual is None else len(gen.fixed_actual)
     if n_fixed and (opts.center or opts.replicates > 1):

@@ -1,9 +1,12 @@
 """rsm design: write a design CSV (actual units) and its factor-range sidecar."""
 from __future__ import annotations
 
+import argparse
+
 from ...designs import DESIGN_OPTIONS, DESIGN_TYPES, PRESETS, make_design, preset_design
-from ...errors import RsmInputError
+from ...errors import ExtensionError, RsmInputError
 from ...factors import load_factors_toml, parse_factor
+from ...registry import file_of
 from ..common import (add_force_option, add_json_option, add_output_option, check_overwrite, json_path, provenance,
                       say, write_json_output)
 
@@ -58,7 +61,10 @@ def add_arguments(p):
     for module in DESIGN_TYPES.values():
         if hasattr(module, "add_arguments"):  # a type without options of its own has none
             recorder = _OptionsOf(p.add_argument_group(module.NAME))
-            module.add_arguments(recorder)
+            try:
+                module.add_arguments(recorder)
+            except argparse.ArgumentError as exc:  # e.g. a type's --force: an option rsm design has
+                raise ExtensionError(f"design type {file_of(module)}: {exc}") from None
             TYPE_OPTIONS[module.NAME] = tuple(recorder.actions)
     add_output_option(p, "design CSV to write", required=True)
     add_force_option(p)
