@@ -171,3 +171,66 @@ def test_a_folds_poll_names_its_best_candidate_where_the_full_selection_stops_am
     polled = select_path(y, np.zeros(n), X0, pack, SelectConfig(max_effects=1), False, poll=True)
     assert not stopped.steps and set(stopped.ambiguous) == {0, 1}
     assert len(polled.steps) == 1 and polled.steps[0].index in (0, 1)
+
+
+# --- the library is a registry: a new kind is one new file (rsm.registry.discover) ---
+
+LOG_FACTOR_KIND = '''
+"""A factor on a log scale: ln((x + 1.25) / 1.25) of each coded factor (the registry test's kind)."""
+import numpy as np
+
+from rsm.diagnose.candidates import Candidate
+
+KIND = "log_factor"
+ORDER = 60
+
+
+def enumerate_candidates(ctx):
+    return [Candidate(KIND, f"ln({name})", f"log_factor:{name}", column_names=(f"ln({name})",),
+                      columns=np.log((ctx.x_coded[:, j] + 1.25) / 1.25)[:, None])
+            for j, name in enumerate(ctx.factor_names)]
+'''
+
+
+@pytest.fixture()
+def more_kinds(tmp_path, monkeypatch):
+    """A folder appended to the candidate package's search path (its modules are cleaned up after)."""
+    import sys
+
+    import rsm.diagnose.candidates as candidates
+
+    folder = tmp_path / "more_kinds"
+    folder.mkdir()
+    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
+    yield folder
+    for name in [m for m in sys.modules if m.startswith("rsm.diagnose.candidates.") and "kind" in m]:
+        sys.modules.pop(name)
+
+
+def test_a_candidate_kind_in_one_new_file_is_found_in_its_order_and_added_by_the_diagnosis(more_kinds, monkeypatch):
+    import rsm.diagnose.candidates as candidates
+
+    (more_kinds / "log_factor_kind.py").write_text(LOG_FACTOR_KIND)
+    registry = candidates._registry()
+    assert tuple(registry) == ("term", "covariate", "block", "run_order", "transform", "log_factor")
+    monkeypatch.setattr(candidates, "REGISTRY", registry)
+    monkeypatch.setattr(candidates, "KINDS", tuple(registry))
+    rng = np.random.default_rng(1)
+    a, b = (np.tile(v.ravel(), 2) for v in np.meshgrid(np.linspace(-1, 1, 5), np.linspace(-1, 1, 5)))
+    y = 10 * np.log((a + 1.25) / 1.25) + 2 * b + rng.normal(0, 0.05, len(a))
+    data = pd.DataFrame({"x1": a, "x2": b, "y": y})
+    diagnosis, _ = run(build_diagnosis_problem(data, list(CODED[:2]), "y"))
+    assert [(e.kind, e.label) for e in diagnosis.effects] == [("log_factor", "ln(x1)")]
+
+
+def test_a_candidate_kind_without_its_order_is_refused_in_one_line_naming_its_file(more_kinds):
+    import rsm.diagnose.candidates as candidates
+    from rsm.errors import ExtensionError
+
+    (more_kinds / "unordered_kind.py").write_text(LOG_FACTOR_KIND.replace("ORDER = 60\n", ""))
+    with pytest.raises(ExtensionError, match=r"^candidate kind .*more_kinds/unordered_kind\.py defines no ORDER"):
+        candidates._registry()
+    (more_kinds / "unordered_kind.py").unlink()
+    (more_kinds / "twin_kind.py").write_text(LOG_FACTOR_KIND.replace('"log_factor"', '"term"'))
+    with pytest.raises(ExtensionError, match=r"twin_kind\.py has the KIND 'term' of rsm/diagnose/candidates/terms\.py"):
+        candidates._registry()

@@ -1,11 +1,38 @@
-"""The candidate-effect library: a small registry, one module per kind. Each module declares
-``KIND`` and ``enumerate_candidates(ctx) -> list[Candidate]`` (skipped ones carry a reason)."""
+"""The candidate-effect library: a small registry, one module per kind, found by
+rsm.registry.discover (every module here whose name does not start with ``_``). A kind module
+declares
+
+    KIND = "log_factor"     # the candidates' kind (unique), as the diagnosis records it
+    ORDER = 60              # its place in the library: kinds by ORDER, then name (term 10 ... transform 50)
+
+    def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
+        ...                 # skipped ones carry a skip_reason
+
+and nothing else is needed: a kind's candidates with ``columns`` are scored and selected like the
+terms (a kind outside the factor space is also in the detection family when it is listed in
+``rsm.diagnose.detect.OUTSIDE_KINDS``; ``rsm augment`` carries only the shipped kinds and refuses
+another by name). A module lacking KIND, ORDER or enumerate_candidates, or repeating a KIND, is
+refused in one line naming its file."""
 from __future__ import annotations
 
-from . import blocks, covariates, run_order, terms, transforms
-from .base import KINDS, Candidate, LibraryContext
+import sys
 
-REGISTRY = {m.KIND: m for m in (terms, covariates, blocks, run_order, transforms)}
+from ...registry import discover, is_number, is_text, need
+from ._base import Candidate, LibraryContext
+
+_NEEDS = (need("KIND", is_text, "KIND (the candidates' kind, text)"),
+          need("ORDER", is_number, "ORDER (a number: its place in the library)"),
+          need("enumerate_candidates", callable, "enumerate_candidates(ctx) -> list[Candidate]"))
+
+
+def _registry() -> dict:
+    mods = sorted(discover(sys.modules[__name__], "candidate kind", _NEEDS, key="KIND"),
+                  key=lambda m: (m.ORDER, m.__name__))
+    return {m.KIND: m for m in mods}
+
+
+REGISTRY = _registry()
+KINDS = tuple(REGISTRY)   # kind order
 
 
 def build_library(ctx: LibraryContext) -> list[Candidate]:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext
 from .covariates import _is_numeric
 
 KIND = "block"
+ORDER = 30  # its place in the library (kinds by ORDER, then name)
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext
 
 KIND = "covariate"
+ORDER = 20  # its place in the library (kinds by ORDER, then name)
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:

@@ -3,9 +3,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext
 
 KIND = "run_order"
+ORDER = 40  # its place in the library (kinds by ORDER, then name)
 DRIFTS = ("linear", "quadratic")
 
 

@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from ...terms import intercept, model_matrix, model_terms, term_label
-from .base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext
 
 KIND = "term"
+ORDER = 10  # its place in the library (kinds by ORDER, then name)
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:

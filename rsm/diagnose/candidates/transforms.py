@@ -5,9 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from ...fit.boxcox import normalised  # noqa: F401 (re-exported for attribute/select)
-from .base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext
 
 KIND = "transform"
+ORDER = 50  # its place in the library (kinds by ORDER, then name)
 POWERS = {"inverse": -1.0, "inverse_sqrt": -0.5, "log": 0.0, "sqrt": 0.5}
 
 

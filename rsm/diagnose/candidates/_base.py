@@ -1,11 +1,10 @@
-"""What a candidate effect is, and what the library builders are given to enumerate them."""
+"""What a candidate effect is, and what the library builders are given to enumerate them (a helper
+of the kind modules, not a kind: its name starts with ``_``, so the registry does not list it)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-
-KINDS = ("term", "covariate", "block", "run_order", "transform")
 
 
 @dataclass(frozen=True)
