@@ -3,12 +3,15 @@ a new section into the HTML and Markdown report (issue 16, acceptance 2)."""
 from __future__ import annotations
 
 import re
+import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import pytest
 
 import rsm.report.sections as sections
+from rsm.errors import ExtensionError
 from rsm.report import build_report, load_study, render_html, render_markdown
 from test_report import SECTIONS, make_study
 
@@ -55,13 +58,39 @@ def test_a_section_in_one_new_file_is_rendered_in_html_and_markdown(tmp_path, ex
     assert report.warnings == ()
 
 
-def test_a_section_module_without_build_is_refused_by_name(extra_section_dir):
+def test_a_section_module_without_build_is_refused_in_one_line_naming_its_file(extra_section_dir):
     (extra_section_dir / "broken_section.py").write_text("ORDER = 1\n")
     try:
-        with pytest.raises(TypeError, match="broken_section must define ORDER"):
+        with pytest.raises(ExtensionError) as err:
             sections.registry()
+        assert str(err.value) == f"report section {extra_section_dir / 'broken_section.py'} defines no build(study) -> Section"
     finally:
         sys.modules.pop("rsm.report.sections.broken_section", None)
+
+
+def test_rsm_report_tells_a_broken_section_in_one_line_and_exit_2_not_a_traceback(tmp_path, extra_section_dir):
+    (extra_section_dir / "unordered_section.py").write_text(THROWAWAY.replace("ORDER = 55", "ORDER = '55'"))
+    study = make_study(tmp_path / "study")
+    code = ("import sys, rsm.report.sections as s; s.__path__.append(sys.argv[1]); from rsm.cli import main; "
+            "sys.exit(main(['report', '--study', sys.argv[2], '--no-figures']))")
+    res = subprocess.run([sys.executable, "-c", code, str(extra_section_dir), str(study)], capture_output=True,
+                         text=True, cwd=Path(sections.__file__).parents[3])
+    assert res.returncode == 2
+    assert res.stderr.splitlines() == [f"rsm report: error: report section {extra_section_dir / 'unordered_section.py'} "
+                                       "defines no ORDER (a number: its place in the report)"]
+    assert not (study / "reports" / "index.html").exists()
+
+
+def test_a_section_whose_build_returns_no_section_is_left_out_with_a_note(tmp_path, extra_section_dir):
+    (extra_section_dir / "dict_section.py").write_text("ORDER = 56\n\n\ndef build(study):\n    return {'key': 'x'}\n")
+    try:
+        report = build_report(load_study(make_study(tmp_path / "study")), figures=False)
+    finally:
+        sys.modules.pop("rsm.report.sections.dict_section", None)
+    assert "x" not in [s.key for s in report.sections] and "throwaway" in [s.key for s in report.sections]
+    assert [w for w in report.warnings if "dict_section" in w] == [
+        f"section dict_section: could not be built ({extra_section_dir / 'dict_section.py'}: build returned dict, "
+        "not a Section)"]
 
 
 def test_the_retention_region_is_described_from_the_design_record():
@@ -76,7 +105,7 @@ def test_the_retention_region_is_described_from_the_design_record():
 def test_a_section_whose_key_is_taken_is_refused_naming_both_modules(tmp_path, extra_section_dir):
     (extra_section_dir / "twin_section.py").write_text(THROWAWAY.replace('"throwaway-count"', '"twin-count"'))
     try:
-        with pytest.raises(TypeError, match=r"throwaway and rsm\.report\.sections\.twin_section both have the key "
+        with pytest.raises(ExtensionError, match=r"throwaway and rsm\.report\.sections\.twin_section both have the key "
                                             r"'throwaway'"):
             build_report(load_study(make_study(tmp_path / "study")), figures=False)
     finally:

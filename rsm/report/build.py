@@ -10,6 +10,8 @@ from __future__ import annotations
 import datetime as _dt
 from dataclasses import dataclass, field
 
+from ..errors import ExtensionError
+from ..registry import file_of
 from . import bao2024
 from .blocks import Paragraph, Section
 from .context import ReportStudy
@@ -40,10 +42,14 @@ def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = 
     built_by = {}  # section key -> the module that built it: a key is an HTML anchor, so it is unique
     for module in registry():
         section = ctx.safe(module.build, ctx, what=f"section {module.__name__.rsplit('.', 1)[-1]}")
+        if section is not None and not isinstance(section, Section):
+            ctx.warnings.append(f"section {module.__name__.rsplit('.', 1)[-1]}: could not be built ({file_of(module)}: "
+                                f"build returned {type(section).__name__}, not a Section)")
+            continue
         if section is not None:
             if section.key in built_by:
-                raise TypeError(f"report sections {built_by[section.key]} and {module.__name__} both have the key "
-                                f"{section.key!r}; a section's key is its HTML anchor and must be unique")
+                raise ExtensionError(f"report sections {built_by[section.key]} and {module.__name__} both have the key "
+                                     f"{section.key!r}; a section's key is its HTML anchor and must be unique")
             built_by[section.key] = module.__name__
             sections.append(section)
             tick(section.title)

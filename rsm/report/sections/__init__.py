@@ -8,25 +8,24 @@ A section module defines::
         ...
 
 and nothing else is needed: :func:`registry` imports every module of this package (and of any
-folder appended to its ``__path__``) whose name does not start with ``_``. ``study`` is a
+folder appended to its ``__path__``) whose name does not start with ``_``, and refuses, in one
+line naming its file, one that lacks either. ``study`` is a
 :class:`rsm.report.context.ReportStudy`; the section returns a :class:`rsm.report.blocks.Section`
 whose blocks the HTML and Markdown templates render. See rsm/report/README.md.
 """
 from __future__ import annotations
 
-import importlib
-import pkgutil
+import sys
 from types import ModuleType
+
+from ...registry import discover, is_number, need
+
+_NEEDS = (need("ORDER", is_number, "ORDER (a number: its place in the report)"),
+          need("build", callable, "build(study) -> Section"))
 
 
 def registry() -> tuple[ModuleType, ...]:
-    """Every section module, in report order."""
-    mods = []
-    for info in pkgutil.iter_modules(__path__):
-        if info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"{__name__}.{info.name}")
-        if not callable(getattr(mod, "build", None)) or not isinstance(getattr(mod, "ORDER", None), (int, float)):
-            raise TypeError(f"report section {mod.__name__} must define ORDER (a number) and build(study) -> Section")
-        mods.append(mod)
-    return tuple(sorted(mods, key=lambda m: (m.ORDER, m.__name__)))
+    """Every section module, in report order; one without ORDER or build is refused in one line
+    naming its file (rsm.errors.ExtensionError)."""
+    return tuple(sorted(discover(sys.modules[__name__], "report section", _NEEDS),
+                        key=lambda m: (m.ORDER, m.__name__)))
