@@ -308,3 +308,22 @@ def test_retention_is_the_share_of_picked_apples_whose_stalk_stayed():
     assert (s["share_detached"], s["share_stalk_broken"], s["share_no_separation"], s["share_failed"]) == \
         (0.6, 0.2, 0.1, 0.1)
     assert s["force_N_mean"] == pytest.approx(12.5) and s["time_s_q50"] == pytest.approx(1.0)
+
+
+def test_a_distribution_kind_without_make_is_refused_naming_its_file_not_skipped(tmp_path, monkeypatch):
+    """A kind module lacking make(spec, where) used to be skipped, so its dist was 'unknown distribution'."""
+    from rsm.errors import ExtensionError
+    from rsm.population import distributions
+
+    folder = tmp_path / "more_kinds"
+    folder.mkdir()
+    (folder / "half_kind.py").write_text('NAME = "half"\nFIELDS = ("mean",)\n')
+    monkeypatch.setattr(distributions, "__path__", list(distributions.__path__) + [str(folder)])
+    try:
+        with pytest.raises(ExtensionError) as err:
+            distributions._modules()
+    finally:
+        sys.modules.pop("rsm.population.distributions.half_kind", None)
+    assert str(err.value) == f"distribution kind {folder / 'half_kind.py'} defines no make(spec, where) -> Distribution"
+    monkeypatch.undo()
+    assert sorted(distributions._modules()) == sorted(distributions.KINDS)

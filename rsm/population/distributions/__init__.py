@@ -11,8 +11,6 @@ ufuncs, so a seed draws the same apples on every x86-64 machine (see ``with_libm
 """
 from __future__ import annotations
 
-import importlib
-import pkgutil
 from dataclasses import dataclass
 from typing import Callable
 
@@ -20,6 +18,7 @@ import numpy as np
 
 from ...errors import RsmInputError
 from ...format import brief, is_finite_number
+from ...registry import discover, is_text, need
 
 # keys any parameter table may carry for people reading the file
 COMMENT_KEYS = ("source", "note")
@@ -35,13 +34,16 @@ class Distribution:
     needs: tuple = ()                             # names of parameters it reads from drawn
 
 
+_NEEDS = (need("NAME", is_text, "NAME (the dist of the TOML, text)"),
+          need("FIELDS", lambda v: isinstance(v, tuple), "FIELDS (a tuple of its required keys)"),
+          need("make", callable, "make(spec, where) -> Distribution"))
+
+
 def _modules() -> dict:
-    found = {}
-    for info in pkgutil.iter_modules(__path__):
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        if hasattr(module, "NAME") and hasattr(module, "make"):
-            found[module.NAME] = module
-    return found
+    """Every kind module by NAME; one lacking NAME, FIELDS or make is refused in one line naming its file."""
+    import sys
+
+    return {m.NAME: m for m in discover(sys.modules[__name__], "distribution kind", _NEEDS, key="NAME")}
 
 
 def with_libm(func: Callable, values) -> np.ndarray:
