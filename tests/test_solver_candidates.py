@@ -65,3 +65,41 @@ def test_editing_a_candidates_bounds_keeps_the_solver_version_and_so_the_stored_
     assert source_fingerprint("fakesolver") == before
     (pkg / "model.py").write_text("K = 2\n")
     assert source_fingerprint("fakesolver") != before
+
+
+def test_a_candidate_module_without_its_effect_spec_is_refused_in_one_line_naming_its_file(tmp_path, monkeypatch):
+    import sys
+
+    import solver.candidates as candidates
+
+    folder = tmp_path / "more_candidates"
+    folder.mkdir()
+    (folder / "fruit_size.py").write_text("from solver.candidates import EffectSpec\n\nEFFEKT = None\n")
+    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
+    try:
+        with pytest.raises(SolverInputError) as err:
+            registry()
+    finally:
+        sys.modules.pop("solver.candidates.fruit_size", None)
+    assert str(err.value) == (f"candidate {folder / 'fruit_size.py'} defines no EFFECT = EffectSpec(name, models, "
+                              "(ParameterSpec(...), ...)) with at least one parameter")
+
+
+def test_a_candidate_in_one_new_file_is_registered_and_applied(tmp_path, monkeypatch):
+    import sys
+
+    import solver.candidates as candidates
+
+    folder = tmp_path / "more_candidates"
+    folder.mkdir()
+    (folder / "fruit_size.py").write_text(
+        "from solver.candidates import EffectSpec, ParameterSpec\n\n"
+        "EFFECT = EffectSpec('fruit_size', 'a larger or smaller fruit: the lever of an oblique pull',\n"
+        "                    (ParameterSpec('fruit_axial_diameter_mm', 60.0, 85.0, 72.3, 'mm', 'Table 1'),))\n")
+    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
+    try:
+        assert "fruit_size" in registry()
+        assert apply("fruit_size", [80.0]).fruit_axial_diameter_mm == 80.0
+        assert apply("fruit_size", [72.3]) == load_params()
+    finally:
+        sys.modules.pop("solver.candidates.fruit_size", None)

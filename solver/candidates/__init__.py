@@ -8,29 +8,48 @@ the physics of a mechanism goes in the solver's own extension point (``solver/ef
 specs the registry includes). The modules here are pure parameter maps onto existing fields with
 no mechanism of their own; an effect of the same name in ``solver/effects`` replaces one here.
 
-``registry()`` -> {name: EffectSpec}; ``apply(name, values, params=None)`` -> SolverParams.
+``registry()`` -> {name: EffectSpec}; ``apply(name, values, params=None)`` -> SolverParams. A module
+without an ``EFFECT`` EffectSpec (with at least one parameter), or repeating another's name, is refused
+in one line naming its file (SolverInputError, which the CLI reports as bad input). So a new
+candidate is one new file here; its ``off`` must be the field's value in solver/params.toml
+(tests/test_solver_candidates.py checks it), and this folder does not take part in the solver's
+source fingerprint, so adding one keeps every stored run.
 """
 from __future__ import annotations
 
 import importlib
 import pkgutil
+from pathlib import Path
 
 from ..effects import EffectSpec, ParameterSpec, set_values  # noqa: F401  (the specs candidate modules use)
 from ..interface import SolverInputError
+
+
+def _shown(path: Path) -> str:
+    """A module's file as messages show it: relative to the checkout when inside it."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return str(path.resolve().relative_to(root))
+    except ValueError:
+        return str(path)
 
 
 def registry() -> dict[str, EffectSpec]:
     """Every candidate by name: this package's modules (in name order), then the specs of the
     solver's physics effects (``solver.effects.registry()``, where that registry exists), which
     replace a candidate of the same name here: the effect with the mechanism is the one to fit."""
-    found = {}
+    found, files = {}, {}
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
         if info.name.startswith("_"):
             continue
-        effect = importlib.import_module(f"{__name__}.{info.name}").EFFECT
-        if effect.name in found:  # pragma: no cover - a packaging mistake
-            raise RuntimeError(f"effect {effect.name} is registered twice")
-        found[effect.name] = effect
+        where = _shown(Path(info.module_finder.path) / f"{info.name}.py")
+        effect = getattr(importlib.import_module(f"{__name__}.{info.name}"), "EFFECT", None)
+        if not isinstance(effect, EffectSpec) or not effect.parameters:
+            raise SolverInputError(f"candidate {where} defines no EFFECT = EffectSpec(name, models, "
+                                   "(ParameterSpec(...), ...)) with at least one parameter")
+        if effect.name in found:
+            raise SolverInputError(f"candidate {where} has the name {effect.name!r} of {files[effect.name]}")
+        found[effect.name], files[effect.name] = effect, where
     try:
         from .. import effects as physics
     except ImportError:
