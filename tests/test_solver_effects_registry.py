@@ -17,7 +17,9 @@ from solver.structure import build
 
 PULL_0 = LoadCase(0, 5, 0)
 TWIST_0 = LoadCase(0, 0, 1.57)
-BASE_FIELDS = {"stalk_length_mm", "viscosity_s", "fruit_tilt_free"}
+# the fields of params.toml (the base model's): an undeclared effect parameter names one of them
+BASE_FIELDS = ({f.name for f in dataclasses.fields(load_params())}
+               - {q.field for q in solver.effects.declared_parameters()})
 
 
 def _run(case, fidelity="coarse", **overrides):
@@ -46,7 +48,10 @@ def test_the_registry_holds_nine_effects_of_which_seven_are_new_mechanisms():
     assert len(reg) >= 9
     new = [name for name, spec in reg.items() if any(q.declared for q in spec.parameters)]
     assert len(new) >= 4
-    assert len(solver.effects.registered()) == len(new)      # every new mechanism has an apply
+    without_apply = [m.EFFECT.name for m in solver.effects._modules()
+                     if any(q.declared for q in m.EFFECT.parameters) and not callable(getattr(m, "apply", None))]
+    assert without_apply == [], f"effects declaring a new parameter but with no apply(sysm, p, case): {without_apply}"
+    assert len(solver.effects.registered()) == len(new)
 
 
 def test_every_effect_states_what_it_models_and_bounds_its_parameters_around_the_off_value():
@@ -55,7 +60,9 @@ def test_every_effect_states_what_it_models_and_bounds_its_parameters_around_the
         for q in spec.parameters:
             assert q.low <= q.off <= q.high, q
             assert len(q.source) > 30, q
-            assert (q.field in BASE_FIELDS) != q.declared, q
+            assert (q.field in BASE_FIELDS) != q.declared, (
+                f"effect {name}: {q.field} is {'declared' if q.declared else 'undeclared'}, but it "
+                f"{'is' if q.field in BASE_FIELDS else 'is not'} a field of solver/params.toml")
 
 
 def test_declared_parameters_are_solver_parameters_defaulting_to_their_off_value():
