@@ -109,6 +109,27 @@ def test_bad_population_input_is_one_line_and_exit_2_before_any_solve(tmp_path, 
     assert not list(log.glob("*.log")) and not (tmp_path / "r.csv").exists()
 
 
+def test_a_plain_run_does_not_replace_a_population_summary_nor_a_population_run_plain_results(files, tmp_path,
+                                                                                              capsys):
+    design, pop = files
+    summary, plain = tmp_path / "retention.csv", tmp_path / "runs.csv"
+    assert rsm_pop(design, pop, summary) == 0
+    kept, apples = summary.read_text(), summary.with_name("retention.apples.csv").read_text()
+    plain_run = ["run", str(design), "-o", str(summary), "--solver", FAKE, "--workers", "1"]
+    assert main(plain_run) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.endswith("retention.csv exists and is not an rsm run result; pass --force to replace it")
+    assert len(err.splitlines()) == 1
+    assert summary.read_text() == kept and summary.with_name("retention.apples.csv").read_text() == apples
+    assert main(["run", str(design), "-o", str(plain), "--solver", FAKE, "--workers", "1"]) == 0
+    results = plain.read_text()
+    assert rsm_pop(design, pop, plain) == 2
+    assert "runs.csv exists and is not an rsm run --population summary" in capsys.readouterr().err
+    assert plain.read_text() == results and not plain.with_name("runs.apples.csv").exists()
+    assert rsm_pop(design, pop, summary) == 0 and main(plain_run + ["--force"]) == 0   # its own kind; asked
+    assert "retention_rate" not in summary.read_text()
+
+
 def test_samples_without_a_population_is_an_error(tmp_path, capsys):
     design = write_design(tmp_path / "design.csv", ROWS)
     assert main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", FAKE, "--samples", "5"]) == 2

@@ -21,8 +21,10 @@ outputs (this project's solver: force_N, time_s), status, reason, run_key and ou
 store (--store), keyed by a hash of its inputs, the solver parameters, the fidelity and the
 solver version. Rerunning the same command reuses every run already solved (ok, no_separation,
 no_load) and attempts again the runs that failed or timed out; after a crash, rerun the same
-command to finish the campaign. A failed run has empty responses. An existing output that is
-an earlier rsm run result is replaced; any other existing file needs --force.
+command to finish the campaign. A failed run has empty responses. An existing output of the kind
+this command writes (an earlier rsm run's results; with --population its summary and its
+apples) is replaced; any other existing file, a population summary under a plain run's -o too,
+needs --force.
 
 Populations: with --population FILE.toml, every design row is solved for --samples apples whose
 solver parameters are drawn from the distributions the file declares (e.g. the shipped
@@ -99,17 +101,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "from INPUT_NAMES and OUTPUT_NAMES (in MODULE or its package)")
 
 
-def _is_run_result(path: Path) -> bool:
+# What an earlier rsm run wrote, told by its header: a campaign's results (one row per design row,
+# with run_key and status), a population's summary (retention_rate per design row) or its apples
+# (one row per apple: run_key, status and the apple's sample number). A rerun replaces only a file
+# of the kind it writes: a plain campaign's -o over a population summary would lose the retention
+# study and leave its .apples.csv describing a file that is no longer there.
+KIND_TEXT = {"results": "an rsm run result", "population": "an rsm run --population summary",
+             "apples": "an rsm run --population apples file"}
+
+
+def result_kind(path: Path) -> str | None:
+    """'results', 'population' or 'apples' for a CSV an earlier rsm run wrote (by its header), else None."""
     try:
         with path.open() as fh:
             header = fh.readline().strip().split(",")
     except (OSError, UnicodeDecodeError):
-        return False
-    return ("run_key" in header and "status" in header) or "retention_rate" in header
+        return None
+    if "retention_rate" in header:
+        return "population"
+    if "run_key" in header and "status" in header:
+        return "apples" if "sample" in header else "results"
+    return None
 
 
-def _check_output(output: Path, force: bool) -> Path:
-    return check_overwrite(output, force, _is_run_result, "an rsm run result")
+def _check_output(output: Path, force: bool, kind: str = "results") -> Path:
+    return check_overwrite(output, force, lambda p: result_kind(p) == kind, KIND_TEXT[kind])
 
 
 def _json_number(value):
@@ -163,7 +179,7 @@ def run(args) -> int:
     base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
     design = read_design(args.design, ref.io)
-    output = _check_output(Path(args.output), args.force)
+    output = _check_output(Path(args.output), args.force, "results" if pop_args is None else "population")
     population = None
     if pop_args is not None:
         from ...population import read_population
@@ -174,7 +190,7 @@ def run(args) -> int:
         population = read_population(pop_args[0], params)
         explicit = {p.split("=", 1)[0].strip() for p in args.param}    # --params/--setup values yield to draws
         drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader, explicit)
-        _check_output(apples_path(output), args.force)
+        _check_output(apples_path(output), args.force, "apples")
     factors = read_sidecar(design.path)
     if factors is not None:
         check_overwrite(sidecar_path(output), args.force, is_sidecar, "a factor sidecar rsm wrote")
