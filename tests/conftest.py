@@ -11,7 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def run_cli(*args, cwd=None, env=None, timeout=600):
     """Run the installed ``rsm`` console script; returns CompletedProcess (text)."""
     exe = Path(sys.executable).with_name("rsm")
-    full_env = dict(os.environ, **(env or {}))
+    old = os.environ.get("PYTHONPATH", "")      # this checkout's rsm, not the editable install's
+    full_env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT)] + ([old] if old else [])), **(env or {})}
     return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, cwd=cwd, env=full_env,
                           timeout=timeout)
 

@@ -12,6 +12,7 @@ import pytest
 
 import rsm
 from doubles.harness import FAKE, env, rsm_argv, write_design
+from conftest import ROOT, run_cli
 from rsm.cli import _discover, build_parser, main
 from rsm.cli.common import CampaignProgress, ProgressBar, check_overwrite, written_by
 from rsm.errors import RsmInputError
@@ -160,3 +161,14 @@ def test_no_warning_for_a_file_of_this_or_an_older_rsm_or_an_unreadable_version(
 
     warn_if_newer({"rsm_version": version}, "f.json", "optimise")
     assert capsys.readouterr().err == ""
+
+
+def test_a_subprocess_of_the_tests_imports_this_checkouts_rsm_and_solver_from_any_folder(tmp_path):
+    """A worktree sharing another checkout's venv: the editable install points at that checkout, so a
+    subprocess started from another folder (or through the venv's rsm script) would test its code."""
+    probe = "import rsm, solver; print(rsm.__file__); print(solver.__file__)"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env(), cwd=tmp_path,
+                          check=True, timeout=120)
+    assert done.stdout.split() == [str(ROOT / "rsm" / "__init__.py"), str(ROOT / "solver" / "__init__.py")]
+    assert env()["PYTHONPATH"].split(os.pathsep)[0] == str(ROOT)
+    assert run_cli("design", "--help", cwd=tmp_path).stdout.startswith("usage: rsm design")

@@ -23,10 +23,16 @@ def grid_rows(n: int):
     return [(i + 1, 5 * i % 91, 2 + (3 * i) % 9, round(0.35 * (i % 10), 2)) for i in range(n)]
 
 
+ROOT = TESTS.parent
+
+
 def env() -> dict:
-    """Environment for an ``rsm`` subprocess that can import the doubles."""
+    """Environment for an ``rsm`` subprocess that imports this checkout's rsm and solver (first on
+    PYTHONPATH: the venv's ``rsm`` script and ``python -c`` from another folder would otherwise
+    import the editable install's, another checkout's code when a worktree shares the venv) and
+    can import the doubles."""
     old = os.environ.get("PYTHONPATH", "")
-    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(TESTS)] + ([old] if old else [])))
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), str(TESTS)] + ([old] if old else [])))
 
 
 def rsm_argv(*args) -> list[str]:
