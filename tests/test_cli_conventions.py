@@ -163,6 +163,16 @@ def test_no_warning_for_a_file_of_this_or_an_older_rsm_or_an_unreadable_version(
     assert capsys.readouterr().err == ""
 
 
+def test_python_dash_m_rsm_is_the_rsm_command_line(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "rsm", "design", "--help"], capture_output=True, text=True,
+                          env=env(), cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: rsm design")
+    bad = subprocess.run([sys.executable, "-m", "rsm", "fit", str(tmp_path / "none.csv"), "--factors", "a",
+                          "--response", "y"], capture_output=True, text=True, env=env(), cwd=tmp_path, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.startswith("rsm fit: error:") and len(bad.stderr.splitlines()) == 1
+
+
 def test_a_subprocess_of_the_tests_imports_this_checkouts_rsm_and_solver_from_any_folder(tmp_path):
     """A worktree sharing another checkout's venv: the editable install points at that checkout, so a
     subprocess started from another folder (or through the venv's rsm script) would test its code."""

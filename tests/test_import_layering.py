@@ -53,11 +53,21 @@ def test_resolving_relative_imports_finds_what_a_module_really_imports():
     assert "rsm.constraints" in found and "rsm.designs.pydoe_backend" in found
 
 
+# ``python -m rsm``: the entry point sits above the CLI, as the ``rsm`` script does
+ENTRY_POINTS = ("rsm.__main__",)
+
+
 def test_no_module_outside_rsm_cli_imports_the_cli():
     assert len(python_files("rsm")) > 100
-    offenders = [(str(f.relative_to(ROOT)), m) for f in python_files("rsm") if not _is(module_name(f), "rsm.cli")
+    offenders = [(str(f.relative_to(ROOT)), m) for f in python_files("rsm")
+                 if not _is(module_name(f), "rsm.cli") and module_name(f) not in ENTRY_POINTS
                  for m in imported_modules(f) if _is(m, "rsm.cli")]
     assert offenders == []
+
+
+def test_the_entry_point_imports_only_the_cli():
+    found = set(imported_modules(ROOT / "rsm" / "__main__.py")) - {"sys"}
+    assert found == {"rsm.cli"}
 
 
 def test_nothing_under_solver_imports_rsm():
@@ -75,6 +85,7 @@ def test_a_package_imports_only_packages_before_it_in_the_flow(package):
 
 
 def test_rsm_top_level_modules_import_no_package():
-    files = [f for f in sorted((ROOT / "rsm").glob("*.py")) if f.name != "__init__.py"]
+    files = [f for f in sorted((ROOT / "rsm").glob("*.py"))
+             if f.name != "__init__.py" and module_name(f) not in ENTRY_POINTS]
     offenders = [(f.name, m) for f in files for m in imported_modules(f) if any(_is(m, f"rsm.{p}") for p in FLOW)]
     assert offenders == []
