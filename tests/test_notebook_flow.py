@@ -95,3 +95,29 @@ def test_design_run_fit_optimise_diagnose_from_python_objects(tmp_path):
     assert got["figures"] == [True, True]
     assert got["backend"] == "svg" and got["pyplot_loaded"] is False, "the notebook's backend is left as it chose"
     assert (got["diagnosis_is_named"], got["corrected_is"]) == ("DiagnoseResult", "Corrected")
+
+
+def test_fit_models_and_the_diagnosis_take_column_names_coded_over_the_datas_range():
+    import numpy as np
+    import pandas as pd
+    import pytest
+
+    from rsm.diagnose import build_diagnosis_problem
+    from rsm.factors import Factor
+    from rsm.fit import fit_models
+    from rsm.reference import reference_dir
+
+    data = pd.read_csv(reference_dir("chemreact") / "chemreact.csv")
+    by_name = fit_models(data, ["Time", "Temp"], ["Yield"])
+    spans = [Factor(c, float(data[c].min()), float(data[c].max())) for c in ("Time", "Temp")]
+    assert by_name.factors == tuple(spans)
+    assert np.array_equal(by_name.models["Yield"].coef_coded, fit_models(data, spans, ["Yield"]).models["Yield"].coef_coded)
+    named = build_diagnosis_problem(data, ["Time", "Temp"], "Yield", exclude=["Block"])
+    assert named.factor_names == ("Time", "Temp")
+    assert np.array_equal(named.x_coded, build_diagnosis_problem(data, spans, "Yield", exclude=["Block"]).x_coded)
+    assert named.x_coded.min() == -1 and named.x_coded.max() == 1
+    with pytest.raises(TypeError, match=r"a factor is an rsm.factors.Factor \(name, low, high\) or a column name, not 3"):
+        fit_models(data, ["Time", 3], ["Yield"])
+    from rsm.errors import RsmInputError
+    with pytest.raises(RsmInputError, match=r"factor 'Tmie' is not in the data \(did you mean 'Time'\?\)"):
+        fit_models(data, ["Tmie", "Temp"], ["Yield"])

@@ -84,7 +84,10 @@ def build_diagnosis_problem(data: pd.DataFrame, factors: list[Factor], response:
     """Check the data and build the base model matrix and the candidate library for ``response``.
 
     ``model`` is a FittedModel (model mode: the discrepancy from its predictions is explained).
-    ``covariates`` are columns to test as covariates even if they only number the rows."""
+    ``covariates`` are columns to test as covariates even if they only number the rows.
+    ``factors``: Factors or column names (coded over the data's min and max), as in ``fit_models``."""
+    from ..fit.data import as_factors
+    factors = as_factors(data, factors)
     names = [f.name for f in factors]
     for col in names + [response] + ([order_column] if order_column else []) + list(exclude) + list(covariates):
         if col not in data.columns:

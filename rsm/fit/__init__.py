@@ -89,13 +89,18 @@ class FitResult:
         return pd.DataFrame({name: r.to_frame("fit").set_index("key")["value"] for name, r in self.responses.items()})
 
 
-def fit_models(df: pd.DataFrame, factors: list[Factor], responses: list[str], order: str = "quadratic",
+def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[str], order: str = "quadratic",
                reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None,
                block_column: str | None = None, logit_trials: dict | None = None) -> FitResult:
     """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``; with
     ``block_column``, plus fixed block effects (sum-to-zero, results at the average block).
-    ``logit_trials`` (response -> trials column): fit that share's empirical logit instead and
-    predict the share (rsm.fit.logit)."""
+    ``factors``: Factors (coded to [-1, +1] over their low-high in actual units, e.g. a design's
+    ``factors`` or ``rsm.factors.read_sidecar(path)``) or column names, coded over the data's min
+    and max. ``logit_trials`` (response -> trials column): fit that share's empirical logit instead
+    and predict the share (rsm.fit.logit); ``rsm fit`` passes ``{"retention_rate": "n_picked"}`` for a
+    population summary, which without it is fitted as a plain response."""
+    from .data import as_factors
+    factors = as_factors(df, factors)
     if order not in MODEL_ORDERS:
         raise RsmInputError(f"--model must be one of {', '.join(MODEL_ORDERS)}")
     if not responses:

@@ -87,6 +87,25 @@ def resolve_factors(df: pd.DataFrame, names: list[str], ranges: dict[str, Factor
     return factors
 
 
+def as_factors(df: pd.DataFrame, factors) -> list[Factor]:
+    """``factors`` for the Python API (``fit_models``, ``build_diagnosis_problem``): each a Factor
+    (its range in actual units codes it to [-1, +1]) or a column name, coded over the data's min and
+    max as ``rsm fit`` does without a sidecar or ``--range``. Anything else is a TypeError that says so
+    (it was ``'str' object has no attribute 'name'`` for a name)."""
+    if isinstance(factors, (str, Factor)):
+        factors = [factors]
+    out = []
+    for item in factors:
+        if isinstance(item, Factor):
+            out.append(item)
+        elif isinstance(item, str):
+            require_columns(df, [item], "factor")
+            out.extend(resolve_factors(df, [item], {}))
+        else:
+            raise TypeError(f"a factor is an rsm.factors.Factor (name, low, high) or a column name, not {item!r}")
+    return out
+
+
 # A run this many half-ranges outside its factor's coding range means the range does not belong to
 # the data (a --range or sidecar typed in other units); its powers would swamp or overflow the fit.
 MAX_CODED_MAGNITUDE = 1e6
