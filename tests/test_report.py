@@ -529,3 +529,16 @@ def test_the_json_summary_lists_a_broken_demo_file_as_missing(demo_study_dir, tm
     assert rsm_main(["report", "--study", str(root), "--no-figures", "--json", str(tmp_path / "s.json")]) == 0
     summary = json.loads((tmp_path / "s.json").read_text())
     assert [m["piece"] for m in summary["missing"]] == ["calibrated_fit"]
+
+
+def test_report_help_names_every_file_of_the_layout_it_reads_and_that_it_compares_with_the_paper(capsys):
+    from rsm.report.bao2024 import LAYOUT
+
+    with pytest.raises(SystemExit) as done:
+        rsm_main(["report", "--help"])
+    assert done.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    for path, pattern, _ in LAYOUT.values():
+        assert path in text
+        assert pattern is None or pattern in text
+    assert "a study of another design" in text and "--report-dir" in text

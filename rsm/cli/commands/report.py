@@ -12,10 +12,16 @@ from ..common import (ProgressBar, add_force_option, add_json_option, add_output
 NAME = "report"
 HELP = "write the study report (HTML with embedded figures, and Markdown) comparing the study with the paper"
 DESCRIPTION = (
-    "Read a study folder (designs/, results/, reports/*.json written by rsm design, validate, run, fit, "
-    "optimise and diagnose) and write one HTML page that opens from disk without a server, with the "
-    "paper's tables and figures next to ours, plus the same tables as Markdown beside it (.md). "
-    "Missing or failed pieces are reported in the page, not as an error.")
+    "Read a study folder laid out as make demo lays out the paper's study and write one HTML page that "
+    "opens from disk without a server, with the paper's tables and figures next to ours, plus the same "
+    "tables as Markdown beside it (.md). The files are read by these names in DIR: "
+    "designs/bao2024.csv (else the one designs/*.csv), results/bao2024.csv (else the one results/*.csv), "
+    "reports/fit.json, reports/optimise.json, reports/diagnose.json, reports/run.json, "
+    "reports/solver_validation.json, reports/paper_fit.json and reports/paper_optimise.json (the refit of "
+    "Table 6 and its optimum), and for the calibrated and retention sections the demo's files "
+    "(scripts/demo.sh). Every table sets ours beside the paper's Tables 6-11, so on a study of another "
+    "design the differences compare different experiments: its own tables are those of rsm fit, optimise "
+    "and diagnose --report-dir. Missing or failed pieces are reported in the page, not as an error.")
 
 
 def add_arguments(p):
