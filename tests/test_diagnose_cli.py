@@ -165,3 +165,25 @@ def test_help_describes_the_command(capsys):
         main(["diagnose", "--help"])
     assert e.value.code == 0
     assert "--order-column" in capsys.readouterr().out
+
+
+# The calibrated solver's times on a 15-run Box-Behnken design (angle 30-75 deg, pull 2-8 mm/s, twist
+# 1-3 rad/s; coarse): the diagnosis adds a log transform, whose cross-validated RMSE in seconds is
+# above the base model's although on the normalised Box-Cox scale, where it was judged, it is below.
+BBD_TIMES = [(75, 8, 2, 0.47849904), (52.5, 8, 1, 0.32416585), (75, 5, 1, 0.75996015), (52.5, 2, 1, 1.37397645),
+             (30, 8, 2, 0.09840406), (52.5, 5, 2, 0.55706476), (30, 2, 2, 0.10831230), (75, 5, 3, 0.76251058),
+             (30, 5, 1, 0.18698784), (52.5, 5, 2, 0.55706476), (52.5, 5, 2, 0.55706476), (75, 2, 2, 1.89471202),
+             (30, 5, 3, 0.07174347), (52.5, 2, 3, 1.37870659), (52.5, 8, 3, 0.35100406)]
+
+
+def test_a_transform_added_says_it_was_judged_on_the_box_cox_scale_not_in_the_responses_units(tmp_path, capsys):
+    data = _write(tmp_path, pd.DataFrame(BBD_TIMES, columns=["angle_deg", "pull_mm_s", "twist_rad_s", "time_s"]))
+    assert main(["diagnose", str(data), "--factors", "angle_deg,pull_mm_s,twist_rad_s", "--response", "time_s",
+                 "--json", str(tmp_path / "d.json"), "--report-dir", str(tmp_path / "rep")]) == 0
+    out = capsys.readouterr().out
+    doc = json.loads((tmp_path / "d.json").read_text())
+    assert [e["kind"] for e in doc["effects"]] == ["transform"]
+    assert doc["error_after"]["cv_rmse"] > doc["error_before"]["cv_rmse"]   # in seconds: it rose
+    assert "(the transform was kept for its lower cross-validated RMSE on the normalised Box-Cox scale" in out
+    md = (tmp_path / "rep" / "diagnose.md").read_text()
+    assert "The transform was kept for its lower cross-validated RMSE on the normalised Box-Cox scale" in md

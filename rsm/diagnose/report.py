@@ -9,6 +9,18 @@ from .optimum import OptimumComparison
 from .result import Diagnosis
 
 
+# A transform is kept when it lowers the cross-validated RMSE on the normalised Box-Cox scale
+# (rsm.diagnose.select.cv_normalised_rmse): in the response's units the untransformed fit wins under
+# multiplicative noise by construction, so the errors reported there may rise with the transform.
+TRANSFORM_NOTE = ("the transform was kept for its lower cross-validated RMSE on the normalised Box-Cox scale, "
+                  "where fits on different scales compare; the errors in the response's units may rise with it")
+
+
+def transform_added(d) -> bool:
+    """Whether the diagnosis ``d`` added a Box-Cox transform."""
+    return any(e.kind == "transform" for e in d.effects)
+
+
 def _table(columns, rows) -> list[str]:
     return markdown_table(rows, columns).splitlines()
 
@@ -141,6 +153,8 @@ def markdown(diags: list[Diagnosis], data_path: str, command: list[str], plots=N
         lines += ["### Error before and after (response units)", ""]
         lines += _table(["model", "RMSE", "cross-validated RMSE", "PRESS"],
                         [[name, _f(e.rmse), _f(e.cv_rmse), _f(e.press)] for name, e in errors]) + [""]
+        if transform_added(d):
+            lines += [TRANSFORM_NOTE[0].upper() + TRANSFORM_NOTE[1:] + ".", ""]
         if d.error_before_all_runs is not None:
             lines += [f"Base and final rows are on the {d.n_runs - len(d.outliers)} runs used.", ""]
         lines += ["### First-step scores of the candidates", ""]

@@ -24,7 +24,8 @@ DESCRIPTION = (
     "library fixed in advance (higher-order terms, every other numeric column as a covariate and text column as "
     "a block, run-order drift, Box-Cox transforms) is scored with Holm adjustment and aliasing checks; the best "
     "survivor is added and the search repeated, and an effect is accepted only if the same selection repeated in "
-    "every cross-validation fold picks it in most folds and it lowers the cross-validated error.")
+    "every cross-validation fold picks it in most folds and it lowers the cross-validated error "
+    "(a transform's on the normalised Box-Cox scale; the errors printed are in the response's units).")
 
 
 def add_arguments(p):
@@ -234,12 +235,15 @@ def _goals(args, responses, names):
 
 
 def _print(diags, optimum):
+    from ...diagnose.report import TRANSFORM_NOTE, transform_added
     out = sys.stdout
     for d in diags:
         eb, ea = d.error_before, d.error_after
         print(f"{d.response}: {d.conclusion}", file=out)
         print(f"  error before: RMSE {eb.rmse:.4g}, CV RMSE {eb.cv_rmse:.4g}, PRESS {eb.press:.4g}", file=out)
         print(f"  error after:  RMSE {ea.rmse:.4g}, CV RMSE {ea.cv_rmse:.4g}, PRESS {ea.press:.4g}", file=out)
+        if transform_added(d):
+            print(f"  ({TRANSFORM_NOTE})", file=out)
     if optimum is not None:
         for label, o in (("base", optimum.base), ("corrected", optimum.corrected)):
             fac = ", ".join(f"{k}={v:.4g}" for k, v in o["factors"].items())
