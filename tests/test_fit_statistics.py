@@ -120,3 +120,30 @@ def test_diagnostics_match_their_definitions():
     r = d.residual / (fit.fit.std_dev * np.sqrt(1 - d.leverage))
     np.testing.assert_allclose(d.studentized, r, rtol=1e-10)
     np.testing.assert_allclose(d.cooks_distance, r**2 * d.leverage / (p * (1 - d.leverage)), rtol=1e-10)
+
+
+def test_rsm_fit_warns_when_replicates_are_identical_and_only_then(tmp_path, capsys):
+    import pandas as pd
+
+    from rsm.cli import main
+
+    x = make_design("box-behnken", THREE, center=3).table[["a_mm", "b_s", "c_N"]].to_numpy(float)
+    coded = np.column_stack([f.code(x[:, j]) for j, f in enumerate(THREE)])
+    y = _y(x) + 0.3 * coded[:, 0] ** 3           # a cubic the quadratic lacks, no noise: a deterministic solver
+    runs = pd.DataFrame(x, columns=["a_mm", "b_s", "c_N"]).assign(y=y)
+    argv = ["fit", None, "--factors", "a_mm,b_s,c_N", "--response", "y", "-q", "--json", None]
+    runs.to_csv(tmp_path / "same.csv", index=False)
+    argv[1], argv[-1] = str(tmp_path / "same.csv"), str(tmp_path / "same.json")
+    assert main(argv) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rsm fit: warning: y: the replicated runs have identical responses "
+                                               "(pure error 0 on 2 df")
+    lof = next(r for r in __import__("json").loads((tmp_path / "same.json").read_text())["responses"]["y"]["anova"]
+               if r["source"] == "Lack of Fit")
+    assert lof["df"] == 3 and lof["p"] == 0.0           # the fit itself is unchanged: F infinite, p 0
+    centre = np.flatnonzero(np.all(coded == 0, axis=1))
+    runs.loc[centre, "y"] += [0.01, -0.02, 0.01]         # replicates that differ: no warning
+    runs.to_csv(tmp_path / "spread.csv", index=False)
+    argv[1], argv[-1] = str(tmp_path / "spread.csv"), str(tmp_path / "spread.json")
+    assert main(argv) == 0
+    assert capsys.readouterr().err == ""

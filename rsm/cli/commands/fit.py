@@ -82,6 +82,13 @@ def run(args) -> int:
     if len(left_out):
         runs = ", ".join(str(r) for r in (left_out["run"] if "run" in left_out else left_out.index + 1))
         print(f"rsm fit: leaving out {len(left_out)} run(s) whose status is not ok: {runs}", file=sys.stderr)
+    for name, r in result.responses.items():
+        pure = next((row for row in r.anova if row.source == "Pure Error"), None)
+        if pure is not None and pure.sum_sq == 0:
+            print(f"rsm fit: warning: {name}: the replicated runs have identical responses (pure error 0 on "
+                  f"{pure.df} df, as a deterministic solver gives): the lack-of-fit F is infinite whatever the "
+                  f"size of the lack of fit, and the residual counts those {pure.df} df without spread, so the "
+                  f"terms' F tests and intervals are too optimistic; solve each point once", file=sys.stderr)
     result.extra.update({**provenance(args),
                          "left_out_runs": [{"run": _run_label(r.get("run"), i), "status": str(r.get("status")),
                                             "reason": str(r.get("reason", "") if pd.notna(r.get("reason", "")) else "")}
