@@ -12,6 +12,7 @@ import pytest
 
 import rsm
 from doubles.harness import FAKE, env, rsm_argv, write_design
+from conftest import ROOT, run_cli
 from rsm.cli import _discover, build_parser, main
 from rsm.cli.common import CampaignProgress, ProgressBar, check_overwrite, written_by
 from rsm.errors import RsmInputError
@@ -174,3 +175,24 @@ def test_a_broken_extension_module_is_one_line_naming_its_file_and_exit_2_not_a_
                          cwd=Path(rsm.__file__).parents[1])
     assert res.returncode == 2, res.stdout
     assert res.stderr.splitlines() == [f"rsm: error: command {folder / 'half_done.py'} defines no run(args) -> int"]
+
+
+def test_python_dash_m_rsm_is_the_rsm_command_line(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "rsm", "design", "--help"], capture_output=True, text=True,
+                          env=env(), cwd=tmp_path, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: rsm design")
+    bad = subprocess.run([sys.executable, "-m", "rsm", "fit", str(tmp_path / "none.csv"), "--factors", "a",
+                          "--response", "y"], capture_output=True, text=True, env=env(), cwd=tmp_path, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.startswith("rsm fit: error:") and len(bad.stderr.splitlines()) == 1
+
+
+def test_a_subprocess_of_the_tests_imports_this_checkouts_rsm_and_solver_from_any_folder(tmp_path):
+    """A worktree sharing another checkout's venv: the editable install points at that checkout, so a
+    subprocess started from another folder (or through the venv's rsm script) would test its code."""
+    probe = "import rsm, solver; print(rsm.__file__); print(solver.__file__)"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env(), cwd=tmp_path,
+                          check=True, timeout=120)
+    assert done.stdout.split() == [str(ROOT / "rsm" / "__init__.py"), str(ROOT / "solver" / "__init__.py")]
+    assert env()["PYTHONPATH"].split(os.pathsep)[0] == str(ROOT)
+    assert run_cli("design", "--help", cwd=tmp_path).stdout.startswith("usage: rsm design")
