@@ -599,7 +599,8 @@ class _Reached(Exception):
     """Raised by the stand-in for the validation: the --runs table was accepted."""
 
 
-def _accepting_validation(fidelity, angle_step, table6_limit, runs, sensitivity, params=None, progress=None):
+def _accepting_validation(fidelity, angle_step, table6_limit, runs, sensitivity, params=None, progress=None,
+                          verification=True):
     """Stands in for rsm.validation.solver.run_validation (which solves the real curves): checks that the
     table handed over is clean, then stops."""
     for name in ("angle_deg", "pull_mm_s", "twist_rad_s"):
