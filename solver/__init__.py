@@ -16,7 +16,10 @@ def __getattr__(name):
     # the physics (solver.model, with scipy and scikit-fem) loads on first use, so importing the
     # contract -- as the CLI does for SolverInputError -- stays cheap
     if name in _MODEL_EXPORTS:
-        from . import model
+        try:
+            from . import model
+        except AttributeError as exc:   # raised out of __getattr__ it would read "cannot import name"
+            raise ImportError(f"solver.model failed to import: {exc}") from exc
 
         return getattr(model, name)
     raise AttributeError(f"module 'solver' has no attribute {name!r}")

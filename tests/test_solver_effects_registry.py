@@ -267,3 +267,48 @@ def test_an_effects_values_are_set_by_name_as_the_calibration_candidates_are():
                        (("layer_area", (2.0,)), "outside its bounds")):
         with pytest.raises(SolverInputError, match=match):
             solver.effects.with_values(*bad)
+
+
+@pytest.fixture
+def extra_effects(tmp_path, monkeypatch):
+    """A folder of effect modules appended to solver.effects, the registry re-read, and both put back."""
+    folder = tmp_path / "more_effects"
+    folder.mkdir()
+    monkeypatch.setattr(solver.effects, "__path__", list(solver.effects.__path__) + [str(folder)])
+    solver.effects._modules.cache_clear()
+    yield folder
+    for name in [m for m in sys.modules if m.startswith("solver.effects.") and m.split(".")[-1] in
+                 {p.stem for p in folder.glob("*.py")}]:
+        sys.modules.pop(name)
+    solver.effects._modules.cache_clear()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("X = 1\n", "defines no EFFECT = EffectSpec(...) (or mechanism(...))"),
+    ("from solver.effects import mechanism\n"
+     "EFFECT = mechanism('stalk_preload', 'a dead load', 'stalk_preload_N', 0.0, 5.0, 0.0, 'N', 'none')\n",
+     "declares stalk_preload_N but defines no apply(sysm, p, case): setting it would change nothing"),
+    ("from solver.effects import EffectSpec\nEFFECT = EffectSpec('grip_slip', 'a second grip slip', ())\n",
+     "has the name 'grip_slip' of solver/effects/grip_slip.py"),
+    ("import no_such_module_here\n", "cannot be imported: ModuleNotFoundError: No module named 'no_such_module_here'"),
+])
+def test_a_malformed_effect_module_is_refused_in_one_line_naming_its_file(extra_effects, text, message):
+    (extra_effects / "zz_broken.py").write_text(text)
+    with pytest.raises(SolverInputError) as err:
+        solver.effects._modules()
+    assert str(err.value) == f"physics effect {extra_effects / 'zz_broken.py'} {message}"
+
+
+def test_rsm_solve_with_a_broken_effect_module_is_one_line_and_exit_2(tmp_path):
+    folder = tmp_path / "more_effects"
+    folder.mkdir()
+    (folder / "zz_broken.py").write_text("X = 1\n")
+    code = ("import sys, solver.effects as e; e.__path__.append(sys.argv[1]); from rsm.cli import main; "
+            "sys.exit(main(['solve', '--angle-deg', '0', '--pull-mm-s', '5', '--twist-rad-s', '0']))")
+    from conftest import ROOT
+    from doubles.harness import env
+    res = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True, text=True, env=env(),
+                         cwd=ROOT, timeout=120)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.splitlines() == [f"rsm solve: error: physics effect {folder / 'zz_broken.py'} defines no "
+                                       "EFFECT = EffectSpec(...) (or mechanism(...))"]

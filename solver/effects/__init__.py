@@ -37,6 +37,7 @@ import importlib
 import pkgutil
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 
 @dataclass(frozen=True)
@@ -66,14 +67,44 @@ def mechanism(name: str, models: str, field: str, low: float, high: float, off: 
     return EffectSpec(name, models, (ParameterSpec(field, low, high, off, unit, source, declared=True),))
 
 
+def _shown(path: Path) -> str:
+    """A module's file as messages show it: relative to the checkout when inside it."""
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return str(path.resolve().relative_to(root))
+    except ValueError:
+        return str(path)
+
+
 @lru_cache(maxsize=1)
 def _modules() -> tuple:
-    mods = [importlib.import_module(f"{__name__}.{m.name}") for m in pkgutil.iter_modules(__path__)
-            if not m.name.startswith("_")]
+    """Every effect module in name order. A module that does not import, defines no ``EFFECT``
+    EffectSpec, declares a parameter without an ``apply`` (setting it would change nothing) or
+    repeats another's name is refused in one line naming its file (SolverInputError)."""
+    from ..interface import SolverInputError
+
+    mods, files = [], {}
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        if info.name.startswith("_"):
+            continue
+        where = _shown(Path(info.module_finder.path) / f"{info.name}.py")
+        try:
+            module = importlib.import_module(f"{__name__}.{info.name}")
+        except Exception as exc:  # noqa: BLE001 - any failure of an effect's import is told in one line
+            raise SolverInputError(f"physics effect {where} cannot be imported: {type(exc).__name__}: "
+                                   f"{str(exc).splitlines()[0] if str(exc) else ''}") from exc
+        spec = getattr(module, "EFFECT", None)
+        if not isinstance(spec, EffectSpec):
+            raise SolverInputError(f"physics effect {where} defines no EFFECT = EffectSpec(...) (or mechanism(...))")
+        declared = [q.field for q in spec.parameters if q.declared]
+        if declared and not callable(getattr(module, "apply", None)):
+            raise SolverInputError(f"physics effect {where} declares {', '.join(declared)} but defines no "
+                                   "apply(sysm, p, case): setting it would change nothing")
+        if spec.name in files:
+            raise SolverInputError(f"physics effect {where} has the name {spec.name!r} of {files[spec.name]}")
+        files[spec.name] = where
+        mods.append(module)
     mods.sort(key=lambda m: m.EFFECT.name)
-    names = [m.EFFECT.name for m in mods]
-    if len(set(names)) != len(names):  # pragma: no cover - a packaging mistake
-        raise RuntimeError(f"an effect name is registered twice: {names}")
     return tuple(mods)
 
 
