@@ -187,3 +187,42 @@ def test_a_transform_added_says_it_was_judged_on_the_box_cox_scale_not_in_the_re
     assert "(the transform was kept for its lower cross-validated RMSE on the normalised Box-Cox scale" in out
     md = (tmp_path / "rep" / "diagnose.md").read_text()
     assert "The transform was kept for its lower cross-validated RMSE on the normalised Box-Cox scale" in md
+
+
+def test_another_output_of_rsm_run_is_skipped_as_a_covariate_with_a_note(tmp_path):
+    """A results table of rsm run: time_s is measured with force_N, so it is no candidate covariate for it,
+    and the status columns are no blocks; --covariate still tests it."""
+    df = _planted()
+    df = df.rename(columns={"y": "force_N"}).drop(columns=["aux"])
+    df["time_s"] = 0.1 * df["force_N"] + np.random.default_rng(1).normal(0, 0.01, len(df))
+    for name, value in (("status", "ok"), ("reason", ""), ("run_key", [f"k{i}" for i in range(len(df))]),
+                        ("outcome", ["detached", "no_separation"] * (len(df) // 2) + ["detached"] * (len(df) % 2))):
+        df[name] = value
+    data = _write(tmp_path, df)
+    out = tmp_path / "d.json"
+    assert main(["diagnose", str(data), "--factors", FACTORS, "--response", "force_N", *_ranges(),
+                 "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    skipped = {s["label"]: s["reason"] for s in doc["skipped"] if s["kind"] in ("covariate", "block")}
+    for name in ("time_s", "status", "run_key", "outcome"):
+        assert skipped[name].startswith("is computed by the runs (an output, measured with the response)"), name
+    assert not any("time_s" in t["name"] for t in doc["tests"])
+    assert not any(e["label"] == "time_s" for e in doc["effects"])
+    assert main(["diagnose", str(data), "--factors", FACTORS, "--response", "force_N", *_ranges(),
+                 "--covariate", "time_s", "--json", str(out), "--force"]) == 0
+    assert any(c["label"] == "time_s" for c in json.loads(out.read_text())["candidates"])
+
+
+def test_the_columns_rsm_run_computed_are_told_by_the_tables_header():
+    from rsm.runs.design import computed_columns
+
+    outputs = ("force_N", "time_s")
+    results = ["run", "angle_deg", "pull_mm_s", "twist_rad_s", "block", "force_N", "time_s",
+               "status", "reason", "run_key", "outcome"]
+    assert computed_columns(results, outputs) == ("force_N", "time_s", "status", "reason", "run_key", "outcome")
+    apples = ["run", "angle_deg", "sample", "stalk_diameter_mm", "force_N", "time_s", "status", "reason", "run_key",
+              "outcome"]
+    assert "stalk_diameter_mm" not in computed_columns(apples, outputs)
+    population = ["run", "angle_deg", "n_apples", "n_picked", "retention_rate", "time_s_mean"]
+    assert computed_columns(population, outputs) == ("n_apples", "n_picked", "retention_rate", "time_s_mean")
+    assert computed_columns(["x1", "x2", "force_N", "time_s", "day"], outputs) == ()

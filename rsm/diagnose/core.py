@@ -80,11 +80,14 @@ def _fwd(y, lam):
 
 
 def build_diagnosis_problem(data: pd.DataFrame, factors: list[Factor], response: str, *, base: str = "quadratic",
-                  model=None, order_column: str | None = None, exclude=(), covariates=()) -> DiagnosisProblem:
+                  model=None, order_column: str | None = None, exclude=(), covariates=(),
+                  outputs=()) -> DiagnosisProblem:
     """Check the data and build the base model matrix and the candidate library for ``response``.
 
     ``model`` is a FittedModel (model mode: the discrepancy from its predictions is explained).
-    ``covariates`` are columns to test as covariates even if they only number the rows.
+    ``covariates`` are columns to test as covariates even if they only number the rows or the runs
+    computed them. ``outputs``: columns the runs computed (``rsm.runs.design.computed_columns``),
+    skipped as candidates with a note (a post-run outcome is not a covariate).
     ``factors``: Factors or column names (coded over the data's min and max), as in ``fit_models``."""
     from ..fit.data import as_factors
     factors = as_factors(data, factors)
@@ -142,7 +145,7 @@ def build_diagnosis_problem(data: pd.DataFrame, factors: list[Factor], response:
         s = data[col]
         extra[col] = s.to_numpy(dtype=float) if pd.api.types.is_numeric_dtype(s) else s.to_numpy(dtype=object)
     ctx = LibraryContext(tuple(names), x_coded, terms, model is not None, extra, order_column, order,
-                         bool(np.all(y > 0)), tuple(covariates))
+                         bool(np.all(y > 0)), tuple(covariates), tuple(outputs))
     return DiagnosisProblem(response, y, offset, x_coded, X0, base_label, tuple(names), build_library(ctx), order, extra,
                    model is not None)
 

@@ -79,6 +79,24 @@ def _number(value) -> str:
     return "" if value is None else repr(float(value))
 
 
+# a population summary's statistics (rsm.population.study): every column but the design's
+POPULATION_MARKERS = ("n_apples", "retention_rate")
+
+
+def computed_columns(header, output_names: tuple[str, ...]) -> tuple[str, ...]:
+    """The columns of a table ``rsm run`` wrote that its runs computed: a results or apples CSV's
+    solver outputs (``output_names``) and status columns (told by the status columns ending its
+    header), or every statistic of a population summary (told by its ``n_apples`` and
+    ``retention_rate``; all but ``run``, ``block`` and the columns before ``n_apples``). Empty
+    for any other table. An apples CSV's sampled properties are the apples' own, not outputs."""
+    header = tuple(str(c) for c in header)
+    if all(m in header for m in POPULATION_MARKERS):
+        return header[header.index("n_apples"):]
+    if header[-len(STATUS_COLUMNS):] == STATUS_COLUMNS:
+        return tuple(c for c in header if c in output_names or c in STATUS_COLUMNS)
+    return ()
+
+
 def results_csv(design: DesignFile, rows: list[dict], output_names: tuple[str, ...]) -> str:
     """The results table: design columns as written, then the solver's ``output_names``, status,
     reason, key and outcome.

@@ -116,11 +116,16 @@ def run(args) -> int:
     cfg = SelectConfig(alpha=args.alpha, max_effects=args.max_effects, cv_folds=args.cv_folds,
                        cv_repeats=args.cv_repeats, seed=args.seed)
     goals, bounds = _goals(args, responses, names)
+    from ...runs.design import computed_columns
+    from ...runs.solvers import DEFAULT_SOLVER, solver_io
+    # an rsm run table's other outputs and status columns are outcomes, not candidates
+    outputs = computed_columns(df.columns, solver_io(DEFAULT_SOLVER).output_names)
     diags, corrected, problems = [], {}, {}
     for r in responses:
         others = [o for o in responses if o != r]
         prob = build_diagnosis_problem(df, factors, r, base=args.base, model=models[r] if models else None,
-                             order_column=args.order_column, exclude=exclude + others, covariates=args.covariate)
+                             order_column=args.order_column, exclude=exclude + others, covariates=args.covariate,
+                             outputs=outputs)
         if run_labels is not None:
             from dataclasses import replace
             prob = replace(prob, run_labels=run_labels)

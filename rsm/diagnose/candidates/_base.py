@@ -21,6 +21,19 @@ class LibraryContext:
     order: np.ndarray | None = None          # numeric run order, same length as the data
     response_positive: bool = True
     covariates: tuple[str, ...] = ()         # columns the user listed with --covariate (always candidates)
+    outputs: tuple[str, ...] = ()            # columns the runs computed (rsm run's outputs): not candidates
+
+
+# Why a column the runs computed is no candidate: it is measured with the response, after the runs'
+# settings took effect, so "explaining" the response by it conditions on an outcome (a time that
+# grows with the force "explains" the force) instead of finding what the model lacks.
+OUTPUT_NOTE = "is computed by the runs (an output, measured with the response): not a candidate"
+
+
+def output_skip_reason(ctx: LibraryContext, name: str, hint: str = "") -> str | None:
+    """OUTPUT_NOTE (and ``hint``) for a column the runs computed that the user did not list with
+    --covariate; None for any other column."""
+    return OUTPUT_NOTE + hint if name in ctx.outputs and name not in ctx.covariates else None
 
 
 @dataclass(frozen=True, eq=False)

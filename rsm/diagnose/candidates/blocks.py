@@ -1,10 +1,11 @@
 """Text columns of the data: each is a candidate block factor (one indicator per level after the
-first, levels sorted so the coding does not depend on row order)."""
+first, levels sorted so the coding does not depend on row order). A column the runs computed
+(``LibraryContext.outputs``: an rsm run table's status or outcome) is skipped."""
 from __future__ import annotations
 
 import numpy as np
 
-from ._base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext, output_skip_reason
 from .covariates import _is_numeric
 
 KIND = "block"
@@ -18,6 +19,9 @@ def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
             continue
         v = np.asarray(values, dtype=object)
         key, label = f"block:{name}", name
+        if output_skip_reason(ctx, name):   # the runs' status or outcome: an outcome, not a block
+            out.append(Candidate(KIND, label, key, column=name, skip_reason=output_skip_reason(ctx, name)))
+            continue
         missing = np.array([x is None or (isinstance(x, float) and x != x) or str(x).strip() == "" for x in v])
         if missing.any():
             out.append(Candidate(KIND, label, key, column=name, skip_reason="has empty cells"))

@@ -1,5 +1,7 @@
 """Numeric columns of the data that are not factors, the response, the run order or excluded:
-each is a candidate covariate, entered linearly in its own units.
+each is a candidate covariate, entered linearly in its own units. A column the runs computed
+(``LibraryContext.outputs``: another response of an rsm run results table) is skipped unless listed
+with ``--covariate``.
 
 A column that only numbers the rows (strictly increasing integers) is skipped unless the user
 lists it with ``--covariate``: it carries run order only if the rows are in run order, which the
@@ -10,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._base import Candidate, LibraryContext
+from ._base import Candidate, LibraryContext, output_skip_reason
 
 KIND = "covariate"
 ORDER = 20  # its place in the library (kinds by ORDER, then name)
@@ -23,6 +25,10 @@ def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:
             continue
         v = np.asarray(values, dtype=float)
         label = name
+        computed = output_skip_reason(ctx, name, "; --covariate NAME tests it anyway")
+        if computed:
+            out.append(Candidate(KIND, label, f"covariate:{name}", column=name, skip_reason=computed))
+            continue
         if not np.all(np.isfinite(v)):
             out.append(Candidate(KIND, label, f"covariate:{name}", column=name,
                                  skip_reason="has missing or non-finite values"))
