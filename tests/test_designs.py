@@ -409,3 +409,27 @@ def test_a_design_type_module_lacking_a_required_name_is_refused_in_one_line_nam
     (package / "typo.py").write_text("NAME = 'x'\nHELP = 'y'\ndef coded(n, o):\n    return [[0] * n\n")
     with pytest.raises(ExtensionError, match=r"^design type .*typo\.py cannot be imported \(line \d\): SyntaxError"):
         discover(types, "design type", _TYPE_NEEDS, key="NAME")
+
+
+def test_a_circumscribed_ccd_says_its_axial_runs_lie_beyond_the_factor_ranges(tmp_path, capsys):
+    # a range may be a physical limit (a pull speed below 0 is refused by rsm run): say so when writing
+    from rsm.cli import main
+
+    out = tmp_path / "d.csv"
+    assert main(["design", "--type", "ccd", "--blocks", "2", "--factor", "pull_mm_s:2:8", "--factor", "angle_deg:30:75",
+                 "-o", str(out), "--json", str(tmp_path / "d.json")]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].startswith("note: runs lie beyond the factor ranges: pull_mm_s 0.7574 to 9.243 (range 2 to 8); "
+                               "angle_deg 20.68 to 84.32 (range 30 to 75); orthogonal blocking needs")
+    beyond = json.loads((tmp_path / "d.json").read_text())["beyond_ranges"]
+    assert beyond["pull_mm_s"] == pytest.approx([5 - 3 * 2 ** 0.5, 5 + 3 * 2 ** 0.5])
+
+
+def test_a_design_inside_its_ranges_has_no_note(tmp_path, capsys):
+    from rsm.cli import main
+
+    out = tmp_path / "d.csv"
+    assert main(["design", "--type", "ccd", "--face", "faced", "--factor", "a:0:1", "--factor", "b:0:1",
+                 "-o", str(out), "--json", str(tmp_path / "d.json")]) == 0
+    assert "note:" not in capsys.readouterr().out
+    assert json.loads((tmp_path / "d.json").read_text())["beyond_ranges"] == {}

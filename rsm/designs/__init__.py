@@ -45,6 +45,18 @@ class Design:
     def blocks(self) -> np.ndarray | None:
         return self.table["block"].to_numpy() if "block" in self.table.columns else None
 
+    def beyond_ranges(self) -> dict:
+        """{factor: (least, largest)} in actual units for each factor whose runs leave its
+        [low, high] (a circumscribed CCD's axial points at +-alpha); empty when every run is inside."""
+        out = {}
+        for f in self.factors:
+            v = self.table[f.name].to_numpy(dtype=float)
+            lo, hi = float(v.min()), float(v.max())
+            span = abs(f.high - f.low)
+            if lo < f.low - 1e-9 * span or hi > f.high + 1e-9 * span:   # (the written CSV's round-off is inside)
+                out[f.name] = (lo, hi)
+        return out
+
     def write(self, path: str | Path) -> Path:
         """Write the CSV and its factor sidecar (``NAME.factors.json``)."""
         from ..io import write_text_atomic

@@ -101,10 +101,19 @@ def run(args) -> int:
         _check_type_options(args)   # e.g. --blocks (ccd's) or --augment (optimal's) on another type
         design = make_design(args.type, factors, **{k: getattr(args, k) for k in DESIGN_OPTIONS if hasattr(args, k)})
     design.write(out)
+    beyond = design.beyond_ranges()
     summary = {"path": str(out), "kind": design.kind, "runs": len(design.table),
-               "factors": [f.to_dict() for f in design.factors], **design.info, **provenance(args)}
+               "factors": [f.to_dict() for f in design.factors], **design.info,
+               "beyond_ranges": {k: list(v) for k, v in beyond.items()}, **provenance(args)}
     write_json_output(args, summary)
     facts = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in design.info.items()
                       if k in ("blocks", "alpha", "d_efficiency_percent", "existing_runs", "candidates"))
     say(args, f"wrote {out} ({len(design.table)} runs, {design.kind}{'; ' + facts if facts else ''})")
+    if beyond:   # by design for a circumscribed CCD, but a range may be a physical limit (a speed >= 0)
+        ranges = {f.name: f for f in design.factors}
+        say(args, "note: runs lie beyond the factor ranges: " + "; ".join(
+            f"{k} {lo:.4g} to {hi:.4g} (range {ranges[k].low:g} to {ranges[k].high:g})" for k, (lo, hi) in beyond.items())
+            + (("; orthogonal blocking needs the circumscribed CCD, so narrow the ranges to keep its axial runs inside"
+                if design.info.get("blocks") else "; --face inscribed or faced keeps every run inside")
+               if design.kind == "ccd" else ""))
     return 0
