@@ -200,7 +200,7 @@ def test_no_progress_bar_when_stderr_is_not_a_terminal(design, tmp_path):
     proc = run_rsm("run", design, "-o", tmp_path / "r.csv", "--solver", FAKE, "--workers", "1")
     assert proc.returncode == 0, proc.stderr
     assert "run/s" not in proc.stderr and "%|" not in proc.stderr
-    assert proc.stdout.startswith("rsm run: 4 runs: solved 4")
+    assert proc.stdout.startswith("rsm run: 4 runs: 4 solved and 0 failed now, 0 reused from the store")
 
 
 def test_a_solver_source_edit_changes_its_version_and_so_the_run_keys(tmp_path, monkeypatch):
@@ -292,3 +292,16 @@ def test_a_solver_that_declares_no_names_is_refused_in_one_line(tmp_path, monkey
     assert main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", "nameless_solver:simulate"]) == 2
     err = capsys.readouterr().err
     assert "declares INPUT_NAMES and OUTPUT_NAMES" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_summary_line_counts_failed_runs_apart_from_the_solved_ones(tmp_path, capsys):
+    # "solved 2, failed 2" read as two results; a failed run is attempted now and gives none
+    design = tmp_path / "d.csv"
+    design.write_text("angle_deg,pull_mm_s,twist_rad_s\n0,5,0\n30,5,0\n60,5,0\n")
+    code = main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--store", str(tmp_path / "s.sqlite"),
+                 "--solver", FAKE, "--param", "raise_at_angle_deg=30", "--allow-failures", "--retries", "0"])
+    assert code == 0
+    assert capsys.readouterr().out.startswith("rsm run: 3 runs: 2 solved and 1 failed now, 0 reused from the store")
+    code = main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--store", str(tmp_path / "s.sqlite"),
+                 "--solver", FAKE, "--param", "raise_at_angle_deg=30", "--allow-failures", "--retries", "0"])
+    assert capsys.readouterr().out.startswith("rsm run: 3 runs: 0 solved and 1 failed now, 2 reused from the store")

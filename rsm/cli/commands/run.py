@@ -264,8 +264,10 @@ def run(args) -> int:
     if json_file is not None:
         report["paths_written"].append(str(json_file))
     write_json_output(args, report)
-    say(args, f"rsm run: {summary.runs} runs: solved {summary.solved}, reused {summary.reused}, "
-              f"failed {summary.failed} ({summary.wall_s:.1f} s) -> {output}")
+    # failed runs are among those solved now (a rerun attempts them again, never reuses them): said
+    # apart, so that "solved" counts only the runs that gave a result
+    say(args, f"rsm run: {summary.runs} runs: {summary.solved - summary.failed} solved and {summary.failed} failed now, "
+              f"{summary.reused} reused from the store ({summary.wall_s:.1f} s) -> {output}")
     if summary.failed and not args.allow_failures:
         print(f"rsm run: error: {summary.failed} of {summary.runs} runs failed or timed out "
               f"(status and reason in {output}); rerun to attempt them again", file=sys.stderr)
