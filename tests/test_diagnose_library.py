@@ -234,3 +234,11 @@ def test_a_candidate_kind_without_its_order_is_refused_in_one_line_naming_its_fi
     (more_kinds / "twin_kind.py").write_text(LOG_FACTOR_KIND.replace('"log_factor"', '"term"'))
     with pytest.raises(ExtensionError, match=r"twin_kind\.py has the KIND 'term' of rsm/diagnose/candidates/terms\.py"):
         candidates._registry()
+
+
+def test_a_kind_declares_itself_outside_the_factor_space_so_a_new_one_is_one_file():
+    from rsm.diagnose import candidates
+
+    assert candidates.OUTSIDE_KINDS == ("covariate", "block", "run_order")
+    assert all(getattr(candidates.REGISTRY[k], "OUTSIDE_FACTOR_SPACE", False) is True for k in candidates.OUTSIDE_KINDS)
+    assert not any(getattr(candidates.REGISTRY[k], "OUTSIDE_FACTOR_SPACE", False) for k in ("term", "transform"))

@@ -15,9 +15,9 @@ from ..errors import RsmInputError
 from ..factors import Factor
 from ..terms import MODEL_ORDERS, model_matrix, model_terms, term_to_dict
 from .attribute import pair_scores
-from .candidates import Candidate, LibraryContext, build_library
+from .candidates import OUTSIDE_KINDS, Candidate, LibraryContext, build_library
 from .candidates.covariates import numbers_the_rows
-from .detect import OUTSIDE_KINDS, detection_family, partial_f_name
+from .detect import detection_family, partial_f_name
 from .result import (EffectCoefficient, CorrelatedRecord, Diagnosis, EffectRecord, ErrorSummary, SkippedCandidate)
 from .select import (SelectConfig, Structure, cv_rmse, design, in_sample, kfold_splits, select_with_cv,
                      structure_of)

@@ -32,10 +32,10 @@ from statsmodels.stats.stattools import durbin_watson
 
 from ..fit.lack_of_fit import lack_of_fit
 from .attribute import holm
+from .candidates import OUTSIDE_KINDS
 from .linalg import orthonormal_basis, residualise, rss_without_each_run, spans_constant
 from .result import OutlierRecord, TestResult
 
-OUTSIDE_KINDS = ("covariate", "block", "run_order")  # candidates that lie outside the factor space
 MIN_OUTLIER_DF = 3  # residual df the base model must leave for studentised residuals to be tested
 PLAIN_SHARE = 0.8  # share of a candidate's level for its test on all runs; the rest to its run-deleted tests
 

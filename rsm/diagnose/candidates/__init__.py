@@ -9,9 +9,10 @@ declares
         ...                 # skipped ones carry a skip_reason
 
 and nothing else is needed: a kind's candidates with ``columns`` are scored and selected like the
-terms (a kind outside the factor space is also in the detection family when it is listed in
-``rsm.diagnose.detect.OUTSIDE_KINDS``; ``rsm augment`` carries only the shipped kinds and refuses
-another by name). A module lacking KIND, ORDER or enumerate_candidates, or repeating a KIND, is
+terms. A kind whose candidates lie outside the factor space (columns of the data, not functions of
+the factors) also declares ``OUTSIDE_FACTOR_SPACE = True``: its candidates then join the detection
+family (a partial F test each, Holm-adjusted with the omnibus tests; ``OUTSIDE_KINDS``).
+``rsm augment`` carries only the shipped kinds and refuses another by name. A module lacking KIND, ORDER or enumerate_candidates, or repeating a KIND, is
 refused in one line naming its file."""
 from __future__ import annotations
 
@@ -33,6 +34,8 @@ def _registry() -> dict:
 
 REGISTRY = _registry()
 KINDS = tuple(REGISTRY)   # kind order
+# the kinds outside the factor space, whose candidates the detection gate tests (rsm.diagnose.detect)
+OUTSIDE_KINDS = tuple(k for k, m in REGISTRY.items() if getattr(m, "OUTSIDE_FACTOR_SPACE", False) is True)
 
 
 def build_library(ctx: LibraryContext) -> list[Candidate]:

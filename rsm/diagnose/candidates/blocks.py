@@ -10,6 +10,7 @@ from .covariates import _is_numeric
 
 KIND = "block"
 ORDER = 30  # its place in the library (kinds by ORDER, then name)
+OUTSIDE_FACTOR_SPACE = True  # a column of the data: tested in the detection gate
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:

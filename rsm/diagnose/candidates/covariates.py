@@ -16,6 +16,7 @@ from ._base import Candidate, LibraryContext, output_skip_reason
 
 KIND = "covariate"
 ORDER = 20  # its place in the library (kinds by ORDER, then name)
+OUTSIDE_FACTOR_SPACE = True  # a column of the data: tested in the detection gate
 
 
 def enumerate_candidates(ctx: LibraryContext) -> list[Candidate]:

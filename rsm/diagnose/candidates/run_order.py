@@ -7,6 +7,7 @@ from ._base import Candidate, LibraryContext
 
 KIND = "run_order"
 ORDER = 40  # its place in the library (kinds by ORDER, then name)
+OUTSIDE_FACTOR_SPACE = True  # a column of the data: tested in the detection gate
 DRIFTS = ("linear", "quadratic")
 
 
