@@ -22,7 +22,7 @@ DESCRIPTION = (
     "outside the factor space and one outlier test per run, Holm-adjusted as one family (outlying runs are left "
     "out of the search); then a candidate "
     "library fixed in advance (higher-order terms, every other numeric column as a covariate and text column as "
-    "a block, run-order drift, Box-Cox transforms) is scored with Holm adjustment and aliasing checks; the best "
+    "a block, but not the outputs and status columns of an rsm run table, run-order drift, Box-Cox transforms) is scored with Holm adjustment and aliasing checks; the best "
     "survivor is added and the search repeated, and an effect is accepted only if the same selection repeated in "
     "every cross-validation fold picks it in most folds and it lowers the cross-validated error "
     "(a transform's on the normalised Box-Cox scale; the errors printed are in the response's units).")
