@@ -103,3 +103,28 @@ def test_a_candidate_in_one_new_file_is_registered_and_applied(tmp_path, monkeyp
         assert apply("fruit_size", [72.3]) == load_params()
     finally:
         sys.modules.pop("solver.candidates.fruit_size", None)
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("ParameterSpec('fruit_axial_diameter_mm', 60.0, 85.0, 70.0, 'mm', 'Table 1')",
+     "fruit_axial_diameter_mm off = 70.0 is not its value in solver/params.toml (72.3); at off the model must be today's"),
+    ("ParameterSpec('fruit_size_mm', 60.0, 85.0, 72.3, 'mm', 'Table 1')",
+     "fruit_size_mm is not a solver parameter (solver/params.toml)"),
+])
+def test_a_candidate_whose_off_is_not_todays_model_is_refused_naming_its_file(tmp_path, monkeypatch, spec, message):
+    # its off value is where the loop starts: another one would shift every calibration silently
+    import sys
+
+    import solver.candidates as candidates
+
+    folder = tmp_path / "more_candidates"
+    folder.mkdir()
+    (folder / "fruit_size.py").write_text("from solver.candidates import EffectSpec, ParameterSpec\n\n"
+                                          f"EFFECT = EffectSpec('fruit_size', 'a larger or smaller fruit', ({spec},))\n")
+    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
+    try:
+        with pytest.raises(SolverInputError) as err:
+            registry()
+    finally:
+        sys.modules.pop("solver.candidates.fruit_size", None)
+    assert str(err.value) == f"candidate {folder / 'fruit_size.py'}: {message}"

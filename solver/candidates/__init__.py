@@ -10,9 +10,9 @@ no mechanism of their own; an effect of the same name in ``solver/effects`` repl
 
 ``registry()`` -> {name: EffectSpec}; ``apply(name, values, params=None)`` -> SolverParams. A module
 without an ``EFFECT`` EffectSpec (with at least one parameter), or repeating another's name, is refused
-in one line naming its file (SolverInputError, which the CLI reports as bad input). So a new
-candidate is one new file here; its ``off`` must be the field's value in solver/params.toml
-(tests/test_solver_candidates.py checks it), and this folder does not take part in the solver's
+in one line naming its file (SolverInputError, which the CLI reports as bad input), as is a
+parameter whose ``off`` is not the field's value in solver/params.toml or that names no solver
+parameter. So a new candidate is one new file here, and this folder does not take part in the solver's
 source fingerprint, so adding one keeps every stored run.
 """
 from __future__ import annotations
@@ -49,6 +49,7 @@ def registry() -> dict[str, EffectSpec]:
                                    "(ParameterSpec(...), ...)) with at least one parameter")
         if effect.name in found:
             raise SolverInputError(f"candidate {where} has the name {effect.name!r} of {files[effect.name]}")
+        _check_off_values(effect, where)
         found[effect.name], files[effect.name] = effect, where
     try:
         from .. import effects as physics
@@ -57,6 +58,20 @@ def registry() -> dict[str, EffectSpec]:
     if physics is not None and hasattr(physics, "registry"):
         found.update(physics.registry())
     return dict(sorted(found.items()))
+
+
+def _check_off_values(effect: EffectSpec, where: str) -> None:
+    """A parameter map's ``off`` is the field's value in solver/params.toml (at off the model is
+    today's, and the loop starts there): another value, or a field the solver lacks, is refused."""
+    from ..params import load_params
+
+    defaults = load_params()
+    for q in effect.parameters:
+        if not hasattr(defaults, q.field):
+            raise SolverInputError(f"candidate {where}: {q.field} is not a solver parameter (solver/params.toml)")
+        if q.off != getattr(defaults, q.field):
+            raise SolverInputError(f"candidate {where}: {q.field} off = {q.off!r} is not its value in "
+                                   f"solver/params.toml ({getattr(defaults, q.field)!r}); at off the model must be today's")
 
 
 def apply(name: str, values, params=None):
