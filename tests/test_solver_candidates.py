@@ -67,42 +67,41 @@ def test_editing_a_candidates_bounds_keeps_the_solver_version_and_so_the_stored_
     assert source_fingerprint("fakesolver") != before
 
 
-def test_a_candidate_module_without_its_effect_spec_is_refused_in_one_line_naming_its_file(tmp_path, monkeypatch):
+@pytest.fixture
+def extra_candidate(tmp_path, monkeypatch):
+    """write(text): a candidate module fruit_size.py in a folder appended to solver.candidates; its
+    import is forgotten afterwards."""
     import sys
 
     import solver.candidates as candidates
 
     folder = tmp_path / "more_candidates"
     folder.mkdir()
-    (folder / "fruit_size.py").write_text("from solver.candidates import EffectSpec\n\nEFFEKT = None\n")
     monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
-    try:
-        with pytest.raises(SolverInputError) as err:
-            registry()
-    finally:
-        sys.modules.pop("solver.candidates.fruit_size", None)
-    assert str(err.value) == (f"candidate {folder / 'fruit_size.py'} defines no EFFECT = EffectSpec(name, models, "
+
+    def write(text):
+        (folder / "fruit_size.py").write_text(text)
+        return folder / "fruit_size.py"
+    yield write
+    sys.modules.pop("solver.candidates.fruit_size", None)
+
+
+def test_a_candidate_module_without_its_effect_spec_is_refused_in_one_line_naming_its_file(extra_candidate):
+    path = extra_candidate("from solver.candidates import EffectSpec\n\nEFFEKT = None\n")
+    with pytest.raises(SolverInputError) as err:
+        registry()
+    assert str(err.value) == (f"candidate {path} defines no EFFECT = EffectSpec(name, models, "
                               "(ParameterSpec(...), ...)) with at least one parameter")
 
 
-def test_a_candidate_in_one_new_file_is_registered_and_applied(tmp_path, monkeypatch):
-    import sys
-
-    import solver.candidates as candidates
-
-    folder = tmp_path / "more_candidates"
-    folder.mkdir()
-    (folder / "fruit_size.py").write_text(
+def test_a_candidate_in_one_new_file_is_registered_and_applied(extra_candidate):
+    extra_candidate(
         "from solver.candidates import EffectSpec, ParameterSpec\n\n"
         "EFFECT = EffectSpec('fruit_size', 'a larger or smaller fruit: the lever of an oblique pull',\n"
         "                    (ParameterSpec('fruit_axial_diameter_mm', 60.0, 85.0, 72.3, 'mm', 'Table 1'),))\n")
-    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
-    try:
-        assert "fruit_size" in registry()
-        assert apply("fruit_size", [80.0]).fruit_axial_diameter_mm == 80.0
-        assert apply("fruit_size", [72.3]) == load_params()
-    finally:
-        sys.modules.pop("solver.candidates.fruit_size", None)
+    assert "fruit_size" in registry()
+    assert apply("fruit_size", [80.0]).fruit_axial_diameter_mm == 80.0
+    assert apply("fruit_size", [72.3]) == load_params()
 
 
 @pytest.mark.parametrize("spec, message", [
@@ -111,20 +110,10 @@ def test_a_candidate_in_one_new_file_is_registered_and_applied(tmp_path, monkeyp
     ("ParameterSpec('fruit_size_mm', 60.0, 85.0, 72.3, 'mm', 'Table 1')",
      "fruit_size_mm is not a solver parameter (solver/params.toml)"),
 ])
-def test_a_candidate_whose_off_is_not_todays_model_is_refused_naming_its_file(tmp_path, monkeypatch, spec, message):
+def test_a_candidate_whose_off_is_not_todays_model_is_refused_naming_its_file(extra_candidate, spec, message):
     # its off value is where the loop starts: another one would shift every calibration silently
-    import sys
-
-    import solver.candidates as candidates
-
-    folder = tmp_path / "more_candidates"
-    folder.mkdir()
-    (folder / "fruit_size.py").write_text("from solver.candidates import EffectSpec, ParameterSpec\n\n"
-                                          f"EFFECT = EffectSpec('fruit_size', 'a larger or smaller fruit', ({spec},))\n")
-    monkeypatch.setattr(candidates, "__path__", list(candidates.__path__) + [str(folder)])
-    try:
-        with pytest.raises(SolverInputError) as err:
-            registry()
-    finally:
-        sys.modules.pop("solver.candidates.fruit_size", None)
-    assert str(err.value) == f"candidate {folder / 'fruit_size.py'}: {message}"
+    path = extra_candidate("from solver.candidates import EffectSpec, ParameterSpec\n\n"
+                           f"EFFECT = EffectSpec('fruit_size', 'a larger or smaller fruit', ({spec},))\n")
+    with pytest.raises(SolverInputError) as err:
+        registry()
+    assert str(err.value) == f"candidate {path}: {message}"

@@ -22,16 +22,8 @@ import pkgutil
 from pathlib import Path
 
 from ..effects import EffectSpec, ParameterSpec, set_values  # noqa: F401  (the specs candidate modules use)
+from ..effects import _shown   # a module's file as the refusals show it (one rule for both registries)
 from ..interface import SolverInputError
-
-
-def _shown(path: Path) -> str:
-    """A module's file as messages show it: relative to the checkout when inside it."""
-    root = Path(__file__).resolve().parents[2]
-    try:
-        return str(path.resolve().relative_to(root))
-    except ValueError:
-        return str(path)
 
 
 def registry() -> dict[str, EffectSpec]:
