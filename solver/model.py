@@ -35,6 +35,7 @@ from .layer import resultant
 from .outcome import stalk_section_failed
 from .params import SolverParams, load_params
 from .rotations import expm
+from .stabilisation import ViscousStabiliser
 from .structure import assemble, build, initial_state
 
 __all__ = ["SolverParams", "load_params", "simulate", "pull_direction"]
@@ -302,6 +303,8 @@ def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # singular or ill-conditioned solves surface as non-convergence
             result = _run(inputs, p, fidelity)
+            if "stabilised_from_s" in result.info:   # the dampers came on: is the result theirs?
+                result = _confirmed(result, _run(inputs, p, fidelity, STABILISATION_FORCE_SHARE / 10))
     except _Fail as exc:
         result = RunResult("failed", reason=str(exc), info={"fidelity": fidelity})
     except Exception as exc:  # noqa: BLE001 - the contract: numerical trouble is a status, never an exception
@@ -324,6 +327,11 @@ class _StepControl:
         self.turn_max = fid["turn_rad"] * p.step_scale
         self.r_fruit = 0.5 * p.fruit_axial_diameter_mm
         self.dt = self.dt_max
+        self.dt_stabilised = 1e-3 * self.dt_max   # the first step with the dampers on
+
+    def at_floor(self, h):
+        """True when the next cut would take the step below the floor."""
+        return h * 0.25 < self.dt_min
 
     def after_failed_newton(self, h, t):
         self.dt = h * 0.25
@@ -456,7 +464,8 @@ def _check_finite(energies: dict, info: dict, forces, torques) -> None:
         raise _Fail(f"the solution is not finite ({', '.join(bad)}): the parameters make the model singular")
 
 
-def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
+def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float = None) -> RunResult:
+    damper_share = STABILISATION_FORCE_SHARE if damper_share is None else damper_share
     sysm = build(p, fidelity, case=inputs)
     v, w = float(inputs.pull_mm_s), float(inputs.twist_rad_s)
     d = pull_direction(inputs.angle_deg, p.azimuth_deg)
@@ -479,6 +488,8 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
         book.start(com, out_com)
     t = 0.0
     prev_inc = None
+    stabilised = None    # the time the dampers first came on (solver.stabilisation), if they did
+    plain, episodes = None, 0   # while they are on: the system without them; how often they came on
     while t < p.t_max_s * (1 - 1e-12):
         if book.steps >= MAX_STEPS:
             raise _Fail(f"step limit {MAX_STEPS} reached at t = {t:.4g} s")
@@ -497,6 +508,23 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
         if not ok:
             book.rejected += 1
             prev_inc = None
+            if plain is None and control.at_floor(h):
+                # no step size converges: an instability (see solver.stabilisation); go on with
+                # dampers on every free node, from the last accepted state
+                if episodes >= STABILISATION_MAX_EPISODES:
+                    raise _Fail(f"Newton's method does not converge at t = {t:.4g} s after the dampers came on "
+                                f"{episodes} times (an instability the solver cannot pass)")
+                stabilised = t if stabilised is None else stabilised
+                episodes += 1
+                plain, damper_peak_N = (sysm, drive, lin), 0.0
+                sysm, drive, lin = _stabilise(sysm, drive, com, v, w, r_s, control.r_fruit, damper_share * f_ref)
+                book.sysm, book.drive = sysm, drive
+                f_com, _, out_com = drive.assemble(com, com, h, tangent=False)   # (the dampers' output at rest)
+                control.dt = control.dt_stabilised
+                continue
+            if plain is not None and control.at_floor(h):
+                raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s), with the viscous "
+                            f"stabilisation on since t = {stabilised:.6g} s")
             control.after_failed_newton(h, t)
             continue
         ddv = control.damage_increment(com, out["layer"])
@@ -510,10 +538,97 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str) -> RunResult:
         prev_inc = drive.from_global(step_inc)[free]
         prev_inc_dt = h
         com, f_com, out_com = trial, f, out
+        if plain is not None:
+            damper_N = sysm.elements[-1].peak_force_N(out["stabilisation"], h)
+            damper_peak_N = max(damper_peak_N, damper_N)
+            if damper_N <= min(0.1 * damper_peak_N, damper_share * f_ref):
+                # the unstable mode has run off and settled (the dampers' force is down to a
+                # tenth of its peak and to what the drive's own speed gives): back to the static
+                # problem (a later failure at the floor brings the dampers back)
+                sysm, drive, lin = plain
+                plain = None
+                book.sysm, book.drive = sysm, drive
+                del com.history["stabilisation"]
+                f_com, _, out_com = drive.assemble(com, com, h, tangent=False)
         if book.stalk_broken or _separated(p, sysm, out["layer"]):   # the pick ends either way
-            return book.result("ok", t, com, out)
+            return _checked(book.result("ok", t, com, out), stabilised, episodes)
         control.after_accepted(h, its, ddv)
-    return book.result("no_separation", t, com, out_com)
+    return _checked(book.result("no_separation", t, com, out_com), stabilised, episodes)
+
+
+# The viscous stabilisation (solver.stabilisation), measured on the three retention apples that
+# need it (0 deg with a twist, thin branches): force and time agree to 0.02% for dampers from 1e-5
+# to 3e-3 of the layer's strength force, and their work tends to the snap's energy release (0.7-15%
+# of the external work) as they get weaker; at 1e-3 and 1e-2 one of them (at 10 deg) takes a
+# different path (76 N, the ledger off by 500x the external work), which the check below catches.
+STABILISATION_FORCE_SHARE = 1e-4   # the dampers' force at the fruit surface's speed / the layer's strength force
+STABILISATION_AGREEMENT = 0.005    # force and time with dampers 10x weaker agree this well, or the run fails
+STABILISATION_MAX_BALANCE = 0.01   # |energy balance error| / external work allowed in a stabilised run
+STABILISATION_MAX_EPISODES = 20    # how often the dampers may come on in one run
+
+
+def _stabilise(sysm, drive, com, v, w, r_s, r_fruit_mm, damper_force_N):
+    """The system with a ViscousStabiliser on every node that has a free DOF (but the driven
+    node), its drive and its linear solver; ``com`` gets the dampers' history (they start there)."""
+    has_free = np.zeros(sysm.n_nodes, bool)
+    has_free[drive.free // 6] = True
+    has_free[drive.node] = False
+    v_ref = v + w * r_fruit_mm     # the fastest speed the drive gives the fruit (its surface), mm/s
+    c = damper_force_N / v_ref    # the dampers give damper_force_N at the fruit surface's speed
+    grp = ViscousStabiliser(np.flatnonzero(has_free), c, r_s, com.x, com.r)
+    stab = sysm.with_elements(grp)
+    new_drive = _Drive(stab, drive.d, drive.v, drive.w)
+    new_drive.shift = drive.shift
+    com.history[grp.name] = grp.initial_history()
+    return stab, new_drive, _LinearSolver(stab, new_drive.free)
+
+
+def _checked(result, stabilised, episodes):
+    """The result of a run that needed the dampers, with when they first came on, how often, and
+    their share of the external work in ``info`` (simulate then checks it with _confirmed)."""
+    if stabilised is None:
+        return result
+    work = result.energies_Nmm.get("stabilisation", 0.0)
+    share = work / result.energies_Nmm["external"] if result.energies_Nmm["external"] > 0 else math.inf
+    result.info["stabilised_from_s"] = stabilised
+    result.info["stabilisation_share"] = share
+    result.info["stabilisation_episodes"] = episodes
+    return result
+
+
+def _confirmed(result: RunResult, weaker: RunResult) -> RunResult:
+    """``result`` (a run the dampers got through) if the same run with dampers ten times weaker
+    gives the same force and time (within STABILISATION_AGREEMENT) and both keep the energy
+    ledger balanced: then the answer is the static path's, not the dampers'; else a failure that
+    says which check failed. (The share of the work the dampers take is reported, not bounded:
+    as they weaken it tends to the energy the instability releases, which is physical.)"""
+    if result.status == "failed":
+        return result
+    if weaker.status != result.status or weaker.outcome != result.outcome:
+        why = f"with dampers 10x weaker the run ends {weaker.status}/{weaker.outcome}"
+    else:
+        why = None
+        for r in (result, weaker):
+            ext = r.energies_Nmm["external"]
+            if not abs(r.info["energy_balance_error_Nmm"]) <= STABILISATION_MAX_BALANCE * abs(ext):
+                why = (f"the energy balance is off by {r.info['energy_balance_error_Nmm']:.3g} N mm "
+                       f"of {ext:.3g} N mm external work")
+                break
+        if why is None and result.status == "ok":
+            for name in ("force_N", "time_s"):
+                a, b = getattr(result, name), getattr(weaker, name)
+                if abs(a - b) > STABILISATION_AGREEMENT * abs(b):
+                    why = f"{name} is {a:.4g} with the dampers and {b:.4g} with dampers 10x weaker"
+                    break
+    if why is None:
+        if result.status == "ok":
+            result.info["stabilisation_agreement"] = max(abs(result.force_N / weaker.force_N - 1),
+                                                         abs(result.time_s / weaker.time_s - 1))
+        return result
+    t = result.info["stabilised_from_s"]
+    return RunResult("failed", reason=f"Newton's method fails at t = {t:.4g} s (an instability) and the viscous "
+                                      f"stabilisation's result depends on the dampers: {why}",
+                     info={"fidelity": result.info["fidelity"], "stabilised_from_s": t})
 
 
 def scale_of(sysm, r_s):

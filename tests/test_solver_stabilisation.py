@@ -1,0 +1,116 @@
+"""Viscous stabilisation (solver.stabilisation): the dampers' forces, tangent and dissipation, and
+the solver's fallback through the torsional instability of thin branches at 0 deg with twist."""
+import numpy as np
+import pytest
+
+import solver.model as model
+from solver import LoadCase, load_params, simulate
+from solver.rotations import expm
+from solver.stabilisation import ViscousStabiliser
+
+# One apple of the demo's retention study (designs/retention.csv row 8, sample 147, seed 0, drawn from
+# rsm/data/bao2024/population_red_fuji_strengths.toml on results/bao2024_calibrated.toml): a 2.5 mm
+# branch whose Newton solve failed at every step size from t = 0.211 s before the fallback.
+THIN_BRANCH = {"fruit_mass_kg": 0.3106605561610174, "fruit_tilt_free": 0.0,
+               "grip_slip_torque_Nmm": 105.13364929266847, "stalk_length_mm": 16.19452014399718,
+               "stalk_diameter_mm": 2.7712354533053456, "branch_diameter_mm": 2.5026264305166754,
+               "joint_offset_mm": 1.2513132152583377, "fruit_axial_diameter_mm": 70.1347789390099,
+               "stalk_failure_stress_MPa": 5.889127476290932, "stalk_yield_stress_MPa": 3.3258729639803515,
+               "layer_normal_strength_MPa": 4.422103460366393, "layer_shear_strength_MPa": 3.0726543684009844}
+FOLDING = LoadCase(angle_deg=0.0, pull_mm_s=2.5, twist_rad_s=3.14)
+# Another (row 7, sample 5): at 10 deg instead of 0 its stabilised path depends on the dampers
+# (14.4 N with them, 16.4 N with dampers 10x weaker).
+THIN_BRANCH_2 = {"fruit_mass_kg": 0.26341811569991624, "fruit_tilt_free": 0.0,
+                 "grip_slip_torque_Nmm": 105.13364929266847, "stalk_length_mm": 14.667496338877019,
+                 "stalk_diameter_mm": 2.836966458847332, "branch_diameter_mm": 2.298329259849294,
+                 "joint_offset_mm": 1.149164629924647, "fruit_axial_diameter_mm": 63.17745258717174,
+                 "stalk_failure_stress_MPa": 5.824879111250095, "stalk_yield_stress_MPa": 3.2895888283202686,
+                 "layer_normal_strength_MPa": 4.292342101544245, "layer_shear_strength_MPa": 2.982490985837003}
+PATH_DEPENDENT = LoadCase(angle_deg=10.0, pull_mm_s=2.5, twist_rad_s=0.785)
+
+C_N_S_MM, LENGTH_MM, DT_S = 0.02, 1.5, 1e-3
+
+
+def _nodes(n=3, seed=0):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, 3)) * 10
+    r = np.stack([expm(rng.normal(size=3)) for _ in range(n)])
+    return x, r
+
+
+def _evaluate(grp, x, r, history, tangent=False):
+    ndof = 6 * x.shape[0]
+    f, k = np.zeros(ndof), np.zeros((ndof, ndof))
+    out = grp.evaluate(x, r, history, DT_S, tangent, f, k)
+    return f, k, out
+
+
+def test_a_damper_resists_with_c_times_the_steps_velocity():
+    x0, r0 = _nodes()
+    grp = ViscousStabiliser([0, 2], C_N_S_MM, LENGTH_MM, x0, r0)
+    dx, phi = np.array([0.01, -0.02, 0.005]), np.array([1e-3, 2e-3, -5e-4])
+    x, r = x0.copy(), r0.copy()
+    x[2] += dx
+    r[2] = expm(phi) @ r0[2]
+    f, _, out = _evaluate(grp, x, r, grp.initial_history())
+    np.testing.assert_allclose(f[12:15], C_N_S_MM * dx / DT_S, rtol=1e-12)
+    np.testing.assert_allclose(f[15:18], C_N_S_MM * LENGTH_MM ** 2 * phi / DT_S, rtol=1e-9)
+    assert not f[:12].any()   # node 0 did not move; node 1 has no damper
+
+
+def test_the_dampers_tangent_is_the_derivative_of_their_force():
+    x0, r0 = _nodes()
+    grp = ViscousStabiliser([0, 1, 2], C_N_S_MM, LENGTH_MM, x0, r0)
+    x, r = x0 + 1e-3, np.stack([expm(np.array([1e-4, 0, 2e-4])) @ q for q in r0])
+    f, k, _ = _evaluate(grp, x, r, grp.initial_history(), tangent=True)
+    eps = 1e-7
+    for dof in range(18):
+        xp, rp = x.copy(), r.copy()
+        node, i = divmod(dof, 6)
+        if i < 3:
+            xp[node, i] += eps
+        else:   # a spatial spin, as the solver perturbs rotations
+            rp[node] = expm(eps * np.eye(3)[i - 3]) @ r[node]
+        fp, _, _ = _evaluate(grp, xp, rp, grp.initial_history())
+        # exact for translations; for spins up to terms of the order of the step's rotation
+        # (|phi| = 2.2e-4 rad: the log map's Jacobian is I + [phi]/2 + ...)
+        np.testing.assert_allclose((fp - f) / eps, k[:, dof], rtol=1e-6, atol=2.5e-4 * k[dof, dof])
+
+
+def test_the_dampers_dissipate_their_force_times_the_increment_and_never_give_energy_back():
+    x0, r0 = _nodes()
+    grp = ViscousStabiliser([0, 1, 2], C_N_S_MM, LENGTH_MM, x0, r0)
+    x = x0 + np.array([0.1, -0.2, 0.05])
+    f, _, out = _evaluate(grp, x, r0, grp.initial_history())
+    work = grp.dissipation(None, out, grp.initial_history())["stabilisation"]
+    assert work == pytest.approx(sum(float(f[6 * n:6 * n + 3] @ (x[n] - x0[n])) for n in range(3)), rel=1e-12)
+    assert work > 0
+    history = grp.accepted(out)   # the next step starts where this one ended
+    _, _, still = _evaluate(grp, x, r0, history)
+    assert grp.dissipation(out, still, history)["stabilisation"] == 0.0
+
+
+def test_a_thin_branch_twisted_at_0_deg_passes_its_instability_with_the_dampers():
+    res = simulate(FOLDING, load_params(THIN_BRANCH))
+    assert res.status == "ok" and res.outcome == "detached"
+    assert res.info["stabilised_from_s"] == pytest.approx(0.2114, abs=1e-3)
+    assert res.info["stabilisation_episodes"] == 1
+    # the same force and time with dampers 10x weaker: the answer is the static path's
+    assert res.info["stabilisation_agreement"] < model.STABILISATION_AGREEMENT
+    e = res.energies_Nmm
+    assert 0 < e["stabilisation"] < 0.25 * e["external"]   # the snap's energy release (15%)
+    assert abs(res.info["energy_balance_error_Nmm"]) < 0.01 * e["external"]
+
+
+def test_without_the_dampers_the_thin_branch_fails_at_the_fold(monkeypatch):
+    monkeypatch.setattr(model, "STABILISATION_MAX_EPISODES", 0)
+    res = simulate(FOLDING, load_params(THIN_BRANCH))
+    assert res.status == "failed"
+    assert "t = 0.2114 s" in res.reason and "instability" in res.reason
+
+
+def test_a_result_the_dampers_decide_is_a_failure_with_that_reason():
+    res = simulate(PATH_DEPENDENT, load_params(THIN_BRANCH_2))
+    assert res.status == "failed"
+    assert "depends on the dampers" in res.reason
+    assert res.force_N is None
