@@ -56,7 +56,11 @@ _NO_K = np.zeros((0, 0))
 
 
 class _Fail(Exception):
-    pass
+    """A run that cannot go on; ``stabilised_from_s``: when the dampers first came on, if they did."""
+
+    def __init__(self, message, stabilised_from_s=None):
+        super().__init__(message)
+        self.stabilised_from_s = stabilised_from_s
 
 
 def _tilt_basis(d: np.ndarray) -> np.ndarray:
@@ -303,8 +307,10 @@ def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # singular or ill-conditioned solves surface as non-convergence
             result = _run(inputs, p, fidelity)
-            if "stabilised_from_s" in result.info:   # the dampers came on: is the result theirs?
-                result = _confirmed(result, _run(inputs, p, fidelity, STABILISATION_FORCE_SHARE / 10))
+            if "stabilised_from_s" in result.info:   # the dampers came on: is the result theirs, or the mesh's?
+                neighbour = NEIGHBOUR_FIDELITY[fidelity]
+                result = _confirmed(result, _attempt(inputs, p, fidelity, STABILISATION_FORCE_SHARE / 10),
+                                    neighbour, _attempt(inputs, p, neighbour))
     except _Fail as exc:
         result = RunResult("failed", reason=str(exc), info={"fidelity": fidelity})
     except Exception as exc:  # noqa: BLE001 - the contract: numerical trouble is a status, never an exception
@@ -492,7 +498,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
     plain, episodes = None, 0   # while they are on: the system without them; how often they came on
     while t < p.t_max_s * (1 - 1e-12):
         if book.steps >= MAX_STEPS:
-            raise _Fail(f"step limit {MAX_STEPS} reached at t = {t:.4g} s")
+            raise _Fail(f"step limit {MAX_STEPS} reached at t = {t:.4g} s", stabilised)
         h = min(control.dt, p.t_max_s - t)
         trial = com.copy()
         du_s = drive.prescribe(trial, com, t + h, h)
@@ -513,7 +519,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
                 # dampers on every free node, from the last accepted state
                 if episodes >= STABILISATION_MAX_EPISODES:
                     raise _Fail(f"Newton's method does not converge at t = {t:.4g} s after the dampers came on "
-                                f"{episodes} times (an instability the solver cannot pass)")
+                                f"{episodes} times (an instability the solver cannot pass)", stabilised)
                 stabilised = t if stabilised is None else stabilised
                 episodes += 1
                 plain, damper_peak_N = (sysm, drive, lin), 0.0
@@ -524,7 +530,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
                 continue
             if plain is not None and control.at_floor(h):
                 raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s), with the viscous "
-                            f"stabilisation on since t = {stabilised:.6g} s")
+                            f"stabilisation on since t = {stabilised:.6g} s", stabilised)
             control.after_failed_newton(h, t)
             continue
         ddv = control.damage_increment(com, out["layer"])
@@ -557,10 +563,11 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
 
 
 # The viscous stabilisation (solver.stabilisation), measured on the three retention apples that
-# need it (0 deg with a twist, thin branches): force and time agree to 0.02% for dampers from 1e-5
-# to 3e-3 of the layer's strength force, and their work tends to the snap's energy release (0.7-15%
-# of the external work) as they get weaker; at 1e-3 and 1e-2 one of them (at 10 deg) takes a
-# different path (76 N, the ledger off by 500x the external work), which the check below catches.
+# fold at default (0 deg with a twist, thin branches): force and time agree to 0.02% for dampers
+# from 1e-5 to 3e-3 of the layer's strength force, and their work tends to the snap's energy
+# release (0.7-15% of the external work) as they get weaker; at 1e-3 and 1e-2 one of them (at
+# 10 deg) takes a different path (76 N, the ledger off by 500x the external work). Coarse and fine
+# do not fold there, which _confirmed's mesh check catches (solver/README.md, "Instabilities").
 STABILISATION_FORCE_SHARE = 1e-4   # the dampers' force at the fruit surface's speed / the layer's strength force
 STABILISATION_AGREEMENT = 0.005    # force and time with dampers 10x weaker agree this well, or the run fails
 STABILISATION_MAX_BALANCE = 0.01   # |energy balance error| / external work allowed in a stabilised run
@@ -596,18 +603,53 @@ def _checked(result, stabilised, episodes):
     return result
 
 
-def _confirmed(result: RunResult, weaker: RunResult) -> RunResult:
-    """``result`` (a run the dampers got through) if the same run with dampers ten times weaker
-    gives the same force and time (within STABILISATION_AGREEMENT) and both keep the energy
-    ledger balanced: then the answer is the static path's, not the dampers'; else a failure that
-    says which check failed. (The share of the work the dampers take is reported, not bounded:
-    as they weaken it tends to the energy the instability releases, which is physical.)"""
+NEIGHBOUR_FIDELITY = {"coarse": "default", "default": "fine", "fine": "default"}   # the stabilisation's mesh check
+STABILISATION_ONSET = 0.25   # the neighbouring mesh must meet the instability this close (relative) in time
+
+
+def _attempt(inputs, p, fidelity, damper_share=None) -> RunResult:
+    """_run, with a failure as a RunResult (its info holding ``stabilised_from_s`` when known)."""
+    try:
+        return _run(inputs, p, fidelity, damper_share)
+    except _Fail as exc:
+        info = {"fidelity": fidelity}
+        if exc.stabilised_from_s is not None:
+            info["stabilised_from_s"] = exc.stabilised_from_s
+        return RunResult("failed", reason=str(exc), info=info)
+
+
+def _confirmed(result: RunResult, weaker: RunResult, neighbour_name: str, neighbour: RunResult) -> RunResult:
+    """``result`` (a run the dampers got through) if
+
+    - the instability is the structure's, not the mesh's: the run at the neighbouring fidelity
+      (NEIGHBOUR_FIDELITY) needs the dampers too, from within STABILISATION_ONSET of the same time
+      (on the demo's thin branches at 0 deg only ``default`` folds: coarse and fine pass the point
+      and agree with each other at 8.0 and 8.2 N, where the stabilised default run gives 22.8 N);
+    - the answer is the static path's, not the dampers': the same run with dampers ten times
+      weaker ends the same way with the same force and time (within STABILISATION_AGREEMENT);
+    - both keep the energy ledger balanced (STABILISATION_MAX_BALANCE);
+
+    else a failure that says which check failed. (The share of the work the dampers take is
+    reported, not bounded: as they weaken it tends to the energy the instability releases.)"""
     if result.status == "failed":
         return result
-    if weaker.status != result.status or weaker.outcome != result.outcome:
-        why = f"with dampers 10x weaker the run ends {weaker.status}/{weaker.outcome}"
+    t = result.info["stabilised_from_s"]
+    t_nb = neighbour.info.get("stabilised_from_s")
+    why = None
+    if t_nb is None:
+        if neighbour.status == "failed":
+            ended = f"fails ({neighbour.reason})"
+        elif neighbour.status == "ok":
+            ended = f"gives {neighbour.force_N:.4g} N at {neighbour.time_s:.4g} s"
+        else:
+            ended = f"ends {neighbour.status}"
+        why = (f"at fidelity {neighbour_name} the run passes that point without an instability and {ended}: "
+               f"it is the {result.info['fidelity']} mesh's")
+    elif abs(t_nb - t) > STABILISATION_ONSET * t:
+        why = f"at fidelity {neighbour_name} the instability comes at t = {t_nb:.4g} s"
+    elif weaker.status != result.status or weaker.outcome != result.outcome:
+        why = f"with dampers 10x weaker the run ends {weaker.status}" + (f"/{weaker.outcome}" if weaker.outcome else "")
     else:
-        why = None
         for r in (result, weaker):
             ext = r.energies_Nmm["external"]
             if not abs(r.info["energy_balance_error_Nmm"]) <= STABILISATION_MAX_BALANCE * abs(ext):
@@ -621,13 +663,13 @@ def _confirmed(result: RunResult, weaker: RunResult) -> RunResult:
                     why = f"{name} is {a:.4g} with the dampers and {b:.4g} with dampers 10x weaker"
                     break
     if why is None:
+        result.info["stabilisation_onset_at_neighbour_s"] = t_nb
         if result.status == "ok":
             result.info["stabilisation_agreement"] = max(abs(result.force_N / weaker.force_N - 1),
                                                          abs(result.time_s / weaker.time_s - 1))
         return result
-    t = result.info["stabilised_from_s"]
     return RunResult("failed", reason=f"Newton's method fails at t = {t:.4g} s (an instability) and the viscous "
-                                      f"stabilisation's result depends on the dampers: {why}",
+                                      f"stabilisation's result is not confirmed: {why}",
                      info={"fidelity": result.info["fidelity"], "stabilised_from_s": t})
 
 

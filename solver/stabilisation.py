@@ -1,17 +1,18 @@
 """Viscous stabilisation: the solver's fallback through a structural instability (not physics).
 
-Some systems lose stability under the prescribed motion: a thin branch twisted about its own
-stalk buckles in torsion (the tangent's smallest eigenvalue crosses zero in the branch's
-torsion mode), and no static equilibrium lies close to the last one, so Newton's method fails
-at every step size. Commercial codes pass such a point by adding artificial viscous forces to
+Some runs lose stability under the prescribed motion (the layer's snap-back at twist speeds
+where its damage viscosity no longer regularises it; a thin branch's torsion mode at 0 deg with
+twist on the default mesh): the tangent's smallest eigenvalue crosses zero, no static
+equilibrium lies close to the last one, and Newton's method fails at every step size. Commercial codes pass such a point by adding artificial viscous forces to
 every free node (Abaqus' automatic stabilisation, ANSYS' STABILIZE): each step is then a
 pseudo-dynamic problem with a unique solution, the unstable mode runs off at a finite rate, and
 the static path resumes once it has settled. solver.model switches the dampers on at the
-first failure at the smallest step and off again once the mode has settled, books what they
+first failure at the smallest step and off again once the mode has settled, and books what they
 dissipate as the ledger's ``stabilisation`` entry (as they weaken it tends to the energy the
-instability releases), and accepts the result only if the same run with dampers ten times
-weaker gives the same force and time and both keep the energy balance: otherwise the answer
-would be the dampers', and the run fails with that reason.
+instability releases). solver.model.simulate accepts the result only if the neighbouring
+fidelity meets the same instability (else it is the mesh's, not the structure's), dampers ten
+times weaker give the same force and time (else it is the dampers'), and the energy balance
+holds; otherwise the run fails with that reason.
 
 The dampers act on each free node's translation, f = c dx/dt (N, c in N s/mm), and on its
 rotation, m = c r^2 phi/dt (N mm; the spatial rotation vector phi of the step, r the length

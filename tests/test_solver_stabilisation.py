@@ -90,27 +90,53 @@ def test_the_dampers_dissipate_their_force_times_the_increment_and_never_give_en
     assert grp.dissipation(out, still, history)["stabilisation"] == 0.0
 
 
-def test_a_thin_branch_twisted_at_0_deg_passes_its_instability_with_the_dampers():
+def test_the_dampers_carry_a_thin_branch_through_its_fold_whatever_their_strength():
+    p = load_params(THIN_BRANCH)
+    res = model._run(FOLDING, p, "default")
+    weaker = model._run(FOLDING, p, "default", model.STABILISATION_FORCE_SHARE / 10)
+    for r in (res, weaker):
+        assert r.status == "ok" and r.outcome == "detached"
+        assert r.info["stabilised_from_s"] == pytest.approx(0.2114, abs=1e-3)
+        assert r.info["stabilisation_episodes"] == 1
+        e = r.energies_Nmm
+        assert 0 < e["stabilisation"] < 0.25 * e["external"]   # the snap's energy release (15%)
+        assert abs(r.info["energy_balance_error_Nmm"]) < 0.01 * e["external"]
+    assert res.force_N == pytest.approx(weaker.force_N, rel=model.STABILISATION_AGREEMENT)
+    assert res.time_s == pytest.approx(weaker.time_s, rel=model.STABILISATION_AGREEMENT)
+
+
+def test_a_fold_only_the_default_mesh_has_fails_the_run_naming_the_mesh():
+    # coarse and fine pass t = 0.2114 s without an instability and agree (4.57 and 4.61 N) where
+    # the stabilised default run gives 13.1 N: the stabilised path is the default mesh's
     res = simulate(FOLDING, load_params(THIN_BRANCH))
-    assert res.status == "ok" and res.outcome == "detached"
-    assert res.info["stabilised_from_s"] == pytest.approx(0.2114, abs=1e-3)
-    assert res.info["stabilisation_episodes"] == 1
-    # the same force and time with dampers 10x weaker: the answer is the static path's
-    assert res.info["stabilisation_agreement"] < model.STABILISATION_AGREEMENT
-    e = res.energies_Nmm
-    assert 0 < e["stabilisation"] < 0.25 * e["external"]   # the snap's energy release (15%)
-    assert abs(res.info["energy_balance_error_Nmm"]) < 0.01 * e["external"]
+    assert res.status == "failed" and res.force_N is None
+    assert "t = 0.2114 s" in res.reason
+    assert "at fidelity fine the run passes that point without an instability" in res.reason
+    assert "it is the default mesh's" in res.reason
 
 
-def test_without_the_dampers_the_thin_branch_fails_at_the_fold(monkeypatch):
-    monkeypatch.setattr(model, "STABILISATION_MAX_EPISODES", 0)
-    res = simulate(FOLDING, load_params(THIN_BRANCH))
-    assert res.status == "failed"
-    assert "t = 0.2114 s" in res.reason and "instability" in res.reason
+def test_a_result_the_dampers_decide_is_not_confirmed():
+    p = load_params(THIN_BRANCH_2)
+    res = model._run(PATH_DEPENDENT, p, "default")
+    weaker = model._run(PATH_DEPENDENT, p, "default", model.STABILISATION_FORCE_SHARE / 10)
+    assert res.status == weaker.status == "ok"
+    assert abs(res.force_N / weaker.force_N - 1) > 0.1    # 14.4 N against 16.4 N
+    confirmed = model._confirmed(res, weaker, "fine", res)   # (a neighbour that met the same instability)
+    assert confirmed.status == "failed"
+    assert "force_N is 14.37 with the dampers and 16.38 with dampers 10x weaker" in confirmed.reason
 
 
-def test_a_result_the_dampers_decide_is_a_failure_with_that_reason():
-    res = simulate(PATH_DEPENDENT, load_params(THIN_BRANCH_2))
-    assert res.status == "failed"
-    assert "depends on the dampers" in res.reason
-    assert res.force_N is None
+@pytest.mark.slow
+def test_a_snap_every_mesh_meets_is_passed_and_rsm_solve_says_so(rsm_cli, tmp_path):
+    # far beyond picking speeds (1000 rad/s of twist alone at 75 deg, where the layer's damage
+    # viscosity no longer regularises its snap-back) the run meets an instability just after the
+    # peak at every fidelity at the same time (coarse 5.21 N, default 5.17, fine 5.17)
+    out = tmp_path / "snap.json"
+    res = rsm_cli("solve", "--angle-deg", 75, "--pull-mm-s", 0, "--twist-rad-s", 1000, "--fidelity", "coarse",
+                  "--json", out)
+    assert res.returncode == 0, res.stderr
+    assert "passed an instability at t = 0.001099 s with viscous stabilisation (the neighbouring fidelity meets it at 0.001111 s)" in res.stdout
+    import json
+    info = json.loads(out.read_text())["info"]
+    assert info["stabilisation_onset_at_neighbour_s"] == pytest.approx(info["stabilised_from_s"], rel=0.05)
+    assert info["stabilisation_agreement"] < model.STABILISATION_AGREEMENT

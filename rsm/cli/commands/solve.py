@@ -177,6 +177,11 @@ def run(args) -> int:
         say(args, f"status ok, outcome {result.outcome}: force_N = {result.force_N:.4g} N, time_s = {result.time_s:.4g} s "
                   f"(peak at {result.info['t_peak_s']:.4g} s, {result.info['steps']} steps, "
                   f"{result.info['wall_s']:.2f} s wall)")
+        if "stabilised_from_s" in result.info:   # the solver's fallback through an instability (solver/README.md)
+            say(args, f"  passed an instability at t = {result.info['stabilised_from_s']:.4g} s with viscous stabilisation "
+                      f"(the neighbouring fidelity meets it at {result.info['stabilisation_onset_at_neighbour_s']:.4g} s): "
+                      f"the dampers took {100 * result.info['stabilisation_share']:.3g}% of the external work, and dampers "
+                      f"10x weaker give force and time within {100 * result.info['stabilisation_agreement']:.2g}%")
     else:
         say(args, f"status {result.status}: {result.reason}")
     return 1 if result.status in ("failed", "timeout") else 0
