@@ -1,5 +1,8 @@
 """Viscous stabilisation (solver.stabilisation): the dampers' forces, tangent and dissipation, and
 the solver's fallback through the torsional instability of thin branches at 0 deg with twist."""
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -8,24 +11,14 @@ from solver import LoadCase, load_params, simulate
 from solver.rotations import expm
 from solver.stabilisation import ViscousStabiliser
 
-# One apple of the demo's retention study (designs/retention.csv row 8, sample 147, seed 0, drawn from
-# rsm/data/bao2024/population_red_fuji_strengths.toml on results/bao2024_calibrated.toml): a 2.5 mm
-# branch whose Newton solve failed at every step size from t = 0.211 s before the fallback.
-THIN_BRANCH = {"fruit_mass_kg": 0.3106605561610174, "fruit_tilt_free": 0.0,
-               "grip_slip_torque_Nmm": 105.13364929266847, "stalk_length_mm": 16.19452014399718,
-               "stalk_diameter_mm": 2.7712354533053456, "branch_diameter_mm": 2.5026264305166754,
-               "joint_offset_mm": 1.2513132152583377, "fruit_axial_diameter_mm": 70.1347789390099,
-               "stalk_failure_stress_MPa": 5.889127476290932, "stalk_yield_stress_MPa": 3.3258729639803515,
-               "layer_normal_strength_MPa": 4.422103460366393, "layer_shear_strength_MPa": 3.0726543684009844}
+APPLES = json.loads((Path(__file__).parent / "data" / "thin_branch_apples.json").read_text())
+# designs/retention.csv row 8, sample 147: a 2.5 mm branch whose Newton solve fails at every step
+# size from t = 0.211 s at default fidelity
+THIN_BRANCH = APPLES["row8_sample147"]["params"]
 FOLDING = LoadCase(angle_deg=0.0, pull_mm_s=2.5, twist_rad_s=3.14)
-# Another (row 7, sample 5): at 10 deg instead of 0 its stabilised path depends on the dampers
-# (14.4 N with them, 16.4 N with dampers 10x weaker).
-THIN_BRANCH_2 = {"fruit_mass_kg": 0.26341811569991624, "fruit_tilt_free": 0.0,
-                 "grip_slip_torque_Nmm": 105.13364929266847, "stalk_length_mm": 14.667496338877019,
-                 "stalk_diameter_mm": 2.836966458847332, "branch_diameter_mm": 2.298329259849294,
-                 "joint_offset_mm": 1.149164629924647, "fruit_axial_diameter_mm": 63.17745258717174,
-                 "stalk_failure_stress_MPa": 5.824879111250095, "stalk_yield_stress_MPa": 3.2895888283202686,
-                 "layer_normal_strength_MPa": 4.292342101544245, "layer_shear_strength_MPa": 2.982490985837003}
+# row 7, sample 5: at 10 deg instead of its 0 its stabilised path depends on the dampers (14.4 N with
+# them, 16.4 N with dampers 10x weaker)
+THIN_BRANCH_2 = APPLES["row7_sample5"]["params"]
 PATH_DEPENDENT = LoadCase(angle_deg=10.0, pull_mm_s=2.5, twist_rad_s=0.785)
 
 C_N_S_MM, LENGTH_MM, DT_S = 0.02, 1.5, 1e-3
@@ -136,7 +129,6 @@ def test_a_snap_every_mesh_meets_is_passed_and_rsm_solve_says_so(rsm_cli, tmp_pa
                   "--json", out)
     assert res.returncode == 0, res.stderr
     assert "passed an instability at t = 0.001099 s with viscous stabilisation (the neighbouring fidelity meets it at 0.001111 s)" in res.stdout
-    import json
     info = json.loads(out.read_text())["info"]
     assert info["stabilisation_onset_at_neighbour_s"] == pytest.approx(info["stabilised_from_s"], rel=0.05)
     assert info["stabilisation_agreement"] < model.STABILISATION_AGREEMENT
