@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import kernels
+from . import exact, kernels
 from .elements import ElementGroup
 
 
@@ -64,12 +64,14 @@ class ViscousStabiliser(ElementGroup):
         inc = np.empty((self.nodes.size, 6))
         kernels.increment(history["x"], history["r"], xs, rs, inc)
         rate = self.c / dt_s
-        f[self.dofs] += rate * inc
+        force = rate * inc
+        f[self.dofs] += force
         if tangent:
             d = self.dofs.reshape(-1)
             k[d, d] += np.tile(rate, self.nodes.size)
-        # (the dampers' force is constant over a backward-Euler step: its work is force . increment)
-        return StabiliserOutput(inc, xs, rs, float(np.sum(rate * inc * inc)))
+        # the dampers' force is constant over a backward-Euler step, so its work is force . increment
+        # (solver.exact: a correctly rounded sum, the same on every machine)
+        return StabiliserOutput(inc, xs, rs, exact.dot(force.reshape(-1), inc.reshape(-1)))
 
     def peak_force_N(self, out, dt_s):
         """The largest damper force of a trial output (N; a moment counts as moment / length)."""
