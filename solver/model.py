@@ -514,9 +514,12 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
         if not ok:
             book.rejected += 1
             prev_inc = None
-            if plain is None and control.at_floor(h):
+            if control.at_floor(h):
                 # no step size converges: an instability (see solver.stabilisation); go on with
                 # dampers on every free node, from the last accepted state
+                if plain is not None:
+                    raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s), with the viscous "
+                                f"stabilisation on since t = {stabilised:.6g} s", stabilised)
                 if episodes >= STABILISATION_MAX_EPISODES:
                     raise _Fail(f"Newton's method does not converge at t = {t:.4g} s after the dampers came on "
                                 f"{episodes} times (an instability the solver cannot pass)", stabilised)
@@ -528,9 +531,6 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
                 f_com, _, out_com = drive.assemble(com, com, h, tangent=False)   # (the dampers' output at rest)
                 control.dt = control.dt_stabilised
                 continue
-            if plain is not None and control.at_floor(h):
-                raise _Fail(f"Newton did not converge at t = {t:.6g} s (step {h:.3g} s), with the viscous "
-                            f"stabilisation on since t = {stabilised:.6g} s", stabilised)
             control.after_failed_newton(h, t)
             continue
         ddv = control.damage_increment(com, out["layer"])
