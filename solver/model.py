@@ -526,7 +526,8 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
                 stabilised = t if stabilised is None else stabilised
                 episodes += 1
                 plain, damper_peak_N = (sysm, drive, lin), 0.0
-                sysm, drive, lin = _stabilise(sysm, drive, com, v, w, r_s, control.r_fruit, damper_share * f_ref)
+                sysm, drive, lin, damper = _stabilise(sysm, drive, com, v, w, r_s, control.r_fruit,
+                                                      damper_share * f_ref)
                 book.sysm, book.drive = sysm, drive
                 f_com, _, out_com = drive.assemble(com, com, h, tangent=False)   # (the dampers' output at rest)
                 control.dt = control.dt_stabilised
@@ -545,7 +546,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
         prev_inc_dt = h
         com, f_com, out_com = trial, f, out
         if plain is not None:
-            damper_N = sysm.elements[-1].peak_force_N(out["stabilisation"], h)
+            damper_N = damper.peak_force_N(out[damper.name])
             damper_peak_N = max(damper_peak_N, damper_N)
             if damper_N <= min(0.1 * damper_peak_N, damper_share * f_ref):
                 # the unstable mode has run off and settled (the dampers' force is down to a
@@ -554,7 +555,7 @@ def _run(inputs: LoadCase, p: SolverParams, fidelity: str, damper_share: float =
                 sysm, drive, lin = plain
                 plain = None
                 book.sysm, book.drive = sysm, drive
-                del com.history["stabilisation"]
+                del com.history[damper.name]
                 f_com, _, out_com = drive.assemble(com, com, h, tangent=False)
         if book.stalk_broken or _separated(p, sysm, out["layer"]):   # the pick ends either way
             return _checked(book.result("ok", t, com, out), stabilised, episodes)
@@ -576,7 +577,8 @@ STABILISATION_MAX_EPISODES = 20    # how often the dampers may come on in one ru
 
 def _stabilise(sysm, drive, com, v, w, r_s, r_fruit_mm, damper_force_N):
     """The system with a ViscousStabiliser on every node that has a free DOF (but the driven
-    node), its drive and its linear solver; ``com`` gets the dampers' history (they start there)."""
+    node), its drive, its linear solver and the dampers; ``com`` gets the dampers' history (they
+    start there)."""
     has_free = np.zeros(sysm.n_nodes, bool)
     has_free[drive.free // 6] = True
     has_free[drive.node] = False
@@ -587,7 +589,7 @@ def _stabilise(sysm, drive, com, v, w, r_s, r_fruit_mm, damper_force_N):
     new_drive = _Drive(stab, drive.d, drive.v, drive.w)
     new_drive.shift = drive.shift
     com.history[grp.name] = grp.initial_history()
-    return stab, new_drive, _LinearSolver(stab, new_drive.free)
+    return stab, new_drive, _LinearSolver(stab, new_drive.free), grp
 
 
 def _checked(result, stabilised, episodes):

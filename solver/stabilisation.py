@@ -3,10 +3,11 @@
 Some runs lose stability under the prescribed motion (the layer's snap-back at twist speeds
 where its damage viscosity no longer regularises it; a thin branch's torsion mode at 0 deg with
 twist on the default mesh): the tangent's smallest eigenvalue crosses zero, no static
-equilibrium lies close to the last one, and Newton's method fails at every step size. Commercial codes pass such a point by adding artificial viscous forces to
-every free node (Abaqus' automatic stabilisation, ANSYS' STABILIZE): each step is then a
-pseudo-dynamic problem with a unique solution, the unstable mode runs off at a finite rate, and
-the static path resumes once it has settled. solver.model switches the dampers on at the
+equilibrium lies close to the last one, and Newton's method fails at every step size.
+Commercial codes pass such a point by adding artificial viscous forces to every free node
+(Abaqus' automatic stabilisation, ANSYS' STABILIZE): each step is then a pseudo-dynamic problem
+with a unique solution, the unstable mode runs off at a finite rate, and the static path
+resumes once it has settled. solver.model switches the dampers on at the
 first failure at the smallest step and off again once the mode has settled, and books what they
 dissipate as the ledger's ``stabilisation`` entry (as they weaken it tends to the energy the
 instability releases). solver.model.simulate accepts the result only if the neighbouring
@@ -32,10 +33,12 @@ from .elements import ElementGroup
 
 class StabiliserOutput(NamedTuple):
     """Trial output: each damped node's increment from the last accepted configuration,
-    translations (mm) and spatial rotation vectors (rad), (n, 6); and the positions and
-    rotations reached (the history an accepted step commits)."""
+    translations (mm) and spatial rotation vectors (rad), (n, 6), and the dampers' forces (N)
+    and moments (N mm) on it; the positions and rotations reached (the history an accepted step
+    commits)."""
 
     increment: np.ndarray
+    force: np.ndarray
     x: np.ndarray
     r: np.ndarray
     work_Nmm: float      # what the dampers dissipate if the step is accepted (force . increment)
@@ -71,14 +74,12 @@ class ViscousStabiliser(ElementGroup):
             k[d, d] += np.tile(rate, self.nodes.size)
         # the dampers' force is constant over a backward-Euler step, so its work is force . increment
         # (solver.exact: a correctly rounded sum, the same on every machine)
-        return StabiliserOutput(inc, xs, rs, exact.dot(force.reshape(-1), inc.reshape(-1)))
+        return StabiliserOutput(inc, force, xs, rs, exact.dot(force.reshape(-1), inc.reshape(-1)))
 
-    def peak_force_N(self, out, dt_s):
+    def peak_force_N(self, out):
         """The largest damper force of a trial output (N; a moment counts as moment / length)."""
-        rate = self.c / dt_s
-        inc = out.increment
-        return float(max(np.abs(rate[:3] * inc[:, :3]).max(initial=0.0),
-                         np.abs(rate[3:] * inc[:, 3:]).max(initial=0.0) / self._length))
+        return float(max(np.abs(out.force[:, :3]).max(initial=0.0),
+                         np.abs(out.force[:, 3:]).max(initial=0.0) / self._length))
 
     def accepted(self, out):
         return {"x": out.x.copy(), "r": out.r.copy()}
