@@ -87,6 +87,29 @@ def model_matrix(x: np.ndarray, terms: list[Term], with_intercept: bool = True) 
     return np.column_stack(cols) if cols else np.empty((x.shape[0], 0))
 
 
+def aliased_columns(X: np.ndarray, labels: list[str]) -> tuple[int, list[str]]:
+    """Which columns of a model matrix the runs cannot tell apart: (how many combinations of
+    columns vanish on every run, the labels of the columns in them), (0, []) when X has full
+    column rank. The columns are scaled to unit length first, so the answer does not depend on
+    the factors' units; the rank tolerance is numpy's (matrix_rank)."""
+    X = np.asarray(X, dtype=float)
+    norms = np.linalg.norm(X, axis=0)
+    if np.any(norms == 0):  # a column that is zero on every run is aliased with nothing but itself
+        zero = [lab for lab, nrm in zip(labels, norms) if nrm == 0]
+        rest = X[:, norms > 0]
+        missing, others = aliased_columns(rest, [lab for lab, nrm in zip(labels, norms) if nrm > 0])
+        return missing + len(zero), zero + others
+    scaled = X / norms
+    s, vt = np.linalg.svd(scaled, full_matrices=True)[1:]
+    tol = s.max(initial=0.0) * max(X.shape) * np.finfo(float).eps
+    rank = int(np.sum(s > tol))
+    null = vt[rank:]
+    if not len(null):
+        return 0, []
+    weight = np.max(np.abs(null), axis=0)
+    return len(null), [lab for lab, w in zip(labels, weight) if w > 1e-8]
+
+
 def divides(small: Term, big: Term) -> bool:
     """True when ``small`` is contained in ``big`` (every power at most as large)."""
     return all(s <= b for s, b in zip(small, big)) and small != big

@@ -9,6 +9,7 @@ from rsm.designs import make_design, preset_design
 from rsm.errors import RsmInputError
 from rsm.factors import Factor, read_sidecar
 from rsm.reference import read_table
+from rsm.terms import model_matrix, model_terms
 
 F = [Factor("a_deg", 0, 90), Factor("b_mm_s", 0, 10), Factor("c_rad_s", 0, 3.14)]
 
@@ -260,12 +261,13 @@ def test_runs_chosen_for_the_blocked_model_are_better_for_it_than_runs_chosen_ig
 
 def test_new_block_labels_an_unblocked_design_and_refuses_a_label_it_already_has(rsm_cli, tmp_path):
     base = tmp_path / "ccd.csv"
-    assert rsm_cli("design", "--type", "ccd", "--factor", "a:0:10", "--factor", "b:1:2", "-o", base).returncode == 0
+    assert rsm_cli("design", "--type", "ccd", "--factor", "a:0:10", "--factor", "b:1:2", "--center", "1",
+                   "-o", base).returncode == 0
     out = tmp_path / "aug.csv"
     assert rsm_cli("design", "--type", "optimal", "--augment", base, "--runs", "4", "--new-block", "day2",
                    "-o", out).returncode == 0
     new = pd.read_csv(out)
-    assert list(new["block"].astype(str)) == ["1"] * 8 + ["day2"] * 4
+    assert list(new["block"].astype(str)) == ["1"] * 9 + ["day2"] * 4
     for extra, message in [(["--augment", base, "--new-block", "1"], "already has a block 1"),
                            (["--factor", "a:0:1", "--factor", "b:0:1"], "--new-block applies to --augment")]:
         res = rsm_cli("design", "--type", "optimal", "--runs", "6", *extra, *([] if "--new-block" in extra
@@ -430,6 +432,59 @@ def test_a_design_inside_its_ranges_has_no_note(tmp_path, capsys):
 
     out = tmp_path / "d.csv"
     assert main(["design", "--type", "ccd", "--face", "faced", "--factor", "a:0:1", "--factor", "b:0:1",
-                 "-o", str(out), "--json", str(tmp_path / "d.json")]) == 0
+                 "--center", "1", "-o", str(out), "--json", str(tmp_path / "d.json")]) == 0
     assert "note:" not in capsys.readouterr().out
     assert json.loads((tmp_path / "d.json").read_text())["beyond_ranges"] == {}
+
+
+@pytest.mark.parametrize("kind,extra", [("box-behnken", {}), ("ccd", {}), ("ccd", {"blocks": 2}),
+                                        ("ccd", {"face": "faced"})])
+def test_box_behnken_and_ccd_get_pydoes_default_centre_runs_and_estimate_the_quadratic(kind, extra):
+    from pydoe import bbdesign, block_ccdesign, ccdesign
+
+    design = make_design(kind, F, **extra)
+    centre = int(np.sum(np.all(design.coded == 0, axis=1)))
+    if kind == "box-behnken":
+        pydoe_default = bbdesign(3)
+    elif "blocks" in extra:
+        pydoe_default = block_ccdesign(3)[0]
+    else:
+        pydoe_default = ccdesign(3, face="ccf" if extra else "ccc", alpha="rotatable")
+    assert centre == int(np.sum(np.all(np.asarray(pydoe_default) == 0, axis=1))) == design.info["centre_points"]
+    assert design.info["model"] == "quadratic" and "aliased" not in design.info
+    terms = model_terms(3, "quadratic")
+    assert np.linalg.matrix_rank(model_matrix(design.coded, terms)) == len(terms) + 1
+
+
+def test_a_box_behnken_without_centre_runs_is_written_with_a_warning_naming_what_it_cannot_estimate(rsm_cli, tmp_path):
+    out = tmp_path / "bb.csv"
+    res = rsm_cli("design", "--type", "box-behnken", "--center", "0", "--factor", "a:0:1", "--factor", "b:0:1",
+                  "--factor", "c:0:1", "-o", out, "--json", tmp_path / "bb.json")
+    assert res.returncode == 0 and len(pd.read_csv(out)) == 12
+    assert res.stderr.strip() == ("rsm design: warning: this design cannot estimate the quadratic model: intercept, "
+                                  "a^2, b^2, c^2 are linearly dependent on its runs; add centre runs (--center)")
+    summary = json.loads((tmp_path / "bb.json").read_text())
+    assert summary["centre_points"] == 0 and summary["aliased"] == ["intercept", "a^2", "b^2", "c^2"]
+
+
+def test_rsm_fit_names_the_terms_a_design_cannot_tell_apart(rsm_cli, tmp_path):
+    design = make_design("box-behnken", F, center=0).table
+    x = design[[f.name for f in F]].to_numpy()
+    design["y"] = 1.0 + x @ np.array([1.0, -2.0, 0.5]) + 0.3 * x[:, 0] ** 2
+    data = tmp_path / "bb.csv"
+    design.to_csv(data, index=False)
+    res = rsm_cli("fit", data, "--factors", ",".join(f.name for f in F), "--response", "y",
+                  "--json", tmp_path / "fit.json")
+    names = [f.name for f in F]
+    assert res.returncode == 2 and res.stderr.count("\n") == 1
+    assert (f"y: the design cannot estimate every term of the model: intercept, {names[0]}^2, {names[1]}^2, "
+            f"{names[2]}^2 are linearly dependent on these runs; a Box-Behnken or central composite design needs "
+            "centre runs") in res.stderr
+    assert not (tmp_path / "fit.json").exists()
+
+
+def test_replicated_centre_runs_are_noted_as_identical_for_a_deterministic_solver(rsm_cli, tmp_path):
+    res = rsm_cli("design", "--type", "box-behnken", "--factor", "a:0:1", "--factor", "b:0:1", "--factor", "c:0:1",
+                  "-o", tmp_path / "bb.csv")
+    assert res.returncode == 0 and "(15 runs, box-behnken; centre_points 3)" in res.stdout
+    assert "note: the 3 centre runs are replicates" in res.stdout and "(--center 1)" in res.stdout

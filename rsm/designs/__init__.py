@@ -67,7 +67,8 @@ class Design:
 
 
 # the options every type takes (rsm design declares them once; --criterion is lhs's and optimal's)
-SHARED_OPTIONS = {"criterion": None, "seed": None, "center": 0, "replicates": 1}
+# (center None: the type's default_center, pydoe's default for Box-Behnken and CCD designs, else 0)
+SHARED_OPTIONS = {"criterion": None, "seed": None, "center": None, "replicates": 1}
 
 
 class _Recorder:
@@ -139,6 +140,8 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
     names = [f.name for f in factors]
     if len(set(names)) != len(names):
         raise RsmInputError(f"factor names repeat: {', '.join(names)}")
+    if opts.center is None:
+        opts.center = int(module.default_center(len(factors), opts)) if hasattr(module, "default_center") else 0
     if opts.center < 0 or opts.replicates < 1:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
     if opts.seed is not None and opts.seed < 0:
@@ -188,7 +191,30 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
         table["block"] = np.asarray(blocks)[order] + 1
     elif gen.block_labels:
         table["block"] = [gen.block_labels[i] for i in order]
-    return Design(tuple(factors), table, kind, dict(gen.info))
+    info = dict(gen.info)
+    info["centre_points"] = int(np.sum(np.all(coded == 0, axis=1)))   # every centre run, the type's own included
+    if hasattr(module, "MODEL"):
+        info.update(_estimability(coded, table.get("block"), [f.name for f in factors], module.MODEL))
+    return Design(tuple(factors), table, kind, info)
+
+
+def _estimability(coded: np.ndarray, blocks, names: list[str], model: str) -> dict:
+    """``{"model": ...}`` and, when the runs cannot estimate that model (and blocks), the labels of
+    the columns they cannot tell apart under ``"aliased"``."""
+    from ..terms import aliased_columns, model_matrix, model_terms, term_label
+
+    terms = model_terms(len(names), model)
+    X = model_matrix(coded, terms)
+    labels = ["intercept"] + [term_label(t, names) for t in terms]
+    if blocks is not None:
+        text = np.asarray([str(b) for b in blocks])
+        levels = sorted(set(text))
+        X = np.column_stack([X] + [(text == lev).astype(float) for lev in levels[1:]])
+        labels += [f"block {lev}" for lev in levels[1:]]
+    if X.shape[0] <= X.shape[1]:
+        return {"model": model, "aliased": labels}
+    missing, aliased = aliased_columns(X, labels)
+    return {"model": model, **({"aliased": aliased} if missing else {})}
 
 
 def preset_design(name: str) -> Design:

@@ -15,7 +15,7 @@ from statsmodels.tools.sm_exceptions import SingularMatrixWarning
 
 from ..errors import RsmInputError
 from ..factors import Factor
-from ..terms import Term, intercept, model_matrix, required_by, term_label
+from ..terms import Term, aliased_columns, intercept, model_matrix, required_by, term_label
 from .boxcox import ln_residual_ss
 from .lack_of_fit import lack_of_fit
 from .model import FittedModel
@@ -339,6 +339,21 @@ def box_cox(X: np.ndarray, y: np.ndarray, lambda_current: float = 1.0) -> BoxCox
     return BoxCox(lambdas, ln_rss, best, lo, hi, lambda_current, True, text)
 
 
+def _aliasing_message(response: str, X: np.ndarray, factors: list[Factor], terms: list[Term], levels) -> str:
+    """One line naming the columns the runs cannot tell apart, and what to do about it."""
+    names = [f.name for f in factors]
+    labels = ["intercept"] + [term_label(t, names) for t in terms]
+    labels += [f"block {lev}" for lev in (levels[:-1] if levels else ())]   # sum-to-zero: one column fewer
+    missing, aliased = aliased_columns(X, labels)
+    what = "the terms and blocks" if levels else "every term of the model"
+    which = (f": {', '.join(aliased)} are linearly dependent on these runs"
+             f"{f' ({missing} combinations)' if missing > 1 else ''}" if aliased else " (aliased terms)")
+    squares = [term_label(t, names) for t in terms if max(t) == 2 and sum(t) == 2]
+    hint = ("; a Box-Behnken or central composite design needs centre runs to separate the squares "
+            "from the intercept (rsm design --center)" if "intercept" in aliased and set(squares) & set(aliased) else "")
+    return f"{response}: the design cannot estimate {what}{which}{hint}; choose a smaller --model or add runs"
+
+
 def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], terms: list[Term],
                  response: str = "y", blocks=None, block_column: str = "block") -> ResponseFit:
     """Fit ``y`` on the polynomial ``terms`` of the coded factors and compute every report.
@@ -370,9 +385,7 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
         raise RsmInputError(f"{response}: {n} runs cannot fit a model with {n_all} coefficients "
                             f"(need at least {n_all + 1}); choose a smaller --model")
     if np.linalg.matrix_rank(Xb) < n_all:
-        what = "the terms and blocks" if blocks is not None else "every term of the model"
-        raise RsmInputError(f"{response}: the design cannot estimate {what} (aliased terms); "
-                            "choose a smaller --model")
+        raise RsmInputError(_aliasing_message(response, Xb, factors, terms, blocks is not None and levels))
     results = sm.OLS(y, Xb).fit()
     terms_all = [intercept(len(factors))] + list(terms)
     df_res = n - n_all

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ...designs import DESIGN_OPTIONS, DESIGN_TYPES, PRESETS, make_design, preset_design
 from ...errors import ExtensionError, RsmInputError
@@ -53,7 +54,8 @@ def add_arguments(p):
     p.add_argument("--factor", action="append", default=[], metavar="NAME:LOW:HIGH",
                    help="a factor and its range in actual units (repeatable)")
     p.add_argument("--factors-file", metavar="TOML", help="factors as [factors.NAME] tables with low and high")
-    p.add_argument("--center", type=int, default=0, help="centre points to add (default 0)")
+    p.add_argument("--center", type=int, help="centre runs to add (per block for a blocked CCD; default: pydoe's "
+                   "for the type, 3 for a Box-Behnken of 3 or 4 factors, 8 for a CCD (4 per block), else 0)")
     p.add_argument("--replicates", type=int, default=1, help="copies of the whole design (default 1)")
     p.add_argument("--seed", type=int, help="randomise the run order with this seed (and seed LHS)")
     p.add_argument("--criterion", choices=["D", "I", "center", "maximin", "centermaximin", "correlation"],
@@ -107,8 +109,13 @@ def run(args) -> int:
                "beyond_ranges": {k: list(v) for k, v in beyond.items()}, **provenance(args)}
     write_json_output(args, summary)
     facts = ", ".join(f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in design.info.items()
-                      if k in ("blocks", "alpha", "d_efficiency_percent", "existing_runs", "candidates"))
+                      if k in ("blocks", "alpha", "centre_points", "d_efficiency_percent", "existing_runs", "candidates")
+                      and (v or k != "centre_points"))
     say(args, f"wrote {out} ({len(design.table)} runs, {design.kind}{'; ' + facts if facts else ''})")
+    if design.info.get("aliased"):   # written as asked, but a fit of the model it is for will be refused
+        print(f"rsm design: warning: this design cannot estimate the {design.info['model']} model: "
+              f"{', '.join(design.info['aliased'])} are linearly dependent on its runs"
+              f"{'; add centre runs (--center)' if 'intercept' in design.info['aliased'] else ''}", file=sys.stderr)
     if beyond:   # by design for a circumscribed CCD, but a range may be a physical limit (a speed >= 0)
         ranges = {f.name: f for f in design.factors}
         say(args, "note: runs lie beyond the factor ranges: " + "; ".join(
@@ -116,4 +123,8 @@ def run(args) -> int:
             + (("; orthogonal blocking needs the circumscribed CCD, so narrow the ranges to keep its axial runs inside"
                 if design.info.get("blocks") else "; --face inscribed or faced keeps every run inside")
                if design.kind == "ccd" else ""))
+    if design.info.get("centre_points", 0) > 1:   # a lab's pure error, but a deterministic solver repeats itself
+        say(args, f"note: the {design.info['centre_points']} centre runs are replicates: for a lab they estimate the "
+                  "pure error; the solver gives them identical responses (rsm run solves such a point once), so for a "
+                  "solver campaign one is enough (--center 1)")
     return 0

@@ -9,6 +9,11 @@
     def coded(n_factors, options):  # -> array (runs, n_factors) of coded runs
         ...                         # or generate(factors, options) -> rsm.designs.generated.Generated
 
+    MODEL = "quadratic"             # optional: the model the design is for; rsm design warns when
+                                    # its runs cannot estimate it
+    def default_center(n_factors, options):   # optional: centre runs when --center is not given
+        ...                                   # (else 0)
+
 ``options`` holds make_design's options as attributes: the shared ``criterion``, ``seed``,
 ``center`` and ``replicates`` and every type's own, each under its argparse ``dest`` with its
 argparse default (``options.foldover``), so an option declared in add_arguments is also a keyword

@@ -17,6 +17,7 @@ from ..generated import Generated
 NAME = "ccd"
 HELP = ("central composite; --face circumscribed|inscribed|faced, --alpha rotatable|orthogonal; "
         "--blocks 2|3 for orthogonal blocking (circumscribed, alpha set by the blocking)")
+MODEL = "quadratic"   # the model the design is made for: rsm design warns when it cannot estimate it
 FACES = {"circumscribed": "ccc", "inscribed": "cci", "faced": "ccf", "ccc": "ccc", "cci": "cci", "ccf": "ccf"}
 
 
@@ -28,6 +29,17 @@ def add_arguments(group):
     group.add_argument("--blocks", type=int, metavar="N",
                        help="orthogonal blocks: 2 (factorial | axial) or 3 (two factorial halves | axial); "
                             "--center then gives the centre points of each block; a 'block' column is written")
+
+
+def default_center(n_factors, options):
+    """pydoe's default centre runs: in all 8 (ccdesign's 4 + 4) for an unblocked CCD, 4 per block
+    for a blocked one (block_ccdesign's). A rotatable CCD of 2 factors without any has every run on
+    one circle and cannot estimate the quadratic; with 3 or more it is nearly as ill-conditioned."""
+    if n_factors < 2:
+        raise RsmInputError("a central composite design needs at least 2 factors")
+    if options.blocks is None or options.blocks == 1:
+        return pydoe_backend.central_composite_default_centre(n_factors, options.alpha, FACES[options.face])
+    return pydoe_backend.blocked_central_composite_default_centre(n_factors)
 
 
 def generate(factors, options):
