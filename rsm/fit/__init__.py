@@ -128,6 +128,7 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
     logit_trials = logit_trials or {}
     for name in responses:
         x, y = design_arrays(df, factors, name)
+        observed = (float(np.min(y)), float(np.max(y)))   # in the response's units, before any logit
         if name in logit_trials:
             from .data import numeric_column
             from .logit import empirical_logit
@@ -137,7 +138,7 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
             y = empirical_logit(y, n)
         fit = (backward_eliminate(x, y, factors, terms, name, alpha_out, blocks, block_column) if reduce
                else fit_response(x, y, factors, terms, name, blocks, block_column or "block"))
-        if name in logit_trials:
-            fit = dataclasses.replace(fit, model=dataclasses.replace(fit.model, scale="logit"))
+        scale = "logit" if name in logit_trials else fit.model.scale
+        fit = dataclasses.replace(fit, model=dataclasses.replace(fit.model, scale=scale, observed_range=observed))
         fits[name] = fit
     return FitResult(tuple(factors), order, reduce, fits, data_path, block_column)

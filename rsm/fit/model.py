@@ -37,6 +37,9 @@ class FittedModel:
     sigma: float                     # residual standard deviation
     df_resid: int
     scale: str = "identity"          # "logit": fitted on the logit scale, predicts the rate (rsm.fit.logit)
+    # the smallest and largest response of the fitted runs, in the response's units (the rate, for a
+    # logit fit): rsm optimise's default goal limits, as Design-Expert's; None in older fit files
+    observed_range: tuple[float, float] | None = None
 
     @property
     def factor_names(self) -> list[str]:
@@ -86,6 +89,7 @@ class FittedModel:
             "sigma": float(self.sigma),
             "df_resid": int(self.df_resid),
             "scale": self.scale,
+            **({"observed_range": [float(v) for v in self.observed_range]} if self.observed_range else {}),
         }
 
     @classmethod
@@ -99,7 +103,9 @@ class FittedModel:
         scale = d.get("scale", "identity")   # fits written before scales existed are identity
         if scale not in ("identity", "logit"):
             raise ValueError(f"unknown model scale {scale!r}")
-        return cls(response, tuple(factors), terms, coef, cov, float(d["sigma"]), int(d["df_resid"]), scale)
+        observed = d.get("observed_range")   # fits written before it existed have none
+        return cls(response, tuple(factors), terms, coef, cov, float(d["sigma"]), int(d["df_resid"]), scale,
+                   None if observed is None else (float(observed[0]), float(observed[1])))
 
 
 def load_models(path: str | Path) -> dict[str, FittedModel]:

@@ -6,7 +6,8 @@ checked before use: types, sizes and finite numbers. Every problem is one line n
      "responses": {NAME: {"model": {"terms": [{FACTOR: power}, ...],
                                     "coef_coded": [number] * (terms + 1),
                                     "cov_coded": [[number] * (terms + 1)] * (terms + 1),
-                                    "sigma": number >= 0, "df_resid": whole number >= 0}}}}
+                                    "sigma": number >= 0, "df_resid": whole number >= 0,
+                                    "observed_range": [number, number] (optional, not decreasing)}}}}
 """
 from __future__ import annotations
 
@@ -98,6 +99,13 @@ def _check_model(model: dict, names: list[str], where: str) -> None:
     df = model.get("df_resid")
     if isinstance(df, bool) or not isinstance(df, int) or not 0 <= df <= MAX_DF:
         raise SchemaProblem(f"{where}.df_resid must be a whole number 0-{MAX_DF:,}, not {brief(df)}")
+    if "observed_range" in model:   # optional: fits written before it existed have none
+        observed = model["observed_range"]
+        if not isinstance(observed, list) or len(observed) != 2:
+            raise SchemaProblem(f"{where}.observed_range must be a list [smallest, largest]")
+        low, high = (_number(v, f"{where}.observed_range[{i}]") for i, v in enumerate(observed))
+        if not low <= high:
+            raise SchemaProblem(f"{where}.observed_range [{low:g}, {high:g}] must not decrease")
 
 
 def factor_names(factors: list, where: str) -> list[str]:

@@ -159,23 +159,26 @@ def _split_assignment(spec: str, what: str, example: str) -> tuple[str, str]:
     return name, rest.strip()
 
 
-def parse_goal(spec: str) -> tuple[str, str, float, float, float | None]:
+def parse_goal(spec: str) -> tuple[str, str, float | None, float | None, float | None]:
     """``NAME=min:LOW:HIGH``, ``NAME=max:LOW:HIGH``, ``NAME=in_range:LOW:HIGH`` or
-    ``NAME=target:LOW:TARGET:HIGH`` -> (name, kind, lower, upper, target)."""
+    ``NAME=target:LOW:TARGET:HIGH`` -> (name, kind, lower, upper, target). Without the limits
+    (``NAME=min``, ``NAME=target:TARGET``) lower and upper are None: Design-Expert's defaults, the
+    response's observed range or the factor's fitted range, are filled in by
+    build_optimisation_problem."""
     example = "force_N=min:5:15 or time_s=target:0.7:1.0:1.3"
     name, rest = _split_assignment(spec, "goal", example)
     parts = [p.strip() for p in rest.split(":")]
     kind = ALIASES.get(parts[0].lower())
     if kind is None:
         raise RsmInputError(f"goal {spec!r}: unknown goal {parts[0]!r} (use min, max, target or in_range)")
-    want = 4 if kind == "target" else 3
-    if len(parts) != want:
-        form = "target:LOW:TARGET:HIGH" if kind == "target" else f"{parts[0]}:LOW:HIGH"
+    want = (4, 2) if kind == "target" else (3, 1)
+    if len(parts) not in want:
+        form = "target:LOW:TARGET:HIGH (or target:TARGET)" if kind == "target" else f"{parts[0]}:LOW:HIGH (or {parts[0]})"
         raise RsmInputError(f"goal {spec!r} must be NAME={form}")
     nums = [parse_number(p, f"goal {name}") for p in parts[1:]]
     if kind == "target":
-        return name, kind, nums[0], nums[2], nums[1]
-    return name, kind, nums[0], nums[1], None
+        return (name, kind, nums[0], nums[2], nums[1]) if len(nums) == 3 else (name, kind, None, None, nums[0])
+    return (name, kind, nums[0], nums[1], None) if nums else (name, kind, None, None, None)
 
 
 def parse_weight(spec: str) -> tuple[str, float, float]:

@@ -101,6 +101,10 @@ TITLE = "# Desirability optimisation"  # the first line: how a rerun tells an ea
 def markdown_report(result: OptimisationResult, at, sweeps, command: list[str], plot_name: str | None) -> str:
     out = [TITLE, "", "Command: `" + " ".join(command) + "`", "", "## Goals", ""]
     out += goal_rows(result)
+    if result.problem.observed_limits:
+        out += ["", "Limits not given, so Design-Expert's: " + ", ".join(
+            f"{n} its {'observed' if n in result.problem.response_names else 'fitted'} range"
+            for n in result.problem.observed_limits) + "."]
     out += ["", "Bounds: " + ", ".join(f"{b.name} {b.low:g}-{b.high:g}" for b in result.problem.bounds)]
     if result.problem.constraints:
         out += ["", "Constraints: " + "; ".join(dict.fromkeys(c.text for c in result.problem.constraints))]

@@ -22,12 +22,38 @@ class GoalSpec:
 
     name: str
     kind: str
-    lower: float
-    upper: float
+    lower: float | None       # None, with upper: Design-Expert's default limits (see default_limits)
+    upper: float | None
     target: float | None = None
 
     def __post_init__(self):
-        Goal(self.name, self.kind, self.lower, self.upper, self.target)  # the same checks, at once
+        if (self.lower is None) != (self.upper is None):
+            raise RsmInputError(f"goal {self.name}: give both limits or neither")
+        if self.lower is not None:
+            Goal(self.name, self.kind, self.lower, self.upper, self.target)  # the same checks, at once
+        elif self.kind == "target" and (self.target is None or not np.isfinite(self.target)):
+            raise RsmInputError(f"goal {self.name}: a target goal needs a finite target value")
+
+
+def default_limits(goal: GoalSpec, models: dict, factors) -> tuple[float, float]:
+    """Design-Expert's limits for a goal given without them: a response's observed range (its
+    fitted runs' smallest and largest values), a factor's fitted range."""
+    for f in factors:
+        if f.name == goal.name:
+            return float(f.low), float(f.high)
+    observed = models[goal.name].observed_range
+    if observed is None:
+        raise RsmInputError(f"goal {goal.name}={'target:T' if goal.kind == 'target' else goal.kind} needs its limits "
+                            f"(NAME=GOAL:LOW:HIGH): the fit file does not record {goal.name}'s observed range "
+                            "(it was written by an older rsm fit; refit to get it)")
+    if not observed[0] < observed[1]:
+        raise RsmInputError(f"goal {goal.name}: every fitted run has {goal.name} = {observed[0]:g}, so its observed "
+                            "range gives no limits; give them (NAME=GOAL:LOW:HIGH)")
+    if goal.kind == "target" and not observed[0] < goal.target < observed[1]:
+        raise RsmInputError(f"goal {goal.name}: the target {goal.target:g} lies outside {goal.name}'s observed range "
+                            f"{observed[0]:g} to {observed[1]:g}, the default limits; give them "
+                            "(NAME=target:LOW:TARGET:HIGH)")
+    return observed
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,6 +70,7 @@ class OptimisationProblem:
     design_points: np.ndarray | None = None  # (n_runs, n_factors), actual units, for the hull check
     warnings: tuple[str, ...] = field(default=())
     default_goals: tuple[str, ...] = ()      # factors whose in_range goal is implied by their bound
+    observed_limits: tuple[str, ...] = ()    # goals given without limits: Design-Expert's defaults (default_limits)
 
     @property
     def factor_names(self) -> list[str]:
@@ -87,6 +114,8 @@ class OptimisationProblem:
             "factors": [f.to_dict() for f in self.factors],
             "responses": self.response_names,
             "goals": [g.to_dict() | ({"implied_by_bound": True} if g.name in self.default_goals else {})
+                      | ({"limits": "observed range" if g.name in self.response_names else "fitted range"}
+                         if g.name in self.observed_limits else {})
                       for g in self.goals],
             "bounds": [b.to_dict() for b in self.bounds],
             "constraints": [c.to_dict(names) for c in self.constraints],
@@ -155,12 +184,16 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
         raise RsmInputError(f"{', '.join(sorted(clash))} is both a factor and a response")
 
     by_name: dict[str, GoalSpec] = {}
+    observed_limits = []
     for g in goals:
         if g.name not in names and g.name not in responses:
             raise RsmInputError(f"goal on unknown name {g.name!r} (responses: {', '.join(responses)}; "
                                 f"factors: {', '.join(names)})")
         if g.name in by_name:
             raise RsmInputError(f"two goals for {g.name}")
+        if g.lower is None:
+            g = GoalSpec(g.name, g.kind, *default_limits(g, models, factors), g.target)
+            observed_limits.append(g.name)
         by_name[g.name] = g
     if not any(n in responses for n in by_name):
         raise RsmInputError(f"give a goal for at least one response ({', '.join(responses)}), "
@@ -233,6 +266,6 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
             raise RsmInputError(f"design points must have one column per factor ({', '.join(names)})")
     defaults = tuple(n for n in names if n not in by_name)
     problem = OptimisationProblem(factors, tuple(model_list), tuple(full_bounds), tuple(built), tuple(cons),
-                      allow_extrapolation, pts, tuple(warnings), defaults)
+                      allow_extrapolation, pts, tuple(warnings), defaults, tuple(observed_limits))
     check_problem(problem)
     return problem

@@ -16,14 +16,16 @@ NAME = "optimise"
 HELP = "find the settings with the highest overall desirability of the fitted models"
 DESCRIPTION = """Derringer-Suich desirability optimisation (as Design-Expert defines it) of the models in a fit
 JSON written by 'rsm fit --json'. Goals: NAME=min:LOW:HIGH, NAME=max:LOW:HIGH, NAME=in_range:LOW:HIGH or
-NAME=target:LOW:TARGET:HIGH, on responses or factors. Factors without a goal must stay within their bound
+NAME=target:LOW:TARGET:HIGH, on responses or factors; without LOW:HIGH (NAME=min, NAME=target:TARGET) the
+limits are Design-Expert's defaults, a response's observed range in the fitted runs or a factor's fitted range. Factors without a goal must stay within their bound
 (default: the fitted range). The search combines many seeded local starts with differential evolution and lists
 the distinct solutions best first."""
 
 def add_arguments(p):
     p.add_argument("fit_json", help="fit JSON written by 'rsm fit --json'")
     p.add_argument("--goal", action="append", default=[], metavar="NAME=GOAL:LOW:HIGH",
-                   help="a goal, e.g. force_N=min:5:15 or time_s=target:0.7:1.0:1.3 (repeatable)")
+                   help="a goal, e.g. force_N=min:5:15, time_s=target:0.7:1.0:1.3, or force_N=min (limits: the "
+                        "observed range) (repeatable)")
     p.add_argument("--bound", action="append", default=[], metavar="FACTOR=LOW:HIGH",
                    help="search range of a factor in its units (default: the fitted range; repeatable)")
     p.add_argument("--importance", action="append", default=[], metavar="NAME=I",
