@@ -230,6 +230,38 @@ def test_rotational_springs_at_the_branch_clamps_add_the_hand_calculated_complia
     assert abs(full.info["energy_balance_error_Nmm"]) < 0.03 * full.energies_Nmm["external"]
 
 
+@pytest.mark.parametrize("c", [0.02, 0.053, 0.2])
+def test_the_stalk_base_rocking_spring_turns_a_guided_stalk_end_into_one_on_a_rotational_spring(c):
+    """The fruit's attitude held, a lateral pull moves the stalk's end S with its rotation guided:
+    a Timoshenko cantilever of stiffness K11 = 12EI / (L^3 (1 + phi)). Through a rotational spring
+    k = 1/c at S it is K11 - K12^2 / (K22 + k) (K12 = 6EI / (L^2 (1 + phi)), K22 = (4 + phi) EI /
+    (L (1 + phi))): c -> infinity would give the pinned end's 3EI / L^3. The branch and the layer are
+    made ~1000x stiffer so that the stalk's top is clamped as the formula assumes."""
+    stiff_top = {"fruit_tilt_free": 0, "t_max_s": 0.004, "branch_elastic_modulus_MPa": 5e4,
+                 "branch_shear_modulus_MPa": 2e4, "penalty_alpha": 5e4}
+    p = load_params(stiff_top)
+    e, g, L, d = p.stalk_elastic_modulus_MPa, p.stalk_shear_modulus_MPa, p.stalk_length_mm, p.stalk_diameter_mm
+    ei, ga = e * math.pi * d ** 4 / 64, p.shear_correction * g * math.pi * d ** 2 / 4
+    phi = 12 * ei / (ga * L ** 2)
+    k11, k12, k22 = 12 * ei / (L ** 3 * (1 + phi)), 6 * ei / (L ** 2 * (1 + phi)), (4 + phi) * ei / (L * (1 + phi))
+    lateral = LoadCase(90, 5, 0)
+    guided = simulate(lateral, p, "default")
+    rocking = simulate(lateral, load_params({**stiff_top, "stalk_base_rocking_compliance_rad_Nmm": c}), "default")
+    stiffness = [r.force_history_N[1] / (5 * r.t_s[1]) for r in (guided, rocking)]
+    assert stiffness[0] == pytest.approx(k11, rel=0.02)                      # the guided end itself
+    assert stiffness[1] / stiffness[0] == pytest.approx((k11 - k12 ** 2 / (k22 + 1 / c)) / k11, rel=0.005)
+
+
+def test_the_stalk_base_rocking_leaves_a_fruit_that_swings_free_alone_and_strengthens_a_held_oblique_pull():
+    # free tilt: the fruit swings until the moment at S is small, so the spring has little to do
+    swung = [_run(LoadCase(90, 5, 0), stalk_base_rocking_compliance_rad_Nmm=c).force_N for c in (0.0, 0.053)]
+    assert swung[1] == pytest.approx(swung[0], rel=0.002)
+    # held: the spring takes up the stalk's S-bend, so the layer fails less in bending, at a higher force
+    held = [_run(LoadCase(60, 5, 0), fruit_tilt_free=0, stalk_base_rocking_compliance_rad_Nmm=c).force_N
+            for c in (0.0, 0.053)]
+    assert held[1] > 1.05 * held[0]
+
+
 def test_the_damage_viscosity_raises_a_fast_pulls_peak():
     fast = LoadCase(0, 10, 0)
     assert _run(fast, viscosity_s=2e-3).force_N > 1.02 * _run(fast).force_N       # 2 ms against the default 0.1 ms
@@ -249,6 +281,9 @@ def test_holding_the_fruits_tilt_weakens_an_oblique_pull():
     {"branch_clamp_compliance_rad_Nmm": 0.01},
     {"grip_slip_torque_Nmm": 30.0},
     {"fruit_tilt_free": 0, "grip_slip_torque_Nmm": 30.0},
+    {"fruit_tilt_free": 0, "stalk_base_rocking_compliance_rad_Nmm": 0.053},
+    {"fruit_tilt_free": 0, "stalk_base_rocking_compliance_rad_Nmm": 0.1, "grip_slip_torque_Nmm": 100.0,
+     "grip_axial_compliance_mm_N": 0.1, "fruit_mass_kg": 0.29},
     {"fruit_tilt_free": 0, "grip_axial_compliance_mm_N": 0.2, "stalk_eccentricity_mm": 5.0, "fruit_mass_kg": 0.29},
 ], ids=lambda ov: "+".join(ov))
 def test_every_new_mechanism_keeps_the_energy_balance_of_a_combined_pull_and_twist(overrides):
