@@ -488,3 +488,14 @@ def test_replicated_centre_runs_are_noted_as_identical_for_a_deterministic_solve
                   "-o", tmp_path / "bb.csv")
     assert res.returncode == 0 and "(15 runs, box-behnken; centre_points 3)" in res.stdout
     assert "note: the 3 centre runs are replicates" in res.stdout and "(--center 1)" in res.stdout
+
+
+def test_the_readme_tour_names_every_registered_design_type():
+    from pathlib import Path
+
+    from rsm.designs import DESIGN_TYPES
+
+    row = next(line for line in (Path(__file__).parents[1] / "README.md").read_text().splitlines()
+               if line.startswith("| design |"))
+    assert [name for name in DESIGN_TYPES if f"--type {name}" not in row and f"|{name}" not in row
+            and f"\\|{name}" not in row] == []
