@@ -305,3 +305,14 @@ def test_the_summary_line_counts_failed_runs_apart_from_the_solved_ones(tmp_path
     code = main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--store", str(tmp_path / "s.sqlite"),
                  "--solver", FAKE, "--param", "raise_at_angle_deg=30", "--allow-failures", "--retries", "0"])
     assert capsys.readouterr().out.startswith("rsm run: 3 runs: 0 solved and 1 failed now, 2 reused from the store")
+
+
+def test_the_summary_says_when_design_rows_repeat_a_point_and_share_its_result(tmp_path, capsys):
+    rows = ROWS + [(5, 45, 5, 1.57), (6, 45, 5, 1.57)]        # a design's repeated centre runs
+    path = write_design(tmp_path / "design.csv", rows)
+    out = tmp_path / "r.csv"
+    assert rsm_run(path, out) == 0
+    assert capsys.readouterr().out.startswith(
+        "rsm run: 4 runs (6 design rows: 2 repeat another row's point and share its result): 4 solved and 0 failed now")
+    lines = out.read_text().splitlines()
+    assert len(lines) == 7 and lines[2].split(",")[4:] == lines[5].split(",")[4:] == lines[6].split(",")[4:]

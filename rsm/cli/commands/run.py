@@ -266,8 +266,11 @@ def run(args) -> int:
     write_json_output(args, report)
     # failed runs are among those solved now (a rerun attempts them again, never reuses them): said
     # apart, so that "solved" counts only the runs that gave a result
-    say(args, f"rsm run: {summary.runs} runs: {summary.solved - summary.failed} solved and {summary.failed} failed now, "
-              f"{summary.reused} reused from the store ({summary.wall_s:.1f} s) -> {output}")
+    repeats = len(summary.rows) - summary.runs   # rows that repeat another row's point (a design's centre runs)
+    shared = (f" ({len(summary.rows)} design rows: {repeats} repeat{'s' if repeats == 1 else ''} another row's point "
+              "and share its result)") if repeats > 0 else ""
+    say(args, f"rsm run: {summary.runs} runs{shared}: {summary.solved - summary.failed} solved and {summary.failed} "
+              f"failed now, {summary.reused} reused from the store ({summary.wall_s:.1f} s) -> {output}")
     if summary.failed and not args.allow_failures:
         print(f"rsm run: error: {summary.failed} of {summary.runs} runs failed or timed out "
               f"(status and reason in {output}); rerun to attempt them again", file=sys.stderr)
