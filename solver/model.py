@@ -291,7 +291,8 @@ def _norm(f, free, scale):
 
 
 def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str = "default") -> RunResult:
-    """Run one picking motion; never raises for numerical trouble (status ``failed``)."""
+    """Run one picking motion; never raises for numerical trouble (status ``failed``), but raises
+    SolverInputError for inputs no model can be built from (e.g. two effects that do not combine)."""
     if not isinstance(inputs, LoadCase):
         raise SolverInputError(f"inputs must be a LoadCase, not {type(inputs).__name__}")
     if fidelity not in FIDELITIES:
@@ -313,6 +314,8 @@ def simulate(inputs: LoadCase, params: SolverParams | None = None, fidelity: str
                                     neighbour, _attempt(inputs, p, neighbour))
     except _Fail as exc:
         result = RunResult("failed", reason=str(exc), info={"fidelity": fidelity})
+    except SolverInputError:   # bad input, not numerical trouble: rsm solve and validate exit 2 on it
+        raise
     except Exception as exc:  # noqa: BLE001 - the contract: numerical trouble is a status, never an exception
         result = RunResult("failed", reason=f"{type(exc).__name__}: {exc}".splitlines()[0], info={"fidelity": fidelity})
     result.info["wall_s"] = round(time.perf_counter() - wall, 4)

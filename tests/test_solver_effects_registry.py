@@ -95,6 +95,22 @@ def test_rsm_solve_takes_an_effect_parameter_and_refuses_an_unknown_one(tmp_path
     assert "outside its physical bounds" in bad.stderr
 
 
+def test_effects_that_do_not_combine_are_bad_input_for_rsm_solve_and_a_failed_run_for_rsm_run(tmp_path):
+    both = ["--param", "grip_slip_torque_Nmm=100", "--param", "stalk_eccentricity_mm=3"]
+    solve = subprocess.run([sys.executable, "-m", "rsm.cli", "solve", "--angle-deg", "60", "--pull-mm-s", "3",
+                            "--twist-rad-s", "2", "--fidelity", "coarse", *both], capture_output=True, text=True)
+    assert solve.returncode == 2 and solve.stdout == ""
+    assert solve.stderr.strip() == ("rsm solve: error: grip_slip does not combine with stalk_eccentricity (the slip "
+                                    "joint sits at the fruit's centre before the eccentricity moves it)")
+    design = tmp_path / "d.csv"
+    design.write_text("run,angle_deg,pull_mm_s,twist_rad_s\n1,60,3,2\n")
+    run = subprocess.run([sys.executable, "-m", "rsm.cli", "run", str(design), "-o", str(tmp_path / "r.csv"),
+                          "--fidelity", "coarse", *both], capture_output=True, text=True)
+    assert run.returncode == 1
+    row = (tmp_path / "r.csv").read_text().splitlines()[1]
+    assert ",failed," in row and "grip_slip does not combine with stalk_eccentricity" in row
+
+
 def test_the_run_key_hashes_effect_parameters():
     from rsm.runs.keys import run_key
     from rsm.runs.solvers import params_to_dict
