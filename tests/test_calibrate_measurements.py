@@ -93,6 +93,10 @@ def test_the_lab_specimens_carry_no_fruit_weight_and_swing_into_the_pull_in_the_
     open_ = {s.name: s.as_dict() for s in load_measurements(
         reference_path("measured.csv"), reference_path("setups_tensile_tilt_open.toml")).setups}
     assert shipped["tensile_machine"]["fruit_mass_kg"] == 0.0 == open_["tensile_machine"]["fruit_mass_kg"]
+    # nor anything else a fruit brings: its flesh and cushions, a stalk's end off its axis
+    for fruit_only in ("grip_axial_compliance_mm_N", "grip_torsional_compliance_rad_Nmm",
+                       "stalk_base_rocking_compliance_rad_Nmm", "stalk_eccentricity_mm"):
+        assert shipped["tensile_machine"][fruit_only] == 0.0 == open_["tensile_machine"][fruit_only]
     assert shipped["tensile_machine"]["fruit_tilt_free"] == 1.0
     assert "fruit_tilt_free" not in open_["tensile_machine"]
     assert {k: v for k, v in open_.items() if k != "tensile_machine"} == \

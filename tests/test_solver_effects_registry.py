@@ -95,20 +95,17 @@ def test_rsm_solve_takes_an_effect_parameter_and_refuses_an_unknown_one(tmp_path
     assert "outside its physical bounds" in bad.stderr
 
 
-def test_effects_that_do_not_combine_are_bad_input_for_rsm_solve_and_a_failed_run_for_rsm_run(tmp_path):
-    both = ["--param", "grip_slip_torque_Nmm=100", "--param", "stalk_eccentricity_mm=3"]
-    solve = subprocess.run([sys.executable, "-m", "rsm.cli", "solve", "--angle-deg", "60", "--pull-mm-s", "3",
-                            "--twist-rad-s", "2", "--fidelity", "coarse", *both], capture_output=True, text=True)
-    assert solve.returncode == 2 and solve.stdout == ""
-    assert solve.stderr.strip() == ("rsm solve: error: grip_slip does not combine with stalk_eccentricity (the slip "
-                                    "joint sits at the fruit's centre before the eccentricity moves it)")
-    design = tmp_path / "d.csv"
-    design.write_text("run,angle_deg,pull_mm_s,twist_rad_s\n1,60,3,2\n")
-    run = subprocess.run([sys.executable, "-m", "rsm.cli", "run", str(design), "-o", str(tmp_path / "r.csv"),
-                          "--fidelity", "coarse", *both], capture_output=True, text=True)
-    assert run.returncode == 1
-    row = (tmp_path / "r.csv").read_text().splitlines()[1]
-    assert ",failed," in row and "grip_slip does not combine with stalk_eccentricity" in row
+def test_parameters_no_model_can_be_built_from_are_bad_input_for_simulate_and_rsm_solve(monkeypatch, capsys):
+    from rsm.cli import main
+
+    def refuses(sysm, p, case=None):
+        raise SolverInputError("this effect does not combine with that one")
+    monkeypatch.setattr(solver.effects, "registered", lambda: [refuses])
+    with pytest.raises(SolverInputError, match="does not combine"):
+        simulate(LoadCase(60, 3, 2), load_params(), "coarse")
+    assert main(["solve", "--angle-deg", "60", "--pull-mm-s", "3", "--twist-rad-s", "2", "--fidelity", "coarse"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == "rsm solve: error: this effect does not combine with that one\n"
 
 
 def test_the_run_key_hashes_effect_parameters():
@@ -276,6 +273,22 @@ def test_the_stalk_base_rocking_leaves_a_fruit_that_swings_free_alone_and_streng
     held = [_run(LoadCase(60, 5, 0), fruit_tilt_free=0, stalk_base_rocking_compliance_rad_Nmm=c).force_N
             for c in (0.0, 0.053)]
     assert held[1] > 1.05 * held[0]
+
+
+def test_a_slipping_grip_combines_with_an_eccentric_stalk_its_joint_on_the_moved_twist_axis():
+    # the eccentricity moves the fruit's centre before the grip's effects place their nodes there
+    p = load_params({"fruit_tilt_free": 0, "grip_slip_torque_Nmm": 105.0, "stalk_eccentricity_mm": 3.0})
+    sysm = build(p, "coarse", case=LoadCase(60, 3, 2.115))
+    assert np.array_equal(sysm.x0[sysm.drive_node], sysm.fruit_centre_mm)
+    assert np.linalg.norm(sysm.fruit_centre_mm[:2] - sysm.x0[sysm.node_s][:2]) == pytest.approx(3.0, rel=1e-12)
+    chuck = {"fruit_tilt_free": 0, "fruit_mass_kg": 0.2876, "grip_slip_torque_Nmm": 105.0}
+    # default fidelity: at coarse, e = 3 mm tips this test to the grip's other regime (no slip, the
+    # layer fails in 0.07 s), the near-tie reports/calibrate_bao2024_runs.md describes
+    on_axis = _run(LoadCase(60, 3, 2.115), "default", **chuck)
+    eccentric = _run(LoadCase(60, 3, 2.115), "default", **chuck, stalk_eccentricity_mm=3.0)
+    assert abs(eccentric.info["energy_balance_error_Nmm"]) < 0.01 * eccentric.energies_Nmm["external"]
+    assert eccentric.energies_Nmm["friction"] > 0.1 * eccentric.energies_Nmm["external"]   # it still slips
+    assert eccentric.force_N < on_axis.force_N and eccentric.time_s < on_axis.time_s
 
 
 def test_the_damage_viscosity_raises_a_fast_pulls_peak():

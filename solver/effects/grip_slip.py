@@ -123,11 +123,6 @@ def twist_axis(p, case) -> np.ndarray:
 
 
 def apply(sysm, p, case=None):
-    if p.stalk_eccentricity_mm != 0:
-        from ..interface import SolverInputError
-
-        raise SolverInputError("grip_slip does not combine with stalk_eccentricity (the slip joint sits at "
-                               "the fruit's centre before the eccentricity moves it)")
     from ..elements import BeamElements
     from ._system import spring_beam
 

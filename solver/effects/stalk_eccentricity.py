@@ -16,6 +16,10 @@ import numpy as np
 
 from . import mechanism
 
+# before the other effects: the grip's effects (grip_slip, grip_compliance) place their nodes at the
+# fruit's centre, which this one moves
+APPLY_ORDER = -1
+
 EFFECT = mechanism(
     "stalk_eccentricity",
     "the stalk's end off the fruit's (twist) axis: the twist carries the stalk's end round a circle "
