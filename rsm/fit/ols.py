@@ -385,7 +385,7 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
         raise RsmInputError(f"{response}: {n} runs cannot fit a model with {n_all} coefficients "
                             f"(need at least {n_all + 1}); choose a smaller --model")
     if np.linalg.matrix_rank(Xb) < n_all:
-        raise RsmInputError(_aliasing_message(response, Xb, factors, terms, blocks is not None and levels))
+        raise RsmInputError(_aliasing_message(response, Xb, factors, terms, levels if blocks is not None else ()))
     results = sm.OLS(y, Xb).fit()
     terms_all = [intercept(len(factors))] + list(terms)
     df_res = n - n_all

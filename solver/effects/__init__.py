@@ -15,9 +15,10 @@ adding one file. A parameter with ``declared=False`` maps onto an existing field
 params.toml (the effect is a mechanism the base model already has, e.g. the damage viscosity).
 
 ``structure.build`` calls every effect's ``apply(sysm, p, case)`` in name order after the
-model's own groups are built (a module may set ``APPLY_ORDER = -1`` to come before the others: one
-that moves the geometry the others place their nodes on) (``case``: the LoadCase, or None when the system is built without
-one). At its ``off`` value an effect returns ``sysm`` unchanged. ``apply`` may
+model's own groups are built (``case``: the LoadCase, or None when the system is built without
+one); a module that moves the geometry the others place their nodes on sets ``APPLY_ORDER = -1``
+(default 0) to come before them. At its ``off`` value an effect returns ``sysm`` unchanged.
+``apply`` may
 
 - add element groups (solver.elements.ElementGroup) and nodes: ``sysm.with_elements(group,
   x0=...)``; each group's ``stored_energy`` and ``dissipation`` feed the energy ledger (a new
@@ -79,8 +80,8 @@ def _shown(path: Path) -> str:
 
 @lru_cache(maxsize=1)
 def _modules() -> tuple:
-    """Every effect module in name order (those with a lower ``APPLY_ORDER``, default 0, first). A module that does not import, defines no ``EFFECT``
-    EffectSpec, declares a parameter without an ``apply`` (setting it would change nothing) or
+    """Every effect module in name order (a lower ``APPLY_ORDER``, default 0, first). A module that
+    does not import, defines no ``EFFECT`` EffectSpec, declares a parameter without an ``apply`` (setting it would change nothing) or
     repeats another's name is refused in one line naming its file (SolverInputError)."""
     from ..interface import SolverInputError
 
@@ -129,8 +130,8 @@ def declared_parameters() -> tuple:
 
 def registered() -> list:
     """The ``apply`` of every effect that has a mechanism of its own, in name order (a lower
-    ``APPLY_ORDER`` first: an effect that moves what others build on, such as the fruit's centre), each called
-    only when its parameters are not all at their off values (off: the system is left as built,
+    ``APPLY_ORDER`` first: an effect that moves what others build on, such as the fruit's centre),
+    each called only when its parameters are not all at their off values (off: the system is left as built,
     so the base model stays bit for bit)."""
     return [_when_on(m) for m in _modules() if hasattr(m, "apply")]
 
