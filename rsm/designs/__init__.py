@@ -146,7 +146,7 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
         raise RsmInputError("--center must be >= 0 and --replicates >= 1")
     if opts.seed is not None and opts.seed < 0:
         raise RsmInputError(f"--seed {opts.seed} must be a whole number >= 0")
-    from .pydoe_backend import check_design_runs
+    from .pydoe_backend import centre_run_count, check_design_runs
     check_design_runs(opts.center * opts.replicates, f"--center {opts.center} with --replicates {opts.replicates}")
     check_design_runs(opts.replicates, f"--replicates {opts.replicates}")
     out = module.generate(list(factors), opts) if hasattr(module, "generate") else module.coded(len(factors), opts)
@@ -192,7 +192,7 @@ def make_design(kind: str, factors: list[Factor], **options) -> Design:
     elif gen.block_labels:
         table["block"] = [gen.block_labels[i] for i in order]
     info = dict(gen.info)
-    info["centre_points"] = int(np.sum(np.all(coded == 0, axis=1)))   # every centre run, the type's own included
+    info["centre_points"] = centre_run_count(coded)   # every centre run, the type's own included
     if hasattr(module, "MODEL"):
         info.update(_estimability(coded, table.get("block"), [f.name for f in factors], module.MODEL))
     return Design(tuple(factors), table, kind, info)

@@ -64,25 +64,26 @@ def box_behnken(n_factors: int, centre: int) -> np.ndarray:
     return np.asarray(_pydoe().bbdesign(n_factors, center=centre), dtype=float)
 
 
-def _centre_rows(coded) -> int:
+def centre_run_count(coded) -> int:
+    """How many runs of a coded design sit at the centre (every factor at 0)."""
     return int(np.sum(np.all(np.asarray(coded) == 0, axis=1)))
 
 
 def box_behnken_default_centre(n_factors: int) -> int:
     """The centre runs pydoe's bbdesign adds by default (3 for 3 and 4 factors, 6 for 5 to 7, ...)."""
-    return _centre_rows(_pydoe().bbdesign(n_factors))
+    return centre_run_count(_pydoe().bbdesign(n_factors))
 
 
 def central_composite_default_centre(n_factors: int, alpha: str, face: str) -> int:
     """The centre runs pydoe's ccdesign adds by default, in all (4 with the factorial points and
     4 with the axial ones)."""
-    return _centre_rows(_pydoe().ccdesign(n_factors, alpha=alpha, face=face))
+    return centre_run_count(_pydoe().ccdesign(n_factors, alpha=alpha, face=face))
 
 
 def blocked_central_composite_default_centre(n_factors: int) -> int:
     """The centre runs per block of pydoe's block_ccdesign by default (those of its axial block)."""
     design, blocks = _pydoe().block_ccdesign(n_factors)
-    return _centre_rows(np.asarray(design)[np.asarray(blocks) == 1])
+    return centre_run_count(np.asarray(design)[np.asarray(blocks) == 1])
 
 
 def latin_hypercube(n_factors: int, samples: int, criterion: str | None, seed: int) -> np.ndarray:
