@@ -129,7 +129,8 @@ def _check(values: dict) -> None:
 
 
 def load_params(overrides: dict | None = None) -> SolverParams:
-    """Defaults from solver/params.toml with ``overrides`` (name -> value) applied.
+    """Defaults from solver/params.toml with ``overrides`` (name -> value) applied; unless given,
+    ``joint_offset_mm`` is one branch radius (``branch_diameter_mm`` / 2, after the overrides).
 
     Raises SolverInputError (one line naming the value) for an unknown name, a value of the
     wrong type, or a non-positive geometry/material value.
@@ -150,6 +151,9 @@ def load_params(overrides: dict | None = None) -> SolverParams:
         if not math.isfinite(number):
             raise SolverInputError(f"{name} = {value!r} is not a finite number")
         values[name] = number
+    if "joint_offset_mm" not in values:
+        # the model's geometry (params.toml): the layer on the branch surface, one radius below the axis
+        values["joint_offset_mm"] = 0.5 * float(values["branch_diameter_mm"])
     missing = set(fields) - set(values)
     if missing:  # pragma: no cover - params.toml and the dataclass out of step
         raise SolverInputError(f"solver/params.toml lacks {', '.join(sorted(missing))}")

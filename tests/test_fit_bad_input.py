@@ -84,3 +84,17 @@ def _umask():
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def test_comma_separated_responses_are_several_as_comma_separated_factors_are(rsm_cli, tmp_path):
+    import json
+
+    data = _case(tmp_path, "table6", GOOD)
+    out = tmp_path / "fit.json"
+    res = rsm_cli("fit", data, "--factors", "angle_deg,pull_mm_s,twist_rad_s", "--response", "force_N,time_s",
+                  "--response", "force_N", "--json", out, "-q")
+    assert res.returncode == 0, res.stderr
+    assert list(json.loads(out.read_text())["responses"]) == ["force_N", "time_s"]
+    res = rsm_cli("fit", data, "--factors", "angle_deg,pull_mm_s,twist_rad_s", "--response", "force_N,",
+                  "--json", tmp_path / "f2.json", "-q")
+    assert res.returncode == 2 and res.stderr.strip() == "rsm fit: error: --response has an empty name: 'force_N,'"

@@ -279,7 +279,7 @@ def test_another_solvers_parameters_are_its_own(tmp_path):
 def test_a_design_with_this_projects_columns_is_refused_for_another_solver(tmp_path, capsys):
     design = write_design(tmp_path / "d.csv", ROWS)
     assert main(["run", str(design), "-o", str(tmp_path / "r.csv"), "--solver", OTHER, "--workers", "1"]) == 2
-    assert "column 'angle_deg' is not a solver input (expected temperature_C, pressure_kPa" in capsys.readouterr().err
+    assert "column 'angle_deg' is not a solver input or a solver parameter (expected temperature_C, pressure_kPa" in capsys.readouterr().err
 
 
 def test_a_solver_that_declares_no_names_is_refused_in_one_line(tmp_path, monkeypatch, capsys):

@@ -50,7 +50,8 @@ def add_data_options(parser, data: str, response: str, range_default: str) -> No
     model a data file (fit, diagnose)."""
     parser.add_argument("data", help=data)
     parser.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. angle_deg,pull_mm_s")
-    parser.add_argument("--response", action="append", required=True, help=response)
+    parser.add_argument("--response", action="append", required=True,
+                        help=f"{response}; comma-separated names are several, as in --factors")
     parser.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
                         help=f"coding range of a factor (repeatable; default {range_default})")
 
@@ -65,6 +66,18 @@ def factor_names(args) -> list[str]:
     if len(set(names)) != len(names):
         raise RsmInputError(f"--factors repeats a name: {args.factors}")
     return names
+
+
+def response_names(args) -> list[str]:
+    """The ``--response`` values, each split at commas like ``--factors`` (``force_N,time_s`` is two
+    responses), in order, a name given twice kept once; an empty name is refused."""
+    names = []
+    for text in args.response:
+        parts = [n.strip() for n in text.split(",")]
+        if not all(parts):
+            raise RsmInputError(f"--response has an empty name: {text!r}")
+        names.extend(parts)
+    return list(dict.fromkeys(names))
 
 
 def factor_ranges(args) -> dict:

@@ -45,18 +45,30 @@ def apple_params(population: Population, design: DesignFile, samples: int, seed:
     An apple's draws replace ``overrides`` of the same name that came from a parameter file or a
     setup (they state one apple, e.g. the mean fruit mass; the population varies it), but a name in
     ``explicit`` (the user's ``--param``; default: every override) that the population also draws
-    is refused. Every apple's parameters go through the solver's own loader here, so an impossible
-    draw (e.g. a non-positive diameter) is a one-line error before any run starts."""
-    clash = sorted(set(overrides if explicit is None else explicit) & set(population.names))
+    is refused, and so is a design column (``design.parameter_columns``) that it draws, or that
+    ``explicit`` sets; a design column's value replaces the file's or setup's for its row. Every
+    apple's parameters go through the solver's own loader here, so an impossible draw (e.g. a
+    non-positive diameter) is a one-line error before any run starts."""
+    explicit = set(overrides if explicit is None else explicit)
+    clash = sorted(explicit & set(population.names))
     if clash:
         raise RsmInputError(f"--param {clash[0]} is also drawn by the population {population.path}")
+    columns = design.parameter_columns
+    drawn_too = [c for c in columns if c in population.names]
+    if drawn_too:
+        raise RsmInputError(f"design {design.path}: column {drawn_too[0]} is also drawn by the population "
+                            f"{population.path}")
+    set_too = [c for c in columns if c in explicit]
+    if set_too:
+        raise RsmInputError(f"--param {set_too[0]} is also a column of the design {design.path}")
     check_total_runs(design, samples)
     apples, row_params = [], []
     for i in range(len(design.inputs)):
         drawn = sample_apples(population, seed, i, samples)
         apples.append(tuple(drawn))
+        row = design.parameters[i] if columns else {}
         for j, apple in enumerate(drawn):
-            mine = {**overrides, **apple}
+            mine = {**overrides, **row, **apple}
             try:
                 params = params_to_dict(loader(mine))
             except (ValueError, TypeError) as exc:

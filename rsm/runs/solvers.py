@@ -231,3 +231,32 @@ def build_params(ref: SolverRef, assignments: list[str] | None, base: dict | Non
     except (TypeError, ValueError) as exc:
         raise RsmInputError(f"--param: {str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
     return overrides, params
+
+
+def design_row_params(design, overrides: dict, loader, explicit=()) -> list[tuple[dict, dict]] | None:
+    """Per row of ``design`` (rsm.runs.design.DesignFile) that has parameter columns, the
+    campaign's ``(overrides, params)``: the row's values over ``overrides``, loaded by the solver's
+    ``loader``; None when the design has no parameter column (every row then uses the campaign's).
+
+    A row's value replaces an override of the same name from a parameter file or a setup (they
+    state one apple; the design varies it), but a name in ``explicit`` (the user's ``--param``) that
+    is also a column is refused, as is any row whose parameters the loader refuses (one line naming
+    the row), so a bad value stops the campaign before any run starts."""
+    from solver.interface import SolverInputError
+
+    columns = design.parameter_columns
+    if not columns:
+        return None
+    clash = [c for c in columns if c in set(explicit)]
+    if clash:
+        raise RsmInputError(f"--param {clash[0]} is also a column of the design {design.path}")
+    out = []
+    for i, row in enumerate(design.parameters):
+        mine = {**overrides, **row}
+        try:
+            params = params_to_dict(loader(mine))
+        except (SolverInputError, TypeError, ValueError) as exc:
+            raise RsmInputError(f"design {design.path} {design.label(i)}: "
+                                f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+        out.append((mine, params))
+    return out

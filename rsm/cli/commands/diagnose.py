@@ -9,7 +9,7 @@ from ...io import ensure_writable, make_parent, read_json, write_text_atomic
 from ...terms import MODEL_ORDERS
 from ..argtypes import file_stem
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, command_line,
-                      factor_names, factor_ranges, json_path, json_to_stdout, warn_if_newer,
+                      factor_names, factor_ranges, json_path, json_to_stdout, response_names, warn_if_newer,
                       write_json_output)
 
 NAME = "diagnose"
@@ -82,7 +82,7 @@ def run(args) -> int:
     if args.seed < 0:
         raise RsmInputError(f"--seed must not be negative, got {args.seed}")
     names = factor_names(args)
-    responses = list(dict.fromkeys(args.response))
+    responses = response_names(args)
     exclude = [c for group in args.exclude for c in group]
     json_path(args)
     report_dir = Path(args.report_dir) if args.report_dir else None

@@ -8,7 +8,7 @@ from ...io import ensure_writable
 from ...terms import MODEL_ORDERS
 from ..argtypes import file_stem
 from ..common import (add_data_options, add_force_option, add_json_option, add_report_dir_option, factor_names,
-                      factor_ranges, json_path, json_to_stdout, provenance, write_json_output)
+                      factor_ranges, json_path, json_to_stdout, provenance, response_names, write_json_output)
 
 NAME = "fit"
 HELP = "fit response-surface models (OLS, coded factors) and write ANOVA reports"
@@ -56,6 +56,7 @@ def run(args) -> int:
     if args.report_dir:
         ensure_writable(f"{args.report_dir}/{args.name}.md")
     names = factor_names(args)
+    args.response = response_names(args)
     if not 0 < args.alpha_out < 1:
         raise RsmInputError("--alpha-out must be between 0 and 1")
     df, left_out = finished_runs(read_csv(args.data))

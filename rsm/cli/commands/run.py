@@ -33,6 +33,10 @@ parameter): the same apples whatever the worker count, and a larger --samples ke
 apples. -o then gets one row per design row: retention_rate (detached among picked apples) with
 its 95% Wilson interval, the share of each outcome and the mean and 5/50/95% quantiles of force_N
 and time_s; every apple's run goes to OUTPUT.apples.csv beside it.
+Designs over the apple: a design column named after a solver parameter (a key of
+solver/params.toml or an effect's, e.g. stalk_length_mm) sets it for its row, over --params and
+--setup (a --param of the same name is refused); an input the design does not vary is given once
+with --input NAME=VALUE and written to the results as a column.
 Exit status: 0 when every run has a result, 1 when some failed or timed out (unless
 --allow-failures), 2 for bad input (reported before any run starts)."""
 
@@ -65,7 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("design", metavar="DESIGN.csv", help="design: one column per solver input (this project's "
-                        "solver: angle_deg, pull_mm_s, twist_rad_s), and optionally run and block")
+                        "solver: angle_deg, pull_mm_s, twist_rad_s; or --input), optionally run and block, "
+                        "and columns of solver parameters set per row")
     add_output_option(parser, "results CSV to write", required=True, metavar="RESULTS.csv")
     where = parser.add_mutually_exclusive_group()
     where.add_argument("--workers", type=workers, metavar="N",
@@ -78,6 +83,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fidelity", choices=FIDELITIES, default="default", help="solver fidelity (default: default)")
     parser.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                         help="override a solver parameter (repeatable); a changed parameter is a new run")
+    parser.add_argument("--input", action="append", default=[], metavar="NAME=VALUE",
+                        help="a solver input the design has no column for, at VALUE in every run (repeatable; "
+                             "e.g. --input twist_rad_s=0 for a design over angle_deg and pull_mm_s); written "
+                             "to the results as a column")
     parser.add_argument("--timeout-s", type=_timeout, default=DEFAULT_TIMEOUT_S, metavar="T",
                         help=f"stop a run after T seconds of solving and record it as timeout (all executors; "
                              f"default {DEFAULT_TIMEOUT_S:g}; none: no limit)")
@@ -151,6 +160,23 @@ def _population_args(args):
     return args.population, samples, seed
 
 
+def fixed_inputs(assignments) -> dict:
+    """``--input NAME=VALUE`` options -> {name: value text}, each value a finite number; a name
+    given twice is refused (which the design then must lack is read_design's check)."""
+    from ...factors import parse_number
+
+    fixed = {}
+    for text in assignments:
+        name, sep, value = (s.strip() for s in text.partition("="))
+        if not sep or not name or not value:
+            raise RsmInputError(f"--input {text!r} must be NAME=VALUE, e.g. twist_rad_s=0")
+        if name in fixed:
+            raise RsmInputError(f"--input {name} is given twice")
+        parse_number(value, f"--input {name}")
+        fixed[name] = value
+    return fixed
+
+
 def files(args):
     """Inputs and outputs, for ``check_distinct_files``: the store defaults to runs.sqlite beside
     -o, a population's apples go to NAME.apples.csv and a design's factor sidecar is copied."""
@@ -168,7 +194,7 @@ def run(args) -> int:
     from ...runs import CampaignConfig, RunStore, run_campaign
     from ...runs.design import read_design, results_csv
     from ...runs.executors import check_scheduler_address, make_executor
-    from ...runs.solvers import build_params, load_callable, resolve_solver, solver_defaults
+    from ...runs.solvers import build_params, design_row_params, load_callable, resolve_solver, solver_defaults
     from ..params_options import base_overrides
 
     # Everything that can be wrong with the input is checked before any run starts.
@@ -178,17 +204,18 @@ def run(args) -> int:
     ref = resolve_solver(args.solver)
     base, params_provenance = base_overrides(args, solver_defaults(ref), load_callable(ref.loader_spec))
     overrides, params = build_params(ref, args.param, base=base)
-    design = read_design(args.design, ref.io)
+    design = read_design(args.design, ref.io, solver_defaults(ref), fixed_inputs(args.input))
     output = _check_output(Path(args.output), args.force, "results" if pop_args is None else "population")
-    population = None
-    if pop_args is not None:
+    loader = load_callable(ref.loader_spec)
+    explicit = {p.split("=", 1)[0].strip() for p in args.param}    # --params/--setup values yield to the design's
+    population = row_params = None
+    if pop_args is None:
+        row_params = design_row_params(design, overrides, loader, explicit)
+    else:
         from ...population import read_population
         from ...population.study import apple_params
-        from ...runs.solvers import load_callable
 
-        loader = load_callable(ref.loader_spec)
         population = read_population(pop_args[0], params)
-        explicit = {p.split("=", 1)[0].strip() for p in args.param}    # --params/--setup values yield to draws
         drawn = apple_params(population, design, pop_args[1], pop_args[2], overrides, loader, explicit)
         _check_output(apples_path(output), args.force, "apples")
     factors = read_sidecar(design.path)
@@ -212,7 +239,7 @@ def run(args) -> int:
         described = executor.describe()
         with CampaignProgress("rsm run") as progress:
             if population is None:
-                summary = run_campaign(design, config, store, executor, progress)
+                summary = run_campaign(design, config, store, executor, progress, row_params=row_params)
             else:
                 from ...population.study import run_population
                 pop_runs = run_population(design, population, pop_args[1], pop_args[2], config, store, executor,
@@ -240,6 +267,7 @@ def run(args) -> int:
         "solver_version": ref.version,
         "fidelity": args.fidelity,
         "params_overrides": overrides,
+        "design_parameters": list(design.parameter_columns),
         **params_provenance,
         "executor": described,
         "timeout_s": args.timeout_s,
