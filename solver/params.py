@@ -103,6 +103,29 @@ def _toml_defaults() -> dict:
     return dict(_parsed_defaults())
 
 
+def _check_geometry(values: dict) -> None:
+    """The model's geometry must be one it describes (solver/structure.py): the stalk and the
+    branch are beams, so each is longer than it is thick; the stalk's end sits on the fruit's axis,
+    so the fruit is thicker than the stalk; the layer is on or inside the branch (its offset below
+    the branch axis at most one radius: beyond, a rigid arm would hold it in the air). Outside
+    these a run would still give numbers, of no structure (a 0.01 mm stalk gave 0.82 N)."""
+    stalk_l, stalk_d = values["stalk_length_mm"], values["stalk_diameter_mm"]
+    if stalk_l < stalk_d:
+        raise SolverInputError(f"stalk_length_mm = {stalk_l:g} is less than stalk_diameter_mm = {stalk_d:g}: "
+                               "the stalk is a beam, longer than it is thick")
+    half, branch_d = values["branch_half_length_mm"], values["branch_diameter_mm"]
+    if half < branch_d:
+        raise SolverInputError(f"branch_half_length_mm = {half:g} is less than branch_diameter_mm = {branch_d:g}: "
+                               "the branch either side of the joint is a beam, longer than it is thick")
+    if stalk_d >= values["fruit_axial_diameter_mm"]:
+        raise SolverInputError(f"stalk_diameter_mm = {stalk_d:g} is not less than fruit_axial_diameter_mm = "
+                               f"{values['fruit_axial_diameter_mm']:g}: the stalk sits on the fruit")
+    if values["joint_offset_mm"] > 0.5 * branch_d:
+        raise SolverInputError(f"joint_offset_mm = {values['joint_offset_mm']:g} is more than the branch's radius "
+                               f"({0.5 * branch_d:g} mm): the layer would sit off the branch (at most one radius, "
+                               "the default: the branch's surface)")
+
+
 def _check(values: dict) -> None:
     for name in _POSITIVE:
         if not values[name] > 0:
@@ -110,6 +133,7 @@ def _check(values: dict) -> None:
     for name in _NON_NEGATIVE:
         if not values[name] >= 0:
             raise SolverInputError(f"{name} = {values[name]:g} must not be negative")
+    _check_geometry(values)
     if values["mixed_mode_law"] not in MIXED_MODE_LAWS:
         raise SolverInputError(f"mixed_mode_law = {values['mixed_mode_law']!r} is not one of {', '.join(MIXED_MODE_LAWS)}")
     if values["stalk_failure_stress_MPa"] < values["stalk_yield_stress_MPa"]:

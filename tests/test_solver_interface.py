@@ -74,6 +74,30 @@ def test_non_positive_geometry_or_material_values_are_refused(name):
             load_params({name: value})
 
 
+@pytest.mark.parametrize("overrides, words", [
+    ({"stalk_length_mm": 0.01}, "stalk_length_mm = 0.01 is less than stalk_diameter_mm = 2.7"),
+    ({"stalk_diameter_mm": 25.0}, "stalk_length_mm = 19.3 is less than stalk_diameter_mm = 25"),
+    ({"branch_diameter_mm": 500.0}, "branch_half_length_mm = 30 is less than branch_diameter_mm = 500"),
+    ({"fruit_axial_diameter_mm": 2.0}, "stalk_diameter_mm = 2.7 is not less than fruit_axial_diameter_mm = 2"),
+    ({"joint_offset_mm": 100.0}, "joint_offset_mm = 100 is more than the branch's radius (3.1 mm)"),
+    ({"branch_diameter_mm": 4.0, "joint_offset_mm": 3.1}, "joint_offset_mm = 3.1 is more than the branch's radius (2 mm)"),
+])
+def test_a_geometry_the_beam_model_does_not_describe_is_refused(overrides, words):
+    """A 0.01 mm stalk, a stalk thicker than the fruit or a layer off the branch gave numbers of no
+    structure; each is now one line naming both values."""
+    with pytest.raises(SolverInputError) as err:
+        load_params(overrides)
+    assert str(err.value).startswith(words) and "\n" not in str(err.value)
+
+
+def test_the_geometry_limits_are_met_by_the_papers_extremes():
+    """Table 1's shortest stalk with Section 2.2.1's thickest (+3 sd), and the layer on the surface
+    of a thin branch, are inside the model's geometry."""
+    p = load_params({"stalk_length_mm": 10.1, "stalk_diameter_mm": 3.6, "branch_diameter_mm": 1.8})
+    assert p.joint_offset_mm == 0.9
+    assert load_params({"joint_offset_mm": 0.0}).joint_offset_mm == 0.0
+
+
 def test_unknown_parameter_names_and_non_numbers_are_refused():
     with pytest.raises(SolverInputError, match="stalk_lenght_mm"):
         load_params({"stalk_lenght_mm": 19})
