@@ -59,7 +59,7 @@ class Evaluator:
         self.lo = np.array([x.lower for x in goals], dtype=float)
         self.hi = np.array([x.upper for x in goals], dtype=float)
         self.span = self.hi - self.lo
-        self.gated = np.array([x.kind == "in_range" for x in goals], dtype=bool)
+        self.gated = np.array([x.gated for x in goals], dtype=bool)
         self.viol_below = np.array([x.kind != "minimize" for x in goals], dtype=bool)
         self.viol_above = np.array([x.kind != "maximize" for x in goals], dtype=bool)
         for i, x in enumerate(goals):

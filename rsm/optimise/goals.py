@@ -1,7 +1,7 @@
 """Goals and bounds of a desirability optimisation, and the parsing of their CLI forms.
 
 A goal is on a response or a factor and has a kind (``minimize``, ``maximize``, ``target``,
-``in_range``), lower and upper limits (and a target) in that variable's own units, shape weights
+``in_range``, or on a factor ``equal``: held at one value, Design-Expert's "is equal to"), lower and upper limits (and a target) in that variable's own units, shape weights
 (``weight_low`` is r1, the weight below a target; ``weight_high`` is r2; ``minimize`` and
 ``maximize`` use ``weight_low`` as their single weight r) and an importance 1-5.
 """
@@ -17,10 +17,15 @@ from ..factors import check_magnitude, parse_number
 from ..format import brief
 from . import desirability as dfun
 
-KINDS = ("minimize", "maximize", "target", "in_range")
+KINDS = ("minimize", "maximize", "target", "in_range", "equal")
 ALIASES = {"min": "minimize", "minimise": "minimize", "minimize": "minimize",
            "max": "maximize", "maximise": "maximize", "maximize": "maximize",
-           "target": "target", "in_range": "in_range", "range": "in_range", "inrange": "in_range"}
+           "target": "target", "in_range": "in_range", "range": "in_range", "inrange": "in_range",
+           "equal": "equal", "equal_to": "equal", "eq": "equal"}
+# An ``equal`` goal holds its factor at one value: the search leaves that coordinate out
+# (rsm.optimise.search); its d is a 0/1 gate, 1 within this fraction of the factor's fitted range
+# of the value (round-off of coding and decoding; an --at point elsewhere gets d = 0).
+EQUAL_TOLERANCE = 1e-6
 WEIGHT_MIN, WEIGHT_MAX = 0.1, 10.0  # Design-Expert's range for the shape weights
 IMPORTANCE_MIN, IMPORTANCE_MAX = 1, 5
 
@@ -56,7 +61,10 @@ class Goal:
                 and width > 1e-12 * max(abs(self.lower), abs(self.upper))):
             raise RsmInputError(f"goal {self.name}: the range {self.lower:g}:{self.upper:g} is too narrow or too wide "
                                 f"to compute a desirability in floating point")
-        if self.kind == "target":
+        if self.kind == "equal":
+            if self.target is None or not math.isfinite(self.target) or not self.lower < self.target < self.upper:
+                raise RsmInputError(f"goal {self.name}: an equal goal needs a finite value inside its tolerance")
+        elif self.kind == "target":
             if self.target is None or not math.isfinite(self.target):
                 raise RsmInputError(f"goal {self.name}: a target goal needs a finite target value")
             if not self.lower < self.target < self.upper:
@@ -75,8 +83,14 @@ class Goal:
 
     @property
     def counted(self) -> bool:
-        """Whether the goal counts in D's exponent sum (``in_range`` goals do not)."""
-        return self.kind != "in_range"
+        """Whether the goal counts in D's exponent sum (``in_range`` and ``equal`` goals do not:
+        they are gates)."""
+        return self.kind not in ("in_range", "equal")
+
+    @property
+    def gated(self) -> bool:
+        """Whether the goal multiplies D as a 0/1 gate (``in_range``, ``equal``)."""
+        return not self.counted
 
     def desirability(self, y) -> np.ndarray:
         if self.kind == "minimize":
@@ -96,7 +110,9 @@ class Goal:
     def to_dict(self) -> dict:
         out = {"name": self.name, "on": "factor" if self.on_factor else "response", "goal": self.kind,
                "lower": self.lower, "upper": self.upper}
-        if self.kind == "target":
+        if self.kind == "equal":
+            out["value"] = self.target
+        elif self.kind == "target":
             out["target"] = self.target
             out["weight_low"], out["weight_high"] = self.weight_low, self.weight_high
         elif self.kind != "in_range":
@@ -108,12 +124,21 @@ class Goal:
     @classmethod
     def from_dict(cls, d: dict) -> "Goal":
         weight = float(d.get("weight", 1.0))
+        target = d.get("value") if d.get("goal") == "equal" else d.get("target")
         return cls(str(d["name"]), str(d["goal"]), float(d["lower"]), float(d["upper"]),
-                   None if d.get("target") is None else float(d["target"]), float(d.get("weight_low", weight)),
+                   None if target is None else float(target), float(d.get("weight_low", weight)),
                    float(d.get("weight_high", weight)), int(d.get("importance", 3)), d.get("on") == "factor")
 
     def with_param(self, param: str, value: float) -> "Goal":
-        """A copy with one parameter changed (for sweeps); validated like any goal."""
+        """A copy with one parameter changed (for sweeps); validated like any goal. An equal
+        goal's ``value`` moves its tolerance band with it."""
+        if self.kind == "equal":
+            if param != "value":
+                raise RsmInputError(f"goal {self.name}: an equal goal has only a value to change")
+            shift = float(value) - self.target
+            return replace(self, target=float(value), lower=self.lower + shift, upper=self.upper + shift)
+        if param == "value":
+            raise RsmInputError(f"goal {self.name}: only an equal goal has a value; its goal is {self.kind}")
         if param in ("lower", "upper", "target"):
             return replace(self, **{param: float(value)})
         if param == "weight":
@@ -160,8 +185,10 @@ def _split_assignment(spec: str, what: str, example: str) -> tuple[str, str]:
 
 
 def parse_goal(spec: str) -> tuple[str, str, float | None, float | None, float | None]:
-    """``NAME=min:LOW:HIGH``, ``NAME=max:LOW:HIGH``, ``NAME=in_range:LOW:HIGH`` or
-    ``NAME=target:LOW:TARGET:HIGH`` -> (name, kind, lower, upper, target). Without the limits
+    """``NAME=min:LOW:HIGH``, ``NAME=max:LOW:HIGH``, ``NAME=in_range:LOW:HIGH``,
+    ``NAME=target:LOW:TARGET:HIGH`` or ``NAME=equal:VALUE`` (a factor held at VALUE; its limits are
+    None, its tolerance band filled in by build_optimisation_problem) -> (name, kind, lower, upper,
+    target), an equal goal's value as its target. Without the limits
     (``NAME=min``, ``NAME=target:TARGET``) lower and upper are None: Design-Expert's defaults, the
     response's observed range or the factor's fitted range, are filled in by
     build_optimisation_problem."""
@@ -170,7 +197,11 @@ def parse_goal(spec: str) -> tuple[str, str, float | None, float | None, float |
     parts = [p.strip() for p in rest.split(":")]
     kind = ALIASES.get(parts[0].lower())
     if kind is None:
-        raise RsmInputError(f"goal {spec!r}: unknown goal {parts[0]!r} (use min, max, target or in_range)")
+        raise RsmInputError(f"goal {spec!r}: unknown goal {parts[0]!r} (use min, max, target, in_range or equal)")
+    if kind == "equal":
+        if len(parts) != 2:
+            raise RsmInputError(f"goal {spec!r} must be NAME=equal:VALUE")
+        return name, kind, None, None, parse_number(parts[1], f"goal {name}")
     want = (4, 2) if kind == "target" else (3, 1)
     if len(parts) not in want:
         form = "target:LOW:TARGET:HIGH (or target:TARGET)" if kind == "target" else f"{parts[0]}:LOW:HIGH (or {parts[0]})"

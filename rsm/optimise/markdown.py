@@ -39,9 +39,12 @@ def solution_rows(result: OptimisationResult, solutions, first_col: str = "#") -
 def goal_rows(result: OptimisationResult) -> list[str]:
     rows = []
     for g in result.problem.goals:
-        weight = "-" if g.kind == "in_range" else (
+        weight = "-" if g.gated else (
             f"{g.weight_low:g}:{g.weight_high:g}" if g.kind == "target" else f"{g.weight_low:g}")
         imp = str(g.importance) if g.counted else "- (not counted)"
+        if g.kind == "equal":   # held at its value: the tolerance band is no limit a user set
+            rows.append([g.name, "factor", "equal (held)", "-", f"{g.target:g}", "-", weight, imp])
+            continue
         rows.append([g.name, "factor" if g.on_factor else "response", g.kind, f"{g.lower:g}",
                      "-" if g.target is None else f"{g.target:g}", f"{g.upper:g}", weight, imp])
     return markdown_table(rows, ["name", "on", "goal", "lower", "target", "upper", "weight", "importance"]).splitlines()

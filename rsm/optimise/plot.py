@@ -24,17 +24,25 @@ def axis_label(name: str) -> str:
     return name
 
 
-def choose_factors(names: list[str], spec: str | None) -> tuple[str, str]:
-    if len(names) < 2:
-        raise RsmInputError("a contour plot needs at least two factors")
+def choose_factors(names: list[str], spec: str | None, held: dict | None = None) -> tuple[str, str]:
+    """The contour plot's two factors: ``spec`` ("A,B") or the first two of ``names`` that no
+    equal goal holds (``held``: name -> value)."""
+    held = held or {}
+    free = [n for n in names if n not in held]
+    if len(free) < 2:
+        raise RsmInputError("a contour plot needs at least two factors" + (
+            f" that no equal goal holds ({', '.join(held)} held)" if held else ""))
     if not spec:
-        return names[0], names[1]
+        return free[0], free[1]
     parts = [p.strip() for p in spec.split(",")]
     if len(parts) != 2 or parts[0] == parts[1]:
-        raise RsmInputError(f"--plot-factors {spec!r} must name two different factors, e.g. {names[0]},{names[1]}")
+        raise RsmInputError(f"--plot-factors {spec!r} must name two different factors, e.g. {free[0]},{free[1]}")
     for p in parts:
         if p not in names:
             raise RsmInputError(f"--plot-factors: unknown factor {p!r} (factors: {', '.join(names)})")
+        if p in held:
+            raise RsmInputError(f"--plot-factors: {p} is held at {held[p]:g} by its equal goal; plot two free "
+                                f"factors ({', '.join(free)})")
     return parts[0], parts[1]
 
 
@@ -84,8 +92,11 @@ def desirability_figure(result: OptimisationResult, factors: tuple[str, str], ma
                 markeredgewidth=1.4, label=label, clip_on=False, zorder=6 if i == 0 else 5)
     ax.set_xlabel(axis_label(fx))
     ax.set_ylabel(axis_label(fy))
-    held = ", ".join(f"{axis_label(n)} = {result.best.factors[n]:.4g}" for n in others)
-    ax.set_title("Overall desirability D" + (f"\n({held}, as at the best solution)" if held else ""), fontsize=10)
+    fixed = result.problem.fixed_factors
+    held = ", ".join(f"{axis_label(n)} = {result.best.factors[n]:.4g}" + (" (held)" if n in fixed else "")
+                     for n in others)
+    as_at = ", as at the best solution" if any(n not in fixed for n in others) else ""
+    ax.set_title("Overall desirability D" + (f"\n({held}{as_at})" if held else ""), fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8, frameon=False)
     fig.tight_layout()
     return fig

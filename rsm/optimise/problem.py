@@ -11,7 +11,7 @@ from scipy.optimize import linprog
 from ..errors import RsmInputError
 from ..factors import Factor
 from ..constraints import LinearConstraint, parse_constraint
-from .goals import Bound, Goal
+from .goals import EQUAL_TOLERANCE, Bound, Goal
 
 if TYPE_CHECKING:  # importing rsm.fit at run time would pull in statsmodels for nothing
     from ..fit.model import FittedModel
@@ -29,10 +29,26 @@ class GoalSpec:
     def __post_init__(self):
         if (self.lower is None) != (self.upper is None):
             raise RsmInputError(f"goal {self.name}: give both limits or neither")
-        if self.lower is not None:
+        if self.kind == "equal":
+            if self.lower is not None:
+                raise RsmInputError(f"goal {self.name}: an equal goal takes one value (NAME=equal:VALUE), not limits")
+            if self.target is None or not np.isfinite(self.target):
+                raise RsmInputError(f"goal {self.name}: an equal goal needs a finite value")
+        elif self.lower is not None:
             Goal(self.name, self.kind, self.lower, self.upper, self.target)  # the same checks, at once
         elif self.kind == "target" and (self.target is None or not np.isfinite(self.target)):
             raise RsmInputError(f"goal {self.name}: a target goal needs a finite target value")
+
+
+@dataclass(frozen=True)
+class _EqualSpec:
+    """An equal goal once its factor is known: its tolerance band and value (build_optimisation_problem)."""
+
+    name: str
+    lower: float
+    upper: float
+    target: float
+    kind: str = "equal"
 
 
 def default_limits(goal: GoalSpec, models: dict, factors) -> tuple[float, float]:
@@ -75,6 +91,26 @@ class OptimisationProblem:
     @property
     def factor_names(self) -> list[str]:
         return [f.name for f in self.factors]
+
+    @property
+    def fixed_factors(self) -> dict[str, float]:
+        """Factors held at one value by an ``equal`` goal: name -> value (actual units)."""
+        return {g.name: g.target for g in self.goals if g.kind == "equal"}
+
+    @property
+    def free_factor_names(self) -> list[str]:
+        """The factors the search moves (every factor not held by an equal goal)."""
+        fixed = self.fixed_factors
+        return [n for n in self.factor_names if n not in fixed]
+
+    def box_coded(self) -> np.ndarray:
+        """(n_factors, 2) the search's box in coded units: the bounds, and a held factor's value as
+        both ends."""
+        box = self.bounds_coded()
+        for i, f in enumerate(self.factors):
+            if f.name in self.fixed_factors:
+                box[i] = f.code(self.fixed_factors[f.name])
+        return box
 
     @property
     def response_names(self) -> list[str]:
@@ -141,6 +177,14 @@ MIN_CODED_WIDTH = 1e-9
 def check_problem(problem: OptimisationProblem) -> None:
     """Raise RsmInputError when the problem contradicts itself or leaves the fitted region
     without permission; a changed bound is re-checked the same way."""
+    fixed = problem.fixed_factors
+    for f in problem.factors:
+        if f.name in fixed:
+            tol = RANGE_SLACK * (f.high - f.low)
+            value = fixed[f.name]
+            if not f.low - tol <= value <= f.high + tol and not problem.allow_extrapolation:
+                raise RsmInputError(f"goal {f.name}=equal:{value:g} lies outside the fitted range {f.low:g}:{f.high:g}; "
+                                    "the models would extrapolate (pass --allow-extrapolation to hold it there anyway)")
     for f, b in zip(problem.factors, problem.bounds):
         tol = RANGE_SLACK * (f.high - f.low)
         if not (b.high - b.low) > MIN_CODED_WIDTH * (f.high - f.low):
@@ -152,11 +196,12 @@ def check_problem(problem: OptimisationProblem) -> None:
                                 f"to search there anyway)")
     if problem.constraints:
         A, b = problem.constraints_coded()
-        box = problem.bounds_coded()
+        box = problem.box_coded()
         res = linprog(np.zeros(A.shape[1]), A_ub=A, b_ub=b, bounds=[tuple(r) for r in box], method="highs")
         if res.status == 2:
             texts = "; ".join(dict.fromkeys(c.text for c in problem.constraints))
-            raise RsmInputError(f"no point within the bounds satisfies the constraint(s): {texts}")
+            held = f" with {', '.join(f'{n} = {v:g}' for n, v in fixed.items())} held" if fixed else ""
+            raise RsmInputError(f"no point within the bounds{held} satisfies the constraint(s): {texts}")
 
 
 def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalSpec], *,
@@ -191,10 +236,19 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
                                 f"factors: {', '.join(names)})")
         if g.name in by_name:
             raise RsmInputError(f"two goals for {g.name}")
+        if g.kind == "equal":
+            if g.name not in names:
+                raise RsmInputError(f"goal {g.name}=equal: an equal goal holds a factor at a value; for a response "
+                                    f"use target (e.g. {g.name}=target:{g.target:g})")
+            f = factors[names.index(g.name)]
+            tol = EQUAL_TOLERANCE * (f.high - f.low)
+            by_name[g.name] = _EqualSpec(g.name, g.target - tol, g.target + tol, g.target)
+            continue
         if g.lower is None:
             g = GoalSpec(g.name, g.kind, *default_limits(g, models, factors), g.target)
             observed_limits.append(g.name)
         by_name[g.name] = g
+    equal = {n for n, g in by_name.items() if isinstance(g, _EqualSpec)}
     if not any(n in responses for n in by_name):
         raise RsmInputError(f"give a goal for at least one response ({', '.join(responses)}), "
                             f"e.g. --goal {responses[0]}=min:LOW:HIGH")
@@ -204,6 +258,8 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
                 raise RsmInputError(f"{what} for unknown name {n!r}")
             if n not in by_name:
                 raise RsmInputError(f"{what} for {n} but {n} has no --goal")
+            if n in equal:
+                raise RsmInputError(f"{what} for {n}: an equal goal holds the factor and takes no {what}")
 
     bound_by: dict[str, Bound] = {}
     for b in bounds:
@@ -214,12 +270,20 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
             raise RsmInputError(f"bound on unknown factor {b.name!r} (factors: {', '.join(names)})")
         if b.name in bound_by:
             raise RsmInputError(f"two bounds for {b.name}")
+        if b.name in equal:
+            raise RsmInputError(f"bound on {b.name}: its equal goal holds it at {by_name[b.name].target:g}; give "
+                                "one or the other")
         bound_by[b.name] = b
 
     full_bounds = []
     for f in factors:
         if f.name in bound_by:
             full_bounds.append(bound_by[f.name])
+        elif f.name in equal:
+            # a held factor is not searched; its bound is the fitted range (reaching out to the value
+            # when extrapolation is allowed), so plots and reports keep a range to show
+            v = by_name[f.name].target
+            full_bounds.append(Bound(f.name, min(f.low, v), max(f.high, v)))
         elif f.name in by_name:
             # a factor goal's limits narrow the search; without --allow-extrapolation they do not
             # widen it beyond the fitted range (the goal's d still uses its own limits)
@@ -237,6 +301,9 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
         on_factor = name in names
         if name in by_name:
             g = by_name[name]
+            if name in equal:
+                built.append(Goal(name, "equal", g.lower, g.upper, g.target, on_factor=True))
+                continue
             r1, r2 = weights.get(name, (1.0, 1.0))
             if g.kind != "target" and r1 != r2:
                 raise RsmInputError(f"weight of {name}: two weights (R1:R2) only apply to a target goal")
@@ -251,6 +318,12 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
     warnings = []
     for f, b in zip(factors, full_bounds):
         tol = RANGE_SLACK * (f.high - f.low)
+        if f.name in equal:
+            v = by_name[f.name].target
+            if (v < f.low - tol or v > f.high + tol) and allow_extrapolation:
+                warnings.append(f"warning: {f.name} is held at {v:g}, outside the fitted range {f.low:g}:{f.high:g}; "
+                                "predictions there are extrapolations")
+            continue
         if (b.low < f.low - tol or b.high > f.high + tol) and allow_extrapolation:
             warnings.append(f"warning: bound {b.name}={b.low:g}:{b.high:g} extends beyond the fitted range "
                             f"{f.low:g}:{f.high:g}; predictions there are extrapolations")

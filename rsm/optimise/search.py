@@ -192,12 +192,71 @@ def _de(ev: Evaluator, box, A, b, settings: SearchSettings):
     return res.x
 
 
+class HeldFactors:
+    """An Evaluator seen over the free factors only: the factors an ``equal`` goal holds are fixed
+    at their coded values, so the search (Sobol sample, local starts, differential evolution)
+    works in the free coordinates, and ``embed`` gives the full point back. Gradients and
+    Jacobians are the full ones' free columns."""
+
+    def __init__(self, ev: Evaluator, free: np.ndarray, z_full: np.ndarray):
+        self._ev, self.free, self._z = ev, free, np.asarray(z_full, dtype=float)
+        self.n_factors = len(free)
+
+    def __getattr__(self, name):   # the goal tables (counted, w, c1, a1, ...) are the full evaluator's
+        return getattr(self._ev, name)
+
+    def embed(self, z) -> np.ndarray:
+        z = np.atleast_2d(np.asarray(z, dtype=float))
+        full = np.tile(self._z, (len(z), 1))
+        full[:, self.free] = z
+        return full
+
+    def objective(self, z):
+        return self._ev.objective(self.embed(z))
+
+    def overall(self, z):
+        return self._ev.overall(self.embed(z))
+
+    def desirability(self, z):
+        return self._ev.desirability(self.embed(z))
+
+    def margin(self, z):
+        return self._ev.margin(self.embed(z))
+
+    def values_jac(self, z1):
+        v, J = self._ev.values_jac(self.embed(z1)[0])
+        return v, J[:, self.free]
+
+    def objective_grad(self, z1):
+        f, g = self._ev.objective_grad(self.embed(z1)[0])
+        return f, g[self.free]
+
+
 def search(problem: OptimisationProblem, settings: SearchSettings = SearchSettings(),
            evaluator: Evaluator | None = None) -> tuple[list[CandidateOptimum], dict]:
-    """Distinct local optima of D, best first, and facts about the sample (for plateau reports)."""
+    """Distinct local optima of D, best first, and facts about the sample (for plateau reports).
+    Factors held by an equal goal stay at their value; the search moves the others."""
     ev = evaluator or Evaluator(problem)
-    box = problem.bounds_coded()
+    if problem.fixed_factors:
+        full_box = problem.box_coded()
+        A_full, b_full = problem.constraints_coded()
+        held = np.array([n in problem.fixed_factors for n in problem.factor_names])
+        free = np.flatnonzero(~held)
+        z_held = full_box[:, 0].copy()
+        if not len(free):   # every factor held: the one point there is
+            D = ev.overall(z_held[None, :])
+            return ([CandidateOptimum(z_held, float(D[0]), float(ev.margin(z_held[None, :])[0]), "held")],
+                    {"sample_points": 1, "sample_fraction_at_best": 1.0})
+        reduced = HeldFactors(ev, free, z_held)
+        found, info = _search(reduced, full_box[free], A_full[:, free], b_full - A_full[:, held] @ z_held[held],
+                              settings)
+        return [CandidateOptimum(reduced.embed(c.z_coded)[0], c.overall, c.margin, c.source) for c in found], info
     A, b = problem.constraints_coded()
+    return _search(ev, problem.bounds_coded(), A, b, settings)
+
+
+def _search(ev, box, A, b, settings: SearchSettings) -> tuple[list[CandidateOptimum], dict]:
+    """The search of ``search`` over ``box`` (coded) with A z <= b, on an Evaluator (or HeldFactors)."""
     rng = np.random.default_rng(settings.seed)
 
     z = _sample(box, A, b, settings)

@@ -15,7 +15,7 @@ from .problem import OptimisationProblem
 from .result import Solution
 from .search import SearchSettings
 
-PARAMS = ("lower", "upper", "target", "weight", "weight_low", "weight_high", "importance")
+PARAMS = ("lower", "upper", "target", "weight", "weight_low", "weight_high", "importance", "value")
 MAX_STEPS = 101
 
 
@@ -95,6 +95,11 @@ def swept_problem(problem: OptimisationProblem, spec: SweepSpec, value: float) -
         b = next(b for b in problem.bounds if b.name == spec.name)
         low, high = (value, b.high) if spec.param == "lower" else (b.low, value)
         return problem.replace_bound(Bound(spec.name, float(low), float(high)))
+    if goal.kind == "equal" and spec.param != "value":
+        raise RsmInputError(f"sweep {spec.label}: {spec.name} is held by an equal goal; sweep its value "
+                            f"({spec.name}.value=START:STOP:STEPS)")
+    if spec.param == "value" and goal.kind != "equal":
+        raise RsmInputError(f"sweep {spec.label}: only an equal goal has a value; the goal of {spec.name} is {goal.kind}")
     if spec.param == "target" and goal.kind != "target":
         raise RsmInputError(f"sweep {spec.label}: the goal of {spec.name} is {goal.kind}, which has no target")
     if spec.param in ("weight", "weight_low", "weight_high") and goal.kind == "in_range":

@@ -17,15 +17,17 @@ HELP = "find the settings with the highest overall desirability of the fitted mo
 DESCRIPTION = """Derringer-Suich desirability optimisation (as Design-Expert defines it) of the models in a fit
 JSON written by 'rsm fit --json'. Goals: NAME=min:LOW:HIGH, NAME=max:LOW:HIGH, NAME=in_range:LOW:HIGH or
 NAME=target:LOW:TARGET:HIGH, on responses or factors; without LOW:HIGH (NAME=min, NAME=target:TARGET) the
-limits are Design-Expert's defaults, a response's observed range in the fitted runs or a factor's fitted range. Factors without a goal must stay within their bound
-(default: the fitted range). The search combines many seeded local starts with differential evolution and lists
+limits are Design-Expert's defaults, a response's observed range in the fitted runs or a factor's fitted range.
+NAME=equal:VALUE (factors only, Design-Expert's "is equal to") holds a factor at VALUE while the search moves the
+others, e.g. the optimal motion for one stalk length; sweep it with NAME.value=START:STOP:STEPS. Factors without a
+goal must stay within their bound (default: the fitted range). The search combines many seeded local starts with differential evolution and lists
 the distinct solutions best first."""
 
 def add_arguments(p):
     p.add_argument("fit_json", help="fit JSON written by 'rsm fit --json'")
     p.add_argument("--goal", action="append", default=[], metavar="NAME=GOAL:LOW:HIGH",
-                   help="a goal, e.g. force_N=min:5:15, time_s=target:0.7:1.0:1.3, or force_N=min (limits: the "
-                        "observed range) (repeatable)")
+                   help="a goal, e.g. force_N=min:5:15, time_s=target:0.7:1.0:1.3, force_N=min (limits: the "
+                        "observed range), or on a factor stalk_length_mm=equal:19.3 (held there) (repeatable)")
     p.add_argument("--bound", action="append", default=[], metavar="FACTOR=LOW:HIGH",
                    help="search range of a factor in its units (default: the fitted range; repeatable)")
     p.add_argument("--importance", action="append", default=[], metavar="NAME=I",
@@ -38,7 +40,8 @@ def add_arguments(p):
                    help="also evaluate this point, e.g. a published optimum (repeatable)")
     p.add_argument("--sweep", action="append", default=[], metavar="NAME.PARAM=START:STOP:STEPS",
                    help="re-optimise over values of one goal parameter (lower, upper, target, weight, weight_low, "
-                        "weight_high, importance), e.g. time_s.upper=1.0:1.6:7 (repeatable)")
+                        "weight_high, importance; an equal goal's value), e.g. time_s.upper=1.0:1.6:7 or "
+                        "stalk_length_mm.value=12:30:7 (repeatable)")
     p.add_argument("--allow-extrapolation", action="store_true",
                    help="allow bounds beyond the fitted factor ranges (a warning is printed)")
     p.add_argument("--design", metavar="CSV",
@@ -180,7 +183,13 @@ def run(args) -> int:
     for sw in sweeps:  # check every swept value before searching anything
         for v in sw.values:
             swept_problem(problem, sw, float(v))
-    plot_factors = choose_factors(problem.factor_names, args.plot_factors) if plot_path else None
+    held, notes = problem.fixed_factors, []
+    if plot_path and not (args.plot or args.plot_factors) and len(problem.free_factor_names) < 2:
+        # the plot was only implied by -o/--report-dir/--json: say why there is none instead of failing
+        notes.append(f"note: no contour plot: fewer than two factors are free ({', '.join(held)} held by "
+                     "equal goals)")
+        plot_path = None
+    plot_factors = choose_factors(problem.factor_names, args.plot_factors, held) if plot_path else None
 
     settings = SearchSettings(seed=args.seed, max_solutions=args.solutions)
     import numpy as np
@@ -190,7 +199,7 @@ def run(args) -> int:
         result = optimise(problem, settings)
         _check_finite([s.overall for s in result.solutions], "the search")
         at = [(f"at {i + 1}" if len(points) > 1 else "at", evaluate_at(problem, pt)) for i, pt in enumerate(points)]
-    for w in problem.warnings:  # after the checks, so that an error stays the only line on stderr
+    for w in (*problem.warnings, *notes):  # after the checks, so that an error stays the only line on stderr
         print(f"rsm optimise: {w}", file=sys.stderr)
     for label, s in at:
         if s.outside_fitted_range and not args.allow_extrapolation:
