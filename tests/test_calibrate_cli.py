@@ -61,6 +61,19 @@ def test_a_condition_the_solver_refuses_is_one_line_before_any_solve(tmp_path, r
     assert not (tmp_path / "s.sqlite").exists()
 
 
+@pytest.mark.parametrize("cell, message", [
+    ("-2", "line 3: stalk_diameter_mm = -2 must be positive"),
+    ("30", "line 3: stalk_length_mm = 19.3 is less than stalk_diameter_mm = 30"),
+])
+def test_a_specimen_value_the_solver_refuses_is_one_line_before_any_solve(tmp_path, rsm_cli, cell, message):
+    data = write(tmp_path / "d.csv", HEADER.rstrip("\n") + ",stalk_diameter_mm\n" + "lab,h,90,5,0,force_N,11,1,,2.8\n"
+                 + f"lab,g,0,5,0,force_N,23,1,,{cell}\n")
+    done = rsm_cli("calibrate", data, "--store", tmp_path / "s.sqlite", cwd=tmp_path, timeout=60)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+    assert done.stderr.strip().startswith(f"rsm calibrate: error: measurements {data} {message}"), done.stderr
+    assert not (tmp_path / "s.sqlite").exists()
+
+
 def test_data_of_one_group_cannot_test_a_candidate_held_out_and_is_refused_before_any_solve(tmp_path, rsm_cli):
     # leaving out the only group left no data to refit on: the "held-out" error was the in-sample one
     data = write(tmp_path / "d.csv", HEADER + "lab,g,90,5,0,force_N,11,1,\n" + "lab,g,0,5,0,force_N,23,1,\n")

@@ -112,3 +112,46 @@ def test_the_shipped_fe_model_file_is_labelled_the_papers_model_and_holds_table6
     assert len(t6) == 2 * len(table6) == 72
     text = {(r.condition.angle_deg, r.quantity): r.value for r in data.rows if "table 6" not in r.source}
     assert text[(0.0, "force_N")] == 25.05 and text[(90.0, "force_N")] == 13.19
+
+
+# ---- specimen columns: a solver parameter measured on each specimen
+DEFAULTS = {"stalk_diameter_mm": 2.7, "fruit_tilt_free": 1.0, "mixed_mode_law": "power"}
+
+
+def test_a_column_named_after_a_solver_parameter_is_the_rows_specimen_value():
+    text = (HEADER + ",stalk_diameter_mm\n" + GOOD + ",2.9\n" + GOOD + ",\n")
+    rows = parse_measurements(text, "m.csv", SETUPS, DEFAULTS).rows
+    assert rows[0].condition.parameters() == {"stalk_diameter_mm": 2.9}
+    assert rows[1].condition.parameters() == {}          # empty: not known for that specimen
+
+
+@pytest.mark.parametrize("column, cell, message", [
+    ("stalk_diameter_mm", "thick", "line 2 stalk_diameter_mm: 'thick' is not a number"),
+    ("stalk_diametre_mm", "2.9", "unknown column 'stalk_diametre_mm' (did you mean 'stalk_diameter_mm'?)"),
+])
+def test_a_bad_specimen_column_is_one_line(column, cell, message):
+    with pytest.raises(RsmInputError, match=message.replace("(", r"\(").replace(")", r"\)").replace("?", r"\?")):
+        parse_measurements(f"{HEADER},{column}\n{GOOD},{cell}\n", "m.csv", SETUPS, DEFAULTS)
+
+
+def test_without_the_solvers_parameters_a_specimen_column_is_unknown():
+    with pytest.raises(RsmInputError, match="unknown column 'stalk_diameter_mm'"):
+        parse_measurements(f"{HEADER},stalk_diameter_mm\n{GOOD},2.9\n", "m.csv", SETUPS)
+
+
+def test_the_specimens_value_wins_over_the_setup_and_the_fitted_state_for_its_row_only():
+    from rsm.calibrate.predict import Evaluator, PointwisePredictor
+
+    setups = {"chuck": Setup("chuck", "", (("fruit_tilt_free", 0.0), ("stalk_diameter_mm", 3.0)))}
+    text = HEADER + ",stalk_diameter_mm\n" + GOOD + ",2.9\n" + GOOD.replace("g1", "g2") + ",\n"
+    data = parse_measurements(text, "m.csv", setups, DEFAULTS)
+    seen = []
+
+    def model(params, inputs):
+        seen.append(params)
+        return {"force_N": params.get("stalk_diameter_mm", 0.0)}
+
+    ev = Evaluator(data, PointwisePredictor(model), base={"stalk_diameter_mm": 2.5})
+    predicted = ev.predict([{"stalk_diameter_mm": 2.6}])[0]
+    assert list(predicted) == [2.9, 3.0]     # the specimen's own; the setup's where the specimen's is unknown
+    assert all(p["fruit_tilt_free"] == 0.0 for p in seen)

@@ -17,13 +17,22 @@ group                     yes       rows held out together (one condition, one e
 setup                     no        a setup (rig) of the setups file; empty = the parameters as given
 unit                      no        if given, must be the quantity's unit (a check, not a conversion)
 note                      no        free text
+*a solver parameter*      no        the specimen's own value (e.g. ``stalk_diameter_mm`` measured
+                                    with calipers), for its row; empty = not known for that row
 ========================  ========  ==========================================================
+
+A column named after a solver parameter (``solver/params.toml``'s or an effect's) is the
+measured specimen's property: the row's solves take it over the parameters given and over the
+row's setup (the specimen is what it is, whatever the rig or the fitted effects say), and an empty
+cell leaves the row's parameter as given. Such columns are known only when the solver's parameters
+are passed (``load_measurements`` does).
 
 The standard error of a row's value is ``sd / sqrt(n)`` (``n`` = 1 when empty). Every
 malformed cell is a one-line ``RsmInputError`` naming the file, the line and the column.
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -51,9 +60,14 @@ class Condition:
     pull_mm_s: float
     twist_rad_s: float
     setup: str | None = None
+    params: tuple = ()        # the specimen's own parameters: sorted (name, value) pairs
 
     def inputs(self) -> dict:
         return {"angle_deg": self.angle_deg, "pull_mm_s": self.pull_mm_s, "twist_rad_s": self.twist_rad_s}
+
+    def parameters(self) -> dict:
+        """The specimen's parameters this row states (name -> value; empty if none)."""
+        return dict(self.params)
 
 
 @dataclass(frozen=True)
@@ -123,20 +137,26 @@ def _whole(text: str, where: str) -> int:
     return int(value)
 
 
-def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup] | None = None) -> MeasurementSet:
-    """Parse the CSV ``text``; ``setups`` (name -> Setup) are the setups the ``setup`` column may name."""
+def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup] | None = None,
+                       parameters: dict | None = None) -> MeasurementSet:
+    """Parse the CSV ``text``; ``setups`` (name -> Setup) are the setups the ``setup`` column may
+    name; ``parameters`` (the solver's, name -> default) the specimen columns it may have."""
     rows = csv_rows(text, f"measurements {path}")
     if not rows:
         raise RsmInputError(f"measurements {path} are empty")
     header = [c.strip() for c in rows[0]]
+    parameters = parameters or {}
     seen = set()
     for name in header:
         if name in seen:
             raise RsmInputError(f"measurements {path}: column {name!r} is given twice")
         seen.add(name)
-        if name not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS:
-            raise RsmInputError(f"measurements {path}: unknown column {name!r} (expected "
-                                f"{', '.join(REQUIRED_COLUMNS)} and optionally {', '.join(OPTIONAL_COLUMNS)})")
+        if name not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS and name not in parameters:
+            close = difflib.get_close_matches(name, [*REQUIRED_COLUMNS, *OPTIONAL_COLUMNS, *parameters], n=1)
+            hint = (f"did you mean {close[0]!r}?" if close else f"expected {', '.join(REQUIRED_COLUMNS)} and "
+                    f"optionally {', '.join(OPTIONAL_COLUMNS)}" + (" or a solver parameter" if parameters else ""))
+            raise RsmInputError(f"measurements {path}: unknown column {name!r} ({hint})")
+    specimen = [c for c in header if c not in REQUIRED_COLUMNS + OPTIONAL_COLUMNS]
     missing = [c for c in REQUIRED_COLUMNS if c not in header]
     if missing:
         raise RsmInputError(f"measurements {path} lack the column {missing[0]!r}")
@@ -201,7 +221,12 @@ def parse_measurements(text: str, path: str = "<text>", setups: dict[str, Setup]
         for name in ("source", "group"):
             if cell[name] == "":
                 raise RsmInputError(f"{where}: {name} is missing")
-        out.append(Measurement(lineno, Condition(angle, pull, twist, setup), quantity, value, sd, n,
+        own = {}
+        for name in specimen:
+            if cell[name] != "":
+                own[name] = cell[name] if isinstance(parameters[name], str) else _number(cell[name], f"{where} {name}")
+        out.append(Measurement(lineno, Condition(angle, pull, twist, setup, tuple(sorted(own.items()))), quantity,
+                               value, sd, n,
                                cell["source"], cell["group"], cell.get("note", "")))
     used = {r.condition.setup for r in out} - {None}
     return MeasurementSet(str(path), tuple(out), tuple(setups[name] for name in sorted(used)))
@@ -211,18 +236,19 @@ def load_measurements(path: str | Path, setups_path: str | Path | None = None,
                       defaults: dict | None = None) -> MeasurementSet:
     """Read a measurement file. Its setups come from ``setups_path`` (default: the shipped
     ``rsm/data/bao2024/bao2024_setups.toml``), checked against the solver's ``defaults``
-    (default: ``solver.load_params()``), and are read only when the file names any."""
+    (default: ``solver.load_params()``), and are read only when the file names any; the defaults' names
+    are the specimen columns the file may have."""
     path = Path(path)
     text = read_text(path, "measurements")  # a folder, a missing file, not UTF-8: one line, as for every input
+    if defaults is None:
+        import dataclasses
+
+        from solver.params import load_params
+        defaults = dataclasses.asdict(load_params())
     setups = None
     if _names_setups(text, f"measurements {path}") or setups_path is not None:
-        if defaults is None:
-            import dataclasses
-
-            from solver.params import load_params
-            defaults = dataclasses.asdict(load_params())
         setups = read_setups(setups_path if setups_path is not None else default_setups_path(), defaults)
-    return parse_measurements(text, str(path), setups)
+    return parse_measurements(text, str(path), setups, defaults)
 
 
 def _names_setups(text: str, name: str) -> bool:

@@ -9,7 +9,7 @@ batch over at once lets a solver-backed predictor spread it over workers and reu
 
 The **evaluator** turns a model state (parameter overrides from the effects being fitted) into
 the predicted value of every measurement row: it adds each row's setup (which wins for what it
-names), expands angle-sweep quantities into their points, asks the predictor only for what it
+names) and the specimen's own parameters (the row's parameter columns, which win over both), expands angle-sweep quantities into their points, asks the predictor only for what it
 has not answered before in this process, and reduces the sweeps.
 """
 from __future__ import annotations
@@ -78,8 +78,10 @@ class Evaluator:
             else:
                 self._points.append([(c.angle_deg, c.pull_mm_s, c.twist_rad_s)])
 
-    def _params(self, overrides: Mapping, setup: str | None) -> tuple:
-        return _key({**self.base, **overrides, **self.setups.get(setup, {})})
+    def _params(self, overrides: Mapping, condition) -> tuple:
+        """A row's parameters: the base, the state's overrides, the row's setup, and the specimen's
+        own values (the row's parameter columns), each winning over the ones before."""
+        return _key({**self.base, **overrides, **self.setups.get(condition.setup, {}), **condition.parameters()})
 
     def predict(self, states: Sequence[Mapping]) -> np.ndarray:
         """``len(states) x len(rows)`` predicted values (NaN where the model gives none)."""
@@ -88,7 +90,7 @@ class Evaluator:
         for overrides in states:
             row_plan = []
             for row, points in zip(self.data.rows, self._points):
-                pkey = self._params(overrides, row.condition.setup)
+                pkey = self._params(overrides, row.condition)
                 keys = [(pkey, p) for p in points]
                 for k in keys:
                     if k not in self.cache and k not in needed:
@@ -121,7 +123,7 @@ class Evaluator:
         spec = QUANTITIES[row.quantity]
         if not spec.sweep:
             return None
-        pkey = self._params(overrides, row.condition.setup)
+        pkey = self._params(overrides, row.condition)
         return [self.cache[(pkey, point)].get(spec.of) for point in self._points[j]]
 
     def why(self, overrides: Mapping, j: int) -> str:
@@ -130,7 +132,7 @@ class Evaluator:
         row = self.data.rows[j]
         spec = QUANTITIES[row.quantity]
         quantity = spec.of if spec.sweep else row.quantity
-        pkey = self._params(overrides, row.condition.setup)
+        pkey = self._params(overrides, row.condition)
         for point in self._points[j]:
             answer = self.cache.get((pkey, point))
             if answer is None:

@@ -18,6 +18,7 @@ def residual_rows(data: MeasurementSet, noise, before: dict, after: dict, model)
     rows = []
     for i, r in enumerate(data.rows):
         rows.append({"line": r.line, "group": r.group, "setup": r.condition.setup, **r.condition.inputs(),
+                     "specimen": r.condition.parameters(),
                      "quantity": r.quantity, "measured": r.value, "sigma": float(noise.sigma[i]),
                      "weighting": noise.weighting[i], "before": _num(before["predicted"][i]),
                      "after": _num(after["predicted"][i]), "heldout_after": _num(after["heldout"][i])})

@@ -21,7 +21,9 @@ effect (solver/candidates), the bounded least-squares fit of its parameters and 
 (leave one group out) error; an effect is added when its drop in the weighted residual sum of
 squares exceeds the chi-square quantile at alpha over the number of candidates and its held-out
 error improves; repeated from the new model. Every solve goes through rsm.runs (--store), so a
-rerun, or a calibration resumed after an interruption, reuses every finished solve.
+rerun, or a calibration resumed after an interruption, reuses every finished solve. A data column
+named after a solver parameter (e.g. stalk_diameter_mm) is each row's specimen value: its solves
+take it over --params and the row's setup (an empty cell: not known for that row).
 
 The candidates are the parameter maps of solver/candidates and the physics effects of
 solver/effects (grip compliance, stalk eccentricity, fruit weight, layer area and rate, branch
@@ -145,6 +147,17 @@ def run(args) -> int:
     _check_conditions(data, ref)
     for s in data.setups:
         build_params(ref, [], base={**base, **s.as_dict()})
+    checked = set()
+    for row in data.rows:   # a specimen's own values, over its setup: the solver's check, one line naming the row
+        c = row.condition
+        if c.params and (c.setup, c.params) not in checked:
+            checked.add((c.setup, c.params))
+            setup = data.setup(c.setup).as_dict() if c.setup else {}
+            try:
+                build_params(ref, [], base={**base, **setup, **c.parameters()})
+            except RsmInputError as exc:
+                raise RsmInputError(f"measurements {data.path} line {row.line}: "
+                                    f"{str(exc).removeprefix('--param: ')}") from None
     candidates = _candidates(args.effects)
     used, _ = predictable(data, SolverPredictor.quantities)
     if not used.rows:
