@@ -7,9 +7,9 @@ named after one of the solver's parameters (``solver/params.toml``'s or an effec
 ``stalk_length_mm``) sets that parameter for its row: a study over the apple's properties as
 well as the motion (``DesignFile.parameters``; ``rsm run`` checks each row's set with the solver's
 loader). An input the design does not vary may be given once for every run instead of as a
-column (``rsm run --input twist_rad_s=0``). Any other column is an error, as is an empty design or an impossible value (checked with
-the solver's own ``INPUT_TYPE``, e.g. ``LoadCase``). Cell text is kept as written so the results CSV repeats the
-design exactly. The results have one column per output the solver declares (``OUTPUT_NAMES``).
+column (``rsm run --input twist_rad_s=0``). Any other column is an error, as is an empty design
+or an impossible value (checked with the solver's own ``INPUT_TYPE``, e.g. ``LoadCase``). Cell
+text is kept as written so the results CSV repeats the design exactly. The results have one column per output the solver declares (``OUTPUT_NAMES``).
 """
 from __future__ import annotations
 
