@@ -160,3 +160,20 @@ def test_rsm_optimise_says_why_there_is_no_plot_when_one_factor_is_free(tmp_path
                  "--plot-factors", "angle_deg,stalk_length_mm", "--plot", str(tmp_path / "p.png"), "-q"]) == 2
     assert capsys.readouterr().err.strip() == ("rsm optimise: error: --plot-factors: stalk_length_mm is held at 15 "
                                                "by its equal goal; plot two free factors (angle_deg, pull_mm_s)")
+
+
+def test_a_constraint_on_a_held_factor_becomes_one_on_the_free_ones():
+    """angle_deg + stalk_length_mm <= 60 with the stalk held at 20 mm is angle_deg <= 40."""
+    rng = np.random.default_rng(21)
+    models = {"force_N": quadratic(rng, "force_N"), "time_s": quadratic(rng, "time_s")}
+    goals = [GoalSpec("force_N", "minimize", -2.0, 2.0), GoalSpec("time_s", "maximize", -2.0, 2.0),
+             GoalSpec("stalk_length_mm", "equal", None, None, 20.0)]
+    problem = build_optimisation_problem(models, goals, constraints=["angle_deg + stalk_length_mm <= 60"])
+    result = optimise(problem)
+    assert all(s.factors["angle_deg"] <= 40 + 1e-6 for s in result.solutions)
+    ev = Evaluator(problem)
+    g = np.linspace(-1, 1, 301)
+    za, zp = np.meshgrid(g, g)
+    z = np.column_stack([za.ravel(), zp.ravel(), np.full(za.size, FACTORS[2].code(20.0))])
+    z = z[FACTORS[0].decode(z[:, 0]) <= 40]
+    assert result.best.overall >= float(ev.overall(z).max()) - 1e-6
