@@ -226,3 +226,15 @@ def test_the_columns_rsm_run_computed_are_told_by_the_tables_header():
     population = ["run", "angle_deg", "n_apples", "n_picked", "retention_rate", "time_s_mean"]
     assert computed_columns(population, outputs) == ("n_apples", "n_picked", "retention_rate", "time_s_mean")
     assert computed_columns(["x1", "x2", "force_N", "time_s", "day"], outputs) == ()
+
+
+def test_a_design_of_fewer_runs_than_ten_is_cross_validated_leave_one_out_by_default(tmp_path):
+    rng = np.random.default_rng(3)
+    x = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)], dtype=float)
+    df = pd.DataFrame(x, columns=["x1", "x2"])
+    df["y"] = 5 + x[:, 0] - 2 * x[:, 1] + rng.normal(0, 0.1, len(x))
+    out = tmp_path / "d.json"
+    rc = main(["diagnose", str(_write(tmp_path, df)), "--factors", "x1,x2", "--response", "y", "--base", "linear",
+               "--range", "x1=-1:1", "--range", "x2=-1:1", "--json", str(out)])
+    assert rc == 0
+    assert json.loads(out.read_text())["cv"] == {"folds": 9, "repeats": 2}

@@ -98,3 +98,19 @@ def test_comma_separated_responses_are_several_as_comma_separated_factors_are(rs
     res = rsm_cli("fit", data, "--factors", "angle_deg,pull_mm_s,twist_rad_s", "--response", "force_N,",
                   "--json", tmp_path / "f2.json", "-q")
     assert res.returncode == 2 and res.stderr.strip() == "rsm fit: error: --response has an empty name: 'force_N,'"
+
+
+def test_without_factors_the_fit_takes_them_from_the_datas_sidecar(rsm_cli, tmp_path):
+    import json
+
+    from rsm.factors import Factor, write_sidecar
+
+    data = _case(tmp_path, "table6", GOOD)
+    out = tmp_path / "fit.json"
+    res = rsm_cli("fit", data, "--response", "force_N", "--json", out, "-q")
+    assert res.returncode == 2 and res.stderr.strip() == (
+        "rsm fit: error: give --factors: " f"{data} has no factor sidecar table6.factors.json to take them from")
+    write_sidecar(data, [Factor("angle_deg", 0, 90), Factor("pull_mm_s", 0, 10), Factor("twist_rad_s", 0, 3.14)])
+    res = rsm_cli("fit", data, "--response", "force_N", "--json", out, "-q")
+    assert res.returncode == 0, res.stderr
+    assert [f["name"] for f in json.loads(out.read_text())["factors"]] == ["angle_deg", "pull_mm_s", "twist_rad_s"]

@@ -49,7 +49,8 @@ def add_data_options(parser, data: str, response: str, range_default: str) -> No
     """DATA.csv, ``--factors``, ``--response`` (repeatable) and ``--range`` of the commands that
     model a data file (fit, diagnose)."""
     parser.add_argument("data", help=data)
-    parser.add_argument("--factors", required=True, help="comma-separated factor columns, e.g. angle_deg,pull_mm_s")
+    parser.add_argument("--factors", help="comma-separated factor columns, e.g. angle_deg,pull_mm_s (default: the "
+                        "factors of DATA's NAME.factors.json sidecar, which rsm design writes and rsm run copies)")
     parser.add_argument("--response", action="append", required=True,
                         help=f"{response}; comma-separated names are several, as in --factors")
     parser.add_argument("--range", action="append", default=[], metavar="NAME=LOW:HIGH",
@@ -57,7 +58,16 @@ def add_data_options(parser, data: str, response: str, range_default: str) -> No
 
 
 def factor_names(args) -> list[str]:
-    """The ``--factors`` list: at least one name, none twice."""
+    """The ``--factors`` list: at least one name, none twice; without ``--factors``, the factors of
+    the data's sidecar (a design's NAME.factors.json, which rsm run copies beside its results)."""
+    if args.factors is None:
+        from ..factors import read_sidecar, sidecar_path
+
+        found = read_sidecar(args.data)
+        if not found:
+            raise RsmInputError(f"give --factors: {args.data} has no factor sidecar {sidecar_path(args.data).name} "
+                                "to take them from")
+        return [f.name for f in found]
     names = [n.strip() for n in args.factors.split(",")]
     if not any(names):
         raise RsmInputError("--factors needs at least one column name")

@@ -28,6 +28,9 @@ DESCRIPTION = (
     "(a transform's on the normalised Box-Cox scale; the errors printed are in the response's units).")
 
 
+DEFAULT_CV_FOLDS = 10
+
+
 def add_arguments(p):
     add_data_options(p, "CSV with factor, response and any other columns",
                      "response column (repeatable; the other responses are then excluded from the candidates)",
@@ -41,7 +44,8 @@ def add_arguments(p):
                    help="columns that are not candidates (repeatable)")
     p.add_argument("--alpha", type=float, default=0.05, help="family-wise level of the Holm-adjusted tests (0.05)")
     p.add_argument("--max-effects", type=int, default=2, help="at most this many effects added (2)")
-    p.add_argument("--cv-folds", type=int, default=10, help="folds of the cross-validation (10)")
+    p.add_argument("--cv-folds", type=int, default=None,
+                   help="folds of the cross-validation (default 10, or one per run when there are fewer)")
     p.add_argument("--cv-repeats", type=int, default=2, help="repeats of the cross-validation (2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the cross-validation splits (0)")
     p.add_argument("--goal", action="append", default=[], metavar="NAME=GOAL:LOW:HIGH",
@@ -75,7 +79,7 @@ def run(args) -> int:
         raise RsmInputError("--alpha must be between 0 and 1")
     if args.max_effects < 1:
         raise RsmInputError("--max-effects must be at least 1")
-    if args.cv_folds < 2 or args.cv_repeats < 1:
+    if (args.cv_folds is not None and args.cv_folds < 2) or args.cv_repeats < 1:
         raise RsmInputError("--cv-folds must be at least 2 and --cv-repeats at least 1")
     if args.cv_repeats > MAX_CV_REPEATS:
         raise RsmInputError(f"--cv-repeats {args.cv_repeats} is more than {MAX_CV_REPEATS}")
@@ -110,6 +114,8 @@ def run(args) -> int:
         if missing:
             raise RsmInputError(f"the fit file has no model for {', '.join(missing)} (it has {', '.join(models)})")
         factors = list(next(iter(models.values())).factors)
+    if args.cv_folds is None:   # the default: 10-fold, leave-one-out on a design of fewer runs
+        args.cv_folds = min(DEFAULT_CV_FOLDS, len(df))
     skip = set(names) | set(responses) | set(exclude) | ({args.order_column} if args.order_column else set())
     _check_data(df, factors, responses, args.cv_folds, None if models else args.base,
                 [c for c in df.columns if c not in skip])
