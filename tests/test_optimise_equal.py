@@ -177,3 +177,10 @@ def test_a_constraint_on_a_held_factor_becomes_one_on_the_free_ones():
     z = np.column_stack([za.ravel(), zp.ravel(), np.full(za.size, FACTORS[2].code(20.0))])
     z = z[FACTORS[0].decode(z[:, 0]) <= 40]
     assert result.best.overall >= float(ev.overall(z).max()) - 1e-6
+
+
+def test_a_factor_held_at_the_edge_of_its_range_is_not_flagged_as_on_a_bound():
+    problem = problem_for(8, 30.0)
+    best = optimise(problem).best
+    assert best.factors["stalk_length_mm"] == 30.0
+    assert not any(flag.startswith("stalk_length_mm") for flag in best.on_bound)

@@ -160,9 +160,13 @@ def describe(problem: OptimisationProblem, ev: Evaluator, z_coded, source: str =
                                                                              [b.high for b in problem.bounds], x))
     D, d = ev.desirability(z)
     names = problem.factor_names
+    held = problem.fixed_factors
     on_bound, outside_bounds, outside_fit = [], [], []
     for j, name in enumerate(names):
-        if abs(z[0, j] - box[j, 0]) <= BOUND_TOL_CODED:
+        if name in held:   # held by an equal goal: its value exactly as given, and never "on a bound"
+            if abs(x[0, j] - held[name]) <= 1e-12 * max(1.0, abs(held[name])):
+                x[0, j] = held[name]
+        elif abs(z[0, j] - box[j, 0]) <= BOUND_TOL_CODED:
             on_bound.append(f"{name}=low")
         elif abs(z[0, j] - box[j, 1]) <= BOUND_TOL_CODED:
             on_bound.append(f"{name}=high")
