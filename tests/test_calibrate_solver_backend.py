@@ -14,7 +14,7 @@ def test_predictions_are_the_solvers_and_a_second_predictor_on_the_store_reuses_
     try:
         first = SolverPredictor(store, solver=FAKE, fidelity="coarse")
         answers = first.predict(REQUESTS)
-        assert (first.solved, first.reused, first.campaigns) == (3, 0, 2)
+        assert (first.solved, first.reused, first.campaigns) == (3, 0, 1)   # one campaign per batch
         for (params, inputs), answer in zip(REQUESTS, answers):
             direct = simulate(LoadCase(*inputs), load_params(params), "coarse")
             assert answer["force_N"] == direct.force_N and answer["time_s"] == direct.time_s

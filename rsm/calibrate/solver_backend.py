@@ -1,8 +1,8 @@
 """The solver as a calibration predictor: every solve goes through ``rsm.runs``.
 
-A batch of point requests is grouped by parameter set; each group is one campaign
-(``rsm.runs.run_campaign``) over its distinct load cases, with the store keyed by the hash of
-inputs, full parameters, fidelity and solver version. A rerun, or a second calibration on the
+A batch of point requests is one campaign (``rsm.runs.run_campaign``), each request a row with
+its own parameter set, with the store keyed by the hash of inputs, full parameters, fidelity and
+solver version (requests that repeat a run share it). A rerun, or a second calibration on the
 same store, therefore reuses every finished solve, and an interrupted calibration resumes from
 the store. One executor (serial, local pool or Dask) serves every campaign of the calibration:
 a campaign shuts its executor down when it ends, so each gets a view whose normal shut-down
@@ -62,26 +62,32 @@ class SolverPredictor:
         self.solved = self.reused = self.campaigns = 0
 
     def predict(self, requests):
-        groups: dict[tuple, list[int]] = {}
-        for i, (params, _) in enumerate(requests):
-            groups.setdefault(tuple(sorted(params.items())), []).append(i)
-        answers = [None] * len(requests)
-        for pkey, idx in groups.items():
-            overrides, full = build_params(self.ref, [], base=dict(pkey))
-            inputs = tuple(dict(zip(INPUT_NAMES, map(float, requests[i][1]))) for i in idx)
-            design = DesignFile(Path("<calibrate>"), INPUT_NAMES, tuple(tuple(repr(v) for v in d.values()) for d in inputs),
-                                inputs)
-            config = CampaignConfig(solver=self.ref, params=full, overrides=overrides, fidelity=self.fidelity,
-                                    timeout_s=self.timeout_s)
-            if self._executor is None:
-                self._executor = self._factory()
-            summary = run_campaign(design, config, self.store, _KeptAlive(self._executor), self.progress)
-            self.campaigns += 1
-            self.solved += summary.solved
-            self.reused += summary.reused
-            for i, row in zip(idx, summary.rows):
-                answers[i] = self._quantities(row)
-        return answers
+        if not requests:
+            return []
+        # the whole batch is one campaign, each request a row with its own parameters: the
+        # workers stay busy across parameter sets (one campaign per set waited for its slowest run
+        # before the next began: a calibration's batches hold many sets of a few runs each)
+        loaded: dict[tuple, tuple[dict, dict]] = {}
+        row_params = []
+        for params, _ in requests:
+            pkey = tuple(sorted(params.items()))
+            if pkey not in loaded:
+                loaded[pkey] = build_params(self.ref, [], base=dict(pkey))
+            row_params.append(loaded[pkey])
+        inputs = tuple(dict(zip(INPUT_NAMES, map(float, point))) for _, point in requests)
+        design = DesignFile(Path("<calibrate>"), INPUT_NAMES, tuple(tuple(repr(v) for v in d.values()) for d in inputs),
+                            inputs)
+        overrides, full = row_params[0]
+        config = CampaignConfig(solver=self.ref, params=full, overrides=overrides, fidelity=self.fidelity,
+                                timeout_s=self.timeout_s)
+        if self._executor is None:
+            self._executor = self._factory()
+        summary = run_campaign(design, config, self.store, _KeptAlive(self._executor), self.progress,
+                               row_params=row_params)
+        self.campaigns += 1
+        self.solved += summary.solved
+        self.reused += summary.reused
+        return [self._quantities(row) for row in summary.rows]
 
     def close(self) -> None:
         """Shut the executor down (its solver hosts, or the Dask cluster)."""
