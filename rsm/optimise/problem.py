@@ -40,17 +40,6 @@ class GoalSpec:
             raise RsmInputError(f"goal {self.name}: a target goal needs a finite target value")
 
 
-@dataclass(frozen=True)
-class _EqualSpec:
-    """An equal goal once its factor is known: its tolerance band and value (build_optimisation_problem)."""
-
-    name: str
-    lower: float
-    upper: float
-    target: float
-    kind: str = "equal"
-
-
 def default_limits(goal: GoalSpec, models: dict, factors) -> tuple[float, float]:
     """Design-Expert's limits for a goal given without them: a response's observed range (its
     fitted runs' smallest and largest values), a factor's fitted range."""
@@ -242,13 +231,13 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
                                     f"use target (e.g. {g.name}=target:{g.target:g})")
             f = factors[names.index(g.name)]
             tol = EQUAL_TOLERANCE * (f.high - f.low)
-            by_name[g.name] = _EqualSpec(g.name, g.target - tol, g.target + tol, g.target)
+            by_name[g.name] = Goal(g.name, "equal", g.target - tol, g.target + tol, g.target, on_factor=True)
             continue
         if g.lower is None:
             g = GoalSpec(g.name, g.kind, *default_limits(g, models, factors), g.target)
             observed_limits.append(g.name)
         by_name[g.name] = g
-    equal = {n for n, g in by_name.items() if isinstance(g, _EqualSpec)}
+    equal = {n for n, g in by_name.items() if g.kind == "equal"}
     if not any(n in responses for n in by_name):
         raise RsmInputError(f"give a goal for at least one response ({', '.join(responses)}), "
                             f"e.g. --goal {responses[0]}=min:LOW:HIGH")
@@ -301,8 +290,8 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
         on_factor = name in names
         if name in by_name:
             g = by_name[name]
-            if name in equal:
-                built.append(Goal(name, "equal", g.lower, g.upper, g.target, on_factor=True))
+            if name in equal:   # already the goal itself, its band set from the factor's range
+                built.append(g)
                 continue
             r1, r2 = weights.get(name, (1.0, 1.0))
             if g.kind != "target" and r1 != r2:
