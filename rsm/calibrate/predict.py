@@ -9,8 +9,9 @@ batch over at once lets a solver-backed predictor spread it over workers and reu
 
 The **evaluator** turns a model state (parameter overrides from the effects being fitted) into
 the predicted value of every measurement row: it adds each row's setup (which wins for what it
-names) and the specimen's own parameters (the row's parameter columns, which win over both), expands angle-sweep quantities into their points, asks the predictor only for what it
-has not answered before in this process, and reduces the sweeps.
+names) and the specimen's own parameters (the row's parameter columns, which win over both),
+expands angle-sweep quantities into their points, asks the predictor only for what it has not
+answered before in this process, and reduces the sweeps.
 """
 from __future__ import annotations
 
