@@ -238,3 +238,15 @@ def test_a_design_of_fewer_runs_than_ten_is_cross_validated_leave_one_out_by_def
                "--range", "x1=-1:1", "--range", "x2=-1:1", "--json", str(out)])
     assert rc == 0
     assert json.loads(out.read_text())["cv"] == {"folds": 9, "repeats": 2}
+
+
+def test_a_design_too_small_even_for_leave_one_out_says_to_add_runs_not_folds(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    x = np.array([(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1)], dtype=float)
+    df = pd.DataFrame(x, columns=["x1", "x2"])
+    df["y"] = 5 + x[:, 0] - 2 * x[:, 1] + x[:, 0] ** 2 + rng.normal(0, 0.1, len(x))
+    rc = main(["diagnose", str(_write(tmp_path, df)), "--factors", "x1,x2", "--response", "y",
+               "--range", "x1=-1:1", "--range", "x2=-1:1"])
+    assert rc == 2
+    err = _err(capsys)
+    assert "leave-one-out cross-validation of the 9 runs keeps 8 in each training fold" in err and "add runs" in err

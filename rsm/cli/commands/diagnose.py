@@ -210,6 +210,9 @@ def _check_data(df, factors, responses, cv_folds, base, candidates) -> None:
     needed = (len(model_terms(len(factors), base)) + 1 if base is not None else 0) + MIN_TEST_DF
     smallest_training = n - -(-n // cv_folds)  # a fold holds at most ceil(n / folds) runs out
     if n >= needed and smallest_training < needed:  # (n < needed: build_diagnosis_problem's "too few runs" says it)
+        if cv_folds == n:   # leave-one-out already: more folds cannot help
+            raise RsmInputError(f"leave-one-out cross-validation of the {n} runs keeps {smallest_training} in each "
+                                f"training fold; testing a candidate needs {needed}: add runs (or a smaller --base)")
         raise RsmInputError(f"with --cv-folds {cv_folds} a training fold keeps {smallest_training} of the {n} runs; "
                             f"testing a candidate needs {needed} (use more folds or more runs)")
     for col in candidates:
