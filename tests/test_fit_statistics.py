@@ -122,6 +122,22 @@ def test_diagnostics_match_their_definitions():
     np.testing.assert_allclose(d.cooks_distance, r**2 * d.leverage / (p * (1 - d.leverage)), rtol=1e-10)
 
 
+def test_a_run_alone_at_its_point_has_leverage_one_and_no_leave_one_out_measures():
+    # A CCD with one centre run: that run alone fixes the intercept's curvature, h = 1 to round-off.
+    # Its studentised residual and Cook's distance are 0/0, which gave a Cook's distance of 1e12.
+    two = THREE[:2]
+    x = make_design("ccd", two, center=1).table[["a_mm", "b_s"]].to_numpy(float)
+    coded = np.column_stack([f.code(x[:, j]) for j, f in enumerate(two)])
+    y = model_matrix(coded, model_terms(2, "quadratic")) @ np.array([5.0, 1.0, -2.0, 0.5, 1.5, -0.7])
+    y = y + np.random.default_rng(3).normal(0, 0.3, len(x))
+    d = fit_response(x, y, two, model_terms(2, "quadratic")).diagnostics
+    centre = int(np.argmax(d.leverage))
+    assert d.leverage[centre] == pytest.approx(1.0, abs=1e-12)
+    for measure in (d.studentized, d.externally_studentized, d.cooks_distance, d.dffits):
+        assert np.isnan(measure[centre])
+        assert np.isfinite(np.delete(measure, centre)).all()
+
+
 def test_rsm_fit_warns_when_replicates_are_identical_and_only_then(tmp_path, capsys):
     import pandas as pd
 

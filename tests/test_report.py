@@ -552,4 +552,4 @@ def test_report_help_names_every_file_of_the_layout_it_reads_and_that_it_compare
     for path, pattern, _ in LAYOUT.values():
         assert path in text
         assert pattern is None or pattern in text
-    assert "a study of another design" in text and "--report-dir" in text
+    assert "a study over other factors" in text and "reported on its own" in text and "--paper" in text

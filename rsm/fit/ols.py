@@ -21,6 +21,8 @@ from .lack_of_fit import lack_of_fit
 from .model import FittedModel
 
 ALPHA = 0.05
+# A leverage this close to 1 is 1 (the run alone at its point): its leave-one-out measures are undefined.
+LEVERAGE_ONE_TOL = 1e-10
 
 
 @dataclass(frozen=True)
@@ -249,7 +251,7 @@ def fit_statistics(results, X: np.ndarray, y: np.ndarray, ss_block: float = 0.0,
     # A run with leverage 1 has no leave-one-out prediction (PRESS undefined); an exact fit has no
     # noise to compare the signal with (Adeq Precision undefined); a zero mean has no C.V.%.
     # Each is then NaN (null in the JSON), not a division by zero.
-    press = float(np.sum((results.resid / (1.0 - h)) ** 2)) if np.all(h < 1.0 - 1e-10) else nan
+    press = float(np.sum((results.resid / (1.0 - h)) ** 2)) if np.all(h < 1.0 - LEVERAGE_ONE_TOL) else nan
     mse = float(results.mse_resid)
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0 else nan
     adj = 1.0 - (ss_res / df_res) / (ss_tot / (n - 1 - df_block)) if ss_tot > 0 and df_res > 0 else nan
@@ -404,9 +406,14 @@ def fit_response(x_actual: np.ndarray, y: np.ndarray, factors: list[Factor], ter
     # measures are then undefined (NaN, null in the JSON), and statsmodels' warning says nothing more.
     with np.errstate(divide="ignore", invalid="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", SingularMatrixWarning)
-        diag = RunDiagnostics(y, results.fittedvalues, results.resid, infl.hat_matrix_diag,
-                              infl.resid_studentized_internal, infl.resid_studentized_external,
-                              infl.cooks_distance[0], infl.dffits[0])
+        leverage = np.asarray(infl.hat_matrix_diag, float)
+        # "leverage 1" in floating point is 1 to round-off (1 - 2e-16, say): its residual is round-off
+        # too, and dividing it by sqrt(1 - h) gave a Cook's distance of 1e12 on a CCD's lone centre run.
+        alone = leverage > 1.0 - LEVERAGE_ONE_TOL
+        undefined = lambda a: np.where(alone, np.nan, np.asarray(a, float))  # noqa: E731
+        diag = RunDiagnostics(y, results.fittedvalues, results.resid, leverage,
+                              undefined(infl.resid_studentized_internal), undefined(infl.resid_studentized_external),
+                              undefined(infl.cooks_distance[0]), undefined(infl.dffits[0]))
     model = FittedModel(response, tuple(factors), tuple(terms), params, cov, float(np.sqrt(results.mse_resid)), df_res)
     anova = tuple(anova_table(results, x_actual, y, list(terms), names,
                               None if blocks is None else np.array([levels.index(str(v)) for v in blocks])))

@@ -50,9 +50,10 @@ def _is_ours(path: Path, mark: str) -> bool:
 
 
 def write_report(study_dir: str | Path, html_path: str | Path, figures: bool = True, force: bool = False,
-                 progress=None) -> WrittenReport:
+                 progress=None, paper: str = "auto") -> WrittenReport:
     """Build the report of the study in ``study_dir`` and write ``html_path`` and its Markdown
-    twin (same name, ``.md``) atomically; ``figures=False`` writes the tables only.
+    twin (same name, ``.md``) atomically; ``figures=False`` writes the tables only; ``paper``
+    ("auto", "bao2024", "none") whether the study is set beside the paper (:mod:`rsm.report.scope`).
 
     An existing file is replaced only when an earlier ``rsm report`` wrote it, or with ``force``."""
     from ..io import ensure_writable, write_text_atomic
@@ -64,7 +65,7 @@ def write_report(study_dir: str | Path, html_path: str | Path, figures: bool = T
         ensure_writable(path)
         if path.exists() and not force and not _is_ours(path, mark):
             raise RsmInputError(f"{path} exists and was not written by rsm report; use --force to replace it")
-    report = build_report(load_study(study_dir), figures=figures, progress=progress)
+    report = build_report(load_study(study_dir), figures=figures, progress=progress, paper=paper)
     html = render_html(report)
     md = render_markdown(report)
     for path, text in ((html_path, html), (md_path, md)):

@@ -16,7 +16,11 @@ from . import bao2024
 from .blocks import Paragraph, Section
 from .context import ReportStudy
 from .load import Missing, Study
+from .scope import compares_paper, own_missing
 from .sections import registry
+
+# The title of a study reported on its own (not beside the paper: rsm.report.scope).
+OWN_TITLE = "Response-surface study report"
 
 
 @dataclass(frozen=True)
@@ -27,16 +31,22 @@ class Report:
     missing: tuple[Missing, ...]
     study_root: str
     warnings: tuple[str, ...] = field(default=())
+    paper: bool = True          # the study is set beside the paper's tables
+
 
     def section(self, key: str) -> Section | None:
         return next((s for s in self.sections if s.key == key), None)
 
 
-def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = True, progress=None) -> Report:
+def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = True, progress=None,
+                 paper: str = "auto") -> Report:
     """The whole report of ``study``; ``figures=False`` leaves out the drawn figures (tables only).
-    ``progress(title)`` (optional) is called as each section is done."""
+    ``progress(title)`` (optional) is called as each section is done. ``paper``: "bao2024" sets the
+    study beside the paper's tables, "none" reports it on its own, "auto" chooses by the study's
+    factors (:func:`rsm.report.scope.compares_paper`)."""
     now = now or _dt.datetime.now(_dt.timezone.utc)
-    ctx = ReportStudy(study, figures=figures, generated=now.strftime("%Y-%m-%d %H:%M UTC"))
+    ctx = ReportStudy(study, figures=figures, generated=now.strftime("%Y-%m-%d %H:%M UTC"),
+                      paper=compares_paper(study, paper))
     tick = progress or (lambda title: None)
     sections = []
     built_by = {}  # section key -> the module that built it: a key is an HTML anchor, so it is unique
@@ -56,5 +66,6 @@ def build_report(study: Study, now: _dt.datetime | None = None, figures: bool = 
     if ctx.warnings and sections:
         first = sections[0]
         sections[0] = Section(first.key, first.title, first.blocks + tuple(Paragraph(w, "missing") for w in ctx.warnings))
-    return Report(bao2024.TITLE, ctx.generated, tuple(sections), study.missing + tuple(ctx.broken),
-                  str(study.root.resolve()), tuple(ctx.warnings))
+    missing = study.missing if ctx.paper else own_missing(study)
+    return Report(bao2024.TITLE if ctx.paper else OWN_TITLE, ctx.generated, tuple(sections),
+                  missing + tuple(ctx.broken), str(study.root.resolve()), tuple(ctx.warnings), ctx.paper)

@@ -252,12 +252,17 @@ def extra_runs_table(study: Study) -> Table | None:
     if not rest:
         return None
     cols = [c for c in frame.columns if c != "run_key"]
+    return Table("Our runs not at a setting of Table 6", tuple(cols), runs_rows(frame, cols, rest), key="extra-runs")
+
+
+def runs_rows(frame: pd.DataFrame, cols: list[str], indices) -> tuple[tuple[Cell, ...], ...]:
+    """The rows ``indices`` of a design or results table as report cells, numbers as numbers."""
     rows = []
-    for i in rest:
+    for i in indices:
         row = frame.iloc[i]
         rows.append(tuple(num_cell(row[c]) if isinstance(row[c], (int, float, np.number)) else text_cell(row[c])
                           for c in cols))
-    return Table("Our runs not at a setting of Table 6", tuple(cols), tuple(rows), key="extra-runs")
+    return tuple(rows)
 
 
 # --------------------------------------------------------------------------- ANOVA / fit statistics
@@ -473,7 +478,7 @@ def table10_point_table(study: Study) -> Table | None:
         cells = [Cell(s.label)]
         for r in RESPONSES:
             m = models.get(r)
-            if m is None:
+            if m is None or not all(f.name in prow.index for f in m.factors):   # no model, or one over other factors
                 cells += [Cell("—", "num missing")] * 4
                 continue
             x = np.array([[float(prow[f.name]) for f in m.factors]])
@@ -606,17 +611,28 @@ def diagnosis_effects_table(blocks: list[tuple[str, object]]) -> Table | None:
                  key="diagnose-effects")
 
 
-def diagnosis_optimum_table(piece: JsonPiece | None) -> Table | None:
+def diagnosis_optimum_table(piece: JsonPiece | None, paper: bool = True) -> Table | None:
     """The optimum under the base and the corrected models (``rsm diagnose --goal``), next to
-    Table 10."""
+    Table 10 (with ``paper``; else the corrected one beside the base one)."""
     opt = piece.result.optimum if piece is not None else None
     if opt is None:
         return None
-    t10 = paper_table("table10_optimum.csv")
-    prow = t10.iloc[0] if t10 is not None else None
     base, corr = opt.base, opt.corrected
     names = list(base.get("factors") or {})
     responses = list(base.get("predicted") or {})
+    if not paper:
+        rows = []
+        for n in names + responses + ["desirability"]:
+            kind = "factors" if n in names else "predicted"
+            b, c = ((finite(base.get(n)), finite(corr.get(n))) if n == "desirability" else
+                    (finite((base.get(kind) or {}).get(n)), finite((corr.get(kind) or {}).get(n))))
+            rows.append((Cell("overall desirability D" if n == "desirability" else label(n)), num_cell(b), num_cell(c),
+                         diff_cell(c, b)))
+        return Table("Optimum with the base models and with the corrected models (rsm diagnose)",
+                     ("", "base models", "corrected models", "change"), tuple(rows), notes=opt.notes,
+                     key="diagnose-optimum")
+    t10 = paper_table("table10_optimum.csv")
+    prow = t10.iloc[0] if t10 is not None else None
     rows = []
     for n in names + responses:
         kind = "factors" if n in names else "predicted"

@@ -26,7 +26,20 @@ class ReportStudy:
     generated: str = ""            # "YYYY-MM-DD HH:MM UTC", when this report is built
     warnings: list[str] = field(default_factory=list)
     broken: list[Missing] = field(default_factory=list)   # files the sections found unusable (note_missing)
+    paper: bool = True             # set the study beside the paper's tables (rsm.report.scope decides)
     profile = bao2024              # the paper's names, labels, figure map and layout
+
+    def fit_sources(self) -> list:
+        """The fits the sections show (:class:`~rsm.report.compare.FitSource`): the refit of Table 6
+        and ours when the report compares with the paper, else ours only."""
+        from .compare import fit_sources
+        sources = fit_sources(self.files)
+        return sources if self.paper else [s for s in sources if s.piece is self.files.fit]
+
+    def title(self, own: str, paper_refs: str) -> str:
+        """A section's title: ``own``, and the paper's tables or figures it sets beside ours
+        (``paper_refs``, e.g. "Table 6") when the report compares with the paper."""
+        return f"{own} ({paper_refs})" if self.paper else own
 
     @property
     def root(self) -> Path:

@@ -6,11 +6,12 @@ import sys
 from pathlib import Path
 
 from ...errors import RsmInputError
+from ...report.scope import CHOICES
 from ..common import (ProgressBar, add_force_option, add_json_option, add_output_option, json_path, json_to_stdout,
                       provenance, say, write_json_output)
 
 NAME = "report"
-HELP = "write the study report (HTML with embedded figures, and Markdown) comparing the study with the paper"
+HELP = "write the study report (HTML with embedded figures, and Markdown), beside the paper where it applies"
 DESCRIPTION = (
     "Read a study folder laid out as make demo lays out the paper's study and write one HTML page that "
     "opens from disk without a server, with the paper's tables and figures next to ours, plus the same "
@@ -19,9 +20,11 @@ DESCRIPTION = (
     "reports/fit.json, reports/optimise.json, reports/diagnose.json, reports/run.json, "
     "reports/solver_validation.json, reports/paper_fit.json and reports/paper_optimise.json (the refit of "
     "Table 6 and its optimum), and for the calibrated and retention sections the demo's files "
-    "(scripts/demo.sh). Every table sets ours beside the paper's Tables 6-11, so on a study of another "
-    "design the differences compare different experiments: its own tables are those of rsm fit, optimise "
-    "and diagnose --report-dir. Missing or failed pieces are reported in the page, not as an error.")
+    "(scripts/demo.sh). A study over the paper's factors (angle_deg, pull_mm_s, twist_rad_s) is set beside "
+    "the paper's Tables 6-11; a study over other factors (a design over stalk_length_mm, say) is another "
+    "experiment and is reported on its own: its runs, ANOVA, equations, surfaces, optimum and diagnosis, "
+    "without the paper's columns (--paper chooses either way). Missing or failed pieces are reported in "
+    "the page, not as an error.")
 
 
 def add_arguments(p):
@@ -30,6 +33,10 @@ def add_arguments(p):
     add_json_option(p)
     add_force_option(p, "an existing output that an earlier rsm report did not write")
     p.add_argument("--no-figures", action="store_true", help="tables only (much faster)")
+    p.add_argument("--paper", choices=CHOICES, default="auto",
+                   help="set the study beside the paper's tables (bao2024) or report it on its own (none); auto "
+                        "(default): beside the paper when the study's factors are the paper's angle_deg, pull_mm_s "
+                        "and twist_rad_s")
 
 
 def files(args):
@@ -53,10 +60,11 @@ def run(args) -> int:
     json_path(args)
     with ProgressBar("rsm report", "section", len(registry()), leave=False) as bar:
         written = write_report(study, out, figures=not args.no_figures, force=args.force,
-                               progress=lambda title: bar.update(1))
+                               progress=lambda title: bar.update(1), paper=args.paper)
     rep = written.report
     summary = {
         "html": str(written.html_path), "markdown": str(written.markdown_path),
+        "paper": "bao2024" if rep.paper else "none",
         "sections": [s.key for s in rep.sections], "figures": written.n_figures, "tables": written.n_tables,
         "missing": [{"piece": m.piece, "path": m.path, "reason": m.reason} for m in rep.missing],
         "warnings": list(rep.warnings),

@@ -109,3 +109,9 @@ def frame(study, name: str, what: str) -> tuple[pd.DataFrame | None, list[Paragr
     if unusable:
         return None, _broken(study, name, what, unusable)
     return table, (_broken(study, name, what, partial) if partial else [])
+
+
+def any_present(study, names) -> bool:
+    """Whether the study folder has any of the files ``names`` of FILES (a section of the demo's
+    further studies is left out of an own study's report that has none of them)."""
+    return any((study.root / FILES[name][0]).exists() for name in names)

@@ -1,7 +1,7 @@
 """ANOVA and fit statistics of both fits next to the paper's Tables 7 and 8."""
 from __future__ import annotations
 
-from .. import compare
+from .. import compare, own
 from ..blocks import Section
 from ..context import ReportStudy
 
@@ -11,6 +11,17 @@ ORDER = 30
 def build(study: ReportStudy) -> Section:
     files = study.files
     blocks: list = []
+    if not study.paper:
+        blocks += study.missing("fit", "the fit of our runs")
+        sources = study.fit_sources()
+        for r in own.responses_of(sources):
+            for src in sources:
+                if src.response(r) is not None:
+                    for fn in (own.anova_table, own.fit_statistics_table):
+                        t = study.safe(fn, src, r, what=f"ANOVA {r}")
+                        if t is not None:
+                            blocks.append(t)
+        return Section("anova", "ANOVA and fit statistics", tuple(blocks))
     blocks += study.missing("paper_fit", "the refit of the paper's Table 6")
     blocks += study.missing("fit", "the fit of our runs")
     for r in compare.responses_of(files):
@@ -19,4 +30,4 @@ def build(study: ReportStudy) -> Section:
                   study.safe(compare.fit_statistics_table, files, r, what=f"fit statistics {r}")):
             if t is not None:
                 blocks.append(t)
-    return Section("anova", "ANOVA and fit statistics (Tables 7 and 8)", tuple(blocks))
+    return Section("anova", study.title("ANOVA and fit statistics", "Tables 7 and 8"), tuple(blocks))

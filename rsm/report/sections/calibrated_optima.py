@@ -10,7 +10,7 @@ from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
 from ...format import finite, number, rel_diff
 from ..table import num_cell
-from ._demo_files import frame, json_piece
+from ._demo_files import any_present, frame, json_piece
 
 ORDER = 94
 CHUCK_TOLERANCE = 0.10   # a held-out 60° prediction within 10% of the chuck test counts as reproducing it (issue 13)
@@ -199,7 +199,9 @@ def words(study: ReportStudy) -> list[Paragraph]:
     return out
 
 
-def build(study: ReportStudy) -> Section:
+def build(study: ReportStudy) -> Section | None:
+    if not study.paper and not any_present(study, ("calibrated_optimise", "calibrated_optimise_printed")):
+        return None
     blocks: list = []
     blocks += study.missing("optimise", "the optimisation of our uncalibrated fit")
     found = []

@@ -10,7 +10,7 @@ from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
 from ...format import finite, number, rel_diff
 from ..table import num_cell
-from ._demo_files import frame, json_piece
+from ._demo_files import any_present, frame, json_piece
 
 ORDER = 92
 
@@ -116,7 +116,9 @@ def diagnosis_paragraph(piece) -> Paragraph | None:
                      + "; ".join(parts) + ".")
 
 
-def build(study: ReportStudy) -> Section:
+def build(study: ReportStudy) -> Section | None:
+    if not study.paper and not any_present(study, ("calibrate", "calibrated_results", "calibrated_diagnose")):
+        return None
     blocks: list = []
     cal, missing = json_piece(study, "calibrate", "the calibration")
     blocks += missing

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...format import finite, number
-from .. import compare, plots
+from .. import compare, own, plots
 from ..bao2024 import FACTORS, RESPONSES, label, paper_table
 from ..blocks import Cell, Figure, Section, Table
 from ..context import ReportStudy
@@ -38,6 +38,12 @@ def build(study: ReportStudy) -> Section:
     blocks: list = []
     blocks += study.missing("design", "the design")
     blocks += study.missing("results", "our solver's results")
+    if not study.paper:
+        t = study.safe(own.runs_table, files, study.rel, what="runs table")
+        if t is not None:
+            blocks.append(t)
+        blocks += _campaign(study)
+        return Section("design", study.title("Design and responses", "Table 6"), tuple(blocks))
     got = study.design_comparison
     if got is not None:
         blocks.append(got[0])
@@ -49,8 +55,14 @@ def build(study: ReportStudy) -> Section:
     extra = study.safe(compare.extra_runs_table, files, what="extra runs")
     if extra is not None:
         blocks.append(extra)
-    if files.run is not None:
-        rows = files.run.result.to_frame().to_dict("records")
-        blocks.append(Table(f"Campaign summary ({study.rel(files.run.path)})", ("field", "value"),
-                            tuple((Cell(r["field"]), text_cell(number(r["value"]))) for r in rows), key="run-summary"))
-    return Section("design", "Design and responses (Table 6)", tuple(blocks))
+    blocks += _campaign(study)
+    return Section("design", study.title("Design and responses", "Table 6"), tuple(blocks))
+
+
+def _campaign(study: ReportStudy) -> list:
+    run = study.files.run
+    if run is None:
+        return []
+    rows = run.result.to_frame().to_dict("records")
+    return [Table(f"Campaign summary ({study.rel(run.path)})", ("field", "value"),
+                  tuple((Cell(r["field"]), text_cell(number(r["value"]))) for r in rows), key="run-summary")]

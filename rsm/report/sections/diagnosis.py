@@ -22,7 +22,7 @@ def build(study: ReportStudy) -> Section:
             t = study.safe(fn, parts, what="diagnosis")
             if t is not None:
                 blocks.append(t)
-        t = study.safe(compare.diagnosis_optimum_table, d, what="diagnosis optimum")
+        t = study.safe(compare.diagnosis_optimum_table, d, study.paper, what="diagnosis optimum")
         if t is not None:
             blocks.append(t)
         for lbl, diag in parts:

@@ -8,7 +8,7 @@ from ...format import finite, number
 from .. import plots
 from ..bao2024 import label
 from ..blocks import Figure, Paragraph, Section
-from ..compare import FitSource, fit_sources
+from ..compare import FitSource
 from ..context import ReportStudy
 
 ORDER = 50
@@ -42,10 +42,11 @@ def _box_cox_curve(study: ReportStudy, src: FitSource, response: str):
 
 def build(study: ReportStudy) -> Section:
     blocks: list = []
-    sources = fit_sources(study.files)
+    sources = study.fit_sources()
     if not sources:
         blocks += study.missing("fit", "the fit of our runs")
-        blocks += study.missing("paper_fit", "the refit of Table 6")
+        if study.paper:
+            blocks += study.missing("paper_fit", "the refit of Table 6")
     for src in sources:
         for r in src.responses:
             resp = src.response(r)

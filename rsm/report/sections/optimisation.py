@@ -45,7 +45,7 @@ def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | Non
         ds.append(g.desirability(y))
     D = dfun.overall(np.stack(ds, axis=-1), [g.importance for g in goals], [g.counted for g in goals])
     marks = [(best[fx], best[fy], "best solution")]
-    t10 = paper_table("table10_optimum.csv")
+    t10 = paper_table("table10_optimum.csv") if study.paper else None
     if t10 is not None and fx in t10.columns and fy in t10.columns:
         marks.append((float(t10.iloc[0][fx]), float(t10.iloc[0][fy]), f"Table 10's {label(fx)} and {label(fy)}"))
     others = ", ".join(f"{label(n)} = {number(best[n])}" for n in names if n not in (fx, fy))
@@ -56,13 +56,15 @@ def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | Non
 def build(study: ReportStudy) -> Section:
     files = study.files
     blocks: list = []
-    blocks += study.missing("paper_optimise", "the optimisation of the refit of Table 6")
+    if study.paper:
+        blocks += study.missing("paper_optimise", "the optimisation of the refit of Table 6")
     blocks += study.missing("optimise", "the optimisation of our fit")
     for fn, what in ((compare.optimum_table, "optimum"), (compare.table10_point_table, "Table 10 point")):
-        t = study.safe(fn, files, what=what)
+        t = study.safe(fn, files, what=what) if study.paper else None
         if t is not None:
             blocks.append(t)
-    for lbl, piece in ((PAPER_FIT_LABEL, files.paper_optimise), (OUR_FIT_LABEL, files.optimise)):
+    optimisations = ((PAPER_FIT_LABEL, files.paper_optimise), (OUR_FIT_LABEL, files.optimise))
+    for lbl, piece in optimisations if study.paper else optimisations[1:]:
         t = study.safe(compare.solutions_table, piece, lbl, what=f"solutions {lbl}")
         if t is not None:
             blocks.append(t)
@@ -79,4 +81,4 @@ def build(study: ReportStudy) -> Section:
             else:
                 blocks.append(Paragraph(f"The optimisation ({lbl}) names no D contour PNG and none could be "
                                         "computed.", "missing"))
-    return Section("optimisation", "Desirability optimisation (Tables 9 and 10)", tuple(blocks))
+    return Section("optimisation", study.title("Desirability optimisation", "Tables 9 and 10"), tuple(blocks))

@@ -11,6 +11,7 @@ from ... import __version__ as RSM_VERSION
 from .. import compare
 from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
+from ..scope import NOT_ASKED_OF_OWN_STUDY
 
 ORDER = 100
 
@@ -46,6 +47,8 @@ def build(study: ReportStudy) -> Section:
     rows = []
     for name in ("validation", "run", "paper_fit", "fit", "paper_optimise", "optimise", "diagnose"):
         piece = getattr(files, name)
+        if piece is None and not study.paper and name in NOT_ASKED_OF_OWN_STUDY:
+            continue
         if piece is None:
             rows.append((Cell(name), Cell("—", "missing"), Cell("missing", "missing"), Cell("")))
             continue

@@ -14,7 +14,7 @@ from ..blocks import Cell, Paragraph, Section, Table
 from ..context import ReportStudy
 from ...format import finite, number, p_value as fmt_p
 from ..table import num_cell
-from ._demo_files import frame, json_piece
+from ._demo_files import FILES, any_present, frame, json_piece
 
 ORDER = 96
 VARIETY = "Red Fuji"    # the population is Red Fuji's (Tables 1-3); Table 11's Mingyue rows are another variety
@@ -251,7 +251,9 @@ def _region_text(design: dict) -> str:
     return ranges + (f" with {'; '.join(f'`{c}`' for c in cons)}" if cons else "")
 
 
-def build(study: ReportStudy) -> Section:
+def build(study: ReportStudy) -> Section | None:
+    if not study.paper and not any_present(study, [n for n in FILES if n.startswith("retention")]):
+        return None
     blocks: list = []
     run, miss = json_piece(study, "retention_run", "the retention campaign's summary")
     design, _ = json_piece(study, "retention_design", "")

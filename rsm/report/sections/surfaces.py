@@ -9,7 +9,6 @@ from ...format import number
 from .. import compare, plots
 from ..bao2024 import PAPER_FIGURES, PAPER_FIGURES_AT_OPTIMUM, label, paper_table
 from ..blocks import Figure, Section
-from ..compare import fit_sources
 from ..context import ReportStudy
 from ..load import JsonPiece
 
@@ -44,14 +43,23 @@ def _best_point(piece: JsonPiece | None, names: list[str]) -> dict[str, float] |
     return pt if all(v is not None for v in pt.values()) else None
 
 
+def _others_text(names: list[str], where: str) -> str:
+    """'the third factor at its centre' (three factors), 'the other factors at ...' (more), '' (two)."""
+    if len(names) <= 2:
+        return ""
+    return f"the third factor at {where}" if len(names) == 3 else f"the other factors at {where}"
+
+
 def build(study: ReportStudy) -> Section:
     files = study.files
     blocks: list = []
-    sources = fit_sources(files)
+    sources = study.fit_sources()
     if not sources:
         blocks += study.missing("fit", "the fit of our runs")
-        blocks += study.missing("paper_fit", "the refit of Table 6")
-    t10 = paper_table("table10_optimum.csv")
+        if study.paper:
+            blocks += study.missing("paper_fit", "the refit of Table 6")
+    figure_names = PAPER_FIGURES if study.paper else {}
+    t10 = paper_table("table10_optimum.csv") if study.paper else None
     for src in sources if study.figures else []:
         models = src.fit.models
         opt_piece = files.paper_optimise if src.piece is files.paper_fit else files.optimise
@@ -59,25 +67,30 @@ def build(study: ReportStudy) -> Section:
             names = model.factor_names
             pairs = list(combinations(names, 2))
             centre = {f.name: f.centre for f in model.factors}
-            png = study.safe(_surface_png, model, pairs, centre, PAPER_FIGURES,
-                             f"{label(r)} — {src.label}; the third factor at its centre", what=f"surfaces {r}")
+            others = _others_text(names, "its centre" if len(names) == 3 else "their centres")
+            png = study.safe(_surface_png, model, pairs, centre, figure_names,
+                             f"{label(r)} — {src.label}" + (f"; {others}" if others else ""), what=f"surfaces {r}")
             if png:
-                blocks.append(Figure(f"surf-{src.label}-{r}",
-                                     f"Response surfaces and contours of {label(r)} ({src.label}), the third factor "
-                                     "at the centre of its range (the paper's text says only that it is 'not in "
-                                     "effect').", png))
+                caption = f"Response surfaces and contours of {label(r)} ({src.label})"
+                if others:
+                    caption += ", " + _others_text(names, "the centre of its range" if len(names) == 3
+                                                   else "the centres of their ranges")
+                if study.paper:
+                    caption += " (the paper's text says only that it is 'not in effect')"
+                blocks.append(Figure(f"surf-{src.label}-{r}", caption + ".", png))
             opt = _best_point(opt_piece, names)
             where = "the best desirability solution"
             if opt is None and t10 is not None and all(n in t10.columns for n in names):
                 opt = {n: float(t10.iloc[0][n]) for n in names}
                 where = "Table 10's point (no optimisation of this fit)"
-            at_opt = [p for p in pairs if (r,) + p in PAPER_FIGURES_AT_OPTIMUM]
+            at_opt = ([p for p in pairs if (r,) + p in PAPER_FIGURES_AT_OPTIMUM] if study.paper
+                      else pairs if len(names) > 2 else [])
             if opt is not None and at_opt:
-                png = study.safe(_surface_png, model, at_opt, opt, PAPER_FIGURES_AT_OPTIMUM,
-                                 f"{label(r)} — {src.label}; the third factor at {where}",
-                                 what=f"surfaces at optimum {r}")
+                others = _others_text(names, where)
+                png = study.safe(_surface_png, model, at_opt, opt, PAPER_FIGURES_AT_OPTIMUM if study.paper else {},
+                                 f"{label(r)} — {src.label}; {others}", what=f"surfaces at optimum {r}")
                 if png:
                     blocks.append(Figure(f"surf-opt-{src.label}-{r}",
-                                         f"{label(r)} ({src.label}) with the third factor at {where}, "
-                                         "as in the paper's Figures 33–34.", png))
-    return Section("surfaces", "Response surfaces (Figures 29–34)", tuple(blocks))
+                                         f"{label(r)} ({src.label}) with {others}"
+                                         + (", as in the paper's Figures 33–34." if study.paper else "."), png))
+    return Section("surfaces", study.title("Response surfaces", "Figures 29–34"), tuple(blocks))

@@ -13,7 +13,9 @@ from ..table import text_cell
 ORDER = 80
 
 
-def build(study: ReportStudy) -> Section:
+def build(study: ReportStudy) -> Section | None:
+    if not study.paper and study.files.validation is None:   # an own study is not asked for one
+        return None
     blocks: list = []
     blocks += study.missing("validation", "the solver validation")
     piece = study.files.validation
