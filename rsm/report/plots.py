@@ -135,18 +135,24 @@ def response_surfaces(predict, grid_axes: list[tuple[str, str, np.ndarray, np.nd
     ``grid_axes[k] = (x_label, y_label, xs, ys)``; ``predict(k, XX, YY)`` returns the response on
     that grid. ``points[k]`` (optional) marks design points on the contour map."""
     k = len(grid_axes)
-    fig = Figure(figsize=(5.0 * k, 9.0))
+    # At most three pairs side by side (four factors have six pairs: a row of six was too small to
+    # read); more wrap into further surface-over-contour rows.
+    cols = min(k, 3)
+    bands = -(-k // cols)
+    fig = Figure(figsize=(5.0 * cols, 9.0 * bands))
     for i, (xl, yl, xs, ys) in enumerate(grid_axes):
         XX, YY = np.meshgrid(xs, ys)
         ZZ = predict(i, XX, YY)
-        ax3 = fig.add_subplot(2, k, i + 1, projection="3d")
+        band, col = divmod(i, cols)
+        top = 2 * band * cols + col + 1       # subplot index of this pair's surface; its contour is below it
+        ax3 = fig.add_subplot(2 * bands, cols, top, projection="3d")
         ax3.plot_surface(XX, YY, ZZ, cmap=CMAP, edgecolor="black", linewidth=0.15, rstride=2, cstride=2, alpha=0.95)
         ax3.set_xlabel(xl, fontsize=8)
         ax3.set_ylabel(yl, fontsize=8)
         ax3.set_zlabel(response_label, fontsize=8)
         ax3.tick_params(labelsize=7)
         ax3.set_title(titles[i], fontsize=9)
-        ax = fig.add_subplot(2, k, k + i + 1)
+        ax = fig.add_subplot(2 * bands, cols, top + cols)
         cf = ax.contourf(XX, YY, ZZ, levels=12, cmap=CMAP)
         cs = ax.contour(XX, YY, ZZ, levels=cf.levels, colors="black", linewidths=0.6)
         _legible(ax.clabel(cs, fmt="%.3g", fontsize=8))
@@ -157,7 +163,8 @@ def response_surfaces(predict, grid_axes: list[tuple[str, str, np.ndarray, np.nd
         ax.set_ylabel(yl)
         fig.colorbar(cf, ax=ax, label=response_label)
     fig.suptitle(suptitle)
-    fig.tight_layout()
+    # a taller figure leaves the title less of its height: keep the top band's titles clear of it
+    fig.tight_layout(rect=None if bands == 1 else (0, 0, 1, 1 - 0.35 / fig.get_figheight()))
     return to_png(fig, dpi=85)
 
 
