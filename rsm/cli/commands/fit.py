@@ -31,6 +31,12 @@ def add_arguments(p):
                         "first-order model, the ridge-analysis path with second-order terms")
     p.add_argument("--steps", type=int, default=10, help="points along --path after the centre (10)")
     p.add_argument("--step-size", type=float, default=0.5, help="coded distance between --path points (0.5)")
+    p.add_argument("--path-design", metavar="CSV",
+                   help="write the --path points after the centre as a design CSV for rsm run (the next runs of "
+                        "sequential experimentation), with the fitted factor ranges as its sidecar; an existing "
+                        "file is replaced only with --force")
+    p.add_argument("--path-response", metavar="NAME",
+                   help="the response whose path --path-design writes (needed when several are fitted)")
     p.add_argument("--compare", choices=["bao2024"], help="also write a comparison with a paper's printed tables")
     add_json_option(p, "the machine-readable fit (read by rsm optimise)")
     add_report_dir_option(p, "Markdown and CSV tables")
@@ -41,8 +47,11 @@ def add_arguments(p):
 
 
 def files(args):
-    """Inputs and outputs, for ``check_distinct_files``."""
-    return {"DATA": args.data}, {"--json": args.json}
+    """Inputs and outputs, for ``check_distinct_files``: a path design keeps its sidecar beside it."""
+    from ...factors import sidecar_path
+    design = args.path_design
+    return {"DATA": args.data}, {"--json": args.json, "--path-design": design,
+                                 "the sidecar of --path-design": sidecar_path(design) if design else None}
 
 
 def run(args) -> int:
@@ -55,6 +64,7 @@ def run(args) -> int:
     json_path(args)
     if args.report_dir:
         ensure_writable(f"{args.report_dir}/{args.name}.md")
+    _check_path_design_options(args)
     names = factor_names(args)
     args.response = response_names(args)
     if not 0 < args.alpha_out < 1:
@@ -76,6 +86,10 @@ def run(args) -> int:
                         block_column=args.block, logit_trials=logit)
     if args.path is not None:
         result.add_path("descent" if args.path == "descent" else "ascent", args.steps, args.step_size)
+    design = None
+    if args.path_design:
+        from ...fit.path_design import path_design, path_response
+        design = path_design(result, path_response(result, args.path_response))
     # notes are said once the fit stands, so that an error stays the only line on stderr
     for name in logit:
         print(f"rsm fit: {name} is a share of {TRIALS_COLUMN}: fitting its empirical logit "
@@ -104,6 +118,10 @@ def run(args) -> int:
         if comparison is not None:
             from ...fit.paper import write_comparison
             write_comparison(comparison, args.report_dir, f"{args.name}_vs_{args.compare}")
+    if design is not None:
+        design.write(args.path_design)
+        result.extra["path_design"] = {"path": str(args.path_design), "response": design.info["response"],
+                                       "direction": design.info["direction"], "runs": len(design.table)}
     if args.json:
         data = result.to_dict()
         if comparison is not None:
@@ -112,7 +130,44 @@ def run(args) -> int:
     if not args.quiet and not json_to_stdout(args):
         from ...fit.tables import markdown_report
         print(markdown_report(result, f"Fit of {args.data}"))
+    if design is not None:
+        _say_path_design(args, design)
     return 0
+
+
+def _check_path_design_options(args) -> None:
+    """--path-design needs --path; --path-response needs --path-design; the file (and its sidecar)
+    is replaced only with --force, as rsm design replaces a design."""
+    from ...factors import sidecar_path
+    from ..common import check_overwrite
+
+    if args.path_response is not None and not args.path_design:
+        raise RsmInputError("--path-response chooses the path --path-design writes; give --path-design CSV")
+    if not args.path_design:
+        return
+    if args.path is None:
+        raise RsmInputError("--path-design writes the points of --path; give --path ascent or descent")
+    if not str(args.path_design).lower().endswith(".csv"):
+        raise RsmInputError(f"--path-design {args.path_design} must end in .csv")
+    check_overwrite(args.path_design, args.force)
+    check_overwrite(sidecar_path(args.path_design), args.force)
+
+
+def _say_path_design(args, design) -> None:
+    info, out = design.info, sys.stderr if json_to_stdout(args) else sys.stdout
+    d = info["distances_coded"]
+    line = (f"wrote {args.path_design} ({len(design.table)} runs along the path of steepest {info['direction']} of "
+            f"{info['response']}, coded distances {d[0]:g} to {d[-1]:g} from the centre)")
+    beyond = design.beyond_ranges()
+    if beyond:   # the point of the path: it leaves the region the model was fitted on
+        ranges = {f.name: f for f in design.factors}
+        parts = []
+        for k, (lo, hi) in beyond.items():
+            f = ranges[k]
+            side = f"up to {hi:.4g}" if hi > f.high else f"down to {lo:.4g}"
+            parts.append(f"{k} {side} (fitted {f.low:g} to {f.high:g})")
+        line += "; it leaves the fitted ranges, where the model is an extrapolation: " + ", ".join(parts)
+    print(line, file=out)
 
 
 def _run_label(value, index) -> int | str:
