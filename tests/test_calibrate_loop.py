@@ -313,6 +313,19 @@ def test_the_report_counts_the_rows_the_model_gives_no_value_for_beside_the_erro
     assert f"no value: {lost} -> {lost}, held out {lost} -> {lost}" in row
 
 
+def test_the_report_says_the_noise_model_in_words_not_as_a_record():
+    from rsm.calibrate.report import markdown, noise_text
+    assert noise_text({"relative_noise": 0.068, "source": "replicates (4 dof)", "weighting": {"sd": 2, "relative": 12}}) \
+        == ("2 rows weighted by their own sd (standard error sd / sqrt(n)); 12 rows without an sd weighted by a "
+            "relative noise of 6.8% of the value (standard error that / sqrt(n); estimated from replicates (4 dof)).")
+    assert noise_text({"relative_noise": None, "source": "unused", "weighting": {"sd": 1, "relative": 0}}) \
+        == "1 row weighted by its own sd (standard error sd / sqrt(n))."
+    data, predictor, _ = _vanishing_case()
+    result = calibrate(data, predictor, (), base={"vanish": 0.5}, settings=Settings(relative_noise=0.02))
+    line = next(x for x in markdown(result.to_json()).splitlines() if x.startswith("Noise:"))
+    assert "{" not in line and "relative noise of 2% of the value" in line and "as given" in line
+
+
 def test_a_sweep_row_without_a_value_is_explained_by_the_first_angle_whose_run_has_none():
     from rsm.calibrate.predict import Evaluator, PointwisePredictor
     from rsm.calibrate.quantities import SWEEP_ANGLES_DEG

@@ -19,13 +19,33 @@ def _carried_by(drops, shown: int = 3) -> str:
     return ", ".join(parts) + (f" (+{len(drops) - shown} more)" if len(drops) > shown else "")
 
 
+def noise_text(noise: dict) -> str:
+    """The noise model in words: which rows are weighted by their own sd and which by the relative
+    noise, and where that came from (``result["noise"]``: relative_noise, source, weighting counts)."""
+    counts = noise.get("weighting") or {}
+    n_sd, n_rel = int(counts.get("sd", 0)), int(counts.get("relative", 0))
+    parts = []
+    if n_sd:
+        parts.append(f"{n_sd} row{'s' if n_sd != 1 else ''} weighted by {'their' if n_sd != 1 else 'its'} own sd "
+                     "(standard error sd / sqrt(n))")
+    if n_rel:
+        rel, source = noise.get("relative_noise"), str(noise.get("source", ""))
+        origin = ("as given" if source == "given" else
+                  f"estimated from {source}" if source.startswith("replicates")
+                  else source)
+        parts.append(f"{n_rel} row{'s' if n_rel != 1 else ''} without an sd weighted by a relative noise of "
+                     f"{100 * rel:.3g}% of the value (standard error that / sqrt(n); {origin})"
+                     if isinstance(rel, (int, float)) else f"{n_rel} rows weighted relatively")
+    return ("; ".join(parts) + ".") if parts else "no rows."
+
+
 def markdown(result: dict, title: str = "Calibration") -> str:
     """The page for ``result`` (the JSON of ``CalibrationResult.to_json()`` plus provenance)."""
     lines = [f"# {title}", ""]
     if result.get("data"):
         lines += [f"Data: `{result['data']}`. Model: {result.get('model', 'as given')}.", ""]
     lines += [f"Rule: {result['rule']['text']} (alpha = {result['rule']['alpha']}).", "",
-              f"Noise: {result['noise']}.", "", "## Effects added", ""]
+              f"Noise: {noise_text(result.get('noise') or {})}", "", "## Effects added", ""]
     if result["effects_added"]:
         lines += ["| effect | parameters | 95% interval | held-out RMSE before | after | chi-square drop | threshold "
                   "| carried by (line: share of the drop) |",
