@@ -114,8 +114,9 @@ def main(argv=None) -> int:
         lines.append(f"| {q} | {a.get('n', 0)} (+{a.get('missing', 0)} unanswered) | {_pct(b.get('rms_rel'))} | "
                      f"{_pct(a.get('rms_rel'))} | {100 * target:.0f}% {'met' if met else 'missed'} |")
     lines += ["", "Effects added on the training set: "
-              + (", ".join(f"{a['effect']} {a['parameters']}" for a in res.effects_added) or "none")
-              + f"; ambiguous: {list(res.ambiguous) or 'none'}.", "",
+              + (", ".join(f"{a['effect']} (" + ", ".join(f"{k} = {v:.4g}" for k, v in a["parameters"].items()) + ")"
+                           for a in res.effects_added) or "none")
+              + f"; ambiguous: {', '.join(map(str, res.ambiguous)) or 'none'}.", "",
               "| run | angle | pull | twist | quantity | FE model | before | after |", "|---|---|---|---|---|---|---|---|"]
     for r in out["rows"]:
         fmt = (lambda v: "-" if v is None else f"{v:.3g}")
