@@ -44,9 +44,9 @@ $RSM validate -o reports/solver_validation.json --runs results/bao2024.csv
 
 step "4. fit quadratic models: our runs, and the paper's Table 6"
 $RSM fit results/bao2024.csv --factors $FACTORS --response force_N --response time_s \
-    --json reports/fit.json --report-dir reports --name fit -q
+    --fit-summary --json reports/fit.json --report-dir reports --name fit -q
 $RSM fit $PAPER --factors $FACTORS --response force_N --response time_s --range twist_rad_s=0:3.14 \
-    --json reports/paper_fit.json --report-dir reports --name paper_fit --compare bao2024 -q
+    --fit-summary --json reports/paper_fit.json --report-dir reports --name paper_fit --compare bao2024 -q
 
 step "5. desirability optimum (Table 9 goals), twist 0-3.14 rad/s, with Table 10's point evaluated"
 $RSM optimise reports/fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
@@ -67,7 +67,7 @@ step "8. the 36 runs on the calibrated solver: fit, diagnose, optimise (twist 0-
 $RSM run designs/bao2024.csv --params $CALIBRATED --fidelity $CAL_FIDELITY -o results/bao2024_calibrated.csv --store results/runs.sqlite \
     --json reports/calibrated_run.json --allow-failures
 $RSM fit results/bao2024_calibrated.csv --factors $FACTORS --response force_N --response time_s \
-    --json reports/calibrated_fit.json --report-dir reports --name calibrated_fit -q
+    --fit-summary --json reports/calibrated_fit.json --report-dir reports --name calibrated_fit -q
 $RSM diagnose results/bao2024_calibrated.csv --factors $FACTORS --response force_N --response time_s \
     "${RESULTS_TEXT[@]}" --seed 1 "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 --at $PAPER_POINT \
     --json reports/calibrated_diagnose.json --report-dir reports --name calibrated_diagnose
@@ -93,7 +93,7 @@ $RSM run designs/retention.csv --population $POPULATION --samples $APPLES --seed
     --allow-failures
 RETENTION_OPTIMUM=()
 if $RSM fit results/retention.csv --factors $FACTORS --response retention_rate --response time_s_mean \
-    --json reports/retention_fit.json --report-dir reports --name retention_fit -q; then
+    --fit-summary --json reports/retention_fit.json --report-dir reports --name retention_fit -q; then
   $RSM optimise reports/retention_fit.json --goal retention_rate=max:0.9:1 --goal time_s_mean=min:0.7:1.3 \
       --bound angle_deg=0:90 "${RETENTION_PULL[@]}" --bound twist_rad_s=0:3.14 --constraint '3.14*pull_mm_s + 10*twist_rad_s >= 15.7' \
       --at $PAPER_POINT --json reports/retention_optimise.json --report-dir reports --name retention_optimise -q

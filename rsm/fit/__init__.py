@@ -42,6 +42,7 @@ class FitResult:
     block_column: str | None = None
     extra: dict = field(default_factory=dict)  # provenance the CLI adds (command, version)
     paths: dict = field(default_factory=dict)  # response -> (direction, [PathPoint]) from add_path
+    summaries: dict = field(default_factory=dict)  # response -> rsm.fit.summary.FitSummary (fit_summary=True)
 
     @property
     def models(self) -> dict[str, FittedModel]:
@@ -91,14 +92,16 @@ class FitResult:
 
 def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[str], order: str = "quadratic",
                reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None,
-               block_column: str | None = None, logit_trials: dict | None = None) -> FitResult:
+               block_column: str | None = None, logit_trials: dict | None = None,
+               fit_summary: bool = False) -> FitResult:
     """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``; with
     ``block_column``, plus fixed block effects (sum-to-zero, results at the average block).
     ``factors``: Factors (coded to [-1, +1] over their low-high in actual units, e.g. a design's
     ``factors`` or ``rsm.factors.read_sidecar(path)``) or column names, coded over the data's min
     and max. ``logit_trials`` (response -> trials column): fit that share's empirical logit instead
     and predict the share (rsm.fit.logit); ``rsm fit`` passes ``{"retention_rate": "n_picked"}`` for a
-    population summary, which without it is fitted as a plain response."""
+    population summary, which without it is fitted as a plain response. ``fit_summary``: also
+    compare the standard orders on Design-Expert's Fit Summary (rsm.fit.summary), in ``summaries``."""
     from .data import as_factors
     factors = as_factors(df, factors)
     if order not in MODEL_ORDERS:
@@ -124,7 +127,7 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
     from .ols import backward_eliminate, fit_response
 
     terms = model_terms(len(factors), order)
-    fits = {}
+    fits, summaries = {}, {}
     logit_trials = logit_trials or {}
     for name in responses:
         x, y = design_arrays(df, factors, name)
@@ -141,4 +144,7 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
         scale = "logit" if name in logit_trials else fit.model.scale
         fit = dataclasses.replace(fit, model=dataclasses.replace(fit.model, scale=scale, observed_range=observed))
         fits[name] = fit
-    return FitResult(tuple(factors), order, reduce, fits, data_path, block_column)
+        if fit_summary:   # on the scale fitted (the empirical logit of a share)
+            from .summary import fit_summary as summarise
+            summaries[name] = summarise(x, y, factors, name, blocks)
+    return FitResult(tuple(factors), order, reduce, fits, data_path, block_column, summaries=summaries)

@@ -78,7 +78,8 @@ def fit_result_to_dict(result) -> dict:
         **({"block_column": result.block_column} if result.block_column else {}),
         "responses": {name: {**response_to_dict(r),
                              **({"path": path_to_dict(result.paths[name][1], r.names, result.paths[name][0])}
-                                if name in result.paths else {})}
+                                if name in result.paths else {}),
+                             **({"fit_summary": result.summaries[name].to_dict()} if name in result.summaries else {})}
                       for name, r in result.responses.items()},
     }
 
@@ -157,9 +158,12 @@ def fit_result_from_dict(d: dict):
     responses = {name: response_from_dict(name, factors, body) for name, body in d["responses"].items()}
     paths = {name: path_from_dict(body["path"], names) for name, body in d["responses"].items()
              if isinstance(body.get("path"), dict)}
+    from .summary import FitSummary
+    summaries = {name: FitSummary.from_dict(name, body["fit_summary"]) for name, body in d["responses"].items()
+                 if isinstance(body.get("fit_summary"), dict)}
     extra = {k: v for k, v in d.items() if k not in FIT_KEYS}
     return FitResult(factors, str(d["model_order"]), bool(d["reduced"]), responses, d.get("data_path"),
-                     d.get("block_column"), extra, paths)
+                     d.get("block_column"), extra, paths, summaries)
 
 
 __all__ = ["fit_result_to_dict", "fit_result_from_dict", "response_to_dict", "response_from_dict",

@@ -93,7 +93,10 @@ def markdown_report(result, title: str) -> str:
              + "; factors coded to [-1, +1] over: "
              + ", ".join(f"{f.name} {f.low:g} to {f.high:g}" for f in result.factors) + ".", ""]
     for name, r in result.responses.items():
-        lines += [f"## {name}", "", "### ANOVA (Type III partial sums of squares, coded factors)", "",
+        lines += [f"## {name}", ""]
+        if name in result.summaries:
+            lines += fit_summary_lines(result.summaries[name], result.model_order)
+        lines += ["### ANOVA (Type III partial sums of squares, coded factors)", "",
                   _md(anova_frame(r).drop(columns=["p"]).rename(columns={"p_text": "p"})), "",
                   "Marks: * p < 0.05, ** p < 0.01, *** p < 0.001.", "", "### Fit statistics", "",
                   _md(fit_stats_frame(r).drop(columns=["key"]), ".4f"), "",
@@ -108,6 +111,26 @@ def markdown_report(result, title: str) -> str:
     return "\n".join(lines)
 
 
+def fit_summary_lines(summary, fitted_order: str) -> list[str]:
+    """The Fit Summary's three tables and its suggestion, as Markdown lines."""
+    def table(kind):
+        frame = summary.to_frame(kind)
+        if "p" in frame.columns:
+            frame = frame.assign(p=[p_value(v, missing="") for v in frame["p"]])
+        return _md(frame, ".4g")
+    from .summary import ORDER_LABELS
+
+    fitted = "" if summary.suggested == fitted_order else f" (the model fitted below is {fitted_order})"
+    lack = (["Lack of fit:", "", table("lack_of_fit")] if summary.pure_error_df else
+            ["Lack of fit: no test, since no point is replicated (pure error needs runs repeated at a point)."])
+    return ["### Fit summary: which order the data support (Design-Expert's)", "",
+            "Sequential model sums of squares (Type I; each F against the larger model's residual):", "",
+            table("sequential"), "", *lack, "", "Model statistics:", "", table("statistics"), "",
+            ("Suggested: **the mean** (no factor terms)" if summary.suggested == "mean" else
+             f"Suggested: **{ORDER_LABELS[summary.suggested]}** (`--model {summary.suggested}`)")
+            + f"{fitted}. {summary.reason}.", ""]
+
+
 def write_reports(result, report_dir: str | Path, name: str = "fit", title: str | None = None) -> list[Path]:
     """Markdown report ``NAME.md`` and per-response CSV tables ``NAME_RESPONSE_{anova,fit,...}.csv``."""
     report_dir = Path(report_dir)
@@ -118,7 +141,9 @@ def write_reports(result, report_dir: str | Path, name: str = "fit", title: str 
                             ("coefficients_actual", coefficients_frame(r, "actual")),
                             ("diagnostics", diagnostics_frame(r)))
                            + ((("blocks", blocks_frame(r)),) if r.blocks is not None else ())
-                           + ((("canonical", canonical_frame(r)),) if r.canonical is not None else ())):
+                           + ((("canonical", canonical_frame(r)),) if r.canonical is not None else ())
+                           + tuple((f"fit_summary_{t}", result.summaries[resp].to_frame(t))
+                                   for t in (result.summaries[resp].TABLES if resp in result.summaries else ()))):
             written.append(write_text_atomic(report_dir / f"{name}_{resp}_{kind}.csv",
                                              frame.to_csv(index=False, float_format="%.10g")))
     return written

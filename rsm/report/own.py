@@ -1,14 +1,15 @@
 """The study's own tables, for a report that does not set the study beside the paper
 (:mod:`rsm.report.scope`): its runs, and each fit's ANOVA, statistics, coefficients and canonical
 analysis as the fit's result object gives them (``ResponseFit.to_frame``), with the report's
-labels."""
+labels; and, in either kind of report, what the paper prints nothing to compare with (the Fit
+Summary of ``rsm fit --fit-summary``)."""
 from __future__ import annotations
 
 import pandas as pd
 
 from ..format import p_value
 from .bao2024 import label
-from .blocks import Table
+from .blocks import Paragraph, Table
 from .compare import FitSource, frame_table, runs_rows
 from .load import Study
 
@@ -73,3 +74,30 @@ def responses_of(sources: list[FitSource]) -> list[str]:
         out += [r for r in s.responses if r not in out]
     return out
 
+
+
+def fit_summary_blocks(src: FitSource, response: str) -> list:
+    """The Fit Summary of one response (``rsm fit --fit-summary``): the sequential sums of squares,
+    the lack of fit (when points are replicated), the model statistics and the suggestion; [] when
+    the fit was made without it."""
+    summary = src.fit.summaries.get(response)
+    if summary is None:
+        return []
+    from ..fit.summary import ORDER_LABELS
+
+    out = []
+    for table, what in (("sequential", "sequential model sums of squares (Type I)"), ("lack_of_fit", "lack of fit"),
+                        ("statistics", "model statistics")):
+        if table == "lack_of_fit" and not summary.pure_error_df:
+            continue
+        frame = summary.to_frame(table)
+        if "p" in frame.columns:
+            frame = frame.assign(p=[p_value(v, missing="") for v in frame["p"]])
+        out.append(frame_table(frame, f"Fit summary of {label(response)} ({src.label}): {what}",
+                               f"fit-summary-{table}-{response}-{src.label}"))
+    suggested = "the mean" if summary.suggested == "mean" else ORDER_LABELS[summary.suggested]
+    fitted = src.fit.model_order
+    out.append(Paragraph(f"Fit summary of {label(response)} ({src.label}): suggested {suggested}"
+                         + ("" if summary.suggested == fitted else f", where the fit is {fitted}")
+                         + f". {summary.reason}."))
+    return out

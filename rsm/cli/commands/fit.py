@@ -37,6 +37,10 @@ def add_arguments(p):
                         "file is replaced only with --force")
     p.add_argument("--path-response", metavar="NAME",
                    help="the response whose path --path-design writes (needed when several are fitted)")
+    p.add_argument("--fit-summary", action="store_true",
+                   help="also compare the linear, 2FI, quadratic and cubic models as Design-Expert's Fit Summary "
+                        "does (sequential sums of squares, lack of fit, R2 statistics) and say which order the data "
+                        "support")
     p.add_argument("--compare", choices=["bao2024"], help="also write a comparison with a paper's printed tables")
     add_json_option(p, "the machine-readable fit (read by rsm optimise)")
     add_report_dir_option(p, "Markdown and CSV tables")
@@ -83,7 +87,7 @@ def run(args) -> int:
     from ...fit.logit import LOGIT_RESPONSES, TRIALS_COLUMN
     logit = {r: TRIALS_COLUMN for r in args.response if r in LOGIT_RESPONSES and TRIALS_COLUMN in df.columns}
     result = fit_models(df, factors, args.response, args.model, args.reduce, args.alpha_out, str(args.data),
-                        block_column=args.block, logit_trials=logit)
+                        block_column=args.block, logit_trials=logit, fit_summary=args.fit_summary)
     if args.path is not None:
         result.add_path("descent" if args.path == "descent" else "ascent", args.steps, args.step_size)
     design = None
@@ -97,6 +101,13 @@ def run(args) -> int:
     if len(left_out):
         runs = ", ".join(str(r) for r in (left_out["run"] if "run" in left_out else left_out.index + 1))
         print(f"rsm fit: leaving out {len(left_out)} run(s) whose status is not ok: {runs}", file=sys.stderr)
+    for name, summary in result.summaries.items():
+        if summary.suggested == "mean":
+            print(f"rsm fit: note: {name}: the fit summary finds no model order the data support ({summary.reason})",
+                  file=sys.stderr)
+        elif summary.suggested != args.model:
+            print(f"rsm fit: note: {name}: the fit summary suggests --model {summary.suggested}, not the {args.model} "
+                  f"fitted ({summary.reason})", file=sys.stderr)
     for name, r in result.responses.items():
         pure = next((row for row in r.anova if row.source == "Pure Error"), None)
         if pure is not None and pure.sum_sq == 0:

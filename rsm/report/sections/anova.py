@@ -17,6 +17,7 @@ def build(study: ReportStudy) -> Section:
         for r in own.responses_of(sources):
             for src in sources:
                 if src.response(r) is not None:
+                    blocks += study.safe(own.fit_summary_blocks, src, r, what=f"fit summary {r}", default=[])
                     for fn in (own.anova_table, own.fit_statistics_table):
                         t = study.safe(fn, src, r, what=f"ANOVA {r}")
                         if t is not None:
@@ -25,6 +26,9 @@ def build(study: ReportStudy) -> Section:
     blocks += study.missing("paper_fit", "the refit of the paper's Table 6")
     blocks += study.missing("fit", "the fit of our runs")
     for r in compare.responses_of(files):
+        for src in study.fit_sources():   # ours only: the paper prints no fit summary
+            if src.response(r) is not None:
+                blocks += study.safe(own.fit_summary_blocks, src, r, what=f"fit summary {r}", default=[])
         for t in (study.safe(compare.anova_table, files, r, "ss", what=f"ANOVA {r}"),
                   study.safe(compare.anova_table, files, r, "fp", what=f"ANOVA {r}"),
                   study.safe(compare.fit_statistics_table, files, r, what=f"fit statistics {r}")):
