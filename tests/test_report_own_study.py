@@ -48,7 +48,7 @@ def make_own_study(root: Path, optimise: bool = True) -> Path:
     res.to_csv(results, index=False)
     shutil.copy(design.with_name("stalk.factors.json"), results.with_name("stalk.factors.json"))
     reports = root / "reports"
-    assert rsm_main(["fit", str(results), "--response", "force_N,time_s", "-q", "--json",
+    assert rsm_main(["fit", str(results), "--response", "force_N,time_s", "--fit-summary", "-q", "--json",
                      str(reports / "fit.json")]) == 0
     if optimise:
         assert rsm_main(["optimise", str(reports / "fit.json"), "--goal", "force_N=min", "--goal", "time_s=min",
@@ -162,3 +162,11 @@ def test_cli_records_the_choice_in_its_json_and_refuses_an_unknown_one(own_dir, 
         rsm_main(["report", "--study", str(own_dir), "-o", str(out), "--paper", "bao2025"])
     assert err.value.code == 2
     assert re.search(r"--paper: invalid choice: 'bao2025'", capsys.readouterr().err)
+
+
+def test_the_fit_summary_is_shown_before_the_anova_with_its_suggestion(own_report):
+    section = own_report.section("anova")
+    keys = [t.key for t in section.tables]
+    assert keys.index("fit-summary-sequential-force_N-our runs") < keys.index("anova-force_N")
+    said = [b.text for b in section.blocks if b.kind == "paragraph" and b.text.startswith("Fit summary of")]
+    assert len(said) == 2 and all("suggested" in t for t in said)

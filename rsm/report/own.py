@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pandas as pd
 
-from ..format import p_value
+from ..format import STAT_LABELS, p_value
 from .bao2024 import label
 from .blocks import Paragraph, Table
 from .compare import FitSource, frame_table, runs_rows
@@ -93,6 +93,7 @@ def fit_summary_blocks(src: FitSource, response: str) -> list:
         frame = summary.to_frame(table)
         if "p" in frame.columns:
             frame = frame.assign(p=[p_value(v, missing="") for v in frame["p"]])
+        frame = frame.rename(columns={"sum_sq": "sum of squares", "mean_sq": "mean square", "note": "", **STAT_LABELS})
         out.append(frame_table(frame, f"Fit summary of {label(response)} ({src.label}): {what}",
                                f"fit-summary-{table}-{response}-{src.label}"))
     suggested = "the mean" if summary.suggested == "mean" else ORDER_LABELS[summary.suggested]

@@ -1,4 +1,5 @@
-"""ANOVA and fit statistics of both fits next to the paper's Tables 7 and 8."""
+"""ANOVA and fit statistics of both fits next to the paper's Tables 7 and 8 (a study of its own: its
+fits' ANOVA alone), and each fit's Fit Summary when ``rsm fit --fit-summary`` made one."""
 from __future__ import annotations
 
 from .. import compare, own
@@ -26,12 +27,12 @@ def build(study: ReportStudy) -> Section:
     blocks += study.missing("paper_fit", "the refit of the paper's Table 6")
     blocks += study.missing("fit", "the fit of our runs")
     for r in compare.responses_of(files):
-        for src in study.fit_sources():   # ours only: the paper prints no fit summary
-            if src.response(r) is not None:
-                blocks += study.safe(own.fit_summary_blocks, src, r, what=f"fit summary {r}", default=[])
         for t in (study.safe(compare.anova_table, files, r, "ss", what=f"ANOVA {r}"),
                   study.safe(compare.anova_table, files, r, "fp", what=f"ANOVA {r}"),
                   study.safe(compare.fit_statistics_table, files, r, what=f"fit statistics {r}")):
             if t is not None:
                 blocks.append(t)
+        for src in study.fit_sources():   # after the comparison: the paper prints no fit summary
+            if src.response(r) is not None:
+                blocks += study.safe(own.fit_summary_blocks, src, r, what=f"fit summary {r}", default=[])
     return Section("anova", study.title("ANOVA and fit statistics", "Tables 7 and 8"), tuple(blocks))
