@@ -97,7 +97,7 @@ def test_pure_noise_suggests_no_model():
     x, _ = _ccd_data(0.0, 0)
     noise = np.random.default_rng(4).normal(0, 1, len(x))
     s = fit_summary(x, noise, THREE)
-    assert s.suggested == "mean" and "no order's added terms are significant" in s.reason
+    assert s.suggested == "mean" and "No order's added terms are significant" in s.reason
 
 
 def test_the_summary_travels_through_the_fit_json(tmp_path):
@@ -110,7 +110,7 @@ def test_the_summary_travels_through_the_fit_json(tmp_path):
     assert back == chemreact_summary()
     assert (tmp_path / "rep" / "fit_Yield_fit_summary_sequential.csv").exists()
     md = (tmp_path / "rep" / "fit.md").read_text()
-    assert "### Fit summary: which order the data support" in md and "Suggested: **Quadratic** (`--model quadratic`)" in md
+    assert "### Fit summary: which order the data support" in md and "Suggested: **Quadratic** (`--model quadratic`). Quadratic: the highest order" in md
 
 
 def test_a_fit_of_another_order_than_the_suggested_one_gets_a_note(tmp_path, capsys):
@@ -128,3 +128,14 @@ def test_without_replicates_the_lack_of_fit_is_said_to_be_untestable(tmp_path):
                  "--response", "force_N", "--fit-summary", "-q", "--report-dir", str(tmp_path)]) == 0
     md = (tmp_path / "fit.md").read_text()
     assert "Lack of fit: no test, since no point is replicated" in md
+
+
+def test_an_order_that_adds_nothing_the_design_can_estimate_has_no_sum_of_squares():
+    # a 2^2 factorial with one centre run: the cubic adds no rank to the (already aliased) quadratic
+    two = THREE[:2]
+    x = make_design("full-factorial", two, center=1).table[["a", "b"]].to_numpy(float)
+    y = 3 + x @ np.array([2.0, -1.0]) + 0.5 * x[:, 0] * x[:, 1] + np.random.default_rng(0).normal(0, 0.01, len(x))
+    s = fit_summary(x, y, two)
+    cubic = next(r for r in s.sequential if r.source == "Cubic vs Quadratic")
+    assert cubic.df == 0 and cubic.sum_sq == 0.0 and cubic.aliased
+    assert [o.order for o in s.orders if o.aliased] == ["quadratic", "cubic"]

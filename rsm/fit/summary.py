@@ -178,7 +178,8 @@ def fit_summary(x_actual: np.ndarray, y: np.ndarray, factors, response: str = "y
     prev_rss, prev_rank = rss_base, rank_base
     for order in MODEL_ORDERS:
         rss, rank, _, aliased, _ = fits[order]
-        ss, df = max(prev_rss - rss, 0.0), rank - prev_rank
+        df = rank - prev_rank
+        ss = max(prev_rss - rss, 0.0) if df > 0 else 0.0   # no rank added: the difference is round-off
         label = f"{ORDER_LABELS[order]} vs {previous}"
         if aliased or df < 1:
             sequential.append(SequentialRow(label, ss, df, ss / df if df else None, None, None, True))
@@ -225,7 +226,7 @@ def _suggest(sequential, orders, alpha, blocked) -> tuple[str, str]:
     aliased = [ORDER_LABELS[o] for o in MODEL_ORDERS if by_order[o].aliased]
     tail = f"; {', '.join(aliased)} {'is' if len(aliased) == 1 else 'are'} aliased on this design" if aliased else ""
     if not significant:
-        return "mean", (f"no order's added terms are significant at {alpha:g}: the factors explain nothing the "
+        return "mean", (f"No order's added terms are significant at {alpha:g}: the factors explain nothing the "
                         f"noise does not (the {'block' if blocked else 'mean'} model){tail}")
     best = max(significant, key=MODEL_ORDERS.index)
     row = rows[ORDER_LABELS[best]]

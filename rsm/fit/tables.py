@@ -120,15 +120,15 @@ def fit_summary_lines(summary, fitted_order: str) -> list[str]:
         return _md(frame, ".4g")
     from .summary import ORDER_LABELS
 
-    fitted = "" if summary.suggested == fitted_order else f" (the model fitted below is {fitted_order})"
+    fitted = "" if summary.suggested == fitted_order else f"; the model fitted below is {fitted_order}"
     lack = (["Lack of fit:", "", table("lack_of_fit")] if summary.pure_error_df else
             ["Lack of fit: no test, since no point is replicated (pure error needs runs repeated at a point)."])
     return ["### Fit summary: which order the data support (Design-Expert's)", "",
             "Sequential model sums of squares (Type I; each F against the larger model's residual):", "",
             table("sequential"), "", *lack, "", "Model statistics:", "", table("statistics"), "",
-            ("Suggested: **the mean** (no factor terms)" if summary.suggested == "mean" else
-             f"Suggested: **{ORDER_LABELS[summary.suggested]}** (`--model {summary.suggested}`)")
-            + f"{fitted}. {summary.reason}.", ""]
+            ("Suggested: **the mean** (no factor terms" if summary.suggested == "mean" else
+             f"Suggested: **{ORDER_LABELS[summary.suggested]}** (`--model {summary.suggested}`")
+            + f"{fitted}). {summary.reason}.", ""]
 
 
 def write_reports(result, report_dir: str | Path, name: str = "fit", title: str | None = None) -> list[Path]:
