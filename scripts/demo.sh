@@ -77,6 +77,12 @@ $RSM optimise reports/calibrated_fit.json "${GOALS[@]}" "${BOUNDS[@]}" "${PRINTE
     --at $PAPER_POINT --json reports/calibrated_optimise_printed.json --report-dir reports \
     --name calibrated_optimise_printed -q
 
+step "8b. confirmation: the lab's 60° test (a mean of 3) against each fitted model"
+for FIT in paper_fit fit calibrated_fit; do
+  $RSM confirm reports/$FIT.json --data rsm/data/bao2024/bao2024_confirmation.csv \
+      --json reports/${FIT%fit}confirm.json -o reports/${FIT%fit}confirm.md > /dev/null
+done
+
 step "9. stalk retention: $APPLES apples per point of a 16-point D-optimal design, on the calibrated solver"
 # 16 points, not Table 6's 36: the logit-scale quadratic has 10 coefficients, which 16 D-optimal
 # points estimate with 6 residual df. The region is Table 6's (pull/10 + twist/3.14 >= 1/2: the

@@ -29,7 +29,7 @@ from rsm.report import misprints
 from rsm.report.compare import design_table, fit_statistics_table
 
 SECTIONS = ("summary", "design", "anova", "equations", "diagnostics", "surfaces", "optimisation", "validation",
-            "diagnosis", "calibrated_runs", "calibrated_optima", "retention", "provenance")
+            "diagnosis", "calibrated_runs", "calibrated_optima", "confirmation", "retention", "provenance")
 
 
 def scale_of(run: int) -> float:

@@ -170,3 +170,18 @@ def test_the_fit_summary_is_shown_before_the_anova_with_its_suggestion(own_repor
     assert keys.index("fit-summary-sequential-force_N-our runs") < keys.index("anova-force_N")
     said = [b.text for b in section.blocks if b.kind == "paragraph" and b.text.startswith("Fit summary of")]
     assert len(said) == 2 and all("suggested" in t for t in said)
+
+
+def test_a_confirmation_of_the_fit_gets_its_section_with_the_verdict(own_dir, tmp_path):
+    study = tmp_path / "own"
+    shutil.copytree(own_dir, study)
+    fit = study / "reports" / "fit.json"
+    assert rsm_main(["confirm", str(fit), "--at", "angle_deg=60,stalk_length_mm=25", "--observed", "force_N=99",
+                     "--observed", "time_s=0.5", "--n", "2", "--json", str(study / "reports" / "confirm.json")]) == 0
+    report = build_report(load_study(study), figures=False)
+    section = report.section("confirmation")
+    assert section is not None and section.title == "Confirmation runs"
+    table = section.tables[0]
+    verdict = {r[2].text: r[-1].text for r in table.rows}
+    assert verdict["abscission force (N)"] == "no"   # 99 N is far outside a model of 3-14 N forces
+    assert "comparisons confirmed" in section.blocks[1].text

@@ -28,6 +28,12 @@ FILES = {
                                     "--json reports/calibrated_optimise_printed.json"),
     "calibrated_diagnose": ("reports/calibrated_diagnose.json", "rsm diagnose results/bao2024_calibrated.csv ... "
                             "--json reports/calibrated_diagnose.json"),
+    "paper_confirm": ("reports/paper_confirm.json", "rsm confirm reports/paper_fit.json --data "
+                      "rsm/data/bao2024/bao2024_confirmation.csv --json reports/paper_confirm.json"),
+    "confirm": ("reports/confirm.json", "rsm confirm reports/fit.json --data rsm/data/bao2024/bao2024_confirmation.csv "
+                "--json reports/confirm.json"),
+    "calibrated_confirm": ("reports/calibrated_confirm.json", "rsm confirm reports/calibrated_fit.json --data "
+                           "rsm/data/bao2024/bao2024_confirmation.csv --json reports/calibrated_confirm.json"),
     "retention_design": ("reports/retention_design.json", "rsm design --type optimal ... -o designs/retention.csv "
                          "--json reports/retention_design.json"),
     "retention_run": ("reports/retention_run.json", f"rsm run designs/retention.csv {_POP} ... "
