@@ -57,6 +57,17 @@ class Design:
                 out[f.name] = (lo, hi)
         return out
 
+    @classmethod
+    def of_points(cls, factors, points: list[dict], kind: str, info: dict | None = None) -> "Design":
+        """Given runs (``points``: {factor: value in actual units}, in run order) as a design over
+        ``factors``, numbered from 1: the next runs another step chose (a path, an optimum)."""
+        import pandas as pd
+
+        table = pd.DataFrame({"run": np.arange(1, len(points) + 1)})
+        for f in factors:
+            table[f.name] = [float(p[f.name]) for p in points]
+        return cls(tuple(factors), table, kind, dict(info or {}))
+
     def write(self, path: str | Path) -> Path:
         """Write the CSV and its factor sidecar (``NAME.factors.json``)."""
         from ..io import write_text_atomic

@@ -9,8 +9,6 @@ fit of both designs together codes them alike).
 """
 from __future__ import annotations
 
-import numpy as np
-
 from ..designs import Design
 from ..errors import RsmInputError
 
@@ -32,15 +30,11 @@ def path_design(result, response: str) -> Design:
     """The points of ``response``'s path after the centre (coded distance > 0), in actual units, as
     a :class:`~rsm.designs.Design` over the fit's factors; ``info`` says the direction, the coded
     distances and the predicted response at each point."""
-    import pandas as pd
-
     direction, points = result.paths[response]
     ahead = [p for p in points if p.distance_coded > 0]
     names = [f.name for f in result.factors]
-    table = pd.DataFrame({"run": np.arange(1, len(ahead) + 1)})
-    for j, name in enumerate(names):
-        table[name] = [float(p.actual[j]) for p in ahead]
     info = {"response": response, "direction": direction,
             "distances_coded": [float(p.distance_coded) for p in ahead],
             "predicted": [float(p.predicted) for p in ahead]}
-    return Design(tuple(result.factors), table, f"path of steepest {direction}", info)
+    return Design.of_points(result.factors, [dict(zip(names, map(float, p.actual))) for p in ahead],
+                            f"path of steepest {direction}", info)

@@ -52,6 +52,11 @@ def add_arguments(p):
     p.add_argument("--plot-factors", metavar="A,B", help="factors of the D contour plot (default: the first two)")
     p.add_argument("--plot", metavar="PNG", help="path of the D contour plot")
     p.add_argument("--no-plot", action="store_true", help="write no contour plot")
+    p.add_argument("--next-design", metavar="CSV",
+                   help="write the best --next-runs solutions as a design CSV for rsm run (confirmation runs at "
+                        "the optimum), with the fitted factor ranges as its sidecar; replaced only with --force")
+    p.add_argument("--next-runs", type=int, default=1, metavar="K",
+                   help="how many of the best distinct solutions --next-design writes (default 1)")
     add_output_option(p, "write a Markdown report here (the plot beside it)", metavar="MD")
     add_report_dir_option(p, "NAME.md and NAME_desirability.png")
     p.add_argument("--name", type=file_stem, default="optimise", help="base name of report files (default optimise)")
@@ -135,10 +140,13 @@ def _plot_path(args) -> Path | None:
 def files(args):
     """Inputs and outputs, for ``check_distinct_files``: the Markdown report and the contour plot
     go where ``-o``/``--report-dir`` and ``--plot`` say."""
+    from ...factors import sidecar_path
     report = Path(args.report_dir) / f"{args.name}.md" if args.report_dir else None
+    nxt = args.next_design
     return ({"FIT_JSON": args.fit_json, "--design": args.design},
             {"-o": args.output, "--report-dir's report": report,
-             "--plot" if args.plot else "the contour plot": _plot_path(args), "--json": args.json})
+             "--plot" if args.plot else "the contour plot": _plot_path(args), "--json": args.json,
+             "--next-design": nxt, "the sidecar of --next-design": sidecar_path(nxt) if nxt else None})
 
 
 def run(args) -> int:
@@ -166,6 +174,7 @@ def run(args) -> int:
         check_overwrite(md_path, args.force, starts_with(TITLE), "an earlier rsm optimise report")
     if plot_path:
         ensure_writable(plot_path)
+    _check_next_design(args)
 
     models = load_models(args.fit_json)
     warn_if_newer(read_json(args.fit_json, "fit file"), args.fit_json, "optimise")
@@ -242,10 +251,41 @@ def run(args) -> int:
         write_json_output(args, json_clean(data))
     if not args.quiet and not json_to_stdout(args):
         sys.stdout.write(terminal_text(result, at, sweep_results))
+    if args.next_design:
+        _write_next_design(args, problem, result)
     if result.no_desirable_point:
         print("rsm optimise: warning: no point gives D > 0; the goals cannot all be met within the bounds",
               file=sys.stderr)
     return 0
+
+
+def _check_next_design(args) -> None:
+    """--next-runs needs --next-design; the design (and its sidecar) is replaced only with --force."""
+    from ...factors import sidecar_path
+    if args.next_runs < 1:
+        raise RsmInputError("--next-runs must be at least 1")
+    if args.next_runs != 1 and not args.next_design:
+        raise RsmInputError("--next-runs says how many solutions --next-design writes; give --next-design CSV")
+    if args.next_design:
+        if not str(args.next_design).lower().endswith(".csv"):
+            raise RsmInputError(f"--next-design {args.next_design} must end in .csv")
+        check_overwrite(args.next_design, args.force)
+        check_overwrite(sidecar_path(args.next_design), args.force)
+
+
+def _write_next_design(args, problem, result) -> None:
+    """The best --next-runs solutions as the next design: run them, then rsm confirm the fit with them."""
+    from ...designs import Design
+    chosen = list(result.solutions[:args.next_runs])
+    design = Design.of_points(problem.factors, [s.factors for s in chosen], "desirability optimum",
+                              {"overall_desirability": [s.overall for s in chosen]})
+    design.write(args.next_design)
+    fewer = (f" (only {len(chosen)} distinct solution{'s' if len(chosen) != 1 else ''} found)"
+             if len(chosen) < args.next_runs else "")
+    print(f"wrote {args.next_design} ({len(chosen)} run{'s' if len(chosen) != 1 else ''} at the best "
+          f"solution{'s' if len(chosen) != 1 else ''}{fewer}: run {'it' if len(chosen) == 1 else 'them'} with rsm run, "
+          f"then compare with rsm confirm "
+          f"{args.fit_json} --data RESULTS.csv)", file=sys.stderr if json_to_stdout(args) else sys.stdout)
 
 
 def _check_finite(values, where: str) -> None:
