@@ -139,3 +139,41 @@ def test_an_order_that_adds_nothing_the_design_can_estimate_has_no_sum_of_square
     cubic = next(r for r in s.sequential if r.source == "Cubic vs Quadratic")
     assert cubic.df == 0 and cubic.sum_sq == 0.0 and cubic.aliased
     assert [o.order for o in s.orders if o.aliased] == ["quadratic", "cubic"]
+
+
+def test_model_suggested_fits_each_response_at_its_own_suggestion_and_optimise_reads_it(tmp_path):
+    from rsm.reference import reference_path
+    fit = tmp_path / "f.json"
+    assert main(["fit", str(reference_path("table6_runs.csv")), "--factors", "angle_deg,pull_mm_s,twist_rad_s",
+                 "--response", "force_N,time_s", "--model", "suggested", "-q", "--json", str(fit)]) == 0
+    back = FitResult.from_dict(json.loads(fit.read_text()))
+    assert back.model_order == "force_N=quadratic,time_s=2fi"   # Table 6's time: quadratic vs 2FI p = 0.12
+    assert (back.order_of("force_N"), back.order_of("time_s")) == ("quadratic", "2fi")
+    assert len(back.models["force_N"].terms) == 9 and len(back.models["time_s"].terms) == 6
+    assert main(["optimise", str(fit), "--goal", "force_N=min:5:15", "--goal", "time_s=min:0.7:1.3", "-q"]) == 0
+
+
+def test_model_per_response_fits_the_orders_named_and_the_quadratic_elsewhere(tmp_path):
+    d = pd.read_csv(CHEMREACT).assign(Other=lambda f: f["Yield"] * 2)
+    fit = fit_models(d, CR_FACTORS, ["Yield", "Other"], {"Yield": "linear"})
+    assert (fit.order_of("Yield"), fit.order_of("Other")) == ("linear", "quadratic")
+    assert len(fit.models["Yield"].terms) == 2 and len(fit.models["Other"].terms) == 5
+
+
+@pytest.mark.parametrize("model, message", [
+    ("stalk_N=linear", "--model stalk_N=...: stalk_N is not a --response (Yield)"),
+])
+def test_a_per_response_model_naming_another_response_is_one_line(tmp_path, capsys, model, message):
+    assert main(["fit", str(CHEMREACT), "--factors", "Time,Temp", "--response", "Yield", "--model", model, "-q"]) == 2
+    assert capsys.readouterr().err.splitlines() == [f"rsm fit: error: {message}"]
+
+
+def test_model_suggested_refuses_a_response_the_data_give_no_order_for(tmp_path, capsys):
+    x, _ = _ccd_data(0.0, 0)
+    noise = np.random.default_rng(4).normal(0, 1, len(x))
+    data = tmp_path / "noise.csv"
+    pd.DataFrame({"a": x[:, 0], "b": x[:, 1], "c": x[:, 2], "y": noise}).to_csv(data, index=False)
+    assert main(["fit", str(data), "--factors", "a,b,c", "--response", "y", "--model", "suggested", "-q"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("rsm fit: error: y: the fit summary suggests no factor terms")
+    assert err[0].endswith("give its order, e.g. --model y=linear")

@@ -43,6 +43,11 @@ class FitResult:
     extra: dict = field(default_factory=dict)  # provenance the CLI adds (command, version)
     paths: dict = field(default_factory=dict)  # response -> (direction, [PathPoint]) from add_path
     summaries: dict = field(default_factory=dict)  # response -> rsm.fit.summary.FitSummary (fit_summary=True)
+    orders: dict = field(default_factory=dict)     # response -> its model order, when the responses differ
+
+    def order_of(self, response: str) -> str:
+        """The polynomial order ``response`` was fitted with (``model_order`` unless it has its own)."""
+        return self.orders.get(response, self.model_order)
 
     @property
     def models(self) -> dict[str, FittedModel]:
@@ -90,12 +95,32 @@ class FitResult:
         return pd.DataFrame({name: r.to_frame("fit").set_index("key")["value"] for name, r in self.responses.items()})
 
 
-def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[str], order: str = "quadratic",
+def model_orders(order, responses: list[str]) -> dict[str, str]:
+    """Each response's polynomial order from ``order``: one of MODEL_ORDERS for all, "suggested"
+    (each at its Fit Summary's suggestion, filled in by fit_models), or {response: order} (the
+    responses it does not name get the quadratic)."""
+    if isinstance(order, str):
+        if order not in MODEL_ORDERS + ("suggested",):
+            raise RsmInputError(f"--model must be one of {', '.join(MODEL_ORDERS)}, suggested, or "
+                                "RESPONSE=ORDER,...")
+        return {r: order for r in responses}
+    unknown = [r for r in order if r not in responses]
+    if unknown:
+        raise RsmInputError(f"--model {unknown[0]}=...: {unknown[0]} is not a --response ({', '.join(responses)})")
+    bad = [o for o in order.values() if o not in MODEL_ORDERS + ("suggested",)]
+    if bad:
+        raise RsmInputError(f"--model order {bad[0]!r} must be one of {', '.join(MODEL_ORDERS)} or suggested")
+    return {r: order.get(r, "quadratic") for r in responses}
+
+
+def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[str], order="quadratic",
                reduce: bool = False, alpha_out: float = 0.1, data_path: str | None = None,
                block_column: str | None = None, logit_trials: dict | None = None,
                fit_summary: bool = False) -> FitResult:
     """Fit every response in ``responses`` with the ``order`` polynomial of ``factors``; with
-    ``block_column``, plus fixed block effects (sum-to-zero, results at the average block).
+    ``block_column``, plus fixed block effects (sum-to-zero, results at the average block). ``order``:
+    one order for every response, "suggested" (each response at its Fit Summary's suggestion) or
+    {response: order} (see :func:`model_orders`).
     ``factors``: Factors (coded to [-1, +1] over their low-high in actual units, e.g. a design's
     ``factors`` or ``rsm.factors.read_sidecar(path)``) or column names, coded over the data's min
     and max. ``logit_trials`` (response -> trials column): fit that share's empirical logit instead
@@ -104,8 +129,6 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
     compare the standard orders on Design-Expert's Fit Summary (rsm.fit.summary), in ``summaries``."""
     from .data import as_factors
     factors = as_factors(df, factors)
-    if order not in MODEL_ORDERS:
-        raise RsmInputError(f"--model must be one of {', '.join(MODEL_ORDERS)}")
     if not responses:
         raise RsmInputError("give at least one --response")
     if len(set(responses)) != len(responses):
@@ -126,7 +149,8 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
     from .data import design_arrays
     from .ols import backward_eliminate, fit_response
 
-    terms = model_terms(len(factors), order)
+    orders = model_orders(order, responses)
+    fit_summary = fit_summary or "suggested" in orders.values()
     fits, summaries = {}, {}
     logit_trials = logit_trials or {}
     for name in responses:
@@ -139,12 +163,21 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
             if np.any(n < 1) or np.any((y < 0) | (y > 1)):
                 raise RsmInputError(f"{name}: a share needs 0 <= {name} <= 1 and {logit_trials[name]} >= 1 in every row")
             y = empirical_logit(y, n)
+        if fit_summary:   # on the scale fitted (the empirical logit of a share)
+            from .summary import fit_summary as summarise
+            summaries[name] = summarise(x, y, factors, name, blocks)
+        if orders[name] == "suggested":
+            orders[name] = summaries[name].suggested
+            if orders[name] == "mean":
+                raise RsmInputError(f"{name}: the fit summary suggests no factor terms (the mean: "
+                                    f"{summaries[name].reason}); give its order, e.g. --model {name}=linear")
+        terms = model_terms(len(factors), orders[name])
         fit = (backward_eliminate(x, y, factors, terms, name, alpha_out, blocks, block_column) if reduce
                else fit_response(x, y, factors, terms, name, blocks, block_column or "block"))
         scale = "logit" if name in logit_trials else fit.model.scale
         fit = dataclasses.replace(fit, model=dataclasses.replace(fit.model, scale=scale, observed_range=observed))
         fits[name] = fit
-        if fit_summary:   # on the scale fitted (the empirical logit of a share)
-            from .summary import fit_summary as summarise
-            summaries[name] = summarise(x, y, factors, name, blocks)
-    return FitResult(tuple(factors), order, reduce, fits, data_path, block_column, summaries=summaries)
+    common = set(orders.values())
+    model_order = common.pop() if len(common) == 1 else ",".join(f"{r}={o}" for r, o in orders.items())
+    return FitResult(tuple(factors), model_order, reduce, fits, data_path, block_column, summaries=summaries,
+                     orders=orders if "," in model_order else {})

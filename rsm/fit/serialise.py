@@ -79,7 +79,8 @@ def fit_result_to_dict(result) -> dict:
         "responses": {name: {**response_to_dict(r),
                              **({"path": path_to_dict(result.paths[name][1], r.names, result.paths[name][0])}
                                 if name in result.paths else {}),
-                             **({"fit_summary": result.summaries[name].to_dict()} if name in result.summaries else {})}
+                             **({"fit_summary": result.summaries[name].to_dict()} if name in result.summaries else {}),
+                             **({"model_order": result.orders[name]} if name in result.orders else {})}
                       for name, r in result.responses.items()},
     }
 
@@ -161,9 +162,10 @@ def fit_result_from_dict(d: dict):
     from .summary import FitSummary
     summaries = {name: FitSummary.from_dict(name, body["fit_summary"]) for name, body in d["responses"].items()
                  if isinstance(body.get("fit_summary"), dict)}
+    orders = {name: str(body["model_order"]) for name, body in d["responses"].items() if "model_order" in body}
     extra = {k: v for k, v in d.items() if k not in FIT_KEYS}
     return FitResult(factors, str(d["model_order"]), bool(d["reduced"]), responses, d.get("data_path"),
-                     d.get("block_column"), extra, paths, summaries)
+                     d.get("block_column"), extra, paths, summaries, orders)
 
 
 __all__ = ["fit_result_to_dict", "fit_result_from_dict", "response_to_dict", "response_from_dict",

@@ -93,9 +93,9 @@ def markdown_report(result, title: str) -> str:
              + "; factors coded to [-1, +1] over: "
              + ", ".join(f"{f.name} {f.low:g} to {f.high:g}" for f in result.factors) + ".", ""]
     for name, r in result.responses.items():
-        lines += [f"## {name}", ""]
+        lines += [f"## {name}", ""] + ([f"Model: {result.order_of(name)}.", ""] if result.orders else [])
         if name in result.summaries:
-            lines += fit_summary_lines(result.summaries[name], result.model_order)
+            lines += fit_summary_lines(result.summaries[name], result.order_of(name))
         lines += ["### ANOVA (Type III partial sums of squares, coded factors)", "",
                   _md(anova_frame(r).drop(columns=["p"]).rename(columns={"p_text": "p"})), "",
                   "Marks: * p < 0.05, ** p < 0.01, *** p < 0.001.", "", "### Fit statistics", "",

@@ -97,7 +97,7 @@ def fit_summary_blocks(src: FitSource, response: str) -> list:
         out.append(frame_table(frame, f"Fit summary of {label(response)} ({src.label}): {what}",
                                f"fit-summary-{table}-{response}-{src.label}"))
     suggested = "the mean" if summary.suggested == "mean" else ORDER_LABELS[summary.suggested]
-    fitted = src.fit.model_order
+    fitted = src.fit.order_of(response)
     out.append(Paragraph(f"Fit summary of {label(response)} ({src.label}): suggested {suggested}"
                          + ("" if summary.suggested == fitted else f", where the fit is {fitted}")
                          + f". {summary.reason}."))

@@ -21,7 +21,10 @@ DESCRIPTION = ("Fit a polynomial model per response by ordinary least squares wi
 def add_arguments(p):
     add_data_options(p, "CSV with factor and response columns", "response column (repeatable)",
                      "the design's sidecar, else the data's min and max")
-    p.add_argument("--model", default="quadratic", choices=MODEL_ORDERS, help="polynomial order (default quadratic)")
+    p.add_argument("--model", default="quadratic", type=model_option, metavar="ORDER",
+                   help=f"polynomial order: {', '.join(MODEL_ORDERS)} (default quadratic); suggested: each response "
+                        "at its fit summary's suggestion (implies --fit-summary); or per response, "
+                        "e.g. force_N=quadratic,time_s=2fi (a response not named gets the quadratic)")
     p.add_argument("--reduce", action="store_true", help="backward elimination by p-value, keeping hierarchy")
     p.add_argument("--alpha-out", type=float, default=0.1, help="p-value above which --reduce drops a term (0.1)")
     p.add_argument("--block", metavar="COLUMN",
@@ -48,6 +51,29 @@ def add_arguments(p):
     p.add_argument("--name", type=file_stem, default="fit",
                    help="file-name prefix of the tables in --report-dir (default fit)")
     p.add_argument("-q", "--quiet", action="store_true", help="do not print the tables")
+
+
+def model_option(text: str):
+    """--model: an order for every response, "suggested", or RESPONSE=ORDER,... (checked against
+    the responses by rsm.fit.model_orders)."""
+    import argparse
+    text = text.strip()
+    if "=" not in text:
+        if text not in MODEL_ORDERS + ("suggested",):
+            raise argparse.ArgumentTypeError(f"{text!r} is not one of {', '.join(MODEL_ORDERS)}, suggested, or "
+                                             "RESPONSE=ORDER,...")
+        return text
+    orders = {}
+    for item in text.split(","):
+        name, sep, order = item.partition("=")
+        name, order = name.strip(), order.strip()
+        if not sep or not name or order not in MODEL_ORDERS + ("suggested",):
+            raise argparse.ArgumentTypeError(f"{item.strip()!r} is not RESPONSE=ORDER with ORDER one of "
+                                             f"{', '.join(MODEL_ORDERS)} or suggested")
+        if name in orders:
+            raise argparse.ArgumentTypeError(f"{name} is given twice")
+        orders[name] = order
+    return orders
 
 
 def files(args):
@@ -105,9 +131,9 @@ def run(args) -> int:
         if summary.suggested == "mean":
             print(f"rsm fit: note: {name}: the fit summary finds no model order the data support ({summary.reason})",
                   file=sys.stderr)
-        elif summary.suggested != args.model:
-            print(f"rsm fit: note: {name}: the fit summary suggests --model {summary.suggested}, not the {args.model} "
-                  f"fitted ({summary.reason})", file=sys.stderr)
+        elif summary.suggested != result.order_of(name):
+            print(f"rsm fit: note: {name}: the fit summary suggests --model {summary.suggested}, not the "
+                  f"{result.order_of(name)} fitted ({summary.reason})", file=sys.stderr)
     for name, r in result.responses.items():
         pure = next((row for row in r.anova if row.source == "Pure Error"), None)
         if pure is not None and pure.sum_sq == 0:
