@@ -250,3 +250,17 @@ def test_a_design_too_small_even_for_leave_one_out_says_to_add_runs_not_folds(tm
     assert rc == 2
     err = _err(capsys)
     assert "leave-one-out cross-validation of the 9 runs keeps 8 in each training fold" in err and "add runs" in err
+
+
+def test_an_undefined_press_is_printed_as_undefined_not_nan(tmp_path, capsys):
+    # a four-factor Box-Behnken with one centre run: only that run tells the squares from the
+    # intercept, so its leverage is 1 and PRESS has no value
+    from rsm.designs import make_design
+    names = ["x1", "x2", "x3", "x4"]
+    x = make_design("box-behnken", [Factor(n, -1, 1) for n in names], center=1).table[names].to_numpy(float)
+    y = model_matrix(x, model_terms(4, "quadratic")) @ np.arange(1.0, 16.0)
+    df = pd.DataFrame(x, columns=names).assign(y=y + np.random.default_rng(0).normal(0, 0.3, len(x)))
+    assert main(["diagnose", str(_write(tmp_path, df)), "--factors", ",".join(names), "--response", "y",
+                 "--seed", "0"]) == 0
+    out = capsys.readouterr().out
+    assert "PRESS undefined" in out and "nan" not in out

@@ -248,14 +248,20 @@ def _goals(args, responses, names):
     return goals, [parse_bound(b) for b in args.bound]
 
 
+def _g(value) -> str:
+    """An error as printed: four digits, or 'undefined' (PRESS when a run has leverage 1, say) for NaN."""
+    import math
+    return f"{value:.4g}" if value is not None and math.isfinite(value) else "undefined"
+
+
 def _print(diags, optimum):
     from ...diagnose.report import TRANSFORM_NOTE, transform_added
     out = sys.stdout
     for d in diags:
         eb, ea = d.error_before, d.error_after
         print(f"{d.response}: {d.conclusion}", file=out)
-        print(f"  error before: RMSE {eb.rmse:.4g}, CV RMSE {eb.cv_rmse:.4g}, PRESS {eb.press:.4g}", file=out)
-        print(f"  error after:  RMSE {ea.rmse:.4g}, CV RMSE {ea.cv_rmse:.4g}, PRESS {ea.press:.4g}", file=out)
+        print(f"  error before: RMSE {_g(eb.rmse)}, CV RMSE {_g(eb.cv_rmse)}, PRESS {_g(eb.press)}", file=out)
+        print(f"  error after:  RMSE {_g(ea.rmse)}, CV RMSE {_g(ea.cv_rmse)}, PRESS {_g(ea.press)}", file=out)
         if transform_added(d):
             print(f"  ({TRANSFORM_NOTE})", file=out)
     if optimum is not None:
