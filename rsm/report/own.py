@@ -83,8 +83,6 @@ def fit_summary_blocks(src: FitSource, response: str) -> list:
     summary = src.fit.summaries.get(response)
     if summary is None:
         return []
-    from ..fit.summary import ORDER_LABELS
-
     out = []
     for table, what in (("sequential", "sequential model sums of squares (Type I)"), ("lack_of_fit", "lack of fit"),
                         ("statistics", "model statistics")):
@@ -96,9 +94,15 @@ def fit_summary_blocks(src: FitSource, response: str) -> list:
         frame = frame.rename(columns={"sum_sq": "sum of squares", "mean_sq": "mean square", "note": "", **STAT_LABELS})
         out.append(frame_table(frame, f"Fit summary of {label(response)} ({src.label}): {what}",
                                f"fit-summary-{table}-{response}-{src.label}"))
-    suggested = "the mean" if summary.suggested == "mean" else ORDER_LABELS[summary.suggested]
+    suggested = suggested_text(summary)
     fitted = src.fit.order_of(response)
     out.append(Paragraph(f"Fit summary of {label(response)} ({src.label}): suggested {suggested}"
                          + ("" if summary.suggested == fitted else f", where the fit is {fitted}")
                          + f". {summary.reason}."))
     return out
+
+
+def suggested_text(summary) -> str:
+    """'the 2FI model', 'the quadratic model' or 'the mean' (no factor terms)."""
+    from ..fit.summary import ORDER_LABELS
+    return "the mean" if summary.suggested == "mean" else f"the {ORDER_LABELS[summary.suggested]} model"

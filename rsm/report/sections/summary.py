@@ -37,6 +37,7 @@ def _own_summary(study: ReportStudy) -> Section:
         items.append(f"Runs: {len(frame)} in the results file; statuses: "
                      + ", ".join(f"{k} {int(v)}" for k, v in dict(st).items()) + ".")
     items += _best_and_diagnosis(files, ((OUR_FIT_LABEL, files.optimise),), table10=False)
+    items += _orders_and_confirmation(study)
     blocks: list = [Paragraph(t) for t in items]
     blocks.append(_lacks(own_missing(files)))
     return Section("summary", "At a glance", tuple(blocks))
@@ -74,6 +75,28 @@ def _best_and_diagnosis(files, optimisations, table10: bool) -> list[str]:
     return items
 
 
+def _orders_and_confirmation(study: ReportStudy) -> list[str]:
+    """Where a fit summary suggests another order than the one fitted, and how the confirmation
+    runs came out (rsm fit --fit-summary, rsm confirm)."""
+    from ..own import suggested_text
+    from ._demo_files import json_piece
+    items = []
+    for src in study.fit_sources():
+        differ = [f"{label(r)} {suggested_text(s)} (fitted {src.fit.order_of(r)})"
+                  for r, s in src.fit.summaries.items() if s.suggested != src.fit.order_of(r)]
+        if differ:
+            items.append(f"Fit summary ({src.label}): suggests " + "; ".join(differ) + " (section 3).")
+    held = total = 0
+    for name in ("paper_confirm", "confirm", "calibrated_confirm"):
+        piece, _ = json_piece(study, name, "")
+        rows = (piece.data.get("rows") or []) if piece is not None else []
+        held += sum(bool(r.get("confirmed")) for r in rows)
+        total += len(rows)
+    if total:
+        items.append(f"Confirmation runs: {held} of {total} comparisons confirmed (section \"Confirmation runs\").")
+    return items
+
+
 def _paper_summary(study: ReportStudy) -> Section:
     files = study.files
     design_summary = study.design_summary
@@ -105,6 +128,7 @@ def _paper_summary(study: ReportStudy) -> Section:
     t10 = paper_table("table10_optimum.csv")
     items += _best_and_diagnosis(files, ((PAPER_FIT_LABEL, files.paper_optimise), (OUR_FIT_LABEL, files.optimise)),
                                  table10=t10 is not None)
+    items += _orders_and_confirmation(study)
     blocks += [Paragraph(t) for t in items]
     blocks.append(_lacks(files.missing))
     return Section("summary", "At a glance", tuple(blocks))
