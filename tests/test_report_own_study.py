@@ -185,3 +185,10 @@ def test_a_confirmation_of_the_fit_gets_its_section_with_the_verdict(own_dir, tm
     verdict = {r[2].text: r[-1].text for r in table.rows}
     assert verdict["abscission force (N)"] == "no"   # 99 N is far outside a model of 3-14 N forces
     assert "comparisons confirmed" in section.blocks[1].text
+
+
+def test_at_a_glance_names_a_response_whose_fit_summary_suggests_another_order(own_report):
+    # time_s is a plane in angle and stalk length (plus noise): its fit summary suggests the linear model
+    said = [b.text for b in own_report.section("summary").blocks if b.kind == "paragraph"]
+    line = next(t for t in said if t.startswith("Fit summary (our runs): suggests"))
+    assert "fracture time (s) the Linear model (fitted quadratic)" in line
