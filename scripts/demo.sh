@@ -49,10 +49,13 @@ $RSM fit $PAPER --factors $FACTORS --response force_N --response time_s --range 
     --fit-summary --json reports/paper_fit.json --report-dir reports --name paper_fit --compare bao2024 -q
 
 step "5. desirability optimum (Table 9 goals), twist 0-3.14 rad/s, with Table 10's point evaluated"
+# --factor-sd: how much force and time vary when the robot's angle errs by a normal error of sd 5 deg
+# (the half-width of the paper's 55-65 deg window, as an illustration), at each solution and Table 10's point
 $RSM optimise reports/fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
-    --at $PAPER_POINT --json reports/optimise.json --report-dir reports --name optimise
+    --at $PAPER_POINT --factor-sd angle_deg=5 --json reports/optimise.json --report-dir reports --name optimise
 $RSM optimise reports/paper_fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
-    --at $PAPER_POINT --json reports/paper_optimise.json --report-dir reports --name paper_optimise
+    --at $PAPER_POINT --factor-sd angle_deg=5 --json reports/paper_optimise.json --report-dir reports \
+    --name paper_optimise
 
 step "6. closed loop: what do the paper's models lack?"
 $RSM diagnose $PAPER --factors $FACTORS --response force_N --response time_s --order-column order \

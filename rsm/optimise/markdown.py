@@ -131,3 +131,21 @@ def markdown_report(result: OptimisationResult, at, sweeps, command: list[str], 
     for w in result.problem.warnings:
         out += ["", f"> {w}"]
     return "\n".join(out) + "\n"
+
+
+def poe_rows(rows: list[dict], factor_sd: dict[str, float]) -> list[str]:
+    """The propagation-of-error table (rsm optimise --factor-sd): each point's predicted mean, its
+    POE (the sd of one run there when the factors err by ``factor_sd``), the part from the factors
+    alone, and the factor whose slope contributes most."""
+    table = []
+    for r in rows:
+        share = r["first_order_share"]
+        top = max(share, key=share.get) if share else None
+        table.append([r["label"], r["response"], general(r["mean"]), general(r["poe"]), general(r["from_factors_sd"]),
+                      general(r["residual_sd"]), f"{top} ({100 * share[top]:.0f}%)" if top else "-"])
+    sds = ", ".join(f"{k} {v:g}" for k, v in factor_sd.items())
+    return ([f"Propagation of error, each factor off its setting by a normal error of sd {sds} (POE = "
+             "sqrt(variance transmitted from the factors + residual variance), exact for a model of order at "
+             "most two):", ""]
+            + markdown_table(table, ["point", "response", "predicted", "POE", "from the factors", "residual sd",
+                                     "largest slope share"]).splitlines())

@@ -52,6 +52,10 @@ def add_arguments(p):
     p.add_argument("--plot-factors", metavar="A,B", help="factors of the D contour plot (default: the first two)")
     p.add_argument("--plot", metavar="PNG", help="path of the D contour plot")
     p.add_argument("--no-plot", action="store_true", help="write no contour plot")
+    p.add_argument("--factor-sd", action="append", default=[], metavar="FACTOR=SD",
+                   help="also report the propagation of error at each solution and --at point: how much each "
+                        "response varies when FACTOR is off its setting by a normal error of this sd in its units, "
+                        "e.g. angle_deg=2 for a robot's angle tolerance (repeatable)")
     p.add_argument("--next-design", metavar="CSV",
                    help="write the best --next-runs solutions as a design CSV for rsm run (confirmation runs at "
                         "the optimum), with the fitted factor ranges as its sidecar; replaced only with --force")
@@ -200,6 +204,7 @@ def run(args) -> int:
         plot_path = None
     plot_factors = choose_factors(problem.factor_names, args.plot_factors, held) if plot_path else None
 
+    factor_sd = _factor_sds(args.factor_sd, problem.factor_names)
     settings = SearchSettings(seed=args.seed, max_solutions=args.solutions)
     import numpy as np
     # Models or bounds far out (a hostile fit file, --allow-extrapolation to 1e15) can overflow the
@@ -223,6 +228,7 @@ def run(args) -> int:
                 sweep_results.append(run_sweep(problem, sw, settings, progress=bar.update))
             _check_finite([p.best.overall for p in sweep_results[-1].points], f"the sweep {sw.label}")
 
+    poe = _propagated(models, result, at, factor_sd) if factor_sd else []
     command = command_line(args)
     written_plot = None
     if plot_path:
@@ -234,7 +240,11 @@ def run(args) -> int:
                 rel = str(Path(written_plot).resolve().relative_to(md_path.resolve().parent))
             except ValueError:
                 rel = str(Path(written_plot).resolve())
-        write_text_atomic(md_path, markdown_report(result, at, sweep_results, command, rel))
+        text = markdown_report(result, at, sweep_results, command, rel)
+        if poe:
+            from ...optimise.markdown import poe_rows
+            text = text.rstrip("\n") + "\n\n## Propagation of error\n\n" + "\n".join(poe_rows(poe, factor_sd)) + "\n"
+        write_text_atomic(md_path, text)
     if args.json:
         data = {
             **provenance(args),
@@ -247,16 +257,59 @@ def run(args) -> int:
             "plot": str(written_plot) if written_plot else None,
             "plot_factors": list(plot_factors) if plot_factors else None,
             "report": str(md_path) if md_path else None,
+            **({"propagation_of_error": {"factor_sd": factor_sd, "rows": poe}} if factor_sd else {}),
         }
         write_json_output(args, json_clean(data))
     if not args.quiet and not json_to_stdout(args):
         sys.stdout.write(terminal_text(result, at, sweep_results))
+        if poe:
+            from ...optimise.markdown import poe_rows
+            sys.stdout.write("\n" + "\n".join(poe_rows(poe, factor_sd)) + "\n")
     if args.next_design:
         _write_next_design(args, problem, result)
     if result.no_desirable_point:
         print("rsm optimise: warning: no point gives D > 0; the goals cannot all be met within the bounds",
               file=sys.stderr)
     return 0
+
+
+def _factor_sds(specs, factor_names) -> dict[str, float]:
+    """--factor-sd FACTOR=SD, each factor once, SD a finite number >= 0 in the factor's units."""
+    import math
+
+    from ...optimise.goals import parse_number
+    out = {}
+    for spec in specs:
+        name, sep, value = spec.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise RsmInputError(f"--factor-sd {spec!r} must be FACTOR=SD, e.g. angle_deg=2")
+        if name not in factor_names:
+            raise RsmInputError(f"--factor-sd {name}: not a factor of the fit ({', '.join(factor_names)})")
+        if name in out:
+            raise RsmInputError(f"--factor-sd {name} is given twice")
+        sd = parse_number(value, f"--factor-sd {name}")
+        if not (math.isfinite(sd) and sd >= 0):
+            raise RsmInputError(f"--factor-sd {name}={value.strip()}: an sd is a number >= 0")
+        out[name] = sd
+    return out
+
+
+def _propagated(models, result, at, factor_sd) -> list[dict]:
+    """The POE of every response fitted on its own scale, at each solution and --at point."""
+    from ...fit.poe import propagate
+    rows = []
+    points = [(str(i + 1), s) for i, s in enumerate(result.solutions)] + [(label, s) for label, s in at]
+    for label, sol in points:
+        for name, model in models.items():
+            if model.scale != "identity":   # a share: its spread is a binomial count's, not a transmitted one
+                continue
+            x = [sol.factors[f.name] for f in model.factors]
+            p = propagate(model, x, factor_sd)
+            rows.append({"label": label, "factors": dict(sol.factors), "response": name,
+                         "mean": sol.responses[name].mean, "poe": p.poe, "from_factors_sd": p.from_factors_sd,
+                         "residual_sd": p.residual_sd, "first_order_share": p.first_order_share})
+    return rows
 
 
 def _check_next_design(args) -> None:
