@@ -192,3 +192,14 @@ def test_at_a_glance_names_a_response_whose_fit_summary_suggests_another_order(o
     said = [b.text for b in own_report.section("summary").blocks if b.kind == "paragraph"]
     line = next(t for t in said if t.startswith("Fit summary (our runs): suggests"))
     assert "fracture time (s) the Linear model (fitted quadratic)" in line
+
+
+def test_the_propagation_of_error_of_an_optimisation_is_in_the_report(own_dir, tmp_path):
+    study = tmp_path / "own"
+    shutil.copytree(own_dir, study)
+    assert rsm_main(["optimise", str(study / "reports" / "fit.json"), "--goal", "force_N=min", "--goal",
+                     "time_s=min", "--factor-sd", "angle_deg=3", "-q", "--no-plot", "--force", "--json",
+                     str(study / "reports" / "optimise.json")]) == 0
+    report = build_report(load_study(study), figures=False)
+    table = next(t for t in report.section("optimisation").tables if t.key == "poe-our runs")
+    assert "angle (°) 3" in table.title and table.n_rows >= 2

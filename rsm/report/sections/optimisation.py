@@ -7,8 +7,9 @@ import numpy as np
 from ...format import number
 from .. import compare, plots
 from ..bao2024 import OUR_FIT_LABEL, PAPER_FIT_LABEL, label, paper_table
-from ..blocks import Figure, Paragraph, Section, png_figure
+from ..blocks import Cell, Figure, Paragraph, Section, Table, png_figure
 from ..context import ReportStudy
+from ..table import num_cell
 from ..load import JsonPiece
 
 ORDER = 70
@@ -53,6 +54,27 @@ def d_contour_png(piece: JsonPiece, study: ReportStudy, lbl: str) -> bytes | Non
                              f"D ({lbl}); {others}", marks)
 
 
+def poe_table(piece: JsonPiece | None, lbl: str) -> Table | None:
+    """The propagation of error the optimisation reported (rsm optimise --factor-sd), or None."""
+    poe = (piece.result.document.get("propagation_of_error") if piece is not None else None) or {}
+    rows = poe.get("rows") or []
+    if not rows:
+        return None
+    sds = ", ".join(f"{label(k)} {number(v)}" for k, v in (poe.get("factor_sd") or {}).items())
+    cells = []
+    for r in rows:
+        share = r.get("first_order_share") or {}
+        top = max(share, key=share.get) if share else None
+        cells.append((Cell(str(r.get("label"))), Cell(label(str(r.get("response")))), num_cell(r.get("mean")),
+                      num_cell(r.get("poe")), num_cell(r.get("from_factors_sd")), num_cell(r.get("residual_sd")),
+                      Cell(f"{label(top)} ({100 * share[top]:.0f}%)" if top else "—")))
+    return Table(f"Propagation of error ({lbl}): each factor off its setting by a normal error of sd {sds}",
+                 ("point", "response", "predicted", "POE", "from the factors", "residual sd", "largest slope share"),
+                 tuple(cells), key=f"poe-{lbl}",
+                 notes=("POE = sqrt(variance transmitted from the factors' errors + residual variance), exact for a "
+                        "model of order at most two; point: the solution's rank, or the --at point.",))
+
+
 def build(study: ReportStudy) -> Section:
     files = study.files
     blocks: list = []
@@ -66,6 +88,9 @@ def build(study: ReportStudy) -> Section:
     optimisations = ((PAPER_FIT_LABEL, files.paper_optimise), (OUR_FIT_LABEL, files.optimise))
     for lbl, piece in optimisations if study.paper else optimisations[1:]:
         t = study.safe(compare.solutions_table, piece, lbl, what=f"solutions {lbl}")
+        if t is not None:
+            blocks.append(t)
+        t = study.safe(poe_table, piece, lbl, what=f"propagation of error {lbl}")
         if t is not None:
             blocks.append(t)
         pngs = [p for p in ([study.resolve(piece.result.plot, piece)] if piece is not None else []) if p is not None]
