@@ -104,3 +104,12 @@ def test_a_share_fitted_on_the_logit_scale_is_refused(tmp_path, capsys):
     assert main(["confirm", str(tmp_path / "f.json"), "--at", "angle_deg=45,pull_mm_s=3", "--observed",
                  "retention_rate=0.9"]) == 2
     assert "is fitted on the logit scale" in capsys.readouterr().err
+
+
+def test_a_factor_value_no_range_can_reach_is_refused_not_overflowed(paper_fit, tmp_path, capsys):
+    data = tmp_path / "far.csv"
+    data.write_text("angle_deg,pull_mm_s,twist_rad_s,force_N\n1e308,3,2,5\n")
+    assert main(["confirm", str(paper_fit), "--data", str(data)]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == [f"rsm confirm: error: {data}: column 'angle_deg' reaches beyond +-1e+15; no factor's range can "
+                   "reach there"]

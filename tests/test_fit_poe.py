@@ -75,6 +75,7 @@ def test_rsm_optimise_reports_the_poe_of_each_solution_and_point(tmp_path, capsy
     ("stalk=1", "--factor-sd stalk: not a factor of the fit (angle_deg, pull_mm_s, stalk_length_mm)"),
     ("angle_deg=-1", "--factor-sd angle_deg=-1: an sd is a number >= 0"),
     ("angle_deg", "--factor-sd 'angle_deg' must be FACTOR=SD, e.g. angle_deg=2"),
+    ("angle_deg=1e300", "--factor-sd angle_deg=1e300 reaches beyond +-1e+15; no factor's range can reach there"),
 ])
 def test_a_bad_factor_sd_is_one_line_exit_2(tmp_path, capsys, spec, message):
     fit = _fit_file(tmp_path)

@@ -107,7 +107,10 @@ def _from_data(path, factor_names, responses):
     present = [r for r in responses if r in df.columns]
     if not present:
         raise RsmInputError(f"{path} has none of the fit's responses ({', '.join(responses)}) as a column")
+    from ...factors import check_magnitude
     x = np.column_stack([numeric_column(df, f) for f in factor_names])
+    for j, f in enumerate(factor_names):   # as --at is checked: no factor range reaches there
+        check_magnitude(f"{path}: column {f!r}", *x[:, j], hint="no factor's range can reach there")
     counts = None
     if "n" in df.columns:
         counts = numeric_column(df, "n")

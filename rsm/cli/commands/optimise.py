@@ -291,6 +291,8 @@ def _factor_sds(specs, factor_names) -> dict[str, float]:
         sd = parse_number(value, f"--factor-sd {name}")
         if not (math.isfinite(sd) and sd >= 0):
             raise RsmInputError(f"--factor-sd {name}={value.strip()}: an sd is a number >= 0")
+        from ...factors import check_magnitude
+        check_magnitude(f"--factor-sd {name}={value.strip()}", sd, hint="no factor's range can reach there")
         out[name] = sd
     return out
 
