@@ -203,3 +203,12 @@ def test_the_propagation_of_error_of_an_optimisation_is_in_the_report(own_dir, t
     report = build_report(load_study(study), figures=False)
     table = next(t for t in report.section("optimisation").tables if t.key == "poe-our runs")
     assert "angle (°) 3" in table.title and table.n_rows >= 2
+
+
+def test_a_study_of_three_or_more_factors_gets_a_perturbation_plot_two_factors_none(own_dir, tmp_path):
+    two = build_report(load_study(own_dir), figures=True)
+    assert not [f for f in two.section("surfaces").figures if f.key.startswith("perturb-")]
+    study = make_study(tmp_path / "paper")      # the paper's three factors
+    three = build_report(load_study(study), figures=True)
+    keys = [f.key for f in three.section("surfaces").figures if f.key.startswith("perturb-")]
+    assert "perturb-our runs-force_N" in keys and "perturb-refit of Table 6-time_s" in keys

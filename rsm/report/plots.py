@@ -168,6 +168,30 @@ def response_surfaces(predict, grid_axes: list[tuple[str, str, np.ndarray, np.nd
     return to_png(fig, dpi=85)
 
 
+# --------------------------------------------------------------------------- perturbation
+LINE_STYLES = ("-", "--", "-.", ":")
+MARKERS = ("o", "s", "^", "D", "v", "P")
+
+
+def perturbation(curves: list[tuple[str, np.ndarray, np.ndarray]], response_label: str, title: str) -> bytes:
+    """Design-Expert's perturbation plot: the response against each factor's deviation from a
+    reference point in coded units (-1 ... +1 over its range), the others held there. ``curves``:
+    (factor label, coded deviations, response). A steep line is a factor the response is sensitive
+    to there, a curved one a factor with curvature."""
+    fig = Figure(figsize=(6.4, 4.6))
+    ax = fig.add_subplot(1, 1, 1)
+    for i, (lbl, dev, y) in enumerate(curves):
+        ax.plot(dev, y, LINE_STYLES[i % len(LINE_STYLES)], marker=MARKERS[i % len(MARKERS)], markevery=8,
+                color="black", lw=1.3, ms=5, mfc="white", label=lbl)
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel("deviation from the reference point (coded units)")
+    ax.set_ylabel(response_label)
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return to_png(fig)
+
+
 # --------------------------------------------------------------------------- force–angle curves
 def force_angle_curves(curves: list[dict], paper_points: list[dict]) -> bytes:
     """Force and torque against angle.

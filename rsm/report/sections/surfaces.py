@@ -43,6 +43,17 @@ def _best_point(piece: JsonPiece | None, names: list[str]) -> dict[str, float] |
     return pt if all(v is not None for v in pt.values()) else None
 
 
+def _perturbation_png(model, reference: dict[str, float], title: str) -> bytes:
+    """Each factor swept over its range (coded -1 ... +1 about the reference), the others held."""
+    dev = np.linspace(-1.0, 1.0, 41)
+    curves = []
+    for f in model.factors:
+        x = np.array([[reference[g.name] for g in model.factors]] * len(dev), dtype=float)
+        x[:, model.factor_names.index(f.name)] = f.decode(np.clip(f.code(reference[f.name]) + dev, -1.0, 1.0))
+        curves.append((label(f.name), dev, model.predict(x)))
+    return plots.perturbation(curves, label(model.response), title)
+
+
 def _others_text(names: list[str], where: str) -> str:
     """'the third factor at its centre' (three factors), 'the other factors at ...' (more), '' (two)."""
     if len(names) <= 2:
@@ -78,6 +89,13 @@ def build(study: ReportStudy) -> Section:
                 if study.paper:
                     caption += " (the paper's text says only that it is 'not in effect')"
                 blocks.append(Figure(f"surf-{src.label}-{r}", caption + ".", png))
+            if len(names) > 2:   # with two factors the surfaces show it all
+                png = study.safe(_perturbation_png, model, centre, f"{label(r)} — {src.label}; reference: the centre",
+                                 what=f"perturbation {r}")
+                if png:
+                    blocks.append(Figure(f"perturb-{src.label}-{r}",
+                                         f"Perturbation plot of {label(r)} ({src.label}): each factor swept over "
+                                         "its range through the centre, the others held there.", png))
             opt = _best_point(opt_piece, names)
             where = "the best desirability solution"
             if opt is None and t10 is not None and all(n in t10.columns for n in names):
