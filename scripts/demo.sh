@@ -54,8 +54,8 @@ step "5. desirability optimum (Table 9 goals), twist 0-3.14 rad/s, with Table 10
 $RSM optimise reports/fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
     --at $PAPER_POINT --factor-sd angle_deg=5 --json reports/optimise.json --report-dir reports --name optimise
 $RSM optimise reports/paper_fit.json "${GOALS[@]}" "${BOUNDS[@]}" --bound twist_rad_s=0:3.14 \
-    --at $PAPER_POINT --factor-sd angle_deg=5 --json reports/paper_optimise.json --report-dir reports \
-    --name paper_optimise
+    --at $PAPER_POINT --factor-sd angle_deg=5 --overlay reports/paper_optimise_overlay.png \
+    --json reports/paper_optimise.json --report-dir reports --name paper_optimise
 
 step "6. closed loop: what do the paper's models lack?"
 $RSM diagnose $PAPER --factors $FACTORS --response force_N --response time_s --order-column order \

@@ -108,3 +108,83 @@ def plot_desirability(result: OptimisationResult, path: str | Path, factors: tup
     from ..figures import save_figure
 
     return save_figure(desirability_figure(result, factors, max_marked), path)
+
+
+def acceptable_limits(goal) -> tuple[float | None, float | None]:
+    """The response values a goal accepts (its desirability is above 0): below its upper limit for
+    minimize, above its lower for maximize, between them for target and in_range."""
+    if goal.kind == "minimize":
+        return None, goal.upper
+    if goal.kind == "maximize":
+        return goal.lower, None
+    return goal.lower, goal.upper
+
+
+def overlay_figure(result: OptimisationResult, factors: tuple[str, str], n: int = 121):
+    """Design-Expert's overlay plot (graphical optimisation): over two factors, the other factors
+    at the best solution, each response goal's unacceptable region shaded (hatched and grey, one
+    hatch per response) with its limit drawn and labelled; what stays white meets every goal."""
+    from matplotlib.patches import Rectangle
+
+    from ..figures import new_figure
+
+    problem = result.problem
+    ev = Evaluator(problem)
+    fx, fy = factors
+    names = problem.factor_names
+    ix, iy = names.index(fx), names.index(fy)
+    box = problem.bounds_coded()
+    zbest = ev.encode([[result.best.factors[m] for m in names]])[0]
+    ZX, ZY = np.meshgrid(np.linspace(box[ix, 0], box[ix, 1], n), np.linspace(box[iy, 0], box[iy, 1], n))
+    Z = np.tile(zbest, (ZX.size, 1))
+    Z[:, ix], Z[:, iy] = ZX.ravel(), ZY.ravel()
+    Y = ev.responses(Z)
+    X = ev.decode(Z)
+    XX, YY = X[:, ix].reshape(ZX.shape), X[:, iy].reshape(ZX.shape)
+    fig = new_figure(figsize=(6.4, 6.0), dpi=120)
+    ax = fig.subplots()
+    hatches = ["////", "\\\\", "xx", "..", "--", "||"]
+    ok = np.ones(ZX.shape, dtype=bool)
+    goals = [g for g in problem.goals if not g.on_factor]
+    for k, g in enumerate(goals):
+        y = Y[:, problem.response_names.index(g.name)].reshape(ZX.shape)
+        lo, hi = acceptable_limits(g)
+        bad = ((y < lo) if lo is not None else np.zeros_like(ok)) | ((y > hi) if hi is not None else np.zeros_like(ok))
+        ok &= ~bad
+        if bad.any():
+            ax.contourf(XX, YY, bad.astype(float), levels=[0.5, 1.5], colors=["0.82"], alpha=0.55,
+                        hatches=[hatches[k % len(hatches)]])
+            wanted = " and ".join(t for t in ((f">= {lo:g}" if lo is not None else ""),
+                                              (f"<= {hi:g}" if hi is not None else "")) if t)
+            ax.add_patch(Rectangle((0, 0), 0, 0, facecolor="0.82", edgecolor="0.3", hatch=hatches[k % len(hatches)],
+                                   label=f"{g.name} not {wanted}"))
+        for limit in (v for v in (lo, hi) if v is not None):
+            if np.nanmin(y) < limit < np.nanmax(y):
+                cs = ax.contour(XX, YY, y, levels=[limit], colors="k", linewidths=1.2,
+                                linestyles=["-", "--", "-.", ":"][k % 4])
+                ax.clabel(cs, fmt={limit: f"{g.name} = {limit:g}"}, fontsize=7)
+    A, b = problem.constraints_coded()
+    if A.shape[0]:
+        inside = np.all(Z @ A.T <= b + 1e-9, axis=1).reshape(ZX.shape)
+        ax.contourf(XX, YY, (~inside).astype(float), levels=[0.5, 1.5], colors=["0.45"], alpha=0.6)
+        ok &= inside
+    ax.plot(result.best.factors[fx], result.best.factors[fy], "*", ms=16, mfc="white", mec="black", mew=1.4,
+            label=f"best solution, D = {result.best.overall:.3f}", zorder=6, clip_on=False)
+    ax.set_xlabel(axis_label(fx))
+    ax.set_ylabel(axis_label(fy))
+    others = [m for m in names if m not in factors]
+    held = ", ".join(f"{axis_label(m)} = {result.best.factors[m]:.4g}" for m in others)
+    share = 100.0 * ok.mean()
+    ax.set_title(f"Overlay: where every goal is met (white, {share:.0f}% of the plotted region)"
+                 + (f"\n({held}, as at the best solution)" if held else ""), fontsize=9)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8, frameon=False)
+    fig.tight_layout()
+    return fig, share
+
+
+def plot_overlay(result: OptimisationResult, path: str | Path, factors: tuple[str, str]) -> tuple[Path, float]:
+    """Write ``overlay_figure`` as a PNG at ``path``; returns the path and the white share (%)."""
+    from ..figures import save_figure
+
+    fig, share = overlay_figure(result, factors)
+    return save_figure(fig, path), share

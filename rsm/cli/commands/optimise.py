@@ -52,6 +52,9 @@ def add_arguments(p):
     p.add_argument("--plot-factors", metavar="A,B", help="factors of the D contour plot (default: the first two)")
     p.add_argument("--plot", metavar="PNG", help="path of the D contour plot")
     p.add_argument("--no-plot", action="store_true", help="write no contour plot")
+    p.add_argument("--overlay", metavar="PNG",
+                   help="also draw Design-Expert's overlay plot (graphical optimisation) over the plot factors: "
+                        "each response goal's unacceptable region shaded, what meets every goal left white")
     p.add_argument("--factor-sd", action="append", default=[], metavar="FACTOR=SD",
                    help="also report the propagation of error at each solution and --at point: how much each "
                         "response varies when FACTOR is off its setting by a normal error of this sd in its units, "
@@ -150,7 +153,8 @@ def files(args):
     return ({"FIT_JSON": args.fit_json, "--design": args.design},
             {"-o": args.output, "--report-dir's report": report,
              "--plot" if args.plot else "the contour plot": _plot_path(args), "--json": args.json,
-             "--next-design": nxt, "the sidecar of --next-design": sidecar_path(nxt) if nxt else None})
+             "--next-design": nxt, "the sidecar of --next-design": sidecar_path(nxt) if nxt else None,
+             "--overlay": args.overlay})
 
 
 def run(args) -> int:
@@ -178,6 +182,10 @@ def run(args) -> int:
         check_overwrite(md_path, args.force, starts_with(TITLE), "an earlier rsm optimise report")
     if plot_path:
         ensure_writable(plot_path)
+    if args.overlay:
+        if not str(args.overlay).lower().endswith(".png"):
+            raise RsmInputError(f"--overlay {args.overlay} must end in .png")
+        ensure_writable(args.overlay)
     _check_next_design(args)
 
     models = load_models(args.fit_json)
@@ -233,6 +241,11 @@ def run(args) -> int:
     written_plot = None
     if plot_path:
         written_plot = plot_desirability(result, make_parent(plot_path), plot_factors)
+    overlay = None
+    if args.overlay:
+        from ...optimise.plot import plot_overlay
+        overlay = plot_overlay(result, make_parent(Path(args.overlay)),
+                               choose_factors(problem.factor_names, args.plot_factors, held))
     if md_path:
         rel = None
         if written_plot:
@@ -258,6 +271,7 @@ def run(args) -> int:
             "plot_factors": list(plot_factors) if plot_factors else None,
             "report": str(md_path) if md_path else None,
             **({"propagation_of_error": {"factor_sd": factor_sd, "rows": poe}} if factor_sd else {}),
+            **({"overlay": str(overlay[0]), "overlay_goals_met_percent": overlay[1]} if overlay else {}),
         }
         write_json_output(args, json_clean(data))
     if not args.quiet and not json_to_stdout(args):

@@ -93,6 +93,13 @@ def build(study: ReportStudy) -> Section:
         t = study.safe(poe_table, piece, lbl, what=f"propagation of error {lbl}")
         if t is not None:
             blocks.append(t)
+        overlay = piece.result.document.get("overlay") if piece is not None else None
+        path = study.resolve(overlay, piece) if overlay else None
+        f = png_figure(path, f"overlay-{lbl}", f"Overlay plot ({lbl}), drawn by rsm optimise --overlay: where every "
+                       f"goal is met (white), {piece.result.document.get('overlay_goals_met_percent', 0):.0f}% of the "
+                       f"plotted region: {study.rel(path)}.") if path is not None else None
+        if f:
+            blocks.append(f)
         pngs = [p for p in ([study.resolve(piece.result.plot, piece)] if piece is not None else []) if p is not None]
         for p in pngs:
             f = png_figure(p, f"opt-{lbl}-{p.stem}", f"Desirability D ({lbl}), drawn by rsm optimise: {study.rel(p)}.")
