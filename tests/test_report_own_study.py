@@ -191,7 +191,7 @@ def test_at_a_glance_names_a_response_whose_fit_summary_suggests_another_order(o
     # time_s is a plane in angle and stalk length (plus noise): its fit summary suggests the linear model
     said = [b.text for b in own_report.section("summary").blocks if b.kind == "paragraph"]
     line = next(t for t in said if t.startswith("Fit summary (our runs): suggests"))
-    assert "fracture time (s) the Linear model (fitted quadratic)" in line
+    assert "the Linear model for fracture time (s) (fitted: quadratic)" in line
 
 
 def test_the_propagation_of_error_of_an_optimisation_is_in_the_report(own_dir, tmp_path):

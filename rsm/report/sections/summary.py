@@ -82,7 +82,7 @@ def _orders_and_confirmation(study: ReportStudy) -> list[str]:
     from ._demo_files import json_piece
     items = []
     for src in study.fit_sources():
-        differ = [f"{label(r)} {suggested_text(s)} (fitted {src.fit.order_of(r)})"
+        differ = [f"{suggested_text(s)} for {label(r)} (fitted: {src.fit.order_of(r)})"
                   for r, s in src.fit.summaries.items() if s.suggested != src.fit.order_of(r)]
         if differ:
             items.append(f"Fit summary ({src.label}): suggests " + "; ".join(differ) + " (section 3).")
