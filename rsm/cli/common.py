@@ -167,6 +167,18 @@ def check_overwrite(path, force: bool, earlier_output: Callable[[Path], bool] | 
     return path
 
 
+def check_design_output(path, force: bool, option: str) -> Path:
+    """A design CSV another command writes (``option``, e.g. "--next-design") and its factor sidecar:
+    the name ends in .csv, and an existing file is replaced only with ``force``, as rsm design
+    replaces a design. One-line RsmInputError."""
+    from ..factors import sidecar_path
+    if not str(path).lower().endswith(".csv"):
+        raise RsmInputError(f"{option} {path} must end in .csv")
+    checked = check_overwrite(path, force)
+    check_overwrite(sidecar_path(path), force)
+    return checked
+
+
 def check_distinct_files(inputs: dict, outputs: dict) -> None:
     """Before any work: no output of a command is one of its inputs (not even with ``--force``: an
     input is never overwritten), no two outputs name the same file (the second would replace the

@@ -175,8 +175,7 @@ def run(args) -> int:
 def _check_path_design_options(args) -> None:
     """--path-design needs --path; --path-response needs --path-design; the file (and its sidecar)
     is replaced only with --force, as rsm design replaces a design."""
-    from ...factors import sidecar_path
-    from ..common import check_overwrite
+    from ..common import check_design_output
 
     if args.path_response is not None and not args.path_design:
         raise RsmInputError("--path-response chooses the path --path-design writes; give --path-design CSV")
@@ -184,10 +183,7 @@ def _check_path_design_options(args) -> None:
         return
     if args.path is None:
         raise RsmInputError("--path-design writes the points of --path; give --path ascent or descent")
-    if not str(args.path_design).lower().endswith(".csv"):
-        raise RsmInputError(f"--path-design {args.path_design} must end in .csv")
-    check_overwrite(args.path_design, args.force)
-    check_overwrite(sidecar_path(args.path_design), args.force)
+    check_design_output(args.path_design, args.force, "--path-design")
 
 
 def _say_path_design(args, design) -> None:

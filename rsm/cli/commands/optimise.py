@@ -330,16 +330,13 @@ def _propagated(models, result, at, factor_sd) -> list[dict]:
 
 def _check_next_design(args) -> None:
     """--next-runs needs --next-design; the design (and its sidecar) is replaced only with --force."""
-    from ...factors import sidecar_path
+    from ..common import check_design_output
     if args.next_runs < 1:
         raise RsmInputError("--next-runs must be at least 1")
     if args.next_runs != 1 and not args.next_design:
         raise RsmInputError("--next-runs says how many solutions --next-design writes; give --next-design CSV")
     if args.next_design:
-        if not str(args.next_design).lower().endswith(".csv"):
-            raise RsmInputError(f"--next-design {args.next_design} must end in .csv")
-        check_overwrite(args.next_design, args.force)
-        check_overwrite(sidecar_path(args.next_design), args.force)
+        check_design_output(args.next_design, args.force, "--next-design")
 
 
 def _write_next_design(args, problem, result) -> None:
