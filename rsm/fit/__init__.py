@@ -180,4 +180,4 @@ def fit_models(df: pd.DataFrame, factors: list[Factor | str], responses: list[st
     common = set(orders.values())
     model_order = common.pop() if len(common) == 1 else ",".join(f"{r}={o}" for r, o in orders.items())
     return FitResult(tuple(factors), model_order, reduce, fits, data_path, block_column, summaries=summaries,
-                     orders=orders if "," in model_order else {})
+                     orders=orders if len(set(orders.values())) > 1 else {})
