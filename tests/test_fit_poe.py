@@ -82,3 +82,64 @@ def test_a_bad_factor_sd_is_one_line_exit_2(tmp_path, capsys, spec, message):
     capsys.readouterr()
     assert main(["optimise", str(fit), "--goal", "force_N=min", "--factor-sd", spec, "-q"]) == 2
     assert capsys.readouterr().err.splitlines() == [f"rsm optimise: error: {message}"]
+
+
+# ---- a goal on the propagation of error: the robust setting ----------------------------------
+def test_a_poe_goal_scores_the_poe_the_table_reports(tmp_path):
+    fit = _fit_file(tmp_path)
+    out = tmp_path / "o.json"
+    assert main(["optimise", str(fit), "--goal", "force_N=min", "--goal", "force_N.poe=min:0.01:1", "--factor-sd",
+                 "angle_deg=3", "--solutions", "1", "--json", str(out), "-q", "--no-plot"]) == 0
+    data = json.loads(out.read_text())
+    best = data["solutions"][0]
+    poe = next(r["poe"] for r in data["propagation_of_error"]["rows"] if r["label"] == "1" and r["response"] == "force_N")
+    assert 0.01 < poe < 1
+    assert best["desirability"]["individual"]["force_N.poe"] == pytest.approx((1 - poe) / (1 - 0.01), rel=1e-9)
+
+
+def test_minimising_the_poe_alone_finds_where_the_response_is_flat_in_the_erring_factor(tmp_path):
+    from rsm.fit.model import load_models
+    fit = _fit_file(tmp_path)
+    out = tmp_path / "o.json"
+    # an in_range goal keeps force_N out of D; the POE of an angle error alone is smallest where the
+    # force's slope in angle is zero (its curvature in angle is constant: a quadratic)
+    assert main(["optimise", str(fit), "--goal", "force_N=in_range:-100:100", "--goal", "force_N.poe=min:0:5",
+                 "--factor-sd", "angle_deg=2", "--solutions", "1", "--json", str(out), "-q", "--no-plot"]) == 0
+    best = json.loads(out.read_text())["solutions"][0]["factors"]
+    model = load_models(fit)["force_N"]
+    slope = gradient_hessian(model, [best[f.name] for f in model.factors])[0][0]
+    assert abs(slope) * 2 < 1e-3 * model.sigma
+
+
+def test_the_search_gets_the_poe_goals_slope(tmp_path):
+    from rsm.fit.model import load_models
+    from rsm.optimise import GoalSpec, build_optimisation_problem
+    from rsm.optimise.evaluate import Evaluator
+    models = load_models(_fit_file(tmp_path))
+    problem = build_optimisation_problem(models, [GoalSpec("force_N", "minimize", 0, 20),
+                                                  GoalSpec("force_N.poe", "minimize", 0, 3)],
+                                         factor_sd={"angle_deg": 2.0, "pull_mm_s": 0.4})
+    ev = Evaluator(problem)
+    z = np.array([0.3, -0.2, 0.5])
+    values, jac = ev.values_jac(z)
+    np.testing.assert_allclose(values, ev.values(z[None, :])[0], rtol=1e-12)
+    h = 1e-5
+    fd = np.column_stack([(ev.values((z + h * e)[None, :])[0] - ev.values((z - h * e)[None, :])[0]) / (2 * h)
+                          for e in np.eye(3)])
+    np.testing.assert_allclose(jac, fd, rtol=1e-5, atol=1e-8)
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--goal", "force_N.poe=min:0:2"], "goal force_N.poe is on the propagation of error: give the factors' errors "
+                                        "with --factor-sd FACTOR=SD"),
+    (["--goal", "force_N.poe=min", "--factor-sd", "angle_deg=2"],
+     "goal force_N.poe needs its limits, e.g. force_N.poe=min:LOW:HIGH in the response's units (a POE has no "
+     "observed range to default to)"),
+    (["--goal", "stalk_N.poe=min:0:2", "--factor-sd", "angle_deg=2"],
+     "goal stalk_N.poe: stalk_N is not a response of the fit (force_N, time_s)"),
+])
+def test_a_poe_goal_asked_wrongly_is_one_line_exit_2(tmp_path, capsys, extra, message):
+    fit = _fit_file(tmp_path)
+    capsys.readouterr()
+    assert main(["optimise", str(fit), "--goal", "force_N=min", *extra, "-q"]) == 2
+    assert capsys.readouterr().err.splitlines() == [f"rsm optimise: error: {message}"]

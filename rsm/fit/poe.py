@@ -36,23 +36,38 @@ class PropagatedError:
     first_order_share: dict       # factor -> share of Var(y) from its own slope (g_i² sd_i² / Var(y))
 
 
-def gradient_hessian(model, x_actual) -> tuple[np.ndarray, np.ndarray]:
-    """The model's gradient and Hessian at one point, in actual units (per unit of each factor)."""
-    k = len(model.factors)
-    z = model.code(np.asarray(x_actual, dtype=float).reshape(1, -1))[0]
+def coded_gradient_hessian(model, z) -> tuple[np.ndarray, np.ndarray]:
+    """The model's gradient (n, k) and Hessian (n, k, k) at coded points ``z`` (n, k), per coded unit."""
+    z = np.atleast_2d(np.asarray(z, dtype=float))
+    n, k = z.shape
     powers = np.array([(0,) * k] + [tuple(t) for t in model.terms], dtype=int)
-    g, H = np.zeros(k), np.zeros((k, k))
+    g, H = np.zeros((n, k)), np.zeros((n, k, k))
     for p, b in zip(powers, np.asarray(model.coef_coded, dtype=float)):
         for i in np.flatnonzero(p):
             q = p.copy()
             q[i] -= 1
-            g[i] += b * p[i] * np.prod(z ** q)
+            g[:, i] += b * p[i] * np.prod(z ** q, axis=1)
             for j in np.flatnonzero(q):
                 r = q.copy()
                 r[j] -= 1
-                H[i, j] += b * p[i] * q[j] * np.prod(z ** r)
+                H[:, i, j] += b * p[i] * q[j] * np.prod(z ** r, axis=1)
+    return g, H
+
+
+def gradient_hessian(model, x_actual) -> tuple[np.ndarray, np.ndarray]:
+    """The model's gradient and Hessian at one point, in actual units (per unit of each factor)."""
+    z = model.code(np.asarray(x_actual, dtype=float).reshape(1, -1))
+    g, H = coded_gradient_hessian(model, z)
     half = np.array([f.half_range for f in model.factors])   # d z / d x = 1 / half-range
-    return g / half, H / np.outer(half, half)
+    return g[0] / half, H[0] / np.outer(half, half)
+
+
+def transmitted_variance(model, z, sd_coded) -> np.ndarray:
+    """Var(y) transmitted from factor errors of sd ``sd_coded`` (k,) in coded units at coded points
+    ``z`` (n, k): sum g_i^2 s_i^2 + 1/2 sum H_ij^2 s_i^2 s_j^2 (the module's formula), shape (n,)."""
+    g, H = coded_gradient_hessian(model, z)
+    s2 = np.asarray(sd_coded, dtype=float) ** 2
+    return g ** 2 @ s2 + 0.5 * np.einsum("nij,i,j->n", H ** 2, s2, s2)
 
 
 def propagate(model, x_actual, factor_sd: dict[str, float]) -> PropagatedError:
@@ -66,9 +81,11 @@ def propagate(model, x_actual, factor_sd: dict[str, float]) -> PropagatedError:
     if unknown:
         raise RsmInputError(f"--factor-sd {unknown[0]}: not a factor of the fit ({', '.join(names)})")
     sd = np.array([float(factor_sd.get(n, 0.0)) for n in names])
-    g, H = gradient_hessian(model, x_actual)
+    g, _ = gradient_hessian(model, x_actual)
     first = g ** 2 * sd ** 2
-    var = float(first.sum() + 0.5 * np.sum(H ** 2 * np.outer(sd ** 2, sd ** 2)))
+    half = np.array([f.half_range for f in model.factors])
+    z = model.code(np.asarray(x_actual, dtype=float).reshape(1, -1))
+    var = float(transmitted_variance(model, z, sd / half)[0])
     shares = {n: float(first[i] / var) if var > 0 else 0.0 for i, n in enumerate(names) if sd[i] > 0}
     return PropagatedError(model.response, float(np.sqrt(var + model.sigma ** 2)), float(np.sqrt(var)),
                            float(model.sigma), shares)

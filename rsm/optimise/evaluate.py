@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import expit  # the C library's exp, as rsm.fit.logit: the same on every CPU
 
-from .problem import OptimisationProblem
+from .problem import OptimisationProblem, poe_response
 
 CHUNK = 100_000  # points per block when evaluating large grids (bounds memory)
 
@@ -46,8 +46,15 @@ class Evaluator:
         fac = problem.factor_names
         n_resp = len(resp)
         goals = problem.goals
-        self.goal_cols = np.array([(fac.index(g.name) + n_resp) if g.on_factor else resp.index(g.name)
-                                   for g in goals], dtype=int)
+        # goal variables: the responses, then the factors, then each POE goal's propagation of error
+        poe_goals = [g.name for g in goals if poe_response(g.name)]
+        self.goal_cols = np.array([(fac.index(g.name) + n_resp) if g.on_factor else
+                                   (n_resp + k + poe_goals.index(g.name)) if poe_response(g.name) else
+                                   resp.index(g.name) for g in goals], dtype=int)
+        by_response = {m.response: m for m in problem.models}
+        self.poe_models = [by_response[poe_response(n)] for n in poe_goals]
+        sd = dict(problem.factor_sd)
+        self.poe_sd_coded = np.array([sd.get(f.name, 0.0) / f.half_range for f in problem.factors])
         self.importance = np.array([g.importance for g in goals], dtype=float)
         self.counted = np.array([g.counted for g in goals], dtype=bool)
         total = self.importance[self.counted].sum()
@@ -127,10 +134,18 @@ class Evaluator:
                     M[:, t] *= c
         return M
 
+    def poe(self, z) -> np.ndarray:
+        """The propagation of error of each POE goal's response (n_points, n_poe_goals): the sd of one
+        run at z when the factors err by the problem's factor_sd (rsm.fit.poe)."""
+        from ..fit.poe import transmitted_variance
+        z = np.atleast_2d(np.asarray(z, dtype=float))
+        return np.column_stack([np.sqrt(transmitted_variance(m, z, self.poe_sd_coded) + m.sigma ** 2)
+                                for m in self.poe_models]) if self.poe_models else np.zeros((len(z), 0))
+
     def values(self, z) -> np.ndarray:
         """Value of each goal's variable (n_points, n_goals), in its actual units."""
         z = np.atleast_2d(np.asarray(z, dtype=float))
-        stacked = np.hstack([self.responses(z), self.decode(z)])
+        stacked = np.hstack([self.responses(z), self.decode(z), self.poe(z)])
         return stacked[:, self.goal_cols]
 
     def _ramps(self, v):
@@ -200,9 +215,20 @@ class Evaluator:
             y = y.copy()
             y[self.logit] = p
         x = self.centre + self.half * z1
-        vals = np.concatenate([y, x])[self.goal_cols]
-        jac = np.vstack([dy, self._half_diag])[self.goal_cols]
+        poe, dpoe = self._poe_jac(z1)
+        vals = np.concatenate([y, x, poe])[self.goal_cols]
+        jac = np.vstack([dy, self._half_diag, dpoe])[self.goal_cols]
         return vals, jac
+
+    def _poe_jac(self, z1, step: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+        """The POE goals' values and their Jacobian at one coded point, by central differences (the
+        POE is smooth wherever it is defined; the search needs only its slope)."""
+        k = self.n_factors
+        if not self.poe_models:
+            return np.zeros(0), np.zeros((0, k))
+        shifted = np.vstack([z1, z1 + step * np.eye(k), z1 - step * np.eye(k)])
+        p = self.poe(shifted)
+        return p[0], ((p[1:k + 1] - p[k + 1:]) / (2 * step)).T
 
     def objective_grad(self, z1) -> tuple[float, np.ndarray]:
         """The objective and its gradient at one point (one-sided where d has a kink)."""

@@ -45,7 +45,8 @@ def goal_rows(result: OptimisationResult) -> list[str]:
         if g.kind == "equal":   # held at its value: the tolerance band is no limit a user set
             rows.append([g.name, "factor", "equal (held)", "-", f"{g.target:g}", "-", weight, imp])
             continue
-        rows.append([g.name, "factor" if g.on_factor else "response", g.kind, f"{g.lower:g}",
+        on = "factor" if g.on_factor else "POE" if g.name.endswith(".poe") else "response"
+        rows.append([g.name, on, g.kind, f"{g.lower:g}",
                      "-" if g.target is None else f"{g.target:g}", f"{g.upper:g}", weight, imp])
     return markdown_table(rows, ["name", "on", "goal", "lower", "target", "upper", "weight", "importance"]).splitlines()
 

@@ -138,16 +138,16 @@ def overlay_figure(result: OptimisationResult, factors: tuple[str, str], n: int 
     ZX, ZY = np.meshgrid(np.linspace(box[ix, 0], box[ix, 1], n), np.linspace(box[iy, 0], box[iy, 1], n))
     Z = np.tile(zbest, (ZX.size, 1))
     Z[:, ix], Z[:, iy] = ZX.ravel(), ZY.ravel()
-    Y = ev.responses(Z)
+    V = ev.values(Z)   # each goal's variable (a response, or a response's POE)
     X = ev.decode(Z)
     XX, YY = X[:, ix].reshape(ZX.shape), X[:, iy].reshape(ZX.shape)
     fig = new_figure(figsize=(6.4, 6.0), dpi=120)
     ax = fig.subplots()
     hatches = ["////", "\\\\", "xx", "..", "--", "||"]
     ok = np.ones(ZX.shape, dtype=bool)
-    goals = [g for g in problem.goals if not g.on_factor]
-    for k, g in enumerate(goals):
-        y = Y[:, problem.response_names.index(g.name)].reshape(ZX.shape)
+    goals = [(i, g) for i, g in enumerate(problem.goals) if not g.on_factor]
+    for k, (i, g) in enumerate(goals):
+        y = V[:, i].reshape(ZX.shape)
         lo, hi = acceptable_limits(g)
         bad = ((y < lo) if lo is not None else np.zeros_like(ok)) | ((y > hi) if hi is not None else np.zeros_like(ok))
         ok &= ~bad

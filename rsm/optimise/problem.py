@@ -76,6 +76,7 @@ class OptimisationProblem:
     warnings: tuple[str, ...] = field(default=())
     default_goals: tuple[str, ...] = ()      # factors whose in_range goal is implied by their bound
     observed_limits: tuple[str, ...] = ()    # goals given without limits: Design-Expert's defaults (default_limits)
+    factor_sd: tuple[tuple[str, float], ...] = ()  # (factor, sd) of the errors POE goals propagate (rsm.fit.poe)
 
     @property
     def factor_names(self) -> list[str]:
@@ -104,6 +105,11 @@ class OptimisationProblem:
     @property
     def response_names(self) -> list[str]:
         return [m.response for m in self.models]
+
+    @property
+    def poe_names(self) -> list[str]:
+        """The responses whose propagation of error a goal is on (``force_N.poe``), in goal order."""
+        return [poe_response(g.name) for g in self.goals if poe_response(g.name)]
 
     def bounds_coded(self) -> np.ndarray:
         """(n_factors, 2) bounds in coded units."""
@@ -193,14 +199,25 @@ def check_problem(problem: OptimisationProblem) -> None:
             raise RsmInputError(f"no point within the bounds{held} satisfies the constraint(s): {texts}")
 
 
+POE_SUFFIX = ".poe"
+
+
+def poe_response(name: str) -> str | None:
+    """``force_N.poe`` -> ``force_N`` (a goal on that response's propagation of error); else None."""
+    return name[: -len(POE_SUFFIX)] if name.endswith(POE_SUFFIX) else None
+
+
 def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalSpec], *,
                   bounds: list[Bound] = (), weights: dict[str, tuple[float, float]] | None = None,
                   importances: dict[str, int] | None = None, constraints: list[str] = (),
-                  allow_extrapolation: bool = False, design_points=None) -> OptimisationProblem:
+                  allow_extrapolation: bool = False, design_points=None,
+                  factor_sd: dict[str, float] | None = None) -> OptimisationProblem:
     """Assemble and check a problem. ``weights`` maps a goal's name to (r1, r2); one weight for
     min/max goals is given as (r, r). Factor bounds default to a factor goal's limits (within the
     fitted range unless extrapolation is allowed), else to the fitted range; every factor without
-    a goal gets Design-Expert's default ``in_range`` goal over its bound."""
+    a goal gets Design-Expert's default ``in_range`` goal over its bound. A goal on ``R.poe`` is on
+    response R's propagation of error for the factor errors ``factor_sd`` (factor -> sd, actual
+    units; rsm.fit.poe), Design-Expert's "minimise POE" for a robust setting."""
     weights = dict(weights or {})
     importances = dict(importances or {})
     if not models:
@@ -217,10 +234,16 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
     if clash:
         raise RsmInputError(f"{', '.join(sorted(clash))} is both a factor and a response")
 
+    factor_sd = dict(factor_sd or {})
     by_name: dict[str, GoalSpec] = {}
     observed_limits = []
+    poe_goals = []
     for g in goals:
-        if g.name not in names and g.name not in responses:
+        base = poe_response(g.name)
+        if base is not None:
+            _check_poe_goal(g, base, models, factor_sd)
+            poe_goals.append(g.name)
+        elif g.name not in names and g.name not in responses:
             raise RsmInputError(f"goal on unknown name {g.name!r} (responses: {', '.join(responses)}; "
                                 f"factors: {', '.join(names)})")
         if g.name in by_name:
@@ -238,12 +261,12 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
             observed_limits.append(g.name)
         by_name[g.name] = g
     equal = {n for n, g in by_name.items() if g.kind == "equal"}
-    if not any(n in responses for n in by_name):
+    if not any(n in responses or n in poe_goals for n in by_name):
         raise RsmInputError(f"give a goal for at least one response ({', '.join(responses)}), "
                             f"e.g. --goal {responses[0]}=min:LOW:HIGH")
     for what, table in (("weight", weights), ("importance", importances)):
         for n in table:
-            if n not in names and n not in responses:
+            if n not in names and n not in responses and n not in poe_goals:
                 raise RsmInputError(f"{what} for unknown name {n!r}")
             if n not in by_name:
                 raise RsmInputError(f"{what} for {n} but {n} has no --goal")
@@ -286,7 +309,7 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
             full_bounds.append(Bound(f.name, f.low, f.high))
 
     built = []
-    for name in responses + names:
+    for name in responses + poe_goals + names:
         on_factor = name in names
         if name in by_name:
             g = by_name[name]
@@ -328,6 +351,26 @@ def build_optimisation_problem(models: dict[str, FittedModel], goals: list[GoalS
             raise RsmInputError(f"design points must have one column per factor ({', '.join(names)})")
     defaults = tuple(n for n in names if n not in by_name)
     problem = OptimisationProblem(factors, tuple(model_list), tuple(full_bounds), tuple(built), tuple(cons),
-                      allow_extrapolation, pts, tuple(warnings), defaults, tuple(observed_limits))
+                      allow_extrapolation, pts, tuple(warnings), defaults, tuple(observed_limits),
+                      tuple((n, float(factor_sd[n])) for n in names if n in factor_sd))
     check_problem(problem)
     return problem
+
+
+def _check_poe_goal(goal: GoalSpec, response: str, models: dict, factor_sd: dict) -> None:
+    """A goal on ``response.poe`` needs that response, fitted on its own scale, factor errors to
+    propagate (--factor-sd) and its limits (a POE has no observed range to default to)."""
+    if response not in models:
+        raise RsmInputError(f"goal {goal.name}: {response} is not a response of the fit "
+                            f"({', '.join(models)})")
+    if not factor_sd:
+        raise RsmInputError(f"goal {goal.name} is on the propagation of error: give the factors' errors with "
+                            "--factor-sd FACTOR=SD")
+    if models[response].scale != "identity":
+        raise RsmInputError(f"goal {goal.name}: {response} is fitted on the {models[response].scale} scale; "
+                            "propagation of error is for responses fitted on their own scale")
+    if goal.kind == "equal":
+        raise RsmInputError(f"goal {goal.name}=equal: an equal goal holds a factor; use target for a POE")
+    if goal.lower is None:
+        raise RsmInputError(f"goal {goal.name} needs its limits, e.g. {goal.name}=min:LOW:HIGH in the response's "
+                            "units (a POE has no observed range to default to)")

@@ -58,7 +58,8 @@ def add_arguments(p):
     p.add_argument("--factor-sd", action="append", default=[], metavar="FACTOR=SD",
                    help="also report the propagation of error at each solution and --at point: how much each "
                         "response varies when FACTOR is off its setting by a normal error of this sd in its units, "
-                        "e.g. angle_deg=2 for a robot's angle tolerance (repeatable)")
+                        "e.g. angle_deg=2 for a robot's angle tolerance (repeatable); a goal on RESPONSE.poe "
+                        "(--goal force_N.poe=min:LOW:HIGH) then seeks the setting robust to those errors")
     p.add_argument("--next-design", metavar="CSV",
                    help="write the best --next-runs solutions as a design CSV for rsm run (confirmation runs at "
                         "the optimum), with the fitted factor ranges as its sidecar; replaced only with --force")
@@ -196,9 +197,11 @@ def run(args) -> int:
     bounds = [parse_bound(s) for s in args.bound]
     factor_names = list(next(iter(models.values())).factor_names) if models else []
     design, design_source = _design_points(args, factor_names)
+    factor_sd = _factor_sds(args.factor_sd, factor_names)
     problem = build_optimisation_problem(models, goals, bounds=bounds, weights=_weights(args.weight),
                             importances=_importances(args.importance), constraints=args.constraint,
-                            allow_extrapolation=args.allow_extrapolation, design_points=design)
+                            allow_extrapolation=args.allow_extrapolation, design_points=design,
+                            factor_sd=factor_sd)
     points = [parse_point(s, problem.factor_names) for s in args.at]
     sweeps = [parse_sweep(s) for s in args.sweep]
     for sw in sweeps:  # check every swept value before searching anything
@@ -212,7 +215,6 @@ def run(args) -> int:
         plot_path = None
     plot_factors = choose_factors(problem.factor_names, args.plot_factors, held) if plot_path else None
 
-    factor_sd = _factor_sds(args.factor_sd, problem.factor_names)
     settings = SearchSettings(seed=args.seed, max_solutions=args.solutions)
     import numpy as np
     # Models or bounds far out (a hostile fit file, --allow-extrapolation to 1e15) can overflow the
