@@ -107,8 +107,10 @@ def test_minimising_the_poe_alone_finds_where_the_response_is_flat_in_the_erring
                  "--factor-sd", "angle_deg=2", "--solutions", "1", "--json", str(out), "-q", "--no-plot"]) == 0
     best = json.loads(out.read_text())["solutions"][0]["factors"]
     model = load_models(fit)["force_N"]
-    slope = gradient_hessian(model, [best[f.name] for f in model.factors])[0][0]
+    point = [best[f.name] for f in model.factors]
+    slope = gradient_hessian(model, point)[0][0]
     assert abs(slope) * 2 < 1e-3 * model.sigma
+    assert propagate(model, point, {"angle_deg": 2}).curvature_share > 0.99   # there only the curvature transmits
 
 
 def test_the_search_gets_the_poe_goals_slope(tmp_path):

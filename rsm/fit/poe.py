@@ -35,6 +35,11 @@ class PropagatedError:
     residual_sd: float            # the fit's sigma
     first_order_share: dict       # factor -> share of Var(y) from its own slope (g_i² sd_i² / Var(y))
 
+    @property
+    def curvature_share(self) -> float:
+        """The share of Var(y) from the curvature (the Hessian term): all of it where every slope is zero."""
+        return max(0.0, 1.0 - sum(self.first_order_share.values())) if self.from_factors_sd > 0 else 0.0
+
 
 def coded_gradient_hessian(model, z) -> tuple[np.ndarray, np.ndarray]:
     """The model's gradient (n, k) and Hessian (n, k, k) at coded points ``z`` (n, k), per coded unit."""

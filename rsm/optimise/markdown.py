@@ -143,10 +143,11 @@ def poe_rows(rows: list[dict], factor_sd: dict[str, float]) -> list[str]:
         share = r["first_order_share"]
         top = max(share, key=share.get) if share else None
         table.append([r["label"], r["response"], general(r["mean"]), general(r["poe"]), general(r["from_factors_sd"]),
-                      general(r["residual_sd"]), f"{top} ({100 * share[top]:.0f}%)" if top else "-"])
+                      general(r["residual_sd"]), f"{top} ({100 * share[top]:.0f}%)" if top else "-",
+                      f"{100 * r.get('curvature_share', 0.0):.0f}%"])
     sds = ", ".join(f"{k} {v:g}" for k, v in factor_sd.items())
     return ([f"Propagation of error, each factor off its setting by a normal error of sd {sds} (POE = "
              "sqrt(variance transmitted from the factors + residual variance), exact for a model of order at "
              "most two):", ""]
             + markdown_table(table, ["point", "response", "predicted", "POE", "from the factors", "residual sd",
-                                     "largest slope share"]).splitlines())
+                                     "largest slope share", "curvature share"]).splitlines())

@@ -326,7 +326,8 @@ def _propagated(models, result, at, factor_sd) -> list[dict]:
             p = propagate(model, x, factor_sd)
             rows.append({"label": label, "factors": dict(sol.factors), "response": name,
                          "mean": sol.responses[name].mean, "poe": p.poe, "from_factors_sd": p.from_factors_sd,
-                         "residual_sd": p.residual_sd, "first_order_share": p.first_order_share})
+                         "residual_sd": p.residual_sd, "first_order_share": p.first_order_share,
+                         "curvature_share": p.curvature_share})
     return rows
 
 

@@ -67,9 +67,11 @@ def poe_table(piece: JsonPiece | None, lbl: str) -> Table | None:
         top = max(share, key=share.get) if share else None
         cells.append((Cell(str(r.get("label"))), Cell(label(str(r.get("response")))), num_cell(r.get("mean")),
                       num_cell(r.get("poe")), num_cell(r.get("from_factors_sd")), num_cell(r.get("residual_sd")),
-                      Cell(f"{label(top)} ({100 * share[top]:.0f}%)" if top else "—")))
+                      Cell(f"{label(top)} ({100 * share[top]:.0f}%)" if top else "—"),
+                      Cell(f"{100 * r['curvature_share']:.0f}%" if "curvature_share" in r else "—", "num")))
     return Table(f"Propagation of error ({lbl}): each factor off its setting by a normal error of sd {sds}",
-                 ("point", "response", "predicted", "POE", "from the factors", "residual sd", "largest slope share"),
+                 ("point", "response", "predicted", "POE", "from the factors", "residual sd", "largest slope share",
+                  "curvature share"),
                  tuple(cells), key=f"poe-{lbl}",
                  notes=("POE = sqrt(variance transmitted from the factors' errors + residual variance), exact for a "
                         "model of order at most two; point: the solution's rank, or the --at point.",))
