@@ -140,13 +140,13 @@ class Evaluator:
         from ..fit.poe import transmitted_variance
         z = np.atleast_2d(np.asarray(z, dtype=float))
         return np.column_stack([np.sqrt(transmitted_variance(m, z, self.poe_sd_coded) + m.sigma ** 2)
-                                for m in self.poe_models]) if self.poe_models else np.zeros((len(z), 0))
+                                for m in self.poe_models])
 
     def values(self, z) -> np.ndarray:
         """Value of each goal's variable (n_points, n_goals), in its actual units."""
         z = np.atleast_2d(np.asarray(z, dtype=float))
-        stacked = np.hstack([self.responses(z), self.decode(z), self.poe(z)])
-        return stacked[:, self.goal_cols]
+        parts = [self.responses(z), self.decode(z)] + ([self.poe(z)] if self.poe_models else [])
+        return np.hstack(parts)[:, self.goal_cols]   # the search's hot path: no POE work without a POE goal
 
     def _ramps(self, v):
         rise = np.clip(self.c1 + self.a1 * v, 0.0, 1.0)
